@@ -1,0 +1,1 @@
+"""Real-robot backend: motion-controller drivers, camera capture, safety envelope, run logs."""

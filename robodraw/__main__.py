@@ -1,0 +1,3 @@
+from robodraw.cli import main
+
+raise SystemExit(main())

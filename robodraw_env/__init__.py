@@ -1,0 +1,1 @@
+"""robodraw_env: the Gymnasium env, its registration, the sim executor and vision."""

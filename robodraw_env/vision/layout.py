@@ -20,12 +20,12 @@ class SheetLayout:
 
     image_size: tuple[int, int]
     px_per_mm: float
-    margin_mm: float = 22.0
+    margin_mm: float = 25.0
     cross_arm_mm: float = 3.0
     cross_width_mm: float = 0.6
-    cross_inset_mm: float = 5.0
-    aruco_size_mm: float = 10.0
-    aruco_inset_mm: float = 2.0
+    cross_inset_mm: float = 4.0
+    aruco_size_mm: float = 14.0
+    aruco_inset_mm: float = 3.0
     aruco_dictionary: str = "DICT_4X4_50"
     use_crosses: bool = True
     use_aruco: bool = True

@@ -1,0 +1,84 @@
+"""The common policy protocol: rule, proportional and learned policies are interchangeable."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from planners.errors import InputError, MissingExtraError
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """Maps an env observation to an action in the env's ``Box(-1, 1)`` action space."""
+
+    def reset(self) -> None:
+        """Forget per-episode memory (call at every env reset)."""
+
+    def predict(self, obs: dict[str, np.ndarray], deterministic: bool = True) -> np.ndarray:
+        """The action for ``obs``."""
+
+
+class SB3Policy:
+    """A saved Stable-Baselines3 model behind the :class:`Policy` protocol."""
+
+    def __init__(self, path: str | Path, device: str = "cpu") -> None:
+        p = Path(path)
+        if not p.is_file():
+            raise InputError(f"{p}: policy file not found")
+        try:
+            import stable_baselines3 as sb3
+        except ModuleNotFoundError:
+            raise MissingExtraError("stable_baselines3", "rl") from None
+        algo_name = _algo_from_zip(p)
+        algo = getattr(sb3, algo_name, None)
+        if algo is None:
+            raise InputError(f"{p}: unknown algorithm {algo_name!r} in the saved model")
+        try:
+            self.model = algo.load(str(p), device=device)
+        except Exception as exc:  # SB3 raises many kinds for a corrupt zip
+            raise InputError(f"{p}: cannot load the model ({type(exc).__name__}: {exc})") from None
+        self.path = p
+
+    def reset(self) -> None:
+        return None
+
+    def predict(self, obs: dict[str, np.ndarray], deterministic: bool = True) -> np.ndarray:
+        action, _ = self.model.predict(obs, deterministic=deterministic)
+        return np.asarray(action, np.float32)
+
+
+def _algo_from_zip(path: Path) -> str:
+    """Read the algorithm's class name from an SB3 zip (its ``data`` JSON), default PPO."""
+    import json
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as zf:
+            data = json.loads(zf.read("data"))
+    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as exc:
+        raise InputError(f"{path}: not a Stable-Baselines3 model zip ({exc})") from None
+    policy_class = data.get("policy_class", {}).get(":serialized:", "")
+    meta = path.with_suffix(".json")
+    if meta.is_file():
+        try:
+            return str(json.loads(meta.read_text())["algo"]).upper()
+        except (json.JSONDecodeError, KeyError):
+            pass
+    return "SAC" if "sac" in policy_class.lower() else "PPO"
+
+
+def make_policy(spec: str, env: Any) -> Policy:
+    """``"rule"``, ``"proportional"`` or a path to a saved SB3 model, for ``env``."""
+    from agents.proportional import ProportionalPolicy
+    from agents.rule import RulePolicy
+
+    if spec == "rule":
+        return RulePolicy.for_env(env)
+    if spec == "proportional":
+        return ProportionalPolicy.for_env(env)
+    if spec.endswith(".zip") or Path(spec).exists():
+        return SB3Policy(spec)
+    raise InputError(f"--policy: expected 'rule', 'proportional' or a model .zip, got {spec!r}")

@@ -1,0 +1,79 @@
+"""A stronger hand-made baseline: corrections proportional to what the camera measured.
+
+- Δl at every unsatisfied node = the measured gap from where the ink stops to the planned
+  end, plus a small margin (the rule uses a fixed 3 px whatever the gap).
+- Δz from the measured width: the step that moves the executed/target width ratio to
+  ``target_width_ratio`` along the width-vs-depth slope, which starts from the brush
+  calibration (``ratio_per_mm``) and is re-estimated by the secant of the last two
+  executions, so it adapts to the episode's brush.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from agents.obs import glob, node_col
+
+
+@dataclass
+class ProportionalPolicy:
+    dz_max_mm: float = 0.6
+    dl_max_px: float = 6.0
+    z_min_mm: float = -3.0
+    z_max_mm: float = 0.5
+    target_width_ratio: float = 1.1
+    ratio_per_mm: float = -0.8  # d(width ratio)/dz: deeper (negative z) → wider
+    gain: float = 0.8
+    gap_margin_px: float = 1.0
+    min_dl_px: float = 2.0
+    broken_dz_mm: float = -0.4
+    _prev: tuple[float, float] | None = field(default=None, repr=False)
+    _slope: float = field(default=0.0, repr=False)
+
+    @classmethod
+    def for_env(cls, env: Any, **kwargs: Any) -> ProportionalPolicy:
+        cfg = env.unwrapped.config
+        return cls(dz_max_mm=cfg.dz_max_mm, dl_max_px=cfg.dl_max_px, z_min_mm=cfg.z_min_mm,
+                   z_max_mm=cfg.z_max_mm, **kwargs)
+
+    def reset(self) -> None:
+        self._prev = None
+        self._slope = self.ratio_per_mm
+
+    def _dz(self, obs: dict[str, np.ndarray]) -> float:
+        z = self.z_min_mm + glob(obs, "z") * (self.z_max_mm - self.z_min_mm)
+        ratio = 2.0 * glob(obs, "width_ratio")
+        slope = self._slope or self.ratio_per_mm
+        if self._prev is not None:
+            z0, r0 = self._prev
+            if abs(z - z0) > 1e-3 and ratio > 0.05 and r0 > 0.05:
+                s = (ratio - r0) / (z - z0)
+                if s < -0.05:  # physically consistent: deeper gives wider
+                    slope = 0.5 * slope + 0.5 * s
+        self._slope = slope
+        self._prev = (z, ratio)
+        too_thin, too_thick = glob(obs, "too_thin") > 0.5, glob(obs, "too_thick") > 0.5
+        if ratio < 0.05:  # nothing measurable drawn yet (broken trace): a fixed step
+            return self.broken_dz_mm
+        dz = self.gain * (self.target_width_ratio - ratio) / slope
+        if too_thin:
+            dz = min(dz, -0.1)
+        elif too_thick:
+            dz = max(dz, 0.1)
+        elif abs(self.target_width_ratio - ratio) < 0.1:
+            dz = 0.0
+        return float(dz)
+
+    def predict(self, obs: dict[str, np.ndarray], deterministic: bool = True) -> np.ndarray:
+        n = obs["nodes"].shape[0]
+        action = np.zeros(1 + n, np.float32)
+        action[0] = self._dz(obs) / self.dz_max_mm
+        present = node_col(obs, "present") > 0.5
+        bad = node_col(obs, "ok") < 1.0 - 1e-6
+        gap_px = node_col(obs, "gap") * 2.0 * self.dl_max_px
+        dl = np.maximum(gap_px + self.gap_margin_px, self.min_dl_px)
+        action[1:][present & bad] = (dl / self.dl_max_px)[present & bad]
+        return np.clip(action, -1.0, 1.0)

@@ -1,0 +1,63 @@
+"""One logged episode of a policy: what ``robodraw run`` and ``robodraw demo`` do."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from agents.policy import Policy
+from agents.runlog import RunLog
+from planners.errors import InputError
+from planners.types import Drawing
+
+
+def run_logged(env: Any, policy: Policy, drawing: Drawing, run_dir: str | Path, seed: int,
+               meta: dict[str, Any] | None = None, resume: bool = False,
+               progress: Any = None) -> dict[str, Any]:
+    """Run until accepted or truncated, writing every execution to ``run_dir`` as it finishes.
+
+    With ``resume``, an interrupted run in ``run_dir`` continues after its last complete
+    execution (same seed and drawing; nothing finished is executed again).
+    """
+    log = RunLog(run_dir)
+    u = env.unwrapped
+    policy.reset()
+    state = None
+    if resume:
+        old = log.meta()
+        if int(old.get("seed", seed)) != seed:
+            raise InputError(f"{run_dir}: was started with --seed {old.get('seed')}, not {seed}")
+        state = log.resume_state()
+    if state is None:
+        log.start({"seed": seed, "drawing": drawing.source, **(meta or {}),
+                   "env_config": asdict(u.config)}, drawing.ink)
+        obs, info = env.reset(seed=seed, options={"drawing": drawing})
+        log.record(info["executions"], env, info, None)
+    else:
+        obs, info = env.reset(seed=seed, options={"drawing": drawing, "resume": state})
+    if progress:
+        progress(info)
+    truncated = info["executions"] >= u.config.max_iterations
+    terminated = state is not None and log.entries()[-1].get("reason") == "accepted"
+    while not (terminated or truncated):
+        action = policy.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action)
+        log.record(info["executions"], env, info, action)
+        if progress:
+            progress(info)
+    entries = log.entries()
+    summary = {
+        "iterations": len(entries),
+        "terminated": entries[-1].get("reason") == "accepted",
+        "reason": entries[-1].get("reason", ""),
+        "final": {k: entries[-1][k] for k in ("iou", "f1", "thickness_ratio", "junctions_connected",
+                                              "junctions_total", "ends_covered", "ends_total", "z_mm")},
+        "per_iteration": [{k: e[k] for k in ("index", "z_mm", "iou", "f1", "thickness_ratio",
+                                             "junctions_connected", "junctions_total", "accepted")}
+                          for e in entries],
+    }
+    paths = log.finish(summary)
+    summary["run_dir"] = str(log.dir)
+    summary.update({k: str(v) for k, v in paths.items()})
+    return summary

@@ -1,0 +1,86 @@
+"""Training correction policies with Stable-Baselines3 (hyper-parameters keyed by env id)."""
+
+from __future__ import annotations
+
+import ast
+import json
+from pathlib import Path
+from typing import Any
+
+from planners.configio import load_yaml
+from planners.errors import ConfigError, MissingExtraError
+
+ALGOS = ("PPO", "SAC", "TD3", "A2C")
+_ALLOWED = {"policy", "n_envs", "n_timesteps", "policy_kwargs", "learning_rate", "n_steps",
+            "batch_size", "n_epochs", "gamma", "gae_lambda", "ent_coef", "clip_range", "vf_coef",
+            "max_grad_norm", "buffer_size", "learning_starts", "tau", "train_freq", "gradient_steps"}
+
+
+def load_hyperparams(path: str | Path, env_id: str) -> dict[str, Any]:
+    """The section for ``env_id`` of an rl-zoo style YAML, checked for unknown keys."""
+    data = load_yaml(path)
+    if env_id not in data:
+        raise ConfigError(f"{path}: no hyper-parameters for {env_id!r}; sections: {sorted(data)}")
+    hp = dict(data[env_id])
+    unknown = sorted(set(hp) - _ALLOWED)
+    if unknown:
+        raise ConfigError(f"{path}: {env_id}: unknown key(s) {unknown}; allowed: {sorted(_ALLOWED)}")
+    if isinstance(hp.get("policy_kwargs"), str):
+        hp["policy_kwargs"] = _parse_kwargs(hp["policy_kwargs"], f"{path}: {env_id}.policy_kwargs")
+    return hp
+
+
+def _parse_kwargs(text: str, where: str) -> dict[str, Any]:
+    """Parse ``dict(a=1, b=dict(...))`` safely (no eval)."""
+    try:
+        node = ast.parse(text, mode="eval").body
+    except SyntaxError as exc:
+        raise ConfigError(f"{where}: not a dict(...) expression: {exc}") from None
+
+    def conv(n: ast.AST) -> Any:
+        if isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and n.func.id == "dict":
+            return {kw.arg: conv(kw.value) for kw in n.keywords}
+        return ast.literal_eval(n)
+
+    try:
+        out = conv(node)
+    except ValueError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+    if not isinstance(out, dict):
+        raise ConfigError(f"{where}: expected dict(...), got {type(out).__name__}")
+    return out
+
+
+def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str = "PPO",
+          timesteps: int | None = None, seed: int = 0, env_kwargs: dict[str, Any] | None = None,
+          vec: str = "dummy") -> Path:
+    """Train ``algo`` on ``env_id``; writes ``model.zip`` and ``model.json`` into ``out_dir``."""
+    try:
+        import stable_baselines3 as sb3
+        from stable_baselines3.common.env_util import make_vec_env
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    except ModuleNotFoundError:
+        raise MissingExtraError("stable_baselines3", "rl") from None
+    import robodraw_env  # noqa: F401  (registers the ids)
+
+    algo = algo.upper()
+    if algo not in ALGOS:
+        raise ConfigError(f"--algo: expected one of {list(ALGOS)}, got {algo!r}")
+    hp = load_hyperparams(hyperparams, env_id)
+    n_envs = int(hp.pop("n_envs", 1))
+    n_timesteps = int(timesteps if timesteps is not None else hp.pop("n_timesteps", 10000))
+    hp.pop("n_timesteps", None)
+    policy = hp.pop("policy", "MultiInputPolicy")
+    venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs or {},
+                        vec_env_cls=SubprocVecEnv if vec == "subproc" else DummyVecEnv)
+    model = getattr(sb3, algo)(policy, venv, seed=seed, verbose=0, device="cpu", **hp)
+    model.learn(total_timesteps=n_timesteps)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "model.zip"
+    model.save(str(path))
+    (out / "model.json").write_text(json.dumps({"algo": algo, "env_id": env_id, "timesteps": n_timesteps,
+                                                "seed": seed, "hyperparams": str(hyperparams),
+                                                "env_kwargs": env_kwargs or {}}, indent=1))
+    venv.close()
+    return path

@@ -1,0 +1,28 @@
+# Defaults of robodraw_env.config.EnvConfig (robodraw/Draw-v0). Every key is checked on load.
+corpus: synthetic          # synthetic | bundled | a path to an image or a directory of images
+canvas_px: 580             # 580 x 580 px = 17.4 x 17.4 cm at 0.3 mm/px (thesis case 1)
+line_width_px: 5           # generated drawings' line width
+j_max: 48                  # node slots (junctions + free ends); more are merged by proximity
+node_overflow: merge       # merge | error
+max_iterations: 10         # executions per episode (the thesis needed 7, 4 and 4)
+dz_max_mm: 0.6             # action[0] = +-1 -> +-0.6 mm
+dl_max_px: 6.0             # action[1:] = +-1 -> +-6 px per node
+z_initial_mm: 0.0          # the preliminary scheme touches the paper (thesis case 1)
+z_min_mm: -3.0
+z_max_mm: 0.5
+max_elongation_px: 30.0
+obs_size: 128
+rectification: oracle_h    # oracle | oracle_h | vision
+thickness_threshold: 0.3   # press more while O_r / R_o < 0.3 (DESIGN errata)
+thickness_upper: 2.5       # ... and accept only while O_r / R_o <= 2.5
+min_iou: 0.45
+require_ends_covered: true
+render_camera: true
+randomize: true
+reward:
+  metric: f1
+  w_overlap: 1.0
+  w_junctions: 0.5
+  w_ends: 0.25
+  execution_cost: 0.05
+  accept_bonus: 0.5

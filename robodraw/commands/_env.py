@@ -1,0 +1,44 @@
+"""Shared wiring for the commands that build an env (run, evaluate, demo)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+
+def add_env_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=("sim", "hardware"), default="sim")
+    p.add_argument("--config", default=None, help="env YAML (default: configs/env.yaml)")
+    p.add_argument("--env-id", default="robodraw/Draw-v0", help="registered env id (variant)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--max-iterations", type=int, default=None, help="executions per episode")
+
+
+def make_env(args: argparse.Namespace, **overrides: Any) -> Any:
+    import gymnasium as gym
+
+    import robodraw_env
+    from planners.errors import ConfigError, RobodrawError
+
+    if args.backend == "hardware":
+        raise RobodrawError("the hardware backend is not available in this version: no motion-"
+                            "controller driver or hardware profile is implemented yet; use --backend sim")
+    if args.env_id not in robodraw_env.ENV_IDS:
+        raise ConfigError(f"--env-id: expected one of {list(robodraw_env.ENV_IDS)}, got {args.env_id!r}")
+    kwargs: dict[str, Any] = dict(overrides)
+    if args.config:
+        kwargs["config_path"] = args.config
+    if args.max_iterations is not None:
+        if args.max_iterations < 1:
+            raise ConfigError(f"--max-iterations: expected >= 1, got {args.max_iterations}")
+        kwargs["max_iterations"] = args.max_iterations
+    return gym.make(args.env_id, render_mode="rgb_array", **kwargs)
+
+
+def print_progress(info: dict[str, Any]) -> None:
+    import sys
+
+    print(f"  execution {info['executions']:2d}: z = {info['z_mm']:+.2f} mm  IoU {info['iou']:.3f}  "
+          f"O_r/R_o {info['thickness_ratio']:.2f}  junctions {info['junctions_connected']}/"
+          f"{info['junctions_total']}  ends {info['ends_covered']}/{info['ends_total']}"
+          + ("  accepted" if info.get("accepted") else ""), file=sys.stderr, flush=True)

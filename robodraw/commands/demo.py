@@ -1,0 +1,65 @@
+"""``robodraw demo``: the main job — the rule corrector on the bundled drawing, in simulation."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("demo", help="run the whole loop with the rule policy on the bundled drawing")
+    p.add_argument("--out", default="runs/demo", help="run directory (a fresh one if it is taken)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--policy", default="rule", help="rule | proportional | PATH.zip")
+    p.add_argument("--full-vision", action="store_true",
+                   help="rectify with markers + refinement instead of the simulator's true homography")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run)
+
+
+def _fresh_dir(base: str) -> str:
+    from pathlib import Path
+
+    p = Path(base)
+    k = 2
+    while (p / "log.jsonl").exists():
+        p = Path(f"{base}-{k}")
+        k += 1
+    return str(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import sys
+
+    from agents.policy import make_policy
+    from agents.run import run_logged
+    from robodraw.commands._env import make_env, print_progress
+    from robodraw.inputs import resolve_drawing
+
+    ns = argparse.Namespace(backend="sim", config=None, seed=args.seed, max_iterations=None,
+                            env_id="robodraw/DrawFull-v0" if args.full_vision else "robodraw/Draw-v0")
+    drawing = resolve_drawing(None)
+    out = _fresh_dir(args.out)
+    env = make_env(ns)
+    try:
+        policy = make_policy(args.policy, env)
+        if not args.json:
+            print(f"robodraw demo: {args.policy} policy on {drawing.source} "
+                  f"({drawing.shape[1]}x{drawing.shape[0]} px, {drawing.size_mm[0]:.0f}x"
+                  f"{drawing.size_mm[1]:.0f} mm), simulated brush", file=sys.stderr)
+        summary = run_logged(env, policy, drawing, out, args.seed,
+                             meta={"policy": args.policy, "env_id": ns.env_id, "backend": "sim"},
+                             progress=None if args.json else print_progress)
+    finally:
+        env.close()
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        verdict = "accepted" if summary["terminated"] else f"not accepted ({summary['reason']})"
+        print(f"{verdict} after {summary['iterations']} executions (final IoU "
+              f"{summary['final']['iou']:.3f}, junctions {summary['final']['junctions_connected']}/"
+              f"{summary['final']['junctions_total']})")
+        print(f"montage: {summary.get('montage')}")
+        print(f"progress plot: {summary.get('progress')}")
+        print(f"run directory: {summary['run_dir']}")
+    return 0

@@ -1,0 +1,50 @@
+"""``robodraw run``: one logged episode of a policy on a drawing."""
+
+from __future__ import annotations
+
+import argparse
+
+from robodraw.commands._env import add_env_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="run the iterative loop on a drawing, logging every execution")
+    p.add_argument("image", nargs="?", default=None, help="target drawing (default: the bundled one)")
+    p.add_argument("--policy", default="rule", help="rule | proportional | PATH.zip")
+    add_env_args(p)
+    p.add_argument("--out", default="runs/run", help="run directory")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import sys
+    from pathlib import Path
+
+    from agents.policy import make_policy
+    from agents.run import run_logged
+    from planners.errors import InputError
+    from robodraw.commands._env import make_env, print_progress
+    from robodraw.inputs import resolve_drawing
+
+    drawing = resolve_drawing(args.image)
+    out = Path(args.out)
+    if not args.resume and (out / "log.jsonl").exists():
+        raise InputError(f"{out}: already holds a run; use --resume to continue it or another --out")
+    env = make_env(args)
+    try:
+        policy = make_policy(args.policy, env)
+        summary = run_logged(env, policy, drawing, out, args.seed,
+                             meta={"policy": args.policy, "env_id": args.env_id, "backend": args.backend},
+                             resume=args.resume, progress=None if args.json else print_progress)
+    finally:
+        env.close()
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        verdict = "accepted" if summary["terminated"] else f"not accepted ({summary['reason']})"
+        print(f"{verdict} after {summary['iterations']} executions; montage: {summary.get('montage')}",
+              file=sys.stdout)
+    return 0

@@ -1,0 +1,29 @@
+"""``robodraw train``: train a correction policy with Stable-Baselines3."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("train", help="train a correction policy (needs robodraw[rl])")
+    p.add_argument("--config", default=None, help="hyper-parameter YAML keyed by env id "
+                   "(default: configs/hyperparams/ppo.yaml)")
+    p.add_argument("--env-id", default="robodraw/DrawTrain-v0")
+    p.add_argument("--algo", default="PPO")
+    p.add_argument("--timesteps", type=int, default=None)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="runs/train")
+    p.add_argument("--vec", choices=("dummy", "subproc"), default="dummy")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from agents.train import train
+    from configs import CONFIG_DIR
+
+    hp = args.config or CONFIG_DIR / "hyperparams" / f"{args.algo.lower()}.yaml"
+    path = train(args.env_id, args.out, hp, algo=args.algo, timesteps=args.timesteps,
+                 seed=args.seed, vec=args.vec)
+    print(f"saved {path}")
+    return 0

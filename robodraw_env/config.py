@@ -1,0 +1,75 @@
+"""Typed configuration of the drawing env (``configs/env.yaml`` holds the defaults)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+Rectification = Literal["oracle", "oracle_h", "vision"]
+QualityMetric = Literal["f1", "iou"]
+OverflowPolicy = Literal["merge", "error"]
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Reward = quality gain of this execution − a per-execution cost (paper and time).
+
+    Quality q = ``w_overlap``·(F1 or IoU) + ``w_junctions``·(connected fraction)
+    + ``w_ends``·(covered fraction); an accepted execution adds ``accept_bonus``.
+    """
+
+    metric: QualityMetric = "f1"
+    w_overlap: float = field(default=1.0, metadata={"range": (0.0, 10.0)})
+    w_junctions: float = field(default=0.5, metadata={"range": (0.0, 10.0)})
+    w_ends: float = field(default=0.25, metadata={"range": (0.0, 10.0)})
+    execution_cost: float = field(default=0.05, metadata={"range": (0.0, 10.0)})
+    accept_bonus: float = field(default=0.5, metadata={"range": (0.0, 100.0)})
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that shapes an episode.
+
+    ``j_max`` node slots (junctions + free ends); more nodes than slots are merged into
+    shared slots by proximity (``node_overflow="merge"``, reported in ``info``) or refused
+    (``"error"``) — never dropped. Actions in [−1, 1] are scaled by ``dz_max_mm`` and
+    ``dl_max_px``. ``rectification``: ``"oracle"`` reads the simulator's ground-truth ink
+    (fast training), ``"oracle_h"`` warps the camera image with the true homography,
+    ``"vision"`` runs the full pipeline (markers → refinement) once per episode — the camera
+    does not move within one — and reuses H, as the thesis does.
+    """
+
+    corpus: str = "synthetic"
+    canvas_px: int = field(default=580, metadata={"range": (64, 4096)})
+    line_width_px: int = field(default=5, metadata={"range": (1, 50)})
+    j_max: int = field(default=48, metadata={"range": (1, 1024)})
+    node_overflow: OverflowPolicy = "merge"
+    max_iterations: int = field(default=10, metadata={"range": (1, 1000)})
+    dz_max_mm: float = field(default=0.6, metadata={"range": (0.01, 5.0)})
+    dl_max_px: float = field(default=6.0, metadata={"range": (0.1, 100.0)})
+    z_initial_mm: float = field(default=0.0, metadata={"range": (-10.0, 5.0)})
+    z_min_mm: float = field(default=-3.0, metadata={"range": (-20.0, 0.0)})
+    z_max_mm: float = field(default=0.5, metadata={"range": (-5.0, 10.0)})
+    max_elongation_px: float = field(default=30.0, metadata={"range": (0.0, 500.0)})
+    obs_size: int = field(default=128, metadata={"range": (64, 1024)})
+    rectification: Rectification = "oracle_h"
+    thickness_threshold: float = field(default=0.3, metadata={"range": (0.0, 100.0)})
+    thickness_upper: float = field(default=2.5, metadata={"range": (0.0, 1000.0)})
+    min_iou: float = field(default=0.45, metadata={"range": (0.0, 1.0)})
+    require_ends_covered: bool = True
+    render_camera: bool = True
+    randomize: bool = True
+    sim_config: str = ""
+    reward: RewardConfig = RewardConfig()
+
+    def __post_init__(self) -> None:
+        from planners.errors import ConfigError
+
+        if self.z_min_mm >= self.z_max_mm:
+            raise ConfigError(f"z_min_mm ({self.z_min_mm}) must be below z_max_mm ({self.z_max_mm})")
+        if not self.z_min_mm <= self.z_initial_mm <= self.z_max_mm:
+            raise ConfigError(f"z_initial_mm ({self.z_initial_mm}) must lie in "
+                              f"[{self.z_min_mm}, {self.z_max_mm}]")
+        if self.thickness_upper <= self.thickness_threshold:
+            raise ConfigError(f"thickness_upper ({self.thickness_upper}) must exceed "
+                              f"thickness_threshold ({self.thickness_threshold})")

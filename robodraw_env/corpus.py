@@ -1,0 +1,281 @@
+"""Drawings to train and evaluate on: bundled images, a directory, or a seeded generator.
+
+The generator makes thesis-like line drawings (uniform thin lines, 0.3 mm/px) built from the
+junction types the corrector must handle — crosses, T, Y, L corners, curves and closed loops —
+so that a seeded set of any size can be produced in code instead of being stored.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from planners.errors import InputError
+from planners.types import Drawing
+
+DEFAULT_PX_PER_MM = 1.0 / 0.3
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
+
+
+def bundled_drawing_path(name: str = "pavilion") -> Path:
+    """Path of a drawing shipped in ``robodraw_env/data/drawings``."""
+    base = resources.files("robodraw_env") / "data" / "drawings"
+    p = Path(str(base / f"{name}.png"))
+    if not p.is_file():
+        known = sorted(x.stem for x in Path(str(base)).glob("*.png"))
+        raise InputError(f"no bundled drawing {name!r}; bundled: {known}")
+    return p
+
+
+def load_image_drawing(path: str | Path, px_per_mm: float = DEFAULT_PX_PER_MM) -> Drawing:
+    """Load an image as a Drawing through the planners' validating loader."""
+    from planners.imageio import load_drawing
+
+    return load_drawing(path, px_per_mm=px_per_mm)
+
+
+@dataclass(frozen=True)
+class SyntheticSpec:
+    """Parameters of generated line drawings."""
+
+    size: int = 580
+    line_width_px: int = 5
+    min_strokes: int = 6
+    max_strokes: int = 14
+    px_per_mm: float = DEFAULT_PX_PER_MM
+
+
+def _bezier(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray, n: int = 40) -> np.ndarray:
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    return (1 - t) ** 2 * p0 + 2 * (1 - t) * t * p1 + t**2 * p2
+
+
+def _point_on(poly: np.ndarray, rng: np.random.Generator, lo: float = 0.25, hi: float = 0.75) -> tuple[np.ndarray, np.ndarray]:
+    """A point inside a polyline (not near its ends) and the unit tangent there."""
+    seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = rng.uniform(lo, hi) * cum[-1]
+    i = int(np.clip(np.searchsorted(cum, s) - 1, 0, len(seg) - 1))
+    f = (s - cum[i]) / max(seg[i], 1e-9)
+    p = poly[i] + f * (poly[i + 1] - poly[i])
+    t = (poly[i + 1] - poly[i]) / max(seg[i], 1e-9)
+    return p, t
+
+
+def _resample(poly: np.ndarray, step: float = 1.0) -> np.ndarray:
+    seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = np.arange(0.0, cum[-1] + 1e-9, step)
+    return np.stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])], 1)
+
+
+class _Sheet:
+    """Accepts a new stroke only if it meets the others in clean, well-separated junctions."""
+
+    def __init__(self, size: int, min_sep: float) -> None:
+        self.size = size
+        self.min_sep = min_sep
+        self.ink = np.zeros((size, size), np.uint8)
+        self.junctions: list[np.ndarray] = []
+
+    def try_add(self, poly: np.ndarray) -> bool:
+        pts = _resample(poly)
+        if len(pts) < 10:
+            return False
+        if self.junctions or self.ink.any():
+            dt = cv2.distanceTransform((self.ink == 0).astype(np.uint8), cv2.DIST_L2, 3)
+            ij = np.clip(np.round(pts).astype(int), 0, self.size - 1)
+            d = dt[ij[:, 1], ij[:, 0]]
+        else:
+            d = np.full(len(pts), np.inf)
+        close = d < 12.0
+        new_j: list[np.ndarray] = []
+        i = 0
+        while i < len(pts):
+            if not close[i]:
+                i += 1
+                continue
+            k = i
+            while k < len(pts) and close[k]:
+                k += 1
+            if k - i > 26:  # runs alongside another stroke: no clean junction
+                return False
+            run_min = i + int(np.argmin(d[i:k]))
+            if d[run_min] > 1.5:  # passes near another stroke without meeting it
+                return False
+            new_j.append(pts[run_min])
+            i = k
+        for a_idx, a in enumerate(new_j):
+            for b in self.junctions + new_j[:a_idx]:
+                if np.linalg.norm(a - b) < self.min_sep:
+                    return False
+        p = np.round(pts * 16).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(self.ink, [p], False, 1, 1, cv2.LINE_8, shift=4)
+        self.junctions.extend(new_j)
+        return True
+
+
+def generate_polylines(spec: SyntheticSpec, rng: np.random.Generator) -> list[np.ndarray]:
+    """Random strokes that meet in crosses, T and Y junctions, with L corners and loops.
+
+    Junctions are kept at least ~6 line widths apart so that each is a clean, separate
+    junction (as in the thesis's drawings) rather than a blob where many strokes pile up.
+    """
+    s = float(spec.size)
+    m = 0.08 * s
+    n = int(rng.integers(spec.min_strokes, spec.max_strokes + 1))
+    sheet = _Sheet(spec.size, min_sep=max(18.0, 6.0 * spec.line_width_px))
+    lines: list[np.ndarray] = []
+
+    def rand_pt() -> np.ndarray:
+        return rng.uniform(m, s - m, size=2)
+
+    def clip(poly: np.ndarray) -> np.ndarray:
+        return np.clip(poly, m * 0.5, s - m * 0.5)
+
+    def add(poly: np.ndarray) -> bool:
+        poly = clip(poly)
+        if sheet.try_add(poly):
+            lines.append(poly)
+            return True
+        return False
+
+    attempts = 0
+    while len(lines) < max(2, n // 3) and attempts < 200:  # long base strokes
+        attempts += 1
+        a, b = rand_pt(), rand_pt()
+        if np.linalg.norm(b - a) < 0.4 * s:
+            continue
+        bend = rng.normal(0.0, 0.12 * s, size=2)
+        add(_bezier(a, (a + b) / 2 + bend, b))
+    attempts = 0
+    while len(lines) < n and attempts < 400:
+        attempts += 1
+        kind = rng.choice(["cross", "T", "Y", "L", "loop", "curve"], p=[0.25, 0.3, 0.15, 0.1, 0.08, 0.12])
+        base = lines[int(rng.integers(len(lines)))]
+        p, t = _point_on(base, rng)
+        normal = np.array([-t[1], t[0]])
+        length = rng.uniform(0.15, 0.35) * s
+        ang = np.deg2rad(rng.uniform(50, 130))
+        d = np.cos(ang) * t + np.sin(ang) * normal
+        if kind == "cross":
+            add(np.array([p - d * length / 2, p + d * length / 2]))
+        elif kind == "T":
+            sign = 1.0 if rng.random() < 0.5 else -1.0
+            add(np.array([p, p + sign * d * length]))
+        elif kind == "Y":
+            # a stem ending on the base, two branches leaving its free end
+            stem_end = p + d * length * 0.5
+            if add(np.array([p, stem_end])):
+                for side in (-1.0, 1.0):
+                    rot = np.deg2rad(side * rng.uniform(25, 45))
+                    c, sn = np.cos(rot), np.sin(rot)
+                    dd = np.array([c * d[0] - sn * d[1], sn * d[0] + c * d[1]])
+                    add(np.array([stem_end, stem_end + dd * length * 0.5]))
+        elif kind == "L":
+            a = rand_pt()
+            corner = a + rng.uniform(0.15, 0.3) * s * np.array([1.0, 0.0])
+            end = corner + rng.uniform(0.15, 0.3) * s * np.array([0.0, 1.0])
+            add(np.array([a, corner, end]))
+        elif kind == "loop":
+            c = rand_pt()
+            r = rng.uniform(0.04, 0.09) * s
+            th = np.linspace(0, 2 * np.pi, 60)
+            add(np.stack([c[0] + r * np.cos(th), c[1] + 0.7 * r * np.sin(th)], 1))
+        else:
+            a, b = p, p + d * length
+            add(_bezier(a, (a + b) / 2 + normal * rng.normal(0, 0.08 * s), b))
+    return lines
+
+
+def render_polylines(polylines: Sequence[np.ndarray], size: int, width: int) -> np.ndarray:
+    """Black-on-white uint8 image of the polylines (anti-aliased)."""
+    img = np.full((size, size), 255, np.uint8)
+    for poly in polylines:
+        pts = np.round(np.asarray(poly) * 16).astype(np.int32).reshape(-1, 1, 2)
+        closed = bool(np.allclose(poly[0], poly[-1]))
+        cv2.polylines(img, [pts], closed, 0, width, cv2.LINE_AA, shift=4)
+    return img
+
+
+def synthetic_drawing(rng: np.random.Generator, spec: SyntheticSpec | None = None) -> Drawing:
+    """One generated line drawing."""
+    spec = spec or SyntheticSpec()
+    gray = render_polylines(generate_polylines(spec, rng), spec.size, spec.line_width_px)
+    return Drawing(ink=gray < 128, px_per_mm=spec.px_per_mm, source="synthetic", gray=gray)
+
+
+class Corpus(abc.ABC):
+    """A source of drawings sampled with the env's ``np_random``."""
+
+    @abc.abstractmethod
+    def sample(self, rng: np.random.Generator) -> Drawing:
+        """One drawing; all randomness from ``rng``."""
+
+
+class SyntheticCorpus(Corpus):
+    def __init__(self, spec: SyntheticSpec | None = None) -> None:
+        self.spec = spec or SyntheticSpec()
+
+    def sample(self, rng: np.random.Generator) -> Drawing:
+        return synthetic_drawing(rng, self.spec)
+
+
+class FileCorpus(Corpus):
+    """Images from a list of files or a directory (sorted, so sampling is reproducible)."""
+
+    def __init__(self, paths: Sequence[str | Path] | str | Path, px_per_mm: float = DEFAULT_PX_PER_MM,
+                 size: int | None = None) -> None:
+        if isinstance(paths, (str, Path)):
+            p = Path(paths)
+            if p.is_dir():
+                files = sorted(x for x in p.iterdir() if x.suffix.lower() in IMAGE_SUFFIXES)
+                if not files:
+                    raise InputError(f"{p}: no images ({', '.join(IMAGE_SUFFIXES)}) in this directory")
+            elif p.is_file():
+                files = [p]
+            else:
+                raise InputError(f"{p}: no such file or directory")
+        else:
+            files = [Path(x) for x in paths]
+        self.files = files
+        self.px_per_mm = px_per_mm
+        self.size = size
+        self._cache: dict[Path, Drawing] = {}
+
+    def sample(self, rng: np.random.Generator) -> Drawing:
+        f = self.files[int(rng.integers(len(self.files)))]
+        if f not in self._cache:
+            d = load_image_drawing(f, self.px_per_mm)
+            if self.size is not None and d.shape != (self.size, self.size):
+                d = resize_drawing(d, self.size)
+            self._cache[f] = d
+        return self._cache[f]
+
+
+def resize_drawing(d: Drawing, size: int) -> Drawing:
+    """Scale a drawing so its longer side is ``size`` px, keeping its physical size."""
+    h, w = d.shape
+    k = size / max(h, w)
+    gray = d.gray if d.gray is not None else np.where(d.ink, 0, 255).astype(np.uint8)
+    new = cv2.resize(gray, (max(1, round(w * k)), max(1, round(h * k))), interpolation=cv2.INTER_AREA)
+    return Drawing(ink=new < 128, px_per_mm=d.px_per_mm * k, source=d.source, gray=new)
+
+
+def make_corpus(name: str, size: int = 580, line_width_px: int = 5) -> Corpus:
+    """``"synthetic"``, ``"bundled"``, or a path to an image or a directory of images."""
+    if name == "synthetic":
+        # same physical scale (0.3 mm/px) at every size: a smaller canvas is a smaller drawing
+        k = size / 580
+        return SyntheticCorpus(SyntheticSpec(size=size, line_width_px=line_width_px,
+                                             min_strokes=max(3, round(6 * k)),
+                                             max_strokes=max(5, round(14 * k))))
+    if name == "bundled":
+        return FileCorpus([bundled_drawing_path()], size=size if size != 580 else None)
+    return FileCorpus(name, size=size if size != 580 else None)

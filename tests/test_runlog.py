@@ -1,0 +1,60 @@
+"""Run logs survive a crash: finished executions are kept and the run resumes identically."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import pytest
+
+import robodraw_env  # noqa: F401
+from agents.rule import RulePolicy
+from agents.run import run_logged
+
+
+class Crash(Exception):
+    pass
+
+
+def _env():
+    return gym.make("robodraw/DrawTrain-v0", max_iterations=6, min_iou=1.0)  # never accepted
+
+
+def test_killed_run_resumes_without_re_executing(tmp_path, small_drawing):
+    ref = run_logged(_env(), RulePolicy(), small_drawing, tmp_path / "ref", seed=4)
+
+    calls = {"n": 0}
+
+    def crash_after_three(info):
+        calls["n"] += 1
+        if info["executions"] == 3:
+            raise Crash
+
+    env = _env()
+    with pytest.raises(Crash):
+        run_logged(env, RulePolicy(), small_drawing, tmp_path / "run", seed=4, progress=crash_after_three)
+    lines = (tmp_path / "run" / "log.jsonl").read_text().splitlines()
+    assert [json.loads(x)["index"] for x in lines] == [1, 2, 3]
+
+    executed = []
+    env2 = _env()
+    original = env2.unwrapped.executor.execute
+
+    def counting(plan, rng):
+        executed.append(1)
+        return original(plan, rng)
+
+    env2.unwrapped.executor.execute = counting
+    out = run_logged(env2, RulePolicy(), small_drawing, tmp_path / "run", seed=4, resume=True)
+    assert len(executed) == ref["iterations"] - 3  # nothing finished was executed again
+    assert out["iterations"] == ref["iterations"]
+    assert out["per_iteration"] == ref["per_iteration"]
+    assert (tmp_path / "run" / "montage.png").is_file()
+
+
+def test_resume_refuses_another_seed(tmp_path, small_drawing):
+    run_logged(_env(), RulePolicy(), small_drawing, tmp_path / "r", seed=1)
+    from planners.errors import InputError
+
+    with pytest.raises(InputError, match="seed"):
+        run_logged(_env(), RulePolicy(), small_drawing, tmp_path / "r", seed=2, resume=True)

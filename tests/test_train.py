@@ -1,0 +1,40 @@
+"""SB3 training runs end to end and the saved model acts through the Policy protocol."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import robodraw_env  # noqa: F401
+from agents.policy import SB3Policy, make_policy
+from agents.train import load_hyperparams, train
+from configs import CONFIG_DIR
+from planners.errors import ConfigError, InputError
+
+
+def test_train_saves_a_loadable_policy(tmp_path):
+    path = train("robodraw/DrawTrain-v0", tmp_path, CONFIG_DIR / "hyperparams" / "ppo.yaml",
+                 timesteps=64, seed=0)
+    env = gym.make("robodraw/DrawTrain-v0")
+    policy = make_policy(str(path), env)
+    assert isinstance(policy, SB3Policy)
+    obs, _ = env.reset(seed=0)
+    a = policy.predict(obs)
+    assert a.shape == env.action_space.shape and np.all(np.abs(a) <= 1.0 + 1e-6)
+
+
+def test_hyperparams_are_checked(tmp_path):
+    p = tmp_path / "hp.yaml"
+    p.write_text("robodraw/DrawTrain-v0:\n  n_envs: 1\n  learnin_rate: 0.1\n")
+    with pytest.raises(ConfigError, match="learnin_rate"):
+        load_hyperparams(p, "robodraw/DrawTrain-v0")
+    with pytest.raises(ConfigError, match="no hyper-parameters"):
+        load_hyperparams(p, "robodraw/Draw-v0")
+
+
+def test_corrupt_model_is_a_clear_error(tmp_path):
+    bad = tmp_path / "m.zip"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(InputError, match="m.zip"):
+        SB3Policy(bad)

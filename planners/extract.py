@@ -1,0 +1,466 @@
+"""Line stroke extraction (thesis §3.1–3.5): ink mask → strokes with junctions and tangents.
+
+Pipeline: denoise (specks, pin-holes) → skeleton (scikit-image) → skeleton graph → prune
+spurs shorter than the local line width → junctions: union of the maximum inscribed circles
+(MIC, radius from the distance transform) at each branch cluster, skeleton erased inside it
+(§3.3, Fig 3.8) → outward end tangents from a Bezier fit (§3.4) → reconnection of ends across
+each junction by the cross-angle matrix and the mutual-best rule of Eqn 3.5 (§3.5), gaps
+filled by straight segments → a :class:`DrawingPlan` whose nodes are the junctions and the
+free stroke ends, each listing the stroke ends that meet there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import cv2
+import numpy as np
+from scipy import ndimage
+from skimage.morphology import skeletonize
+
+from planners.bezier import end_tangent
+from planners.errors import InputError
+from planners.reconnect import cross_angle_matrix, mutual_best_pairs
+from planners.skeleton_graph import Edge, SkeletonGraph, build_graph
+from planners.types import Drawing, DrawingPlan, Junction, Stroke
+
+
+@dataclass(frozen=True)
+class ExtractConfig:
+    """Settings of stroke extraction; lengths in px of the target image."""
+
+    theta_thre_deg: float = field(default=30.0, metadata={"range": (0.0, 180.0)})
+    """Reconnection threshold θ_thre on the cross angle (thesis: 10°; 30° recovers more)."""
+    repeat_pairing: bool = True
+    """Apply Eqn 3.5 again to ends left unpaired (junctions of more than four arms)."""
+    min_speck_px: int = field(default=6, metadata={"range": (0, 10_000)})
+    """Ink components smaller than max(this, speck_width_frac · w²) are noise (w = line width)."""
+    speck_width_frac: float = field(default=0.25, metadata={"range": (0.0, 10.0)})
+    max_hole_px: int = field(default=6, metadata={"range": (0, 10_000)})
+    """Holes smaller than max(this, hole_width_frac · w²) are pin-holes and filled."""
+    hole_width_frac: float = field(default=0.5, metadata={"range": (0.0, 10.0)})
+    spur_factor: float = field(default=1.0, metadata={"range": (0.0, 10.0)})
+    """Prune end branches shorter than spur_factor × the local line width."""
+    mic_scale: float = field(default=1.2, metadata={"range": (0.5, 4.0)})
+    """Erase skeleton inside discs of mic_scale × MIC radius at each branch pixel (§3.3)."""
+    tangent_window_factor: float = field(default=2.0, metadata={"range": (0.5, 20.0)})
+    """Bezier tangent window along the skeleton from a cut end: factor × line width ..."""
+    tangent_window_min_px: float = field(default=8.0, metadata={"range": (2.0, 200.0)})
+    tangent_window_max_px: float = field(default=30.0, metadata={"range": (2.0, 400.0)})
+    bezier_degree: int = field(default=3, metadata={"range": (1, 10)})
+    join_unpaired_to_centre: bool = True
+    """Extend a stroke end left unpaired at a junction straight to the junction centre."""
+    smooth_window: int = field(default=5, metadata={"range": (1, 51)})
+    """Moving-average window (points) that removes the pixel staircase; 1 = raw pixels."""
+    reconnect: bool = True
+    """False: skip §3.3–3.5 (strokes = skeleton-graph edges between nodes: the naive baseline)."""
+
+
+@dataclass
+class _End:
+    edge: int
+    side: int  # 0 = at pixels[0] (node u), 1 = at pixels[-1] (node v)
+    tangent: np.ndarray | None = None
+
+
+def _line_width(dt: np.ndarray, skel: np.ndarray) -> float:
+    v = dt[skel]
+    if v.size == 0:
+        return 1.0
+    return float(max(1.0, 2.0 * np.median(v) - 1.0))
+
+
+def denoise(ink: np.ndarray, config: ExtractConfig) -> np.ndarray:
+    """Remove ink specks and fill pin-holes, both scaled by the line width."""
+    ink = ink.astype(bool)
+    dt = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, 3)
+    width = float(max(1.0, 2.0 * np.percentile(dt[dt > 0], 90) - 1.0)) if ink.any() else 1.0
+    speck = max(config.min_speck_px, config.speck_width_frac * width * width)
+    hole = max(config.max_hole_px, config.hole_width_frac * width * width)
+    eight = np.ones((3, 3), dtype=bool)
+    lab, n = ndimage.label(ink, structure=eight)
+    if n:
+        sizes = np.bincount(lab.ravel())
+        keep = sizes >= speck
+        keep[0] = False
+        ink = keep[lab]
+    bg_lab, nb = ndimage.label(~ink)  # 4-connected background
+    if nb:
+        sizes = np.bincount(bg_lab.ravel())
+        border = np.unique(np.concatenate([bg_lab[0], bg_lab[-1], bg_lab[:, 0], bg_lab[:, -1]]))
+        small = sizes < hole
+        small[0] = False
+        small[border] = False
+        ink = ink | small[bg_lab]
+    return ink
+
+
+def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig) -> None:
+    """Drop end branches shorter than the local line width; a node of degree 2 is no junction."""
+    for _ in range(3):
+        changed = False
+        for node in g.nodes:
+            if node.kind != "branch" or g.degree(node.id) < 3:
+                continue
+            inc = g.incident(node.id)
+            r = float(dt[node.pixels[:, 0], node.pixels[:, 1]].max())
+            local_w = max(1.0, 2.0 * r - 1.0)
+            spurs = []
+            for e in inc:
+                other = e.v if e.u == node.id else e.u
+                if e.u != e.v and g.nodes[other].kind == "end" and \
+                        e.length < config.spur_factor * local_w:
+                    spurs.append(e)
+            spurs.sort(key=lambda e: e.length)
+            deg = g.degree(node.id)
+            for e in spurs:
+                if deg <= 2:
+                    break
+                e.alive = False
+                deg -= 1
+                changed = True
+        if not changed:
+            break
+
+
+def _dissolve_degree_two(g: SkeletonGraph) -> None:
+    """Merge the two chains at a branch node left with degree 2 (an L corner is one stroke)."""
+    for node in g.nodes:
+        if node.kind != "branch":
+            continue
+        inc = g.incident(node.id)
+        if len(inc) == 1 and inc[0].u == inc[0].v:
+            e = inc[0]  # a loop hanging on a node of nothing else: a closed loop
+            e.loop = True
+            continue
+        if len(inc) != 2 or any(e.u == e.v for e in inc):
+            if len(inc) == 1:
+                node.kind = "end"
+            continue
+        a, b = inc
+        pa = a.pixels if a.v == node.id else a.pixels[::-1]
+        ua = a.u if a.v == node.id else a.v
+        pb = b.pixels if b.u == node.id else b.pixels[::-1]
+        vb = b.v if b.u == node.id else b.u
+        a.alive = b.alive = False
+        eid = len(g.edges)
+        loop = ua == vb and ua == node.id
+        new = Edge(eid, ua, vb, np.vstack([pa, pb[1:]]), loop=loop)
+        g.edges.append(new)
+        g.nodes[ua].edges.append(eid)
+        if vb != ua:
+            g.nodes[vb].edges.append(eid)
+        else:
+            g.nodes[ua].edges.append(eid)
+        node.kind = "merged"
+        # the merged chain passes through the (former) node: a closed loop if ua == vb
+        if ua == vb:
+            new.loop = g.degree(ua) == 2
+
+
+class _UnionFind:
+    def __init__(self, n: int) -> None:
+        self.p = list(range(n))
+
+    def find(self, a: int) -> int:
+        while self.p[a] != a:
+            self.p[a] = self.p[self.p[a]]
+            a = self.p[a]
+        return a
+
+    def union(self, a: int, b: int) -> None:
+        self.p[self.find(a)] = self.find(b)
+
+
+def _inside(pix_rc: np.ndarray, centres_rc: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    d2 = ((pix_rc[:, None, :] - centres_rc[None, :, :]) ** 2).sum(axis=2)
+    return (d2 < (radii[None, :] ** 2)).any(axis=1)
+
+
+def _smooth(points: np.ndarray, window: int, closed: bool) -> np.ndarray:
+    if window <= 1 or len(points) < 3:
+        return points
+    k = window // 2
+    if closed:
+        core = points[:-1]
+        ext = np.vstack([core[-k:], core, core[:k]]) if len(core) > k else core
+        if len(core) <= k:
+            return points
+        ker = np.ones(2 * k + 1) / (2 * k + 1)
+        out = np.stack([np.convolve(ext[:, i], ker, mode="valid") for i in range(2)], axis=1)
+        return np.vstack([out, out[:1]])
+    n = len(points)
+    out = points.copy()
+    c = np.vstack([np.zeros((1, 2)), np.cumsum(points, axis=0)])
+    idx = np.arange(n)
+    half = np.minimum(np.minimum(idx, n - 1 - idx), k)  # shrink the window near the ends
+    out = (c[idx + half + 1] - c[idx - half]) / (2 * half + 1)[:, None]
+    return out
+
+
+def _segment(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Points from a (excluded) to b (included) every ≤ 1 px."""
+    d = float(np.linalg.norm(b - a))
+    n = max(1, int(np.ceil(d)))
+    t = np.linspace(0.0, 1.0, n + 1)[1:, None]
+    return a[None, :] * (1 - t) + b[None, :] * t
+
+
+def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> DrawingPlan:
+    """Strokes, junctions and free ends of a line drawing (thesis chapter 3), in no set order.
+
+    Stroke ``id``s follow the top-to-bottom, left-to-right position of the stroke's first
+    point; tangents are outward unit Bezier tangents; every node lists the stroke ends that
+    *end* there (a stroke that passes through a junction has no end there; those strokes are
+    listed in ``meta["junction_through"]``).
+    """
+    cfg = config or ExtractConfig()
+    ink = np.asarray(drawing.ink, dtype=bool)
+    if not ink.any():
+        raise InputError(f"{drawing.source or 'drawing'}: no ink to extract")
+    ink = denoise(ink, cfg)
+    if not ink.any():
+        raise InputError(f"{drawing.source or 'drawing'}: only specks of ink (all removed as noise)")
+    dt = cv2.distanceTransform(np.pad(ink, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
+    skel = skeletonize(ink)
+    width_all = _line_width(dt, skel)
+    g = build_graph(skel)
+    _prune_spurs(g, dt, cfg)
+    _dissolve_degree_two(g)
+
+    junction_nodes = [n for n in g.nodes if n.kind == "branch" and g.degree(n.id) >= 3] \
+        if cfg.reconnect else []
+    # --- junction regions: union of MICs at the branch pixels, merged where they swallow an edge
+    uf = _UnionFind(len(g.nodes))
+    discs: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    for n in junction_nodes:
+        r = dt[n.pixels[:, 0], n.pixels[:, 1]].astype(np.float64) * cfg.mic_scale
+        discs[n.id] = (n.pixels.astype(np.float64), r)
+    is_junction = {n.id for n in junction_nodes}
+    for e in g.alive_edges():
+        if e.u in is_junction and e.v in is_junction and e.u != e.v:
+            c = np.vstack([discs[e.u][0], discs[e.v][0]])
+            r = np.concatenate([discs[e.u][1], discs[e.v][1]])
+            if _inside(e.pixels.astype(np.float64), c, r).all():
+                uf.union(e.u, e.v)
+    groups: dict[int, list[int]] = {}
+    for nid in is_junction:
+        groups.setdefault(uf.find(nid), []).append(nid)
+    gdisc = {root: (np.vstack([discs[m][0] for m in ms]), np.concatenate([discs[m][1] for m in ms]))
+             for root, ms in groups.items()}
+
+    def jroot(nid: int) -> int | None:
+        return uf.find(nid) if nid in is_junction else None
+
+    # --- cut each edge where it enters a junction region; collect cut ends per junction
+    chains: dict[int, np.ndarray] = {}  # edge id -> (m, 2) float xy points after cutting
+    ends_at: dict[int, list[_End]] = {root: [] for root in groups}
+    edge_roots: dict[int, tuple[int | None, int | None]] = {}
+    for e in g.alive_edges():
+        pix = e.pixels.astype(np.float64)
+        ru, rv = jroot(e.u), jroot(e.v)
+        keep = np.ones(len(pix), dtype=bool)
+        if ru is not None:
+            keep &= ~_cut_mask(pix, gdisc[ru], from_start=True)
+        if rv is not None:
+            keep &= ~_cut_mask(pix, gdisc[rv], from_start=False)
+        if not keep.any():
+            continue  # wholly inside a junction region
+        kept = pix[keep]
+        chains[e.id] = kept[:, ::-1].copy()  # xy
+        edge_roots[e.id] = (ru, rv)
+        if ru is not None:
+            ends_at[ru].append(_End(e.id, 0))
+        if rv is not None:
+            ends_at[rv].append(_End(e.id, 1))
+
+    # --- outward Bezier tangents at every chain end
+    tangents: dict[tuple[int, int], np.ndarray | None] = {}
+    for eid, pts in chains.items():
+        win = float(np.clip(cfg.tangent_window_factor * width_all, cfg.tangent_window_min_px,
+                            cfg.tangent_window_max_px))
+        for side in (0, 1):
+            seq = pts if side == 0 else pts[::-1]
+            s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(seq, axis=0), axis=1))])
+            m = int(np.searchsorted(s, win, side="right"))
+            tangents[(eid, side)] = end_tangent(seq[:max(m, 2)], cfg.bezier_degree)
+
+    # --- reconnection across each junction (Eqn 3.3–3.5)
+    link: dict[tuple[int, int], tuple[int, int]] = {}
+    for ends in ends_at.values():
+        usable = [x for x in ends if tangents.get((x.edge, x.side)) is not None]
+        if len(usable) < 2:
+            continue
+        tan = np.stack([tangents[(x.edge, x.side)] for x in usable])
+        ang = cross_angle_matrix(tan)
+        for i, j in mutual_best_pairs(ang, cfg.theta_thre_deg, repeat=cfg.repeat_pairing):
+            a, b = usable[i], usable[j]
+            link[(a.edge, a.side)] = (b.edge, b.side)
+            link[(b.edge, b.side)] = (a.edge, a.side)
+
+    centre: dict[int, np.ndarray] = {}
+    radius: dict[int, float] = {}
+    for root in groups:
+        c_rc, r = gdisc[root]
+        c = c_rc[:, ::-1].mean(axis=0)
+        centre[root] = c
+        radius[root] = float((np.linalg.norm(c_rc[:, ::-1] - c, axis=1) + r / cfg.mic_scale).max())
+
+    # a chain that starts and ends on the same non-junction node is a closed loop
+    for eid, (ru, rv) in edge_roots.items():
+        e = g.edges[eid]
+        if e.u == e.v and ru is None and rv is None:
+            link[(eid, 0)] = (eid, 1)
+            link[(eid, 1)] = (eid, 0)
+
+    # --- assemble strokes by following links
+    used: set[int] = set()
+    raw: list[dict[str, Any]] = []
+
+    def end_xy(eid: int, side: int) -> np.ndarray:
+        p = chains[eid]
+        return p[0] if side == 0 else p[-1]
+
+    def walk(eid: int, side: int) -> dict[str, Any]:
+        """Follow chains from end (eid, side) onward until a non-linked end."""
+        pieces: list[np.ndarray] = []
+        through: list[int] = []
+        first = (eid, side)
+        cur = (eid, side)
+        closed = False
+        while True:
+            e, s = cur
+            used.add(e)
+            pts = chains[e] if s == 0 else chains[e][::-1]
+            if pieces:
+                pieces.append(_segment(pieces[-1][-1], pts[0]))
+            pieces.append(pts)
+            out = (e, 1 - s)
+            nxt = link.get(out)
+            if nxt is None:
+                last = out
+                break
+            root = edge_roots[e][1 - s]
+            if root is not None:
+                through.append(root)
+            if nxt == first:
+                pieces.append(_segment(pieces[-1][-1], pieces[0][0]))
+                closed = True
+                last = out
+                break
+            if nxt[0] in used:
+                last = out
+                break
+            cur = nxt
+        return {"points": np.vstack(pieces), "first": first, "last": last, "closed": closed,
+                "through": through}
+
+    def terminal_order(eid: int, side: int) -> tuple[float, float]:
+        p = end_xy(eid, side)
+        return (float(p[1]), float(p[0]))
+
+    starts = [(eid, side) for eid in chains for side in (0, 1) if (eid, side) not in link]
+    starts.sort(key=lambda es: terminal_order(*es))
+    for eid, side in starts:
+        if eid in used:
+            continue
+        raw.append(walk(eid, side))
+    for eid in sorted(chains):  # what remains lies on closed cycles of links or loops
+        if eid in used:
+            continue
+        raw.append(walk(eid, 0))
+    for n in g.nodes:  # isolated dots: a one-point stroke
+        if n.kind == "dot":
+            xy = n.pixels[:, ::-1].astype(np.float64)
+            raw.append({"points": xy, "first": None, "last": None, "closed": False,
+                        "through": [], "dot": True})
+
+    # --- strokes and nodes
+    strokes: list[Stroke] = []
+    junctions: list[Junction] = []
+    jid_of_root = {root: k for k, root in enumerate(sorted(groups, key=lambda r: (centre[r][1], centre[r][0])))}
+    for root, k in sorted(jid_of_root.items(), key=lambda t: t[1]):
+        junctions.append(Junction(k, centre[root], radius[root], "junction", []))
+    through_map: dict[int, list[int]] = {}
+    order = sorted(range(len(raw)), key=lambda i: (raw[i]["points"][0][1], raw[i]["points"][0][0]))
+    for sid, i in enumerate(order):
+        r = raw[i]
+        pts = r["points"]
+        closed = r["closed"]
+        dot = r.get("dot", False)
+        t_start = None if closed or dot else tangents.get(r["first"])
+        t_end = None if closed or dot else tangents.get(r["last"])
+        start_root = None if closed or dot else edge_roots[r["first"][0]][r["first"][1]]
+        end_root = None if closed or dot else edge_roots[r["last"][0]][r["last"][1]]
+        if cfg.join_unpaired_to_centre and not closed:
+            if start_root is not None and np.linalg.norm(pts[0] - centre[start_root]) > 0.5:
+                pts = np.vstack([_segment(pts[0], centre[start_root])[::-1], pts])
+            if end_root is not None and np.linalg.norm(pts[-1] - centre[end_root]) > 0.5:
+                pts = np.vstack([pts, _segment(pts[-1], centre[end_root])])
+        pts = _smooth(pts, cfg.smooth_window, closed)
+        sk = np.clip(np.round(pts[:, ::-1]).astype(int), 0, np.array(skel.shape) - 1)
+        dvals = dt[sk[:, 0], sk[:, 1]]
+        width = float(max(1.0, 2.0 * np.median(dvals[dvals > 0]) - 1.0)) if (dvals > 0).any() else width_all
+        st = Stroke(id=sid, points=pts, closed=closed, width_px=width,
+                    start_tangent=t_start, end_tangent=t_end)
+        for root in r["through"]:
+            through_map.setdefault(jid_of_root[root], []).append(sid)
+        if not closed:
+            for which, root in (("start", start_root), ("end", end_root)):
+                if root is not None:
+                    j = junctions[jid_of_root[root]]
+                    j.ends.append((sid, which))
+                    nid = j.id
+                else:
+                    nid = -1  # free end: filled in below
+                if which == "start":
+                    st.start_node = nid
+                else:
+                    st.end_node = nid
+        strokes.append(st)
+    nid = len(junctions)
+    for st in strokes:
+        if st.closed:
+            continue
+        for which in ("start", "end"):
+            if (st.start_node if which == "start" else st.end_node) != -1:
+                continue
+            p = st.start if which == "start" else st.end
+            rc = np.clip(np.round(p[::-1]).astype(int), 0, np.array(skel.shape) - 1)
+            r = float(max(0.5, dt[rc[0], rc[1]] - 0.5))
+            junctions.append(Junction(nid, p, r, "free_end", [(st.id, which)]))
+            if which == "start":
+                st.start_node = nid
+            else:
+                st.end_node = nid
+            nid += 1
+    return DrawingPlan(
+        image_shape=drawing.shape, px_per_mm=drawing.px_per_mm, strokes=strokes,
+        junctions=junctions, source=drawing.source,
+        meta={"line_width_px": round(width_all, 3), "theta_thre_deg": cfg.theta_thre_deg,
+              "junction_through": {str(k): v for k, v in sorted(through_map.items())}},
+    )
+
+
+def _cut_mask(pix: np.ndarray, disc: tuple[np.ndarray, np.ndarray], from_start: bool) -> np.ndarray:
+    """Pixels of the chain inside the junction region, counted from one end until it exits."""
+    inside = _inside(pix, disc[0], disc[1])
+    mask = np.zeros(len(pix), dtype=bool)
+    seq = range(len(pix)) if from_start else range(len(pix) - 1, -1, -1)
+    for i in seq:
+        if not inside[i]:
+            break
+        mask[i] = True
+    return mask
+
+
+def skeleton_strokes(drawing: Drawing, config: ExtractConfig | None = None) -> list[np.ndarray]:
+    """The naive baseline: one stroke per skeleton-graph edge (no junction handling)."""
+    cfg = config or ExtractConfig()
+    ink = denoise(np.asarray(drawing.ink, dtype=bool), cfg)
+    skel = skeletonize(ink)
+    g = build_graph(skel)
+    out = [e.pixels[:, ::-1].astype(np.float64) for e in g.alive_edges()]
+    out += [n.pixels[:, ::-1].astype(np.float64) for n in g.nodes if n.kind == "dot"]
+    return out

@@ -104,14 +104,21 @@ def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig) -> Non
             if node.kind != "branch" or g.degree(node.id) < 3:
                 continue
             inc = g.incident(node.id)
-            r = float(dt[node.pixels[:, 0], node.pixels[:, 1]].max())
-            local_w = max(1.0, 2.0 * r - 1.0)
             spurs = []
+            others = []
             for e in inc:
                 other = e.v if e.u == node.id else e.u
-                if e.u != e.v and g.nodes[other].kind == "end" and \
-                        e.length < config.spur_factor * local_w:
+                if e.u != e.v and g.nodes[other].kind == "end":
                     spurs.append(e)
+                else:
+                    others.append(e)
+            if not spurs:
+                continue
+            # the local line width: along the arms that are not candidate spurs (or all arms)
+            ref = others or inc
+            vals = np.concatenate([dt[e.pixels[:, 0], e.pixels[:, 1]] for e in ref])
+            local_w = max(1.0, 2.0 * float(np.median(vals)) - 1.0)
+            spurs = [e for e in spurs if e.length < config.spur_factor * local_w]
             spurs.sort(key=lambda e: e.length)
             deg = g.degree(node.id)
             for e in spurs:
@@ -276,15 +283,28 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
             ends_at[rv].append(_End(e.id, 1))
 
     # --- outward Bezier tangents at every chain end
+    win = float(np.clip(cfg.tangent_window_factor * width_all, cfg.tangent_window_min_px,
+                        cfg.tangent_window_max_px))
+    centre: dict[int, np.ndarray] = {}
+    radius: dict[int, float] = {}
+    for root in groups:
+        c_rc, r = gdisc[root]
+        c = c_rc[:, ::-1].mean(axis=0)
+        centre[root] = c
+        radius[root] = float((np.linalg.norm(c_rc[:, ::-1] - c, axis=1) + r / cfg.mic_scale).max())
     tangents: dict[tuple[int, int], np.ndarray | None] = {}
     for eid, pts in chains.items():
-        win = float(np.clip(cfg.tangent_window_factor * width_all, cfg.tangent_window_min_px,
-                            cfg.tangent_window_max_px))
+        s_all = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
         for side in (0, 1):
             seq = pts if side == 0 else pts[::-1]
-            s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(seq, axis=0), axis=1))])
+            s = s_all if side == 0 else s_all[-1] - s_all[::-1]
             m = int(np.searchsorted(s, win, side="right"))
-            tangents[(eid, side)] = end_tangent(seq[:max(m, 2)], cfg.bezier_degree)
+            window = seq[:max(m, 2)]
+            root = edge_roots[eid][side]
+            if root is not None and s[-1] < 0.5 * win:
+                # a stub too short for a fit: it points away from the junction centre
+                window = np.vstack([centre[root][None], seq])
+            tangents[(eid, side)] = end_tangent(window, cfg.bezier_degree)
 
     # --- reconnection across each junction (Eqn 3.3–3.5)
     link: dict[tuple[int, int], tuple[int, int]] = {}
@@ -298,14 +318,6 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
             a, b = usable[i], usable[j]
             link[(a.edge, a.side)] = (b.edge, b.side)
             link[(b.edge, b.side)] = (a.edge, a.side)
-
-    centre: dict[int, np.ndarray] = {}
-    radius: dict[int, float] = {}
-    for root in groups:
-        c_rc, r = gdisc[root]
-        c = c_rc[:, ::-1].mean(axis=0)
-        centre[root] = c
-        radius[root] = float((np.linalg.norm(c_rc[:, ::-1] - c, axis=1) + r / cfg.mic_scale).max())
 
     # a chain that starts and ends on the same non-junction node is a closed loop
     for eid, (ru, rv) in edge_roots.items():

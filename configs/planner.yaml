@@ -1,0 +1,50 @@
+# robodraw planner defaults: raster → strokes (thesis ch. 3) → order → exports.
+# Every key is checked: an unknown key or a value out of range is an error naming it.
+
+image:
+  px_per_mm: 3.3333333   # thesis case 1: 0.3 mm per pixel (580 px = 17.4 cm)
+  threshold: otsu        # or a gray level 0..254 (ink is darker or equal)
+  polarity: auto         # auto | dark_on_light | light_on_dark (auto inverts white-on-black)
+
+extract:
+  theta_thre_deg: 30.0   # reconnection threshold (thesis: 10; 30 recovers more strokes whole)
+  repeat_pairing: true
+  min_speck_px: 6
+  speck_width_frac: 0.25
+  max_hole_px: 6
+  hole_width_frac: 0.5
+  spur_factor: 1.0       # prune end branches shorter than this × the local line width
+  mic_scale: 1.2         # erase skeleton inside mic_scale × MIC radius at junctions
+  tangent_window_factor: 2.0
+  tangent_window_min_px: 8.0
+  tangent_window_max_px: 30.0
+  bezier_degree: 3
+  join_unpaired_to_centre: true
+  smooth_window: 5
+  reconnect: true
+
+order:
+  ce_samples: 1000       # thesis: N = 1000
+  ce_rho: 0.05           # thesis: rho = 0.05
+  ce_alpha: 0.8          # thesis: alpha = 0.8
+  ce_max_iter: 300
+  ce_patience: 5
+  ce_distance: squared   # Eqn 3.6 as printed; pen-up travel is always reported plain
+  time_budget_s: 0.5
+  max_kicks: 100000
+  max_stall_kicks: 3000
+  neighbours: 10
+
+gcode:
+  pen_up_z_mm: 5.0
+  pen_down_z_mm: 0.0     # z = 0 touches the paper; the plan's depths are added (negative = press)
+  travel_feed_mm_min: 6000.0
+  draw_feed_mm_min: 1500.0
+  plunge_feed_mm_min: 300.0
+  origin_x_mm: 0.0
+  origin_y_mm: 0.0
+  flip_y: true
+  simplify_tol_px: 0.25
+  decimals: 3
+  max_x_mm: 800.0
+  max_y_mm: 700.0

@@ -1,0 +1,126 @@
+"""Benchmarks of the planners (``robodraw bench``): extraction speed and quality, order quality.
+
+Figures (medians over repeats; ratios against an optimum computed in the same run):
+
+- ``extract_ms_580``: median extraction time of a 580 × 580 drawing (KanjiVG corpus items).
+- ``extract_recovered_whole`` / ``..._theta10`` / ``naive_recovered_whole``: fraction of true
+  strokes recovered whole by one extracted stroke at the default θ_thre, at the thesis's 10°,
+  and for the naive skeleton graph; ``extract_junction_recall`` / ``_precision``.
+- ``order_vs_optimum``: worst ratio, over ≥ 3 instances of ≥ 100 strokes, of the ``best``
+  solver's pen-up travel to the LKH optimum (``elkai``; fixed stroke direction);
+  ``order_ce_vs_optimum`` the same for the thesis's CE (N = 1000, ρ = 0.05, α = 0.8, on the
+  plain distance); ``order_greedy_vs_optimum`` the nearest-neighbour start.
+- ``order_ms_200``: median time of the ``best`` solver on 200 strokes.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from planners.order import OrderConfig, _greedy, path_cost, solve_best, solve_ce
+
+
+def random_instance(n: int, rng: np.random.Generator, size: float = 580.0) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` directed strokes (start, end) of 5–60 px at random on a size × size sheet."""
+    s = rng.uniform(0, size, (n, 2))
+    ang = rng.uniform(0, 2 * np.pi, n)
+    length = rng.uniform(5, 60, n)
+    e = s + np.stack([np.cos(ang), np.sin(ang)], axis=1) * length[:, None]
+    return s, e
+
+
+def kanji_sheet_instance(chars: str, cols: int = 5, cell: float = 116.0) -> tuple[np.ndarray, np.ndarray]:
+    """The true strokes of KanjiVG characters on a grid (calligraphy: direction fixed)."""
+    from planners.synthetic import kanji_strokes
+
+    starts, ends = [], []
+    for k, ch in enumerate(chars):
+        ox, oy = (k % cols) * cell, (k // cols) * cell
+        for s in kanji_strokes(ch, size=int(cell)):
+            starts.append(s[0] + (ox, oy))
+            ends.append(s[-1] + (ox, oy))
+    return np.array(starts), np.array(ends)
+
+
+def lkh_optimum(starts: np.ndarray, ends: np.ndarray, runs: int = 10) -> float:
+    """LKH (via elkai) on the open-path ATSP with a free depot; plain distance."""
+    import elkai
+
+    n = len(starts)
+    d = np.zeros((n + 1, n + 1))
+    d[1:, 1:] = np.linalg.norm(ends[:, None, :] - starts[None, :, :], axis=2)
+    np.fill_diagonal(d, 0.0)
+    scale = 1000.0
+    tour = elkai.DistanceMatrix(np.round(d * scale).astype(int).tolist()).solve_tsp(runs=runs)
+    if tour[0] == tour[-1]:
+        tour = tour[:-1]
+    k = tour.index(0)
+    order = np.array(tour[k + 1:] + tour[:k]) - 1
+    return path_cost(starts, ends, order)
+
+
+def _order_figures(quick: bool) -> dict:
+    rng = np.random.default_rng(20240611)
+    sizes = (100, 150, 200) if not quick else (100, 120, 150)
+    inst = [random_instance(n, rng) for n in sizes]
+    inst.append(kanji_sheet_instance("森林様薬鳥馬魚電学校線飛風曜議織語話道書"))
+    out: dict = {}
+    ratios, ce_ratios, greedy_ratios, times = [], [], [], []
+    for k, (s, e) in enumerate(inst):
+        opt = lkh_optimum(s, e, runs=3 if quick else 10)
+        t0 = time.perf_counter()
+        o, f = solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(k))
+        times.append(time.perf_counter() - t0)
+        ratios.append(path_cost(s, e, o, f) / opt)
+        g = min(path_cost(s, e, *_greedy(s, e, False, int(i))) for i in range(0, len(s), 10))
+        greedy_ratios.append(g / opt)
+        if not quick or k == 0:
+            cfg = OrderConfig(ce_distance="plain", ce_max_iter=40 if quick else 300)
+            oc, _ = solve_ce(s, e, np.random.default_rng(k), cfg)
+            ce_ratios.append(path_cost(s, e, oc) / opt)
+    out["order_vs_optimum"] = round(float(max(ratios)), 4)
+    out["order_vs_optimum_mean"] = round(float(np.mean(ratios)), 4)
+    out["order_instances"] = [len(s) for s, _ in inst]
+    out["order_ce_vs_optimum"] = round(float(np.mean(ce_ratios)), 4)
+    out["order_greedy_vs_optimum"] = round(float(np.mean(greedy_ratios)), 4)
+    out["order_best_seconds_max"] = round(float(max(times)), 3)
+    # timing on 200 strokes, median of repeats
+    s, e = random_instance(200, np.random.default_rng(7))
+    reps = 3 if quick else 5
+    tt = []
+    for r in range(reps):
+        t0 = time.perf_counter()
+        solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(r))
+        tt.append(time.perf_counter() - t0)
+    out["order_ms_200"] = round(float(np.median(tt)) * 1000, 1)
+    return out
+
+
+def _extract_figures(quick: bool) -> dict:
+    from planners.corpus import CORPUS, corpus, evaluate
+    from planners.extract import ExtractConfig
+
+    chars = CORPUS[:16] + CORPUS[-8:] if quick else CORPUS
+    items = corpus(chars)
+    default = evaluate(items, ExtractConfig(), repeats=1 if quick else 3)
+    t10 = evaluate(items, ExtractConfig(theta_thre_deg=10.0))
+    naive = evaluate(items, naive=True)
+    return {
+        "extract_ms_580": round(default.median_ms, 2),
+        "extract_recovered_whole": round(default.recovered, 4),
+        "extract_recovered_whole_theta10": round(t10.recovered, 4),
+        "naive_recovered_whole": round(naive.recovered, 4),
+        "extract_junction_recall": round(default.junction_recall, 4),
+        "extract_junction_precision": round(default.junction_precision, 4),
+        "extract_corpus": {"characters": len(items), "true_strokes": default.n_strokes,
+                           "true_junctions": default.n_junctions},
+        "extract_theta_default_deg": ExtractConfig().theta_thre_deg,
+    }
+
+
+def run_benchmarks(quick: bool = False) -> dict:
+    out = _extract_figures(quick)
+    out.update(_order_figures(quick))
+    return out

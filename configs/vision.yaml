@@ -1,0 +1,38 @@
+# Vision defaults: rectification (thesis ch. 4) and assessment (§4.4, §5.2).
+# Load with planners.configio.load_config(RectifyConfig, path, "rectify") / (AssessConfig, path, "assess").
+rectify:
+  method: auto            # auto | dlt | ga | ecc
+  objective: symmetric    # symmetric (O_r + R_o) | thesis (Eqn 4.3, O_r alone)
+  use_markers: true
+  ink_stroke_px: 16.0     # larger than the widest stroke, for the paper-level estimate
+  ecc_content: drawing    # drawing | both | marks
+  ecc_levels: 5
+  ecc_iterations: 40
+  ecc_eps: 1.0e-5
+  ecc_gauss_size: 1
+  ecc_template_blur: 1.2
+  ga:                     # thesis Result 1 (580x580)
+    d_r: 0.5
+    d_min: -20.0
+    d_max: 20.0
+    n_ind: 60
+    n_gen: 80
+    prs: 2.0
+    p_s: 0.9
+    p_c: 0.7
+    mutation_scale: 0.7   # p_m = 0.7 / l_bit
+    seed_start: true
+    max_points: 12000
+    gray_code: false
+    extra_stages: 2       # 0 = the thesis exactly
+    stage_shrink: 5.0
+assess:
+  thickness_threshold: 0.3   # press more while O_r/R_o < 0.3 (DESIGN errata)
+  thickness_upper: 3.0       # accept only while O_r/R_o <= 3
+  min_iou: 0.4
+  require_ends_covered: false
+  junction_disc_scale: 1.0
+  junction_disc_min_px: 3.0
+  check_all_arms: true
+  arm_margin_px: 2.0
+  end_tolerance_px: 1.5

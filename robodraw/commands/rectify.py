@@ -1,0 +1,110 @@
+"""``robodraw rectify``: find the homography from a camera picture to the reference image."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def _parse_corners(text: str):
+    import numpy as np
+
+    from planners.errors import InputError
+
+    try:
+        vals = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"--corners: expected 8 numbers x1,y1,...,x4,y4, got {text!r}") from None
+    if len(vals) != 8:
+        raise InputError(f"--corners: expected 8 numbers x1,y1,...,x4,y4 (TL, TR, BR, BL), got {len(vals)}")
+    return np.array(vals, float).reshape(4, 2)
+
+
+def _read_image(path: str, what: str, color: bool):
+    from pathlib import Path
+
+    import cv2
+
+    from planners.errors import InputError
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{what} {p}: file not found")
+    img = cv2.imread(str(p), cv2.IMREAD_COLOR if color else cv2.IMREAD_GRAYSCALE)
+    if img is None:
+        raise InputError(f"{what} {p}: not a readable image (PNG, JPEG, TIFF, ...)")
+    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB) if color else img
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("rectify", help="rectify a camera picture of the sheet into the reference frame",
+                       description="Find H (captured px -> reference px) from the sheet's markers or "
+                                   "four rough corners, refined by ECC (default) or the thesis's GA.")
+    p.add_argument("captured", help="camera image of the executed sheet")
+    p.add_argument("--reference", required=True, help="the original (target) image")
+    p.add_argument("--corners", default=None,
+                   help="x1,y1,...,x4,y4: where the reference's TL, TR, BR, BL corners appear "
+                        "in the captured image, roughly (±20 px)")
+    p.add_argument("--method", default=None, choices=["auto", "dlt", "ga", "ecc"],
+                   help="auto (default): markers when found, else corners, then ECC")
+    p.add_argument("--objective", default=None, choices=["symmetric", "thesis"],
+                   help="cost reported and minimised by the GA: O_r + R_o (default) or O_r (Eqn 4.3)")
+    p.add_argument("--px-per-mm", type=float, default=None,
+                   help="reference resolution, for where the sheet's marks lie (default 1/0.3)")
+    p.add_argument("--config", default=None, help="YAML file with a 'rectify' section")
+    p.add_argument("--seed", type=int, default=0, help="seed of the GA's random generator")
+    p.add_argument("--out", default=None, help="write the rectified image here")
+    p.add_argument("--overlay", default=None,
+                   help="write an overlay here: reference in blue, rectified execution in red")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    from dataclasses import replace
+
+    import cv2
+    import numpy as np
+
+    from planners.configio import load_config
+    from planners.errors import InputError
+    from robodraw_env.vision.binarize import ink_mask
+    from robodraw_env.vision.layout import SheetLayout
+    from robodraw_env.vision.rectify import RectifyConfig, rectify, reference_ink, warp_to_reference
+
+    cfg = load_config(RectifyConfig, args.config, "rectify") if args.config else RectifyConfig()
+    if args.objective:
+        cfg = replace(cfg, objective=args.objective)
+    method = args.method or cfg.method
+    captured = _read_image(args.captured, "captured image", color=True)
+    reference = _read_image(args.reference, "reference image", color=False)
+    corners = _parse_corners(args.corners) if args.corners else None
+    if args.px_per_mm is not None and not args.px_per_mm > 0:
+        raise InputError(f"--px-per-mm: expected a positive number, got {args.px_per_mm}")
+    h, w = reference.shape
+    layout = SheetLayout((w, h), args.px_per_mm or 1 / 0.3)
+    res = rectify(captured, reference, layout, corners, method, cfg, np.random.default_rng(args.seed))
+    rect = warp_to_reference(captured, res.H, (h, w))
+    if args.out and not cv2.imwrite(args.out, cv2.cvtColor(rect, cv2.COLOR_RGB2BGR)):
+        raise InputError(f"--out {args.out}: could not write the image")
+    if args.overlay:
+        ref = reference_ink(reference)
+        ex = ink_mask(rect, stroke_px=cfg.ink_stroke_px)
+        over = np.full((h, w, 3), 255, np.uint8)  # BGR: reference blue, execution red, both black
+        over[ref & ~ex] = (200, 80, 0)
+        over[ex & ~ref] = (0, 0, 220)
+        over[ex & ref] = (0, 0, 0)
+        if not cv2.imwrite(args.overlay, over):
+            raise InputError(f"--overlay {args.overlay}: could not write the image")
+    d = res.to_dict()
+    if args.json:
+        print(json.dumps(d))
+    else:
+        print(f"method        {d['method']}")
+        print(f"cost          {d['initial_cost']:.0f} -> {d['cost']:.0f} ({cfg.objective})")
+        print(f"seconds       {d['seconds']:.3f}")
+        print(f"converged     {d['converged']}  {d['message']}")
+        print("H (captured -> reference):")
+        for row in d["H"]:
+            print("  " + "  ".join(f"{v: .6g}" for v in row))
+    return 0

@@ -1,0 +1,293 @@
+"""Assess an execution against the original (thesis §4.4, §5.2), in the reference frame.
+
+What every correction decision stands on: O_r (executed ink outside the original), R_o
+(original ink not covered), IoU/F1, the thickness check in its physically consistent form
+(DESIGN errata: press more while O_r/R_o < 0.3; accept only inside a band), junction
+connectivity by the skeleton's branch points inside each junction's MIC disc (Fig 4.10, 5.5a)
+plus a check that every stroke arm meeting there is linked, stroke-end coverage and the gap
+from an uncovered end to where the ink stops (§5.2B), and stroke widths (Fig 4.13–4.14).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from skimage.morphology import skeletonize
+
+from planners.errors import InputError
+from planners.types import DrawingPlan, Stroke
+
+EndKey = tuple[int, str]
+
+
+@dataclass(frozen=True)
+class AssessConfig:
+    """Acceptance and measurement settings (``configs/vision.yaml`` section ``assess``)."""
+
+    thickness_threshold: float = field(default=0.3, metadata={"range": (0.0, 100.0)})  # press more while O_r/R_o < this
+    thickness_upper: float = field(default=3.0, metadata={"range": (0.0, 1e9)})  # accept only while O_r/R_o <= this
+    min_iou: float = field(default=0.4, metadata={"range": (0.0, 1.0)})  # and IoU >= this
+    require_ends_covered: bool = False  # the thesis terminates on thickness + junctions only
+    junction_disc_scale: float = field(default=1.0, metadata={"range": (0.1, 10.0)})  # disc = scale × MIC radius
+    junction_disc_min_px: float = field(default=3.0, metadata={"range": (0.0, 100.0)})
+    check_all_arms: bool = True  # also require every stroke meeting there to be linked in the disc
+    arm_margin_px: float = field(default=2.0, metadata={"range": (0.0, 50.0)})  # arms sampled this far out of the disc
+    end_tolerance_px: float = field(default=1.5, metadata={"range": (0.0, 50.0)})  # an end is covered within this
+
+
+@dataclass
+class Assessment:
+    O_r: int
+    R_o: int
+    iou: float
+    f1: float
+    thickness_ratio: float  # (O_r + 1) / (R_o + 1): O_r / R_o, finite when R_o = 0
+    too_thin: bool
+    too_thick: bool
+    junction_connected: dict[int, bool]
+    end_covered: dict[EndKey, bool]
+    end_gap_px: dict[EndKey, float]
+    width_px: float
+    target_width_px: float
+    accepted: bool
+    reasons: list[str] = field(default_factory=list)  # why not accepted (empty when accepted)
+
+    @property
+    def n_connected(self) -> int:
+        return sum(self.junction_connected.values())
+
+    def to_dict(self) -> dict:
+        def k(key: EndKey) -> str:
+            return f"{key[0]}:{key[1]}"
+        return {
+            "O_r": int(self.O_r), "R_o": int(self.R_o), "iou": float(self.iou), "f1": float(self.f1),
+            "thickness_ratio": float(self.thickness_ratio), "too_thin": bool(self.too_thin),
+            "too_thick": bool(self.too_thick),
+            "junction_connected": {str(j): bool(v) for j, v in self.junction_connected.items()},
+            "junctions_connected": self.n_connected, "junctions_total": len(self.junction_connected),
+            "end_covered": {k(e): bool(v) for e, v in self.end_covered.items()},
+            "end_gap_px": {k(e): round(float(v), 3) for e, v in self.end_gap_px.items()},
+            "width_px": float(self.width_px), "target_width_px": float(self.target_width_px),
+            "accepted": bool(self.accepted), "reasons": list(self.reasons),
+        }
+
+
+# --- skeleton helpers -------------------------------------------------------------------------
+
+_RING = ((-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1))
+
+
+def branch_points(skel: np.ndarray) -> np.ndarray:
+    """Bool map of skeleton pixels where ≥ 3 branches leave (crossing number of the 8-ring)."""
+    s = np.pad(skel.astype(np.uint8), 1)
+    h, w = skel.shape
+    ring = [s[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] for dy, dx in _RING]
+    crossings = np.zeros((h, w), np.uint8)
+    for a, b in zip(ring, ring[1:] + ring[:1]):
+        crossings += (a == 0) & (b == 1)
+    # a pixel with many neighbours but few crossings is a blob corner, not a branch
+    return skel & (crossings >= 3)
+
+
+def _widths(mask: np.ndarray, skel: np.ndarray) -> float:
+    """Median local width (px): twice the distance transform on the skeleton, less half a pixel."""
+    if not skel.any():
+        return 0.0
+    ys, xs = np.nonzero(mask)
+    y0, y1, x0, x1 = ys.min(), ys.max() + 1, xs.min(), xs.max() + 1
+    m = np.pad(mask[y0:y1, x0:x1].astype(np.uint8), 1)
+    d = cv2.distanceTransform(m, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    return float(np.median(2.0 * d[skel[y0:y1, x0:x1]] - 1.0))
+
+
+@dataclass
+class _TargetInfo:
+    n_ink: int
+    width_px: float
+
+
+_CACHE: OrderedDict[bytes, _TargetInfo] = OrderedDict()
+
+
+def _target_info(target: np.ndarray) -> _TargetInfo:
+    """Per-target analysis, cached: the env assesses the same target every step."""
+    key = hashlib.blake2b(np.packbits(target).tobytes() + bytes(str(target.shape), "ascii"),
+                          digest_size=16).digest()
+    info = _CACHE.get(key)
+    if info is None:
+        info = _TargetInfo(int(np.count_nonzero(target)), _widths(target, skeletonize(target)))
+        _CACHE[key] = info
+        while len(_CACHE) > 32:
+            _CACHE.popitem(last=False)
+    return info
+
+
+# --- junctions --------------------------------------------------------------------------------
+
+def _arm_point(stroke: Stroke, which: str, centre: np.ndarray, radius: float) -> np.ndarray | None:
+    """First point of the stroke, walking inward from ``which`` end, at ≥ ``radius`` from ``centre``."""
+    pts = stroke.points if which == "start" else stroke.points[::-1]
+    d = np.linalg.norm(pts - centre, axis=1)
+    out = np.nonzero(d >= radius)[0]
+    if len(out) == 0:
+        return None
+    i = out[0]
+    if i == 0:
+        return pts[0]
+    a, b = pts[i - 1], pts[i]  # interpolate the crossing of the circle on segment a→b
+    da, db = d[i - 1], d[i]
+    t = (radius - da) / (db - da) if db > da else 1.0
+    return a + np.clip(t, 0.0, 1.0) * (b - a)
+
+
+def _junction_connected(executed: np.ndarray, skel: np.ndarray, branch: np.ndarray,
+                        plan: DrawingPlan, j, cfg: AssessConfig) -> bool:
+    h, w = executed.shape
+    R = max(j.radius * cfg.junction_disc_scale, cfg.junction_disc_min_px)
+    R2 = R + cfg.arm_margin_px
+    cx, cy = float(j.xy[0]), float(j.xy[1])
+    x0, x1 = max(int(np.floor(cx - R2 - 2)), 0), min(int(np.ceil(cx + R2 + 2)) + 1, w)
+    y0, y1 = max(int(np.floor(cy - R2 - 2)), 0), min(int(np.ceil(cy + R2 + 2)) + 1, h)
+    if x0 >= x1 or y0 >= y1:
+        return False
+    yy, xx = np.mgrid[y0:y1, x0:x1]
+    r2 = (xx - cx) ** 2 + (yy - cy) ** 2
+    degree = len(j.ends)
+    if degree >= 3 and not (branch[y0:y1, x0:x1] & (r2 <= R * R)).any():
+        return False  # the thesis's test: no branch pixel of the execution inside the disc
+    if degree < 3 and not (skel[y0:y1, x0:x1] & (r2 <= R * R)).any():
+        return False  # a corner (two ends) must at least be inked through the disc
+    if not cfg.check_all_arms or degree < 2:
+        return True
+    inside = (executed[y0:y1, x0:x1] & (r2 <= (R2 + 1.0) ** 2)).astype(np.uint8)
+    n, labels = cv2.connectedComponents(inside, connectivity=8)
+    centre_labels = set(np.unique(labels[(r2 <= R * R) & (inside > 0)]).tolist()) - {0}
+    if not centre_labels:
+        return False
+    for sid, which in j.ends:
+        try:
+            s = plan.stroke_by_id(sid)
+        except KeyError:
+            continue
+        p = _arm_point(s, which, j.xy, R2)
+        if p is None:
+            continue  # a stroke shorter than the disc: nothing outside it to link
+        px, py = int(round(p[0])) - x0, int(round(p[1])) - y0
+        win = labels[max(py - 1, 0):py + 2, max(px - 1, 0):px + 2]
+        if not (set(np.unique(win).tolist()) & centre_labels):
+            return False
+    return True
+
+
+# --- stroke ends ------------------------------------------------------------------------------
+
+def _sample(mask: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    h, w = mask.shape
+    xi = np.clip(np.rint(pts[:, 0]).astype(int), 0, w - 1)
+    yi = np.clip(np.rint(pts[:, 1]).astype(int), 0, h - 1)
+    ok = (pts[:, 0] > -0.5) & (pts[:, 0] < w - 0.5) & (pts[:, 1] > -0.5) & (pts[:, 1] < h - 0.5)
+    return mask[yi, xi] & ok
+
+
+def _resample(poly: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points every ``step`` px along ``poly`` and their arc length from its start."""
+    if len(poly) < 2:
+        return poly.copy(), np.zeros(len(poly))
+    seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
+    cum = np.r_[0.0, np.cumsum(seg)]
+    if cum[-1] <= 0:
+        return poly[:1].copy(), np.zeros(1)
+    s = np.arange(0.0, cum[-1] + 1e-9, step)
+    x = np.interp(s, cum, poly[:, 0])
+    y = np.interp(s, cum, poly[:, 1])
+    return np.stack([x, y], 1), s
+
+
+def _end_gap(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: str,
+             max_reach: float) -> float:
+    """Arc length from the original's ink tip at this end to the first executed ink inward."""
+    e = stroke.start if which == "start" else stroke.end
+    t = stroke.outward_tangent(which)
+    ray = e[None] + np.arange(0.0, max_reach, 0.5)[:, None] * t[None]
+    on = _sample(target, ray)
+    # the tip: last target-ink sample of the first run along the outward ray
+    k = int(np.argmin(on)) if not on.all() else len(on)
+    tip = ray[max(k - 1, 0)]
+    inward = stroke.points if which == "start" else stroke.points[::-1]
+    path, s = _resample(np.vstack([tip[None], inward]), 0.5)
+    hit = np.nonzero(_sample(executed, path))[0]
+    if len(hit) == 0:
+        return float(s[-1]) if len(s) else 0.0
+    return float(s[hit[0]])
+
+
+# --- the assessment ---------------------------------------------------------------------------
+
+def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
+           config: AssessConfig | None = None) -> Assessment:
+    """Compare the rectified execution with the original; both bool masks, reference frame."""
+    cfg = config or AssessConfig()
+    tg = np.asarray(target)
+    ex = np.asarray(executed)
+    if tg.ndim != 2 or ex.shape != tg.shape:
+        raise InputError(f"assess: target and executed must be 2-D masks of one shape, got "
+                         f"{tg.shape} and {ex.shape}")
+    tg = tg.astype(bool, copy=False)
+    ex = ex.astype(bool, copy=False)
+    if tuple(plan.image_shape) != tg.shape:
+        raise InputError(f"assess: plan.image_shape {tuple(plan.image_shape)} does not match the "
+                         f"target mask {tg.shape}")
+    info = _target_info(tg)
+    inter = int(np.count_nonzero(tg & ex))
+    n_ex = int(np.count_nonzero(ex))
+    O_r = n_ex - inter
+    R_o = info.n_ink - inter
+    union = info.n_ink + n_ex - inter
+    iou = inter / union if union else 1.0
+    f1 = 2 * inter / (info.n_ink + n_ex) if (info.n_ink + n_ex) else 1.0
+    ratio = (O_r + 1.0) / (R_o + 1.0)
+    too_thin = ratio < cfg.thickness_threshold
+    too_thick = ratio > cfg.thickness_upper
+
+    skel = skeletonize(ex) if n_ex else np.zeros_like(ex)
+    branch = branch_points(skel)
+    connected = {j.id: _junction_connected(ex, skel, branch, plan, j, cfg)
+                 for j in plan.junctions if j.kind == "junction"}
+
+    reach = max(3.0 * info.width_px, 6.0)
+    covered: dict[EndKey, bool] = {}
+    gaps: dict[EndKey, float] = {}
+    free = {(sid, e) for j in plan.junctions if j.kind == "free_end" for sid, e in j.ends}
+    for s in plan.strokes:
+        if s.closed:
+            continue
+        for which, node in (("start", s.start_node), ("end", s.end_node)):
+            key = (s.id, which)
+            if node is not None and key not in free:
+                continue  # this end meets a junction: judged there
+            g = _end_gap(tg, ex, s, which, reach)
+            gaps[key] = g if g > cfg.end_tolerance_px else 0.0
+            covered[key] = g <= cfg.end_tolerance_px
+
+    reasons = []
+    if too_thin:
+        reasons.append(f"too thin: O_r/R_o = {ratio:.3f} < {cfg.thickness_threshold}")
+    if too_thick:
+        reasons.append(f"too thick: O_r/R_o = {ratio:.3f} > {cfg.thickness_upper}")
+    if iou < cfg.min_iou:
+        reasons.append(f"IoU {iou:.3f} < {cfg.min_iou}")
+    open_j = [jid for jid, ok in connected.items() if not ok]
+    if open_j:
+        reasons.append(f"{len(open_j)} of {len(connected)} junctions not connected: {open_j}")
+    if cfg.require_ends_covered:
+        open_e = [f"{k[0]}:{k[1]}" for k, ok in covered.items() if not ok]
+        if open_e:
+            reasons.append(f"{len(open_e)} stroke ends not covered: {open_e}")
+    return Assessment(O_r=O_r, R_o=R_o, iou=float(iou), f1=float(f1), thickness_ratio=float(ratio),
+                      too_thin=bool(too_thin), too_thick=bool(too_thick), junction_connected=connected,
+                      end_covered=covered, end_gap_px=gaps, width_px=_widths(ex, skel),
+                      target_width_px=info.width_px, accepted=not reasons, reasons=reasons)

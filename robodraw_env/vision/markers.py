@@ -1,0 +1,158 @@
+"""Automatic correspondences: ArUco markers and the robot's registration crosses (Fig 4.1b).
+
+ArUco corners (sub-pixel refined) give a first homography with no clicking; the 9 crosses are
+then found near where that homography predicts them, by matching an upright cross template in a
+locally rectified patch, which makes the search independent of the camera's tilt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from robodraw_env.vision.binarize import to_gray
+from robodraw_env.vision.dlt import apply_homography, dlt_homography
+from robodraw_env.vision.layout import SheetLayout
+from robodraw_env.vision.marks import aruco_dictionary
+
+
+@dataclass
+class Correspondences:
+    """Matched points: ``captured`` (N, 2) camera px ↔ ``reference`` (N, 2) reference px."""
+
+    captured: np.ndarray
+    reference: np.ndarray
+    aruco_ids: list[int] = field(default_factory=list)
+    cross_ids: list[int] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.captured)
+
+    def extend(self, cap: np.ndarray, ref: np.ndarray) -> None:
+        self.captured = np.vstack([self.captured, np.reshape(cap, (-1, 2))])
+        self.reference = np.vstack([self.reference, np.reshape(ref, (-1, 2))])
+
+
+def empty() -> Correspondences:
+    return Correspondences(np.zeros((0, 2)), np.zeros((0, 2)))
+
+
+def detect_aruco(image: np.ndarray, layout: SheetLayout) -> Correspondences:
+    """Corners of the layout's ArUco markers found in ``image`` (sub-pixel refined)."""
+    out = empty()
+    if not layout.use_aruco:
+        return out
+    gray = np.clip(to_gray(image), 0, 255).astype(np.uint8)
+    params = cv2.aruco.DetectorParameters()
+    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    params.cornerRefinementWinSize = 4
+    params.cornerRefinementMaxIterations = 60
+    params.cornerRefinementMinAccuracy = 0.005
+    det = cv2.aruco.ArucoDetector(aruco_dictionary(layout.aruco_dictionary), params)
+    corners, ids, _ = det.detectMarkers(gray)
+    if ids is None:
+        return out
+    truth = layout.aruco_corners_px()
+    seen: set[int] = set()
+    for c, i in zip(corners, np.ravel(ids)):
+        i = int(i)
+        if i not in truth or i in seen:
+            continue  # an id the layout does not print, or a duplicate (a false detection)
+        seen.add(i)
+        out.extend(np.asarray(c, float).reshape(4, 2), truth[i])
+        out.aruco_ids.append(i)
+    return out
+
+
+def cross_template(layout: SheetLayout, pad: int) -> tuple[np.ndarray, float]:
+    """Upright cross (ink = 1) in reference px with its centre at pixel ``(c, c)``, and ``c``."""
+    arm = layout.cross_arm_mm * layout.px_per_mm
+    half = layout.cross_width_mm * layout.px_per_mm / 2.0
+    n = int(2 * np.ceil(arm + pad) + 1)
+    c = (n - 1) / 2.0
+    yy, xx = np.mgrid[0:n, 0:n].astype(np.float32) - c
+    # antialiased: coverage of a bar of half-width `half`, length `arm` each way
+    def bar(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return (np.clip(half + 0.5 - np.abs(a), 0, 1) * np.clip(arm + 0.5 - np.abs(b), 0, 1))
+    t = np.maximum(bar(yy, xx), bar(xx, yy))
+    return t.astype(np.float32), c
+
+
+def find_crosses(image: np.ndarray, layout: SheetLayout, H: np.ndarray,
+                 search_px: float = 12.0, min_score: float = 0.6) -> Correspondences:
+    """Centres of the 9 crosses near where ``H`` (captured → reference) predicts them.
+
+    For each cross, a patch around its reference position is rectified with ``H`` and an upright
+    cross template is matched inside ±``search_px``; the peak is refined to sub-pixel by a
+    parabola fit and mapped back into the camera image.
+    """
+    out = empty()
+    if not layout.use_crosses:
+        return out
+    gray = to_gray(image)
+    tmpl, c = cross_template(layout, pad=2)
+    n = tmpl.shape[0]
+    r = int(np.ceil(search_px))
+    size = n + 2 * r
+    Hinv = np.linalg.inv(H)
+    for k, centre in enumerate(layout.cross_centres_px()):
+        # patch pixel (u, v) <-> reference (centre - (size-1)/2 + (u, v))
+        o = centre - (size - 1) / 2.0
+        T = np.array([[1, 0, -o[0]], [0, 1, -o[1]], [0, 0, 1.0]]) @ H  # captured -> patch
+        patch = cv2.warpPerspective(gray, T, (size, size), flags=cv2.INTER_LINEAR,
+                                    borderMode=cv2.BORDER_REPLICATE)
+        inv = patch.max() - patch  # ink bright
+        res = cv2.matchTemplate(inv, tmpl, cv2.TM_CCOEFF_NORMED)
+        _, score, _, (px, py) = cv2.minMaxLoc(res)
+        if score < min_score:
+            continue
+        dx = dy = 0.0
+        if 0 < px < res.shape[1] - 1:
+            a, b, cc = res[py, px - 1], res[py, px], res[py, px + 1]
+            den = a - 2 * b + cc
+            dx = 0.5 * (a - cc) / den if den < 0 else 0.0
+        if 0 < py < res.shape[0] - 1:
+            a, b, cc = res[py - 1, px], res[py, px], res[py + 1, px]
+            den = a - 2 * b + cc
+            dy = 0.5 * (a - cc) / den if den < 0 else 0.0
+        found_ref = o + np.array([px + dx + c, py + dy + c])
+        cap = apply_homography(Hinv, found_ref[None])[0]
+        out.extend(cap, centre)
+        out.cross_ids.append(k)
+    return out
+
+
+def marker_homography(image: np.ndarray, layout: SheetLayout,
+                      H0: np.ndarray | None = None) -> tuple[np.ndarray | None, Correspondences, str]:
+    """Homography (captured → reference) from ArUco corners and crosses; ``None`` if too few.
+
+    ``H0`` is an optional rough estimate (e.g. from hand-picked corners) used to look for the
+    crosses when no ArUco marker is visible. Returns ``(H, correspondences, source)``.
+    """
+    corr = detect_aruco(image, layout)
+    H = None
+    source = ""
+    if len(corr) >= 4:
+        H = dlt_homography(corr.captured, corr.reference)
+        source = "markers"
+    elif H0 is not None:
+        H = np.asarray(H0, float)
+    if H is None:
+        return None, corr, ""
+    # two passes: a wide search from the rough estimate, then a tight one from the refined one
+    for search in (25.0 if not source else 10.0, 4.0):
+        crosses = find_crosses(image, layout, H, search_px=search)
+        allc = Correspondences(np.vstack([corr.captured, crosses.captured]),
+                               np.vstack([corr.reference, crosses.reference]),
+                               list(corr.aruco_ids), list(crosses.cross_ids))
+        if len(allc) >= 4:
+            try:
+                H = dlt_homography(allc.captured, allc.reference)
+            except Exception:
+                break
+            source = "markers" if corr.aruco_ids else "crosses"
+    if not source:
+        return None, corr, ""
+    return H, allc, source

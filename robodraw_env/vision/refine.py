@@ -1,0 +1,124 @@
+"""Fast homography refinement: ECC intensity alignment, coarse to fine, on normalised images.
+
+Plain ECC on raw camera images stops pixels away: the lighting gradient and the table around
+the sheet are not in the template. We align the camera's *reflectance* (image ÷ local paper
+level, see ``binarize``) to a rendering of what the sheet should look like in the reference
+frame (the registration marks and/or the target drawing), only inside the sheet, on a pyramid
+from coarse to fine. OpenCV raises when ECC diverges; we then keep the best estimate so far.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from robodraw_env.vision.layout import SheetLayout
+from robodraw_env.vision.marks import render_marks
+
+
+@dataclass
+class EccResult:
+    H: np.ndarray  # captured -> reference
+    converged: bool
+    rho: float  # final correlation coefficient (-1 when no level ran)
+    levels_done: int
+    message: str = ""
+
+
+@dataclass
+class Template:
+    """A reference-frame picture to align to: ``image`` (float32, paper = 1, ink = 0) and ``mask``.
+
+    ``offset`` is where reference px (0, 0) lies in the template: template = reference + offset.
+    """
+
+    image: np.ndarray
+    mask: np.ndarray
+    offset: float
+
+
+def build_template(reference_ink: np.ndarray, layout: SheetLayout | None, content: str,
+                   blur_sigma: float = 1.2, mark_pad_px: float = 6.0) -> Template:
+    """Template for ``content`` ∈ {"marks", "drawing", "both"}.
+
+    "marks": the layout's crosses (exact, drawn with sub-pixel precision), masked to their
+    neighbourhoods — unbiased by how well the robot drew. "drawing": the target ink inside the
+    image rectangle — the thesis's choice, for photos without marks.
+    """
+    h, w = reference_ink.shape
+    use_marks = content in ("marks", "both") and layout is not None and layout.use_crosses
+    off = int(np.ceil(layout.margin_px)) if use_marks else 8
+    H_, W_ = h + 2 * off, w + 2 * off
+    cov = np.zeros((H_, W_), np.float32)
+    mask = np.zeros((H_, W_), np.uint8)
+    if content in ("drawing", "both"):
+        cov[off:off + h, off:off + w] = reference_ink.astype(np.float32)
+        mask[off:off + h, off:off + w] = 1
+    if use_marks:
+        from dataclasses import replace
+
+        crosses_only = replace(layout, use_aruco=False)
+        A = np.array([[1.0, 0, off], [0, 1.0, off], [0, 0, 1]])
+        marks = render_marks(crosses_only, (H_, W_), A)
+        cov = np.maximum(cov, marks)
+        near = cv2.dilate((marks > 0.05).astype(np.uint8),
+                          cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (int(2 * mark_pad_px + 1),) * 2))
+        mask = np.maximum(mask, near)
+    img = 1.0 - cov
+    if blur_sigma > 0:
+        img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
+    return Template(img.astype(np.float32), mask, float(off))
+
+
+def _scale(level: int) -> np.ndarray:
+    s = 0.5 ** level
+    return np.diag([s, s, 1.0])
+
+
+def ecc_refine(template: Template, input_image: np.ndarray, H0: np.ndarray, levels: int = 3,
+               iterations: int = 40, eps: float = 1e-5, gauss_size: int = 1,
+               finest_level: int = 0) -> EccResult:
+    """Refine ``H0`` (captured → reference) by ECC on a pyramid, coarsest level first.
+
+    ``input_image`` is the camera reflectance (float32). pyrDown halves coordinates exactly
+    (pixel centres at integers), so a warp moves between levels as ``S W S⁻¹``.
+    """
+    T = np.array([[1, 0, template.offset], [0, 1, template.offset], [0, 0, 1.0]])
+    # ECC warps template coords to input coords: W = (T · H)⁻¹
+    W = np.linalg.inv(T @ H0)
+    W /= W[2, 2]
+    tpyr, mpyr, ipyr = [template.image], [template.mask], [input_image.astype(np.float32)]
+    for _ in range(levels - 1):
+        tpyr.append(cv2.pyrDown(tpyr[-1]))
+        mpyr.append(cv2.resize(mpyr[-1], (tpyr[-1].shape[1], tpyr[-1].shape[0]),
+                                interpolation=cv2.INTER_NEAREST))
+        ipyr.append(cv2.pyrDown(ipyr[-1]))
+    best = W.copy()
+    rho = -1.0
+    done = 0
+    msg = ""
+    converged = True
+    crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, iterations, eps)
+    for lev in range(levels - 1, finest_level - 1, -1):
+        S = _scale(lev)
+        Wl = (S @ best @ np.linalg.inv(S)).astype(np.float32)
+        imask = np.ones(ipyr[lev].shape, np.uint8)
+        try:
+            rho, Wl = cv2.findTransformECCWithMask(tpyr[lev], ipyr[lev], mpyr[lev], imask, Wl,
+                                                   cv2.MOTION_HOMOGRAPHY, crit, gauss_size)
+        except cv2.error as exc:
+            converged = False
+            first = str(exc).strip().splitlines()[-1] if str(exc).strip() else "cv2.error"
+            msg = f"ECC did not converge at pyramid level {lev} ({first}); kept the estimate before it"
+            break
+        Wn = np.linalg.inv(S) @ Wl.astype(np.float64) @ S
+        if not np.all(np.isfinite(Wn)):
+            converged = False
+            msg = f"ECC diverged at pyramid level {lev}; kept the estimate before it"
+            break
+        best = Wn / Wn[2, 2]
+        done += 1
+    H = np.linalg.inv(T) @ np.linalg.inv(best)
+    return EccResult(H / H[2, 2], converged, float(rho), done, msg)

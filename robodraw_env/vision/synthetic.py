@@ -1,0 +1,140 @@
+"""Synthetic camera views of a drawn sheet with a known homography, for tests and benchmarks.
+
+A line drawing and the layout's registration marks (rendered by the shared ``marks`` module,
+exactly as the simulator prints them) on a sheet lying on a table, seen by a pinhole camera
+tilted ~30° from the sheet normal, with blur, sensor noise and a brightness gradient across
+the view. All randomness comes from the caller's ``numpy.random.Generator``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from robodraw_env.vision.dlt import apply_homography
+from robodraw_env.vision.layout import SheetLayout
+from robodraw_env.vision.marks import render_marks
+
+
+@dataclass
+class SyntheticView:
+    image: np.ndarray  # uint8 (H, W, 3) RGB camera image
+    H_true: np.ndarray  # captured px -> reference px
+    layout: SheetLayout
+    corners_true: np.ndarray  # (4, 2) where the reference image's TL, TR, BR, BL appear in `image`
+
+
+def random_line_drawing(rng: np.random.Generator, shape: tuple[int, int] = (580, 580),
+                        n_strokes: int = 14, width_px: float = 6.0) -> np.ndarray:
+    """Bool ink mask of random smooth strokes (quadratic Béziers) that cross and meet."""
+    h, w = shape
+    img = np.zeros((h, w), np.uint8)
+    margin = 0.08 * min(h, w)
+    t = np.linspace(0.0, 1.0, 60)[:, None]
+    thick = max(1, int(round(width_px)))
+    for _ in range(n_strokes):
+        p = rng.uniform([margin, margin], [w - margin, h - margin], size=(3, 2))
+        pts = (1 - t) ** 2 * p[0] + 2 * (1 - t) * t * p[1] + t ** 2 * p[2]
+        cv2.polylines(img, [np.round(pts * 16).astype(np.int32)], False, 1, thick, cv2.LINE_8, shift=4)
+    return img.astype(bool)
+
+
+def sheet_canvas(ink: np.ndarray, layout: SheetLayout, supersample: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Ink coverage of the whole sheet at ``supersample``× and the 3×3 map reference px → canvas px.
+
+    Pixel centres are integers in both frames, so canvas = s·ref + (s−1)/2 + offset.
+    """
+    h, w = ink.shape
+    s = int(supersample)
+    off = int(np.ceil(layout.margin_px * s))
+    cw, ch = w * s + 2 * off, h * s + 2 * off
+    A = np.array([[s, 0.0, (s - 1) / 2.0 + off], [0.0, s, (s - 1) / 2.0 + off], [0.0, 0.0, 1.0]])
+    cov = render_marks(layout, (ch, cw), A)
+    big = cv2.resize(ink.astype(np.float32), (w * s, h * s), interpolation=cv2.INTER_LINEAR)
+    cov[off:off + h * s, off:off + w * s] = np.maximum(cov[off:off + h * s, off:off + w * s], big)
+    return cov, A
+
+
+def camera_homography(layout: SheetLayout, rng: np.random.Generator, view_size: tuple[int, int],
+                      tilt_deg: float, yaw_deg: float, fill: float) -> np.ndarray:
+    """Reference px → view px for a pinhole camera tilted ``tilt_deg`` from the sheet normal."""
+    w, h = layout.image_size
+    ppm = layout.px_per_mm
+    t, yaw = np.deg2rad(tilt_deg), np.deg2rad(yaw_deg)
+    Rx = np.array([[1, 0, 0], [0, np.cos(t), -np.sin(t)], [0, np.sin(t), np.cos(t)]])
+    Rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+    R = Rx @ Rz
+    D = 600.0  # mm, camera to sheet centre
+    to_mm = np.array([[1 / ppm, 0, -w / (2 * ppm)], [0, 1 / ppm, -h / (2 * ppm)], [0, 0, 1]])
+    P = np.column_stack([R[:, 0], R[:, 1], np.array([0.0, 0.0, D])])
+    Hu = P @ to_mm
+    x0, y0, x1, y1 = layout.sheet_bounds_px()
+    sheet = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    q = apply_homography(Hu, sheet)
+    vw, vh = view_size
+    span = q.max(0) - q.min(0)
+    f = fill * min(vw / span[0], vh / span[1])
+    centre = (q.max(0) + q.min(0)) / 2.0
+    slack = np.array([vw, vh]) - f * span
+    shift = rng.uniform(-0.4, 0.4, 2) * np.maximum(slack, 0) / 2.0
+    S = np.array([[f, 0, vw / 2.0 - 0.5 - f * centre[0] + shift[0]],
+                  [0, f, vh / 2.0 - 0.5 - f * centre[1] + shift[1]], [0, 0, 1]])
+    return S @ Hu
+
+
+def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayout | None = None,
+                   view_size: tuple[int, int] = (768, 576), tilt_deg: float = 30.0,
+                   yaw_deg: float | None = None, fill: float = 0.85, blur_sigma: float = 0.8,
+                   noise_sigma: float = 3.0, gradient: float = 0.4, supersample: int = 2,
+                   px_per_mm: float = 1 / 0.3) -> SyntheticView:
+    """Render ``ink`` (bool, reference frame) on a sheet, on a table, as a camera sees it.
+
+    ``gradient``: fractional brightness drop across the view (0.4 = the dark side gets 60 % of
+    the light of the bright side), in a random direction; ``noise_sigma`` in grey levels.
+    """
+    ink = np.asarray(ink).astype(bool)
+    h, w = ink.shape
+    if layout is None:
+        layout = SheetLayout((w, h), px_per_mm)
+    if yaw_deg is None:
+        yaw_deg = float(rng.uniform(-6.0, 6.0))
+    tilt = float(tilt_deg + rng.uniform(-2.0, 2.0))
+    vw, vh = view_size
+    s = int(supersample)
+    Hrv = camera_homography(layout, rng, view_size, tilt, yaw_deg, fill)
+    # render at s× the view, then area-average down: view = (big + 0.5) / s − 0.5
+    U = np.array([[s, 0, (s - 1) / 2.0], [0, s, (s - 1) / 2.0], [0, 0, 1]])
+    cov, A = sheet_canvas(ink, layout, s)
+    Hcb = U @ Hrv @ np.linalg.inv(A)  # canvas -> big view
+    flags = cv2.INTER_LINEAR
+    cov_v = cv2.warpPerspective(cov, Hcb, (vw * s, vh * s), flags=flags, borderValue=0.0)
+    inside = cv2.warpPerspective(np.ones(cov.shape, np.float32), Hcb, (vw * s, vh * s), flags=flags,
+                                 borderValue=0.0)
+    paper_rgb = np.array([0.93, 0.92, 0.88]) * rng.uniform(0.95, 1.0)
+    ink_rgb = np.array([0.08, 0.08, 0.09]) * rng.uniform(0.8, 1.3)
+    table_rgb = np.array([0.45, 0.33, 0.22]) * rng.uniform(0.7, 1.1)
+    yy, xx = np.mgrid[0:vh * s, 0:vw * s].astype(np.float32)
+    # wood-like table texture: low-frequency stripes
+    grain = 1.0 + 0.06 * np.sin(xx / (9.0 * s) + 2.0 * np.sin(yy / (40.0 * s)))
+    sheet = paper_rgb[None, None] * (1 - cov_v[..., None]) + ink_rgb[None, None] * cov_v[..., None]
+    table = table_rgb[None, None] * grain[..., None]
+    img = inside[..., None] * sheet + (1 - inside[..., None]) * table
+    small = cv2.resize(img.astype(np.float32), (vw, vh), interpolation=cv2.INTER_AREA)
+    # light: a linear gradient in a random direction plus mild vignetting
+    ang = rng.uniform(0, 2 * np.pi)
+    gy, gx = np.mgrid[0:vh, 0:vw].astype(np.float32)
+    u = ((gx - vw / 2) * np.cos(ang) + (gy - vh / 2) * np.sin(ang)) / (0.5 * np.hypot(vw, vh))
+    light = 1.0 - gradient * (u + 1.0) / 2.0
+    r2 = ((gx - vw / 2) ** 2 + (gy - vh / 2) ** 2) / (0.5 * np.hypot(vw, vh)) ** 2
+    light = light * (1.0 - 0.15 * r2)
+    out = small * light[..., None] * 255.0
+    if blur_sigma > 0:
+        out = cv2.GaussianBlur(out, (0, 0), blur_sigma)
+    out = out + rng.normal(0.0, noise_sigma, out.shape)
+    image = np.clip(np.round(out), 0, 255).astype(np.uint8)
+    H_true = np.linalg.inv(Hrv)
+    H_true /= H_true[2, 2]
+    corners = apply_homography(Hrv, layout.image_corners_px())
+    return SyntheticView(image=image, H_true=H_true, layout=layout, corners_true=corners)

@@ -22,10 +22,10 @@ rectify:
     p_c: 0.7
     mutation_scale: 0.7   # p_m = 0.7 / l_bit
     seed_start: true
-    max_points: 12000
-    gray_code: false
-    extra_stages: 2       # 0 = the thesis exactly
-    stage_shrink: 5.0
+    max_points: 6000      # ink pixels sampled per image (fixed subsample)
+    gray_code: true       # Gray-coded genes (Sheffield bs2rv option)
+    extra_stages: 4       # finer GA runs around the best; 0 = the thesis exactly
+    stage_shrink: 2.5
 assess:
   thickness_threshold: 0.3   # press more while O_r/R_o < 0.3 (DESIGN errata)
   thickness_upper: 3.0       # accept only while O_r/R_o <= 3

@@ -128,20 +128,17 @@ def _target_info(target: np.ndarray) -> _TargetInfo:
 
 # --- junctions --------------------------------------------------------------------------------
 
-def _arm_point(stroke: Stroke, which: str, centre: np.ndarray, radius: float) -> np.ndarray | None:
-    """First point of the stroke, walking inward from ``which`` end, at ≥ ``radius`` from ``centre``."""
-    pts = stroke.points if which == "start" else stroke.points[::-1]
-    d = np.linalg.norm(pts - centre, axis=1)
-    out = np.nonzero(d >= radius)[0]
-    if len(out) == 0:
-        return None
-    i = out[0]
-    if i == 0:
-        return pts[0]
-    a, b = pts[i - 1], pts[i]  # interpolate the crossing of the circle on segment a→b
-    da, db = d[i - 1], d[i]
-    t = (radius - da) / (db - da) if db > da else 1.0
-    return a + np.clip(t, 0.0, 1.0) * (b - a)
+def _arm_points(stroke: Stroke, centre: np.ndarray, radius: float) -> np.ndarray:
+    """Where the stroke's polyline crosses the circle (``centre``, ``radius``): one point per arm.
+
+    A stroke ending at the junction gives one crossing; one passing through it gives two.
+    """
+    pts, _ = _resample(stroke.points, 0.5)
+    if len(pts) < 2:
+        return np.zeros((0, 2))
+    d = np.linalg.norm(pts - centre, axis=1) - radius
+    k = np.nonzero(np.sign(d[:-1]) != np.sign(d[1:]))[0]
+    return pts[k + 1] if len(k) else np.zeros((0, 2))
 
 
 def _junction_connected(executed: np.ndarray, skel: np.ndarray, branch: np.ndarray,
@@ -168,18 +165,16 @@ def _junction_connected(executed: np.ndarray, skel: np.ndarray, branch: np.ndarr
     centre_labels = set(np.unique(labels[(r2 <= R * R) & (inside > 0)]).tolist()) - {0}
     if not centre_labels:
         return False
-    for sid, which in j.ends:
+    for sid in dict.fromkeys(sid for sid, _ in j.ends):
         try:
             s = plan.stroke_by_id(sid)
         except KeyError:
             continue
-        p = _arm_point(s, which, j.xy, R2)
-        if p is None:
-            continue  # a stroke shorter than the disc: nothing outside it to link
-        px, py = int(round(p[0])) - x0, int(round(p[1])) - y0
-        win = labels[max(py - 1, 0):py + 2, max(px - 1, 0):px + 2]
-        if not (set(np.unique(win).tolist()) & centre_labels):
-            return False
+        for p in _arm_points(s, j.xy, R2):  # none: a stroke shorter than the disc
+            px, py = int(round(p[0])) - x0, int(round(p[1])) - y0
+            win = labels[max(py - 1, 0):py + 2, max(px - 1, 0):px + 2]
+            if not (set(np.unique(win).tolist()) & centre_labels):
+                return False
     return True
 
 

@@ -38,13 +38,13 @@ class GAConfig:
     p_c: float = field(default=0.7, metadata={"range": (0.0, 1.0)})
     mutation_scale: float = field(default=0.7, metadata={"range": (0.0, 10.0)})  # p_m = this / l_bit
     seed_start: bool = True  # put ΔP ≈ 0 (the rough points themselves) into the first population
-    max_points: int = field(default=12000, metadata={"range": (100, 10_000_000)})
-    gray_code: bool = False  # Sheffield bs2rv option: Gray-coded genes (no Hamming cliffs)
+    max_points: int = field(default=6000, metadata={"range": (100, 10_000_000)})
+    gray_code: bool = True  # Sheffield bs2rv option: Gray-coded genes (no Hamming cliffs)
     # Our addition, 0 = the thesis exactly: after the first run, ``extra_stages`` more runs
     # centred on the best ΔP so far, each with range and d_r divided by ``stage_shrink`` and
     # half the generations. One GA run at d_r = 0.5 px stops short of sub-pixel alignment.
-    extra_stages: int = field(default=2, metadata={"range": (0, 10)})
-    stage_shrink: float = field(default=5.0, metadata={"range": (1.5, 100.0)})
+    extra_stages: int = field(default=4, metadata={"range": (0, 10)})
+    stage_shrink: float = field(default=2.5, metadata={"range": (1.5, 100.0)})
 
     @property
     def bits_per_gene(self) -> int:
@@ -76,7 +76,7 @@ class InkObjective:
     """O_r, R_o of many homographies at once, from ink pixel lists (see module docstring)."""
 
     def __init__(self, captured_ink: np.ndarray, reference_ink: np.ndarray, rng: np.random.Generator,
-                 max_points: int = 12000, objective: str = "symmetric",
+                 max_points: int = 6000, objective: str = "symmetric",
                  truncate_px: float = 20.0) -> None:
         if objective not in OBJECTIVES:
             raise ConfigError(f"objective: expected one of {list(OBJECTIVES)}, got {objective!r}")

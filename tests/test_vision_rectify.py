@@ -1,0 +1,140 @@
+"""Rectification on synthetic camera views with known homographies (blur, noise, uneven light)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import cv2
+import numpy as np
+import pytest
+
+from planners.errors import InputError
+from robodraw_env.vision.binarize import ink_mask
+from robodraw_env.vision.dlt import corner_error_px
+from robodraw_env.vision.ga import GAConfig
+from robodraw_env.vision.layout import SheetLayout
+from robodraw_env.vision.markers import detect_aruco, find_crosses, marker_homography
+from robodraw_env.vision.rectify import RectifyConfig, rectify, warp_to_reference
+from robodraw_env.vision.synthetic import random_line_drawing, synthetic_view
+
+NO_MARKS = SheetLayout((580, 580), 1 / 0.3, use_aruco=False, use_crosses=False)
+
+
+@pytest.fixture(scope="module")
+def scene():
+    rng = np.random.default_rng(11)
+    ink = random_line_drawing(rng)
+    views = [synthetic_view(ink, np.random.default_rng(s), gradient=0.5, noise_sigma=4.0)
+             for s in (21, 22)]
+    return ink, views
+
+
+def err(H, v) -> float:
+    return float(corner_error_px(H, v.H_true, v.layout.image_corners_px()).max())
+
+
+def test_markers_found_under_perspective(scene):
+    ink, views = scene
+    for v in views:
+        aru = detect_aruco(v.image, v.layout)
+        assert sorted(aru.aruco_ids) == [0, 1, 2, 3]
+        H, corr, source = marker_homography(v.image, v.layout)
+        assert source == "markers" and err(H, v) < 1.5
+        crosses = find_crosses(v.image, v.layout, H, search_px=4)
+        # the centre cross lies under the drawing; the 8 around it are found, sub-pixel
+        assert len(crosses.cross_ids) >= 8
+        cap_true = np.c_[crosses.captured, np.ones(len(crosses))] @ v.H_true.T
+        resid = np.linalg.norm(cap_true[:, :2] / cap_true[:, 2:] - crosses.reference, axis=1)
+        assert np.median(resid) < 0.4
+
+
+def test_rough_corners_converge_to_subpixel(scene):
+    ink, views = scene
+    rng = np.random.default_rng(5)
+    for v in views:
+        rough = v.corners_true + rng.uniform(-20, 20, (4, 2))
+        r = rectify(v.image, ink, NO_MARKS, rough, "auto")
+        assert r.method == "corners+ecc" and r.converged
+        assert err(r.H, v) < 0.15
+        assert r.cost < 0.1 * r.initial_cost
+        assert set(json.loads(json.dumps(r.to_dict()))) >= {"H", "method", "cost", "initial_cost", "seconds"}
+
+
+def test_markers_then_ecc_without_any_clicking(scene):
+    ink, views = scene
+    v = views[0]
+    r = rectify(v.image, ink, v.layout, None, "auto")
+    assert r.method == "markers+ecc" and err(r.H, v) < 0.15 and r.n_correspondences >= 20
+    dlt = rectify(v.image, ink, v.layout, None, "dlt")
+    assert dlt.method == "markers" and err(dlt.H, v) < 1.5 and dlt.cost >= r.cost
+
+
+def test_rectified_image_overlays_the_original(scene):
+    ink, views = scene
+    v = views[1]
+    r = rectify(v.image, ink, v.layout)
+    ex = ink_mask(warp_to_reference(v.image, r.H, ink.shape))
+    inter = (ex & ink).sum()
+    assert inter / (ex | ink).sum() > 0.85
+
+
+def test_ga_from_rough_corners(scene):
+    ink, views = scene
+    v = views[0]
+    rough = v.corners_true + np.random.default_rng(6).uniform(-20, 20, (4, 2))
+    cfg = RectifyConfig(ga=GAConfig(n_ind=40, n_gen=40, extra_stages=2))
+    r = rectify(v.image, ink, NO_MARKS, rough, "ga", cfg, np.random.default_rng(0))
+    assert r.method == "corners+ga" and r.cost < 0.25 * r.initial_cost
+
+
+def test_ecc_failure_falls_back_and_says_so(scene):
+    ink, views = scene
+    v = views[0]
+    # markers are visible but the drawing was never executed: content ECC cannot correlate
+    blank_ink = np.zeros_like(ink)
+    blank = synthetic_view(blank_ink, np.random.default_rng(21), gradient=0.5, noise_sigma=4.0)
+    r = rectify(blank.image, ink, blank.layout, None, "auto")
+    assert not r.converged and "kept the markers estimate" in r.message
+    assert r.method == "markers" and err(r.H, blank) < 1.5
+    assert v is not None
+
+
+def test_no_marks_and_no_corners_is_a_clear_error(scene):
+    ink, views = scene
+    with pytest.raises(InputError, match="--corners"):
+        rectify(views[0].image, ink, NO_MARKS)
+    with pytest.raises(InputError, match="4 .x, y. points"):
+        rectify(views[0].image, ink, NO_MARKS, np.zeros((3, 2)))
+    with pytest.raises(InputError, match="no ink"):
+        rectify(views[0].image, np.zeros_like(ink), NO_MARKS, views[0].corners_true)
+
+
+def test_config_validates():
+    from planners.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="method"):
+        RectifyConfig(method="magic")
+    with pytest.raises(ConfigError, match="objective"):
+        replace(RectifyConfig(), objective="area")
+
+
+def test_cli_json(scene, tmp_path, capsys):
+    from robodraw.cli import main
+
+    ink, views = scene
+    v = views[1]
+    cap, ref = tmp_path / "cap.png", tmp_path / "ref.png"
+    cv2.imwrite(str(cap), cv2.cvtColor(v.image, cv2.COLOR_RGB2BGR))
+    cv2.imwrite(str(ref), np.where(ink, 0, 255).astype(np.uint8))
+    corners = ",".join(f"{x:.1f}" for x in (v.corners_true + 7).ravel())
+    rc = main(["rectify", str(cap), "--reference", str(ref), "--corners", corners, "--json",
+               "--overlay", str(tmp_path / "ov.png"), "--out", str(tmp_path / "r.png")])
+    assert rc == 0
+    d = json.loads(capsys.readouterr().out)
+    assert np.array(d["H"]).shape == (3, 3) and d["cost"] <= d["initial_cost"]
+    assert err(np.array(d["H"]), v) < 0.15
+    ov = cv2.imread(str(tmp_path / "ov.png"))
+    assert ov.shape == (580, 580, 3)
+    assert main(["rectify", str(cap), "--reference", str(ref), "--corners", "1,2"]) == 2
+    assert "expected 8 numbers" in capsys.readouterr().err

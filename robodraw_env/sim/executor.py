@@ -1,0 +1,313 @@
+"""The simulated executor: plan → brush dynamics on uneven paper → ink → angled camera picture.
+
+Implements :class:`robodraw_env.executor.Executor`. ``reset`` draws one episode's brush, board
+unevenness, camera pose and lighting; every ``execute`` is a fresh sheet (new sheet waviness,
+texture and sensor noise from its ``rng``) on the same board, brush and camera.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+import cv2
+import numpy as np
+
+from planners.errors import InputError
+from planners.types import DrawingPlan
+from robodraw_env.executor import Execution
+from robodraw_env.sim.brush import BrushParams, resample, simulate_fast, simulate_pymunk
+from robodraw_env.sim.camera import (
+    CameraPose,
+    distortion_maps,
+    form_image,
+    lighting_gain,
+    make_pose,
+)
+from robodraw_env.sim.canvas import CanvasGeometry, deposit, downsample
+from robodraw_env.sim.config import SimConfig
+from robodraw_env.sim.footprint import ellipse_axes, footprint_shapes, swept_halfwidth
+from robodraw_env.sim.paper import HeightField, flat_field, smooth_field
+from robodraw_env.vision.layout import SheetLayout
+from robodraw_env.vision.marks import render_marks
+
+SETTLE_S = 0.15  # the holder dwells, pressed, at a stroke end before lifting
+DISTANCE_MM = 550.0  # camera to sheet centre (sets the perspective strength, see camera.py)
+
+
+@dataclass(frozen=True)
+class EpisodeParams:
+    """What ``reset`` draws: everything that stays fixed through one episode."""
+
+    brush: BrushParams
+    paper_height_std_mm: float
+    board_seed: int
+    texture_seed: int
+    tilt_deg: float
+    yaw_deg: float
+    roll_deg: float
+    shift_frac: tuple[float, float]
+    light_gradient: float
+    light_direction_rad: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"brush": self.brush.as_dict(), "paper_height_std_mm": self.paper_height_std_mm,
+                "camera_tilt_deg": self.tilt_deg, "camera_yaw_deg": self.yaw_deg,
+                "camera_roll_deg": self.roll_deg, "camera_shift_frac": list(self.shift_frac),
+                "light_gradient": self.light_gradient,
+                "light_direction_rad": self.light_direction_rad}
+
+
+def _logu(rng: np.random.Generator, value: float, rel: float) -> float:
+    return float(value * np.exp(rng.uniform(-rel, rel))) if rel > 0 else float(value)
+
+
+class SimExecutor:
+    """A simulated brush-drawing robot with a camera (implements ``Executor``)."""
+
+    def __init__(self, config: SimConfig | None = None) -> None:
+        self.config = config or SimConfig()
+        self.episode: EpisodeParams | None = None
+        self._cache: dict[Any, Any] = {}
+        self.paper_override: HeightField | None = None  # tests/calibration: a fixed paper
+
+    # --- episode ---------------------------------------------------------------------------
+    def reset(self, rng: np.random.Generator) -> None:
+        """Draw the episode's brush, board unevenness, camera pose and lighting from ``rng``."""
+        cfg, rz = self.config, self.config.randomize
+        b = BrushParams.from_config(cfg.brush)
+        cam = cfg.camera
+        if rz.enabled:
+            b = replace(
+                b,
+                stiffness_N_m=_logu(rng, b.stiffness_N_m, rz.stiffness_rel),
+                damping_Ns_m=_logu(rng, b.damping_Ns_m, rz.damping_rel),
+                drag_Ns_m_per_mm=_logu(rng, b.drag_Ns_m_per_mm, rz.damping_rel),
+                friction_coeff=_logu(rng, b.friction_coeff, rz.friction_rel),
+                width_per_mm=_logu(rng, b.width_per_mm, rz.width_rel),
+                ink_density=float(np.clip(_logu(rng, b.ink_density, rz.ink_rel), 0.0, 1.0)),
+                feed_mm_s=_logu(rng, b.feed_mm_s, rz.feed_rel),
+            )
+            u = lambda s: float(rng.uniform(-s, s))  # noqa: E731
+            ep = EpisodeParams(
+                brush=b,
+                paper_height_std_mm=_logu(rng, cfg.paper.height_std_mm, rz.paper_height_rel),
+                board_seed=int(rng.integers(2**63)), texture_seed=int(rng.integers(2**63)),
+                tilt_deg=float(np.clip(cam.tilt_deg + u(rz.camera_tilt_deg), 0.0, 75.0)),
+                yaw_deg=cam.yaw_deg + u(rz.camera_yaw_deg),
+                roll_deg=cam.roll_deg + u(rz.camera_roll_deg),
+                shift_frac=(u(rz.camera_shift_frac), u(rz.camera_shift_frac)),
+                light_gradient=float(np.clip(_logu(rng, max(cam.light_gradient, 1e-6),
+                                                   rz.light_rel), 0.0, 0.9)),
+                light_direction_rad=float(rng.uniform(0, 2 * np.pi)),
+            )
+        else:
+            ep = EpisodeParams(b, cfg.paper.height_std_mm, int(rng.integers(2**63)),
+                               int(rng.integers(2**63)), cam.tilt_deg, cam.yaw_deg, cam.roll_deg,
+                               (0.0, 0.0), cam.light_gradient, float(rng.uniform(0, 2 * np.pi)))
+        self.episode = ep
+        self._cache.clear()
+
+    def close(self) -> None:
+        self._cache.clear()
+
+    # --- geometry helpers ------------------------------------------------------------------
+    def layout_for(self, plan: DrawingPlan) -> SheetLayout:
+        marks = self.config.paper.marks
+        h, w = plan.image_shape
+        return SheetLayout(image_size=(w, h), px_per_mm=plan.px_per_mm,
+                           margin_mm=self.config.paper.margin_mm,
+                           use_crosses=marks in ("both", "crosses"),
+                           use_aruco=marks in ("both", "aruco"))
+
+    def _paper(self, layout: SheetLayout, rng: np.random.Generator) -> HeightField:
+        """Board (per episode, cached) + this sheet's waviness (fresh), over the sheet in mm."""
+        if self.paper_override is not None:
+            return self.paper_override
+        assert self.episode is not None
+        pc = self.config.paper
+        x0, y0, x1, y1 = (v / layout.px_per_mm for v in layout.sheet_bounds_px())
+        size, origin = (x1 - x0, y1 - y0), (x0, y0)
+        key = ("board", size, origin)
+        if key not in self._cache:
+            std = self.episode.paper_height_std_mm
+            board_std = float(np.sqrt(max(std ** 2 - pc.sheet_std_mm ** 2, 0.0)))
+            self._cache[key] = smooth_field(np.random.default_rng(self.episode.board_seed), size,
+                                            origin, pc.grid_mm, pc.correlation_mm, board_std,
+                                            pc.tilt_mm_per_100mm)
+        board: HeightField = self._cache[key]
+        if pc.sheet_std_mm <= 0:
+            return board
+        sheet = smooth_field(rng, size, origin, pc.grid_mm, pc.correlation_mm, pc.sheet_std_mm)
+        return board + sheet
+
+    # --- execution -------------------------------------------------------------------------
+    def execute(self, plan: DrawingPlan, rng: np.random.Generator) -> Execution:
+        """Draw ``plan`` on a fresh sheet and photograph it (see the module docstring)."""
+        t0 = time.perf_counter()
+        if self.episode is None:
+            self.reset(rng)
+        assert self.episode is not None
+        if plan.px_per_mm <= 0 or min(plan.image_shape) <= 0:
+            raise InputError(f"plan: bad image_shape {plan.image_shape} / px_per_mm {plan.px_per_mm}")
+        cfg = self.config
+        ep = self.episode
+        bp = ep.brush
+        ppm = plan.px_per_mm
+        layout = self.layout_for(plan)
+        paper = self._paper(layout, rng)
+
+        # holder paths in mm at the integration spacing; depth below the local paper surface
+        step = cfg.brush.step_mm
+        dt = step / bp.feed_mm_s
+        settle = max(1, int(round(SETTLE_S / dt)))
+        holders, depths, rots, pitches = [], [], [], []
+        for tr in plan.trajectories():
+            pts, (z, rot, pitch) = resample(tr.points / ppm, step, tr.z_mm, tr.rotation_deg,
+                                            tr.pitch_deg)
+            holders.append(pts)
+            depths.append(paper.sample(pts) - np.asarray(z))
+            rots.append(rot)
+            pitches.append(pitch)
+        sim = simulate_pymunk if cfg.brush.engine == "pymunk" else simulate_fast
+        if cfg.brush.engine == "pymunk":
+            tips = simulate_pymunk(holders, depths, bp, dt, settle, cfg.brush.pymunk_dt_s)
+        else:
+            tips = sim(holders, depths, bp, dt, settle)
+        t_dyn = time.perf_counter()
+
+        # ink canvas over the image plus a border, supersampled
+        cppm = cfg.canvas_px_per_mm or ppm
+        ss = cfg.supersample
+        h, w = plan.image_shape
+        pad = int(np.ceil(5.0 * ppm))
+        scale = cppm / ppm * ss
+        ch = int(np.ceil((h + 2 * pad) * cppm / ppm)) * ss
+        cw = int(np.ceil((w + 2 * pad) * cppm / ppm)) * ss
+        geom = CanvasGeometry((ch, cw), (-pad, -pad), scale, ss)
+        canvas = np.zeros((ch, cw), np.float32)
+        tip_px, hold_px, end_off = [], [], []
+        for hold, dep, tip, rot, pitch in zip(holders, depths, tips, rots, pitches):
+            n = len(hold)
+            hold_full = np.vstack([hold, np.repeat(hold[-1:], len(tip) - n, axis=0)])
+            extra = len(tip) - n
+            dep_full = _extend(dep, extra)
+            lag = hold_full - tip
+            S = footprint_shapes(bp, dep_full, lag, _extend(rot, extra), _extend(pitch, extra))
+            move = np.diff(tip, axis=0, prepend=tip[:1])
+            move[0] = move[1] if len(move) > 1 else move[0]
+            hold_move = np.gradient(hold_full, axis=0) if n > 1 else np.zeros_like(lag)
+            dirn = _unit_or(move, hold_move, lag)
+            hw = swept_halfwidth(S, dirn)
+            hw = np.where(dep_full > 0, hw, 0.0)
+            caps = ellipse_axes(S)
+            deposit(canvas, geom, tip * ppm, hw * ppm, dirn, (caps[0] * ppm, caps[1] * ppm, caps[2]))
+            tip_px.append(tip * ppm)
+            hold_px.append(hold * ppm)
+            end_off.append(float(np.linalg.norm(hold[-1] - tip[-1]) * ppm))
+        cov = np.clip(downsample(canvas, ss), 0.0, 1.0) * np.float32(bp.ink_density)
+        p0 = int(round(pad * cppm / ppm))
+        hh, ww = int(round(h * cppm / ppm)), int(round(w * cppm / ppm))
+        ink = cov[p0:p0 + hh, p0:p0 + ww]
+        if ink.shape != (h, w):
+            ink = cv2.resize(ink, (w, h), interpolation=cv2.INTER_LINEAR)
+        ink = np.ascontiguousarray(ink, dtype=np.float32)
+        t_ink = time.perf_counter()
+
+        if cfg.render_camera:
+            captured, H_true, pose = self._photograph(plan, layout, ink, rng)
+            cam_info: dict[str, Any] = {"K": pose.K.tolist(), "size": list(pose.size)}
+        else:
+            captured = np.round(255.0 * (1.0 - ink)).astype(np.uint8)
+            H_true = np.eye(3)
+            cam_info = {}
+        t_end = time.perf_counter()
+        info = {
+            "tip_paths_px": tip_px,
+            "holder_paths_px": hold_px,
+            "end_offset_px": end_off,
+            "dt_s": dt,
+            "params": ep.as_dict(),
+            "camera": cam_info,
+            "seconds": {"dynamics": t_dyn - t0, "ink": t_ink - t_dyn, "camera": t_end - t_ink,
+                        "total": t_end - t0},
+        }
+        return Execution(captured=captured, layout=layout, H_true=H_true, ink=ink, info=info)
+
+    # --- camera ----------------------------------------------------------------------------
+    def camera_pose(self, layout: SheetLayout) -> CameraPose:
+        assert self.episode is not None
+        ep = self.episode
+        x0, y0, x1, y1 = layout.sheet_bounds_px()
+        size_mm = ((x1 - x0) / layout.px_per_mm, (y1 - y0) / layout.px_per_mm)
+        return make_pose(self.config.camera, size_mm, DISTANCE_MM, ep.tilt_deg, ep.yaw_deg,
+                         ep.roll_deg, ep.shift_frac)
+
+    def reference_to_image(self, layout: SheetLayout) -> np.ndarray:
+        """Exact homography reference px → captured px (the inverse of ``H_true``)."""
+        w, h = layout.image_size
+        s = 1.0 / layout.px_per_mm
+        A = np.array([[s, 0, -w / 2 * s], [0, s, -h / 2 * s], [0, 0, 1.0]])
+        M = self.camera_pose(layout).sheet_to_image() @ A
+        return M / M[2, 2]
+
+    def _photograph(self, plan: DrawingPlan, layout: SheetLayout, ink: np.ndarray,
+                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, CameraPose]:
+        assert self.episode is not None
+        cfg, ep = self.config, self.episode
+        x0, y0, x1, y1 = layout.sheet_bounds_px()
+        m = int(np.ceil(-x0))
+        h, w = plan.image_shape
+        sh, sw = h + 2 * m, w + 2 * m
+        key = ("sheet", layout, sh, sw)
+        if key not in self._cache:
+            T = np.array([[1.0, 0, m], [0, 1.0, m], [0, 0, 1]])
+            marks = render_marks(layout, (sh, sw), T)
+            trng = np.random.default_rng(ep.texture_seed)
+            tex = cv2.GaussianBlur(trng.standard_normal((sh, sw), dtype=np.float32), (0, 0), 0.8)
+            tex *= np.float32(cfg.paper.texture_std / max(float(tex.std()), 1e-6))
+            base = (cfg.paper.albedo * (1.0 + tex)) * (1.0 - 0.95 * marks)
+            # the sheet's edge: everything outside the sheet is the table (border value)
+            self._cache[key] = base.astype(np.float32)
+        refl = self._cache[key].copy()
+        refl[m:m + h, m:m + w] *= 1.0 - ink
+        pose = self.camera_pose(layout)
+        M = self.reference_to_image(layout)
+        canvas_to_img = M @ np.array([[1.0, 0, -m], [0, 1.0, -m], [0, 0, 1]])
+        gkey = ("gain", pose.size)
+        if gkey not in self._cache:
+            self._cache[gkey] = lighting_gain(pose.size, ep.light_gradient,
+                                              ep.light_direction_rad, cfg.camera.vignetting)
+            self._cache[("maps", pose.size)] = (distortion_maps(pose.size, pose.K, cfg.camera.k1)
+                                                if cfg.camera.k1 else None)
+        img = form_image(refl, canvas_to_img, cfg.camera, self._cache[gkey], rng,
+                         self._cache[("maps", pose.size)])
+        H_true = np.linalg.inv(M)
+        return img, H_true / H_true[2, 2], pose
+
+
+def _extend(a: np.ndarray | None, extra: int) -> np.ndarray | None:
+    """``a`` with its last value repeated ``extra`` times (the holder dwelling at the end)."""
+    if a is None:
+        return None
+    return np.concatenate([a, np.repeat(a[-1:], extra)])
+
+
+def _unit_or(*candidates: np.ndarray) -> np.ndarray:
+    """Row-normalised first candidate; rows too short take the next usable one, else +x."""
+    out = np.zeros_like(candidates[0])
+    done = np.zeros(len(out), bool)
+    for cand in candidates:
+        n = np.linalg.norm(cand, axis=1)
+        ok = (~done) & (n > 1e-6)
+        out[ok] = cand[ok] / n[ok, None]
+        done |= ok
+    out[~done] = (1.0, 0.0)
+    return out
+
+
+def flat_paper_for(layout: SheetLayout) -> HeightField:
+    """A flat sheet over ``layout``'s bounds (set as ``SimExecutor.paper_override``)."""
+    x0, y0, x1, y1 = (v / layout.px_per_mm for v in layout.sheet_bounds_px())
+    return flat_field((x1 - x0, y1 - y0), (x0, y0))

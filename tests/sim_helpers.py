@@ -1,0 +1,37 @@
+"""Small plans for the sim tests, generated in code."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planners.types import DrawingPlan, Stroke
+
+PPM = 1.0 / 0.3  # px per mm, the thesis's case 1
+
+
+def line(sid: int, a: tuple[float, float], b: tuple[float, float], z: float,
+         step: float = 1.0) -> Stroke:
+    a_, b_ = np.asarray(a, float), np.asarray(b, float)
+    n = max(2, int(np.linalg.norm(b_ - a_) / step) + 1)
+    t = np.linspace(0, 1, n)[:, None]
+    return Stroke(sid, a_ + t * (b_ - a_), z_mm=z)
+
+
+def plan_of(strokes: list[Stroke], shape: tuple[int, int] = (200, 200)) -> DrawingPlan:
+    return DrawingPlan(shape, PPM, strokes)
+
+
+def random_plan(rng: np.random.Generator, n: int = 30, size: int = 580,
+                z: float = -1.2) -> DrawingPlan:
+    """``n`` gently curved strokes of 40-200 px inside a ``size``² image."""
+    strokes = []
+    for i in range(n):
+        p0 = rng.uniform(40, size - 40, 2)
+        ang = rng.uniform(0, 2 * np.pi)
+        length = rng.uniform(40, 200)
+        t = np.linspace(0, 1, int(length))[:, None]
+        d = np.array([np.cos(ang), np.sin(ang)])
+        nrm = np.array([-d[1], d[0]])
+        pts = p0 + t * length * d + t * (1 - t) * length * rng.uniform(-0.3, 0.3) * nrm
+        strokes.append(Stroke(i, np.clip(pts, 0, size - 1), z_mm=z))
+    return DrawingPlan((size, size), PPM, strokes)

@@ -1,0 +1,71 @@
+"""The sim executor's contract: images, ground truth, determinism."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import cv2
+import numpy as np
+
+from robodraw_env.executor import Executor
+from robodraw_env.sim import SimConfig, SimExecutor, training_config
+from tests.sim_helpers import line, plan_of, random_plan
+
+
+def _run(cfg: SimConfig, plan, reset_seed: int = 1, exec_seed: int = 2):
+    ex = SimExecutor(cfg)
+    ex.reset(np.random.default_rng(reset_seed))
+    return ex.execute(plan, np.random.default_rng(exec_seed))
+
+
+def test_execution_contract_and_true_homography() -> None:
+    plan = random_plan(np.random.default_rng(0), n=8, size=300)
+    ex = SimExecutor()
+    assert isinstance(ex, Executor)
+    ex.reset(np.random.default_rng(3))
+    e = ex.execute(plan, np.random.default_rng(4))
+    assert e.captured.dtype == np.uint8 and e.captured.shape == (576, 768)
+    assert e.ink.dtype == np.float32 and e.ink.shape == (300, 300)
+    assert e.ink.min() >= 0.0 and e.ink.max() <= 1.0 and e.ink.max() > 0.5
+    assert e.layout.image_size == (300, 300)
+    # H_true maps the picture back onto the ink: rectified dark pixels are where the ink is
+    rect = cv2.warpPerspective(e.captured, e.H_true, (300, 300), flags=cv2.INTER_LINEAR)
+    dark = rect < 0.5 * np.median(rect)
+    inked = e.ink > 0.5
+    iou = (dark & inked).sum() / max((dark | inked).sum(), 1)
+    assert iou > 0.6, iou
+    # the ArUco markers' dark borders land where the layout says they are
+    for corners in e.layout.aruco_corners_px().values():
+        c = np.column_stack([corners, np.ones(4)]) @ np.linalg.inv(e.H_true).T
+        c = c[:, :2] / c[:, 2:]
+        inner = c + 0.15 * (c.mean(axis=0) - c)  # just inside the marker's black border
+        vals = [e.captured[int(round(y)), int(round(x))] for x, y in inner]
+        assert np.max(vals) < 0.5 * np.median(e.captured)
+    ex.close()
+
+
+def test_same_seed_same_image_and_different_seed_differs() -> None:
+    plan = random_plan(np.random.default_rng(0), n=6, size=240)
+    a = _run(SimConfig(), plan, 5, 6)
+    b = _run(SimConfig(), plan, 5, 6)
+    c = _run(SimConfig(), plan, 7, 6)
+    assert np.array_equal(a.captured, b.captured) and np.array_equal(a.ink, b.ink)
+    assert not np.array_equal(a.captured, c.captured)
+    assert not np.allclose(a.H_true, c.H_true)  # the camera pose is randomised per episode
+
+
+def test_training_config_returns_reference_frame_picture() -> None:
+    plan = plan_of([line(0, (20, 100), (180, 100), -1.2)])
+    e = _run(training_config(), plan)
+    assert e.captured.shape == (200, 200) and e.captured.dtype == np.uint8
+    assert np.allclose(e.H_true, np.eye(3))
+    assert np.array_equal(e.captured, np.round(255 * (1 - e.ink)).astype(np.uint8))
+
+
+def test_coarse_canvas_keeps_reference_shape() -> None:
+    plan = plan_of([line(0, (20, 100), (180, 100), -1.2)])
+    fine = _run(replace(training_config(), canvas_px_per_mm=None, supersample=2), plan)
+    coarse = _run(replace(training_config(), canvas_px_per_mm=1.5, supersample=2), plan)
+    assert coarse.ink.shape == fine.ink.shape == (200, 200)
+    # same ink, up to resampling
+    assert abs(float(coarse.ink.sum()) - float(fine.ink.sum())) < 0.15 * float(fine.ink.sum())

@@ -16,6 +16,7 @@ sim:
     normal_stiffness_N_mm: 0.1   # normal force per mm of depth (k_n): friction = mu k_n p
     drag_Ns_m_per_mm: 0.5    # viscous paper drag per mm of depth (c_v): lag grows with speed
     # end offset = mu k_n p / k = 2.5 mm per mm of depth; steady lag adds c_v p v / k
+    touch_mm: 0.05           # hair tips reach this far below z = 0: a hairline on flat paper
     width_tip_mm: 0.3        # line width at first contact
     width_per_mm: 0.9        # width growth per mm of depth (Fig 4.14 slope)
     width_max_mm: 5.0        # the tuft's full belly
@@ -27,7 +28,7 @@ sim:
     step_mm: 0.3             # integration spacing along the path (dt = step / feed)
     pymunk_dt_s: 0.0005      # pymunk engine's sub-step
   paper:
-    height_std_mm: 0.22      # RMS unevenness of board + sheet (z = 0 touches the mean)
+    height_std_mm: 0.25      # RMS unevenness of board + sheet (z = 0 touches the mean)
     sheet_std_mm: 0.08       # part of it that is new on every fresh sheet
     correlation_mm: 14.0     # lateral scale of the waviness
     tilt_mm_per_100mm: 0.1   # random planar tilt of the board

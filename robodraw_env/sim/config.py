@@ -25,7 +25,8 @@ class BrushConfig:
 
     Tip dynamics (per axis, tip position x, holder h, penetration p ≥ 0):
     ``m ẍ = k (h − x) + c (ḣ − ẋ) − μ k_n p · sign(ẋ) − c_v p ẋ`` with stick when the spring
-    cannot overcome static friction. The tip stops short of a stroke end by ``μ k_n p / k``
+    cannot overcome static friction. Depth p = paper height − z + ``touch_mm``: at z = 0 the
+    hair tips just reach a flat sheet and draw a hairline. The tip stops short of a stroke end by ``μ k_n p / k``
     (the offset effect) and trails the holder by ``(μ k_n p + c_v p v) / k`` while moving.
     """
 
@@ -36,6 +37,7 @@ class BrushConfig:
     friction_coeff: float = field(default=0.6, metadata=_r(0.0, 5.0))
     normal_stiffness_N_mm: float = field(default=0.1, metadata=_r(0.0, 100.0))
     drag_Ns_m_per_mm: float = field(default=0.5, metadata=_r(0.0, 1e3))
+    touch_mm: float = field(default=0.05, metadata=_r(0.0, 5.0))
     width_tip_mm: float = field(default=0.3, metadata=_r(0.0, 10.0))
     width_per_mm: float = field(default=0.9, metadata=_r(0.0, 20.0))
     width_max_mm: float = field(default=5.0, metadata=_r(0.05, 50.0))
@@ -56,7 +58,7 @@ class PaperConfig:
     every fresh sheet (the rest, the board, persists through an episode).
     """
 
-    height_std_mm: float = field(default=0.22, metadata=_r(0.0, 5.0))
+    height_std_mm: float = field(default=0.25, metadata=_r(0.0, 5.0))
     sheet_std_mm: float = field(default=0.08, metadata=_r(0.0, 5.0))
     correlation_mm: float = field(default=14.0, metadata=_r(0.5, 1000.0))
     tilt_mm_per_100mm: float = field(default=0.1, metadata=_r(0.0, 10.0))

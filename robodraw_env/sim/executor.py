@@ -167,7 +167,7 @@ class SimExecutor:
             pts, (z, rot, pitch) = resample(tr.points / ppm, step, tr.z_mm, tr.rotation_deg,
                                             tr.pitch_deg)
             holders.append(pts)
-            depths.append(paper.sample(pts) - np.asarray(z))
+            depths.append(paper.sample(pts) - np.asarray(z) + cfg.brush.touch_mm)
             rots.append(rot)
             pitches.append(pitch)
         sim = simulate_pymunk if cfg.brush.engine == "pymunk" else simulate_fast

@@ -1,0 +1,83 @@
+"""``robodraw calibrate``: stroke width and end offset vs z (thesis Fig 4.14 and 5.3)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("calibrate", help="measure stroke width and end offset vs z")
+    p.add_argument("--backend", choices=("sim", "hardware"), default="sim")
+    p.add_argument("--config", default=None, help="YAML with a 'sim' section (sim backend)")
+    p.add_argument("--z", default="", help="comma-separated z values in mm (default 0 … -2.4)")
+    p.add_argument("--method", default="auto",
+                   help="rectification: a vision method (auto, dlt, ...) or oracle (sim only)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--plot", default="", help="write the width/offset plot here (PNG)")
+    p.add_argument("--fit", action="store_true", help="also fit the brush model to the data")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def _parse_z(text: str) -> tuple[float, ...]:
+    from planners.errors import InputError
+
+    try:
+        vals = tuple(float(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise InputError(f"--z: expected comma-separated numbers (mm), got {text!r}") from None
+    if not vals:
+        raise InputError("--z: no values given")
+    return vals
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import time
+
+    import numpy as np
+
+    from planners.errors import InputError
+    from robodraw_env.sim.calibration import (
+        DEFAULT_Z,
+        CalibrationLayout,
+        calibrate,
+        plot_calibration,
+    )
+
+    if args.backend == "hardware":
+        try:
+            from hardware.executor import HardwareExecutor  # type: ignore[import-not-found]
+        except ImportError:
+            raise InputError("calibrate --backend hardware: the hardware package is not "
+                             "installed in this build") from None
+        executor = HardwareExecutor()
+    else:
+        from robodraw_env.sim import SimExecutor, load_sim_config
+
+        executor = SimExecutor(load_sim_config(args.config))
+    lay = CalibrationLayout(z_mm=_parse_z(args.z) if args.z else DEFAULT_Z)
+    t0 = time.perf_counter()
+    try:
+        result = calibrate(executor, np.random.default_rng(args.seed), lay, method=args.method)
+    finally:
+        executor.close()
+    out = result.to_dict()
+    out["seconds"] = round(time.perf_counter() - t0, 3)
+    if args.fit:
+        from robodraw_env.sim.fit import fit_calibration
+
+        out["fit"] = fit_calibration(result).to_dict()
+    if args.plot:
+        plot_calibration(result, args.plot)
+        out["plot"] = args.plot
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"rectification: {out['rectification']}")
+        print(f"{'z (mm)':>8} {'width (mm)':>11} {'end offset (mm)':>16}")
+        for z, w, o in zip(out["z_mm"], out["width_mm"], out["end_offset_mm"]):
+            print(f"{z:8.2f} {w:11.3f} {o:16.3f}")
+        if "fit" in out:
+            print("fit:", out["fit"])
+    return 0

@@ -1,0 +1,188 @@
+"""Width and end offset vs z (thesis Fig 4.13–4.14 and the offset of Fig 5.3), for any executor.
+
+Draws one straight test stroke per z, photographs the sheet, rectifies it to the reference
+frame, thresholds it and measures each stroke: its width (ink area / length over the middle of
+the stroke) and how far its ink stops short of the commanded end. The same code calibrates a
+real robot: only the executor changes, and rectification then cannot use ``H_true``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import cv2
+import numpy as np
+
+from planners.errors import InputError
+from planners.types import DrawingPlan, Stroke
+from robodraw_env.executor import Execution, Executor
+from robodraw_env.vision.width import median_width_px
+
+DEFAULT_Z = tuple(round(-0.3 * i, 2) + 0.0 for i in range(0, 9))  # 0 … −2.4 mm (case 1's steps)
+
+
+@dataclass(frozen=True)
+class CalibrationLayout:
+    """The test sheet: horizontal strokes, one per z, ``spacing_mm`` apart."""
+
+    z_mm: tuple[float, ...] = DEFAULT_Z
+    length_mm: float = 40.0
+    spacing_mm: float = 8.0
+    border_mm: float = 12.0
+    px_per_mm: float = 8.0  # finer than the drawings: the camera resolves ~6 px/mm here
+
+
+@dataclass
+class CalibrationResult:
+    z_mm: list[float]
+    width_mm: list[float]
+    end_offset_mm: list[float]
+    width_skeleton_mm: list[float]
+    rectification: str
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        r = lambda v: [round(float(x), 4) for x in v]  # noqa: E731
+        return {"z_mm": r(self.z_mm), "width_mm": r(self.width_mm),
+                "end_offset_mm": r(self.end_offset_mm),
+                "width_skeleton_mm": r(self.width_skeleton_mm),
+                "rectification": self.rectification, **self.extras}
+
+
+def calibration_plan(lay: CalibrationLayout) -> DrawingPlan:
+    """Strokes left → right at rows ``border + i·spacing``, z from ``lay.z_mm``; the image
+    is twice as wide as the strokes need, keeping the sheet's centre mark off them."""
+    if not lay.z_mm:
+        raise InputError("calibration: no z values given")
+    ppm = lay.px_per_mm
+    # the strokes fill the left half so the layout's centre cross (at w/2, h/2) stays clear
+    w = int(round(2 * (lay.length_mm + lay.border_mm + 4.0) * ppm))
+    h = int(round((2 * lay.border_mm + (len(lay.z_mm) - 1) * lay.spacing_mm) * ppm))
+    strokes = []
+    for i, z in enumerate(lay.z_mm):
+        y = (lay.border_mm + i * lay.spacing_mm) * ppm
+        x0, x1 = lay.border_mm * ppm, (lay.border_mm + lay.length_mm) * ppm
+        n = int(lay.length_mm * 2) + 1
+        pts = np.stack([np.linspace(x0, x1, n), np.full(n, y)], axis=1)
+        strokes.append(Stroke(i, pts, z_mm=float(z)))
+    return DrawingPlan((h, w), ppm, strokes, source="calibration")
+
+
+def rectify_capture(execution: Execution, shape: tuple[int, int], method: str = "auto"
+                    ) -> tuple[np.ndarray, str]:
+    """The captured picture in the reference frame, and which rectification produced it.
+
+    ``method="oracle"`` uses the executor's ``H_true`` (sim only). Otherwise the vision
+    pipeline's ``rectify`` (registration marks) is used when it is installed; without it we
+    fall back to ``H_true`` if the backend knows it, and say so.
+    """
+    cap = execution.captured
+    grey = cap if cap.ndim == 2 else cv2.cvtColor(cap, cv2.COLOR_RGB2GRAY)
+    h, w = shape
+    if method != "oracle":
+        try:
+            from robodraw_env.vision.rectify import rectify, warp_to_reference
+        except ImportError:
+            rectify = None
+        if rectify is not None:
+            reference = np.full(shape, 255, np.uint8)
+            rect = rectify(cap, reference, layout=execution.layout, method=method)
+            return np.asarray(warp_to_reference(grey, rect.H, shape)), f"vision:{method}"
+    if execution.H_true is None:
+        raise InputError("calibration: this backend gives no true homography and the vision "
+                         "rectifier (robodraw_env.vision.rectify) is not installed")
+    out = cv2.warpPerspective(grey, execution.H_true, (w, h), flags=cv2.INTER_LINEAR,
+                              borderMode=cv2.BORDER_REPLICATE)
+    return out, "oracle"
+
+
+def ink_mask(rectified: np.ndarray) -> np.ndarray:
+    """Ink pixels of a rectified picture: the vision pipeline's binariser when present, else a
+    local-background threshold (robust to the lighting gradient)."""
+    try:
+        from robodraw_env.vision.binarize import ink_mask as vision_ink_mask
+    except ImportError:
+        vision_ink_mask = None
+    if vision_ink_mask is not None:
+        return np.asarray(vision_ink_mask(rectified), bool)
+    g = rectified.astype(np.float32)
+    bg = cv2.dilate(g, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (31, 31)))
+    bg = cv2.GaussianBlur(bg, (0, 0), 8)
+    return g < 0.5 * bg
+
+
+def measure_strokes(mask: np.ndarray, plan: DrawingPlan, lay: CalibrationLayout
+                    ) -> tuple[list[float], list[float], list[float]]:
+    """Per test stroke: width (mm, area/length), ink end offset (mm, + = short of the end),
+    and the skeleton median width (mm, ``vision.width.median_width_px``)."""
+    ppm = plan.px_per_mm
+    half_band = int(0.45 * lay.spacing_mm * ppm)
+    widths, offsets, skel = [], [], []
+    for s in plan.strokes:
+        y = int(round(s.points[0, 1]))
+        x0, x1 = s.points[0, 0], s.points[-1, 0]
+        band = mask[max(0, y - half_band): y + half_band + 1]
+        cols = band.sum(axis=0).astype(float)
+        a, b = int(x0 + 0.3 * (x1 - x0)), int(x0 + 0.7 * (x1 - x0))
+        widths.append(float(np.mean(cols[a:b])) / ppm)
+        inked = np.flatnonzero(cols[int(x0):] > 0)
+        # last inked column connected to the stroke body (ignore specks beyond a gap)
+        if len(inked) == 0:
+            offsets.append(float("nan"))
+        else:
+            brk = np.flatnonzero(np.diff(inked) > 2)
+            last = inked[brk[0]] if len(brk) else inked[-1]
+            offsets.append(float(x1 - (int(x0) + last + 0.5)) / ppm)
+        skel.append(median_width_px(band[:, a:b]) / ppm)
+    return widths, offsets, skel
+
+
+def calibrate(executor: Executor, rng: np.random.Generator, lay: CalibrationLayout | None = None,
+              method: str = "auto", reset: bool = True) -> CalibrationResult:
+    """Run the calibration sheet on ``executor`` and measure it (see the module docstring)."""
+    lay = lay or CalibrationLayout()
+    plan = calibration_plan(lay)
+    if reset:
+        executor.reset(rng)
+    ex = executor.execute(plan, rng)
+    if ex.aborted:
+        raise InputError(f"calibration: the execution was aborted: {ex.reason}")
+    rect, used = rectify_capture(ex, plan.image_shape, method)
+    mask = ink_mask(rect)
+    w, off, skel = measure_strokes(mask, plan, lay)
+    extras: dict[str, Any] = {"px_per_mm": plan.px_per_mm, "length_mm": lay.length_mm}
+    if ex.ink is not None:  # the sim's ground truth, for checking the vision measurement
+        tw, toff, _ = measure_strokes(ex.ink > 0.5, plan, lay)
+        extras["true_width_mm"] = [round(v, 4) for v in tw]
+        extras["true_end_offset_mm"] = [round(v, 4) for v in toff]
+    if "end_offset_px" in ex.info:
+        extras["tip_end_offset_mm"] = [round(v / plan.px_per_mm, 4)
+                                       for v in ex.info["end_offset_px"]]
+    return CalibrationResult(list(lay.z_mm), w, off, skel, used, extras)
+
+
+def plot_calibration(result: CalibrationResult, path: str) -> None:
+    """Fig 4.14 (width vs z) and the Fig 5.3 offset (end offset vs z), side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
+    a.plot(result.z_mm, result.width_mm, "o-", label="measured (area/length)")
+    a.plot(result.z_mm, result.width_skeleton_mm, "s--", alpha=0.6, label="skeleton median")
+    a.set_xlabel("z (mm)")
+    a.set_ylabel("stroke width (mm)")
+    a.invert_xaxis()
+    a.legend(fontsize=8)
+    a.set_title("width vs z (Fig 4.14)")
+    b.plot(result.z_mm, result.end_offset_mm, "o-", color="C3")
+    b.set_xlabel("z (mm)")
+    b.set_ylabel("ink stops short of end (mm)")
+    b.invert_xaxis()
+    b.set_title("end offset vs z (Fig 5.3)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+

@@ -16,7 +16,7 @@ rectification: oracle_h    # oracle | oracle_h | vision
 thickness_threshold: 0.3   # press more while O_r / R_o < 0.3 (DESIGN errata)
 thickness_upper: 2.5       # ... and accept only while O_r / R_o <= 2.5
 min_iou: 0.45
-require_ends_covered: true
+require_ends_covered: false  # thesis §5.2: thickness + junctions; ends are elongated but not required
 render_camera: true
 randomize: true
 reward:

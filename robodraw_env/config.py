@@ -56,7 +56,7 @@ class EnvConfig:
     thickness_threshold: float = field(default=0.3, metadata={"range": (0.0, 100.0)})
     thickness_upper: float = field(default=2.5, metadata={"range": (0.0, 1000.0)})
     min_iou: float = field(default=0.45, metadata={"range": (0.0, 1.0)})
-    require_ends_covered: bool = True
+    require_ends_covered: bool = False
     render_camera: bool = True
     randomize: bool = True
     sim_config: str = ""

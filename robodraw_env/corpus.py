@@ -84,7 +84,7 @@ class _Sheet:
         self.ink = np.zeros((size, size), np.uint8)
         self.junctions: list[np.ndarray] = []
 
-    def try_add(self, poly: np.ndarray) -> bool:
+    def try_add(self, poly: np.ndarray, max_junctions: int = 1 << 30) -> bool:
         pts = _resample(poly)
         if len(pts) < 10:
             return False
@@ -111,6 +111,8 @@ class _Sheet:
                 return False
             new_j.append(pts[run_min])
             i = k
+        if len(new_j) > max_junctions:
+            return False
         for a_idx, a in enumerate(new_j):
             for b in self.junctions + new_j[:a_idx]:
                 if np.linalg.norm(a - b) < self.min_sep:
@@ -139,9 +141,9 @@ def generate_polylines(spec: SyntheticSpec, rng: np.random.Generator) -> list[np
     def clip(poly: np.ndarray) -> np.ndarray:
         return np.clip(poly, m * 0.5, s - m * 0.5)
 
-    def add(poly: np.ndarray) -> bool:
+    def add(poly: np.ndarray, max_junctions: int = 1 << 30) -> bool:
         poly = clip(poly)
-        if sheet.try_add(poly):
+        if sheet.try_add(poly, max_junctions):
             lines.append(poly)
             return True
         return False
@@ -185,9 +187,11 @@ def generate_polylines(spec: SyntheticSpec, rng: np.random.Generator) -> list[np
             add(np.array([a, corner, end]))
         elif kind == "loop":
             c = rand_pt()
-            r = rng.uniform(0.04, 0.09) * s
+            r = rng.uniform(0.05, 0.09) * s
             th = np.linspace(0, 2 * np.pi, 60)
-            add(np.stack([c[0] + r * np.cos(th), c[1] + 0.7 * r * np.sin(th)], 1))
+            # a free-standing closed stroke, like a window: the brush cuts its corners, and a
+            # line crossing a small loop cannot be reconnected by elongating any end
+            add(np.stack([c[0] + r * np.cos(th), c[1] + 0.7 * r * np.sin(th)], 1), max_junctions=0)
         else:
             a, b = p, p + d * length
             add(_bezier(a, (a + b) / 2 + normal * rng.normal(0, 0.08 * s), b))

@@ -115,13 +115,14 @@ class RoboDrawEnv(gym.Env):
     @property
     def executor(self) -> Executor:
         if self._executor is None:
-            from robodraw_env.sim.config import SimConfig
+            from robodraw_env.sim.config import SimConfig, load_sim_config, training_config
             from robodraw_env.sim.executor import SimExecutor
 
-            sim_cfg = load_config(SimConfig, self.config.sim_config) if self.config.sim_config else SimConfig()
-            sim_cfg = replace(sim_cfg, render_camera=self.config.render_camera
-                              and self.config.rectification != "oracle")
-            if not self.config.randomize:
+            c = self.config
+            sim_cfg: SimConfig = load_sim_config(c.sim_config) if c.sim_config else SimConfig()
+            if not c.render_camera or c.rectification == "oracle":
+                sim_cfg = training_config(sim_cfg)
+            if not c.randomize:
                 sim_cfg = replace(sim_cfg, randomize=replace(sim_cfg.randomize, enabled=False))
             self._executor = SimExecutor(sim_cfg)
         return self._executor

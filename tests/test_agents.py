@@ -58,9 +58,9 @@ def test_rule_elongates_exactly_the_disconnected_junctions():
 def test_proportional_elongates_by_the_measured_gap():
     p = ProportionalPolicy(dz_max_mm=0.6, dl_max_px=6.0)
     p.reset()
-    a = p.predict(_obs(connected=0.0, nodes=[(0, 0, 0.25), (1, 0, 0.5), (0, 1, 0.0)]))
-    # gap fraction × 2 dl_max + 1 px margin, in units of dl_max
-    np.testing.assert_allclose(a[1:4], [(3 + 1) / 6, (6 + 1) / 6, 0.0], atol=1e-6)
+    a = p.predict(_obs(connected=0.0, nodes=[(0, 0, 0.25), (1, 0, 0.375), (0, 1, 0.0), (0, 0, 0.9)]))
+    # gap fraction × 2 dl_max + 1 px margin, in units of dl_max; capped at the action bound
+    np.testing.assert_allclose(a[1:5], [(3 + 1) / 6, (4.5 + 1) / 6, 0.0, 1.0], atol=1e-6)
 
 
 def test_rule_on_env_goes_deeper_while_thin_and_only_touches_bad_nodes():

@@ -41,14 +41,18 @@ class SheetLayout:
         return (-m, -m, w + m, h + m)
 
     def cross_centres_px(self) -> np.ndarray:
-        """(9, 2) centres of the 3×3 registration crosses, just outside/around the drawing."""
+        """(8, 2) centres of the registration crosses on a ring just outside the drawing.
+
+        The thesis's 3 × 3 grid (Fig 4.1b) has its centre cross inside the drawing, where it
+        would be counted as ink outside the original; the ring keeps the other eight.
+        """
         w, h = self.image_size
         d = self.cross_inset_mm * self.px_per_mm
         xs = np.array([-d, w / 2.0, w + d])
         ys = np.array([-d, h / 2.0, h + d])
         gx, gy = np.meshgrid(xs, ys)
         pts = np.stack([gx.ravel(), gy.ravel()], axis=1)
-        return pts
+        return np.delete(pts, 4, axis=0)
 
     def aruco_corners_px(self) -> dict[int, np.ndarray]:
         """Marker id → (4, 2) corners (TL, TR, BR, BL, OpenCV order) in reference px."""

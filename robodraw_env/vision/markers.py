@@ -1,6 +1,6 @@
 """Automatic correspondences: ArUco markers and the robot's registration crosses (Fig 4.1b).
 
-ArUco corners (sub-pixel refined) give a first homography with no clicking; the 9 crosses are
+ArUco corners (sub-pixel refined) give a first homography with no clicking; the 8 crosses are
 then found near where that homography predicts them, by matching an upright cross template in a
 locally rectified patch, which makes the search independent of the camera's tilt.
 """
@@ -82,7 +82,7 @@ def cross_template(layout: SheetLayout, pad: int) -> tuple[np.ndarray, float]:
 
 def find_crosses(image: np.ndarray, layout: SheetLayout, H: np.ndarray,
                  search_px: float = 12.0, min_score: float = 0.6) -> Correspondences:
-    """Centres of the 9 crosses near where ``H`` (captured → reference) predicts them.
+    """Centres of the registration crosses near where ``H`` (captured → reference) predicts them.
 
     For each cross, a patch around its reference position is rectified with ``H`` and an upright
     cross template is matched inside ±``search_px``; the peak is refined to sub-pixel by a

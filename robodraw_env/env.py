@@ -347,22 +347,26 @@ class RoboDrawEnv(gym.Env):
         a = ep["assessment"]
         h, w = plan.image_shape
         status = self.node_status()
-        nodes = np.zeros((c.j_max, len(NODE_FEATURES)), np.float32)
-        for i, slot in enumerate(ep["slots"]):
-            js = [plan.junction_by_id(jid) for jid in slot]
+        by_id = {j.id: j for j in plan.junctions}
+        rows = []
+        for slot in ep["slots"]:
+            js = [by_id[jid] for jid in slot]
             xy = np.mean([j.xy for j in js], axis=0)
             elong = [plan.elongation_px.get(e, 0.0) for j in js for e in j.ends] or [0.0]
-            nodes[i] = (
+            rows.append((
                 1.0,
                 np.mean([j.kind == "free_end" for j in js]),
-                np.clip(xy[0] / max(w, 1), 0, 1),
-                np.clip(xy[1] / max(h, 1), 0, 1),
-                np.clip(np.mean([j.radius for j in js]) / 20.0, 0, 1),
+                xy[0] / max(w, 1),
+                xy[1] / max(h, 1),
+                np.mean([j.radius for j in js]) / 20.0,
                 np.mean([status[j.id][0] for j in js]),
-                np.clip(max(status[j.id][1] for j in js) / (2 * c.dl_max_px), 0, 1),
-                np.clip(max(elong) / max(c.max_elongation_px, 1e-9), 0, 1),
-                np.clip(len(js) / 8.0, 0, 1),
-            )
+                max(status[j.id][1] for j in js) / (2 * c.dl_max_px),
+                max(elong) / max(c.max_elongation_px, 1e-9),
+                len(js) / 8.0,
+            ))
+        nodes = np.zeros((c.j_max, len(NODE_FEATURES)), np.float32)
+        if rows:
+            nodes[: len(rows)] = np.clip(np.asarray(rows, np.float64), 0.0, 1.0)
         conn = a.junction_connected
         cov = a.end_covered
         width_ratio = a.width_px / a.target_width_px if a.target_width_px > 0 else 0.0

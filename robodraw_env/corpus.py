@@ -263,6 +263,32 @@ class FileCorpus(Corpus):
         return self._cache[f]
 
 
+class KanjiCorpus(Corpus):
+    """KanjiVG characters (the ``kanjivg`` package) rendered as uniform-width line drawings.
+
+    Calligraphy-like targets with many T and L joints; ``chars`` defaults to the planners'
+    80-character evaluation set.
+    """
+
+    def __init__(self, chars: str | None = None, size: int = 580, line_width_px: int = 5) -> None:
+        from planners.corpus import CORPUS
+
+        self.chars = list(dict.fromkeys(chars or CORPUS))
+        self.size = size
+        self.width = float(line_width_px)
+        self._cache: dict[str, Drawing] = {}
+
+    def sample(self, rng: np.random.Generator) -> Drawing:
+        from planners.synthetic import kanji_drawing
+
+        c = self.chars[int(rng.integers(len(self.chars)))]
+        if c not in self._cache:
+            sd = kanji_drawing(c, self.size, self.width)
+            self._cache[c] = Drawing(ink=sd.gray < 128, px_per_mm=DEFAULT_PX_PER_MM,
+                                     source=f"kanjivg:{c}", gray=sd.gray)
+        return self._cache[c]
+
+
 def resize_drawing(d: Drawing, size: int) -> Drawing:
     """Scale a drawing so its longer side is ``size`` px, keeping its physical size."""
     h, w = d.shape
@@ -273,13 +299,15 @@ def resize_drawing(d: Drawing, size: int) -> Drawing:
 
 
 def make_corpus(name: str, size: int = 580, line_width_px: int = 5) -> Corpus:
-    """``"synthetic"``, ``"bundled"``, or a path to an image or a directory of images."""
+    """``"synthetic"``, ``"kanji"``, ``"bundled"``, or a path to an image or a directory."""
     if name == "synthetic":
         # same physical scale (0.3 mm/px) at every size: a smaller canvas is a smaller drawing
         k = size / 580
         return SyntheticCorpus(SyntheticSpec(size=size, line_width_px=line_width_px,
                                              min_strokes=max(3, round(6 * k)),
                                              max_strokes=max(5, round(14 * k))))
+    if name == "kanji":
+        return KanjiCorpus(size=size, line_width_px=line_width_px)
     if name == "bundled":
         return FileCorpus([bundled_drawing_path()], size=size if size != 580 else None)
     return FileCorpus(name, size=size if size != 580 else None)

@@ -78,14 +78,14 @@ class RoboDrawEnv(gym.Env):
 
     ## Arguments
     ``config`` (:class:`EnvConfig`), ``config_path`` (YAML), ``executor`` (default: the
-    simulator), ``corpus`` (a :class:`Corpus`), ``render_mode`` (``"rgb_array"``), and any
+    simulator), ``drawings`` (a :class:`Corpus`, overriding ``config.corpus``), ``render_mode`` (``"rgb_array"``), and any
     ``EnvConfig`` field as a keyword override.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
     def __init__(self, config: EnvConfig | None = None, *, config_path: str | Path | None = None,
-                 executor: Executor | None = None, corpus: Corpus | None = None,
+                 executor: Executor | None = None, drawings: Corpus | None = None,
                  render_mode: str | None = None, **overrides: Any) -> None:
         if config is None:
             config = load_config(EnvConfig, config_path) if config_path else EnvConfig()
@@ -97,7 +97,7 @@ class RoboDrawEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.config = config
         self.render_mode = render_mode
-        self.corpus = corpus if corpus is not None else make_corpus(config.corpus, config.canvas_px,
+        self.corpus = drawings if drawings is not None else make_corpus(config.corpus, config.canvas_px,
                                                                    config.line_width_px)
         self._executor = executor
         self._assess_config = self._make_assess_config()

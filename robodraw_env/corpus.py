@@ -23,6 +23,12 @@ DEFAULT_PX_PER_MM = 1.0 / 0.3
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 
 
+def bundled_drawing_paths() -> list[Path]:
+    """Every drawing shipped in ``robodraw_env/data/drawings``, sorted by name."""
+    base = Path(str(resources.files("robodraw_env") / "data" / "drawings"))
+    return sorted(base.glob("*.png"))
+
+
 def bundled_drawing_path(name: str = "pavilion") -> Path:
     """Path of a drawing shipped in ``robodraw_env/data/drawings``."""
     base = resources.files("robodraw_env") / "data" / "drawings"
@@ -309,5 +315,5 @@ def make_corpus(name: str, size: int = 580, line_width_px: int = 5) -> Corpus:
     if name == "kanji":
         return KanjiCorpus(size=size, line_width_px=line_width_px)
     if name == "bundled":
-        return FileCorpus([bundled_drawing_path()], size=size if size != 580 else None)
+        return FileCorpus(bundled_drawing_paths())
     return FileCorpus(name, size=size if size != 580 else None)

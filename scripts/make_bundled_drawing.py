@@ -1,4 +1,4 @@
-"""Regenerate the bundled demo drawing ``robodraw_env/data/drawings/pavilion.png``.
+"""Regenerate the bundled drawings in ``robodraw_env/data/drawings`` (see its README).
 
 A thesis-like line drawing (580 × 580 px = 17.4 × 17.4 cm at 0.3 mm/px, case 1 of the
 thesis): uniform thin lines with crosses, T, Y and L junctions, curves and a closed loop.
@@ -58,8 +58,18 @@ def draw() -> np.ndarray:
     return img
 
 
+def kanji_pictures() -> dict[str, np.ndarray]:
+    """親情 (two 290 px characters in a column) and 虎 (580 px), as 5 px lines."""
+    from planners.synthetic import kanji_drawing
+
+    qinqing = np.vstack([kanji_drawing(c, 290, float(WIDTH)).gray for c in "親情"])
+    return {"qinqing": qinqing, "tiger": kanji_drawing("虎", SIZE, float(WIDTH)).gray}
+
+
 if __name__ == "__main__":
-    out = Path(__file__).resolve().parents[1] / "robodraw_env/data/drawings/pavilion.png"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(out), draw())
-    print(out)
+    out = Path(__file__).resolve().parents[1] / "robodraw_env/data/drawings"
+    out.mkdir(parents=True, exist_ok=True)
+    pictures = {"pavilion": draw(), **kanji_pictures()}
+    for name, img in pictures.items():
+        cv2.imwrite(str(out / f"{name}.png"), img)
+        print(out / f"{name}.png")

@@ -10,6 +10,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="runs/demo", help="run directory (a fresh one if it is taken)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--policy", default="rule", help="rule | proportional | PATH.zip")
+    p.add_argument("--drawing", default=None,
+                   help="a bundled drawing (pavilion, qinqing, tiger) or an image path")
     p.add_argument("--full-vision", action="store_true",
                    help="rectify with markers + refinement instead of the simulator's true homography")
     p.add_argument("--json", action="store_true")
@@ -38,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
 
     ns = argparse.Namespace(backend="sim", config=None, seed=args.seed, max_iterations=None,
                             env_id="robodraw/DrawFull-v0" if args.full_vision else "robodraw/Draw-v0")
-    drawing = resolve_drawing(None)
+    drawing = resolve_drawing(args.drawing)
     out = _fresh_dir(args.out)
     env = make_env(ns)
     try:

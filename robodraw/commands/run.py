@@ -9,7 +9,8 @@ from robodraw.commands._env import add_env_args
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run the iterative loop on a drawing, logging every execution")
-    p.add_argument("image", nargs="?", default=None, help="target drawing (default: the bundled one)")
+    p.add_argument("image", nargs="?", default=None,
+                   help="target drawing: a path or a bundled name (default: pavilion)")
     p.add_argument("--policy", default="rule", help="rule | proportional | PATH.zip")
     add_env_args(p)
     p.add_argument("--out", default="runs/run", help="run directory")

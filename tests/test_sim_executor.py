@@ -69,3 +69,54 @@ def test_coarse_canvas_keeps_reference_shape() -> None:
     assert coarse.ink.shape == fine.ink.shape == (200, 200)
     # same ink, up to resampling
     assert abs(float(coarse.ink.sum()) - float(fine.ink.sum())) < 0.15 * float(fine.ink.sum())
+
+
+def test_aruco_markers_are_detected_where_h_true_puts_them() -> None:
+    from robodraw_env.vision.marks import aruco_dictionary
+
+    plan = random_plan(np.random.default_rng(0), n=10, size=580)
+    e = _run(SimConfig(), plan, 11, 12)
+    layout = e.layout
+    det = cv2.aruco.ArucoDetector(aruco_dictionary(layout.aruco_dictionary),
+                                  cv2.aruco.DetectorParameters())
+    corners, ids, _ = det.detectMarkers(e.captured)
+    assert ids is not None and sorted(ids.ravel().tolist()) == [0, 1, 2, 3]
+    to_img = np.linalg.inv(e.H_true)
+    for c, mid in zip(corners, ids.ravel()):
+        ref = layout.aruco_corners_px()[int(mid)]
+        p = np.column_stack([ref, np.ones(4)]) @ to_img.T
+        p = p[:, :2] / p[:, 2:]
+        assert np.max(np.linalg.norm(c.reshape(4, 2) - p, axis=1)) < 1.5
+
+
+def test_empty_plan_and_degenerate_strokes() -> None:
+    from planners.types import DrawingPlan, Stroke
+
+    ex = SimExecutor()
+    ex.reset(np.random.default_rng(0))
+    e = ex.execute(DrawingPlan((100, 120), 1 / 0.3, []), np.random.default_rng(0))
+    assert e.ink.shape == (100, 120) and e.ink.max() == 0.0 and e.info["end_offset_px"] == []
+    dots = DrawingPlan((100, 120), 1 / 0.3, [Stroke(0, [[50, 50]], z_mm=-1.0),
+                                            Stroke(1, [[10, 10], [10, 10]], z_mm=-1.0)])
+    e = ex.execute(dots, np.random.default_rng(0))
+    assert e.ink[50, 50] > 0.5 and e.ink[10, 10] > 0.5  # a dab of the brush where pressed
+
+
+def test_radial_distortion_moves_the_marks_outward() -> None:
+    from robodraw_env.vision.marks import aruco_dictionary
+
+    plan = random_plan(np.random.default_rng(0), n=3, size=300)
+    no_rand = replace(SimConfig(), randomize=replace(SimConfig().randomize, enabled=False))
+    plain = _run(no_rand, plan)
+    distorted = _run(replace(no_rand, camera=replace(no_rand.camera, k1=0.05)), plan)
+    assert np.allclose(plain.H_true, distorted.H_true)  # H_true is the pinhole part only
+    det = cv2.aruco.ArucoDetector(aruco_dictionary("DICT_4X4_50"), cv2.aruco.DetectorParameters())
+    centre = np.array([768 / 2, 576 / 2])
+
+    def radii(img: np.ndarray) -> np.ndarray:
+        corners, ids, _ = det.detectMarkers(img)
+        assert ids is not None and len(ids) == 4
+        order = np.argsort(ids.ravel())
+        return np.array([np.linalg.norm(corners[i].reshape(4, 2).mean(0) - centre) for i in order])
+
+    assert np.all(radii(distorted.captured) > radii(plain.captured) + 2.0)

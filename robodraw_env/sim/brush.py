@@ -139,27 +139,30 @@ def simulate_fast(holders: list[np.ndarray], depths: list[np.ndarray], params: B
     n = int(lens.max()) + settle_steps
     H = _pad(holders, n)  # (n, S, 2)
     P = np.maximum(_pad([d[:, None] for d in depths], n)[..., 0], 0.0)  # (n, S)
-    HV = np.zeros_like(H)
-    HV[1:] = (H[1:] - H[:-1]) / dt
+    # 2-D vectors as complex numbers: one ufunc call per operation for all strokes
+    Hc = H[..., 0] + 1j * H[..., 1]  # (n, S)
+    HVc = np.zeros_like(Hc)
+    HVc[1:] = (Hc[1:] - Hc[:-1]) / dt
     m, k, c = params.mass_g, params.k, params.c
-    denom = m / dt + k * dt + c + params.cv * P  # (n, S)
+    denom = m / dt + k * dt + c + params.cv * P  # implicit spring + dampers, (n, S)
+    A = (k * Hc + c * HVc) / denom
+    B = (m / dt) / denom
+    Ck = k / denom
     meff = dt * denom
     jmax = params.friction_per_mm * P * dt  # friction impulse available per step
-    x = H[0].copy()
+    x = Hc[0].copy()
     v = np.zeros_like(x)
-    out = np.empty_like(H)
+    out = np.empty_like(Hc)
     out[0] = x
-    mdt = m / dt
     for i in range(1, n):
-        vn = (mdt * v + k * (H[i] - x) + c * HV[i]) / denom[i][:, None]
-        speed = np.sqrt(vn[:, 0] ** 2 + vn[:, 1] ** 2)
-        mom = speed * meff[i]
+        vn = B[i] * v + A[i] - Ck[i] * x
+        mom = np.abs(vn) * meff[i]
         # Coulomb: remove up to jmax of momentum; stick if friction can absorb all of it
-        scale = np.where(mom > jmax[i], 1.0 - jmax[i] / np.maximum(mom, 1e-300), 0.0)
-        v = vn * scale[:, None]
+        v = vn * np.maximum(1.0 - jmax[i] / np.maximum(mom, 1e-300), 0.0)
         x = x + dt * v
         out[i] = x
-    return [out[: lens[j] + settle_steps, j].copy() for j in range(len(holders))]
+    res = np.stack([out.real, out.imag], axis=-1)
+    return [res[: lens[j] + settle_steps, j].copy() for j in range(len(holders))]
 
 
 def simulate_pymunk(holders: list[np.ndarray], depths: list[np.ndarray], params: BrushParams,

@@ -27,50 +27,74 @@ class CanvasGeometry:
     origin_ref: tuple[float, float]  # reference px at canvas (0, 0)
     scale: float  # canvas px per reference px
 
-    supersample: int = 1  # canvas px per output px (the canvas is area-averaged down)
-
     def to_canvas(self, ref_px: np.ndarray) -> np.ndarray:
-        """Canvas coordinates (pixel centres at integers) of reference px; the centre of
-        output pixel J is the mean of its ``supersample`` canvas pixels' centres."""
+        """Canvas coordinates of reference px, pixel centres at integers in both and pixel
+        edges mapped onto edges (the convention of INTER_AREA / INTER_LINEAR resizing)."""
         p = np.asarray(ref_px, float)
-        return (p - np.asarray(self.origin_ref)) * self.scale + (self.supersample - 1) / 2.0
+        return (p - np.asarray(self.origin_ref) + 0.5) * self.scale - 0.5
 
 
-def runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """[start, stop) index ranges of consecutive True values."""
-    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
-    d = np.flatnonzero(m[1:] != m[:-1])
-    return list(zip(d[::2].tolist(), d[1::2].tolist()))
+def runs(mask: np.ndarray, breaks: np.ndarray | None = None) -> list[tuple[int, int]]:
+    """[start, stop) index ranges of consecutive True values; a True in ``breaks`` starts a
+    new run (strokes laid end to end in one array)."""
+    m = np.asarray(mask, bool)
+    prev = np.concatenate([[False], m[:-1]])
+    nxt = np.concatenate([m[1:], [False]])
+    if breaks is not None:
+        b = np.asarray(breaks, bool)
+        prev = prev & ~b
+        nxt = nxt & ~np.concatenate([b[1:], [False]])
+    starts = np.flatnonzero(m & ~prev)
+    stops = np.flatnonzero(m & ~nxt) + 1
+    return list(zip(starts.tolist(), stops.tolist()))
+
+
+def ellipse_params(S: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Semi-major, semi-minor and major-axis angle (deg) of 2×2 shape matrices (closed form)."""
+    a, b, c = S[:, 0, 0], S[:, 0, 1], S[:, 1, 1]
+    mean = (a + c) / 2.0
+    rad = np.sqrt(((a - c) / 2.0) ** 2 + b ** 2)
+    major = np.sqrt(np.maximum(mean + rad, 0.0))
+    minor = np.sqrt(np.maximum(mean - rad, 0.0))
+    ang = 0.5 * np.degrees(np.arctan2(2.0 * b, a - c))
+    return major, minor, ang
 
 
 def deposit(canvas: np.ndarray, geom: CanvasGeometry, tip_ref: np.ndarray,
-            halfwidth_ref: np.ndarray, direction: np.ndarray,
-            caps: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
-    """Draw one stroke's ink (value 1) into ``canvas`` (float32, ``geom.shape``).
+            halfwidth_ref: np.ndarray, direction: np.ndarray, shapes_ref: np.ndarray,
+            breaks: np.ndarray | None = None) -> int:
+    """Draw strokes' ink (value 1) into ``canvas`` (float32, ``geom.shape``); returns the
+    number of contact runs drawn.
 
-    ``tip_ref`` (N, 2) tip path and ``halfwidth_ref`` (N,) swept half-widths in reference px
-    (0 where the tip is off the paper); ``direction`` (N, 2) unit motion directions;
-    ``caps`` = (semi-major, semi-minor in reference px, angle_deg) per sample, stamped at the
-    first and last sample of every contact run.
+    ``tip_ref`` (N, 2) tip paths and ``halfwidth_ref`` (N,) swept half-widths in reference px
+    (0 where the tip is off the paper), several strokes laid end to end with ``breaks`` True at
+    each stroke's first sample; ``direction`` (N, 2) unit motion directions; ``shapes_ref``
+    (N, 2, 2) footprint shape matrices in reference px², stamped whole at the first and last
+    sample of every contact run.
     """
     q = geom.to_canvas(tip_ref)
     r = np.asarray(halfwidth_ref, float) * geom.scale
-    a, b, ang = caps
-    a = np.maximum(a * geom.scale - 0.5, 0.0)
-    b = np.maximum(b * geom.scale - 0.5, 0.0)
     nrm = np.stack([-direction[:, 1], direction[:, 0]], axis=1)
     off = nrm * np.maximum(r - 0.5, 0.0)[:, None]
-    for s, e in runs(r > 0):
-        for i in {s, e - 1}:
-            cv2.ellipse(canvas, (int(round(q[i, 0] * ONE)), int(round(q[i, 1] * ONE))),
-                        (int(round(a[i] * ONE)), int(round(b[i] * ONE))),
-                        float(ang[i]), 0.0, 360.0, 1.0, -1, cv2.LINE_8, SHIFT)
-        if e - s < 2:
-            continue
-        left = q[s:e] + off[s:e]
-        right = q[s:e] - off[s:e]
-        poly = np.round(np.vstack([left, right[::-1]]) * ONE).astype(np.int32)
-        cv2.fillPoly(canvas, [poly], 1.0, cv2.LINE_8, SHIFT)
+    qi = np.round(q * ONE).astype(np.int64)
+    left = np.round((q + off) * ONE).astype(np.int32)
+    right = np.round((q - off) * ONE).astype(np.int32)
+    rr = runs(r > 0, breaks)
+    if not rr:
+        return 0
+    ends = np.array(rr)
+    cap_idx = np.concatenate([ends[:, 0], ends[:, 1] - 1])
+    a, b, ang = ellipse_params(shapes_ref[cap_idx])
+    a = np.round(np.maximum(a * geom.scale - 0.5, 0.0) * ONE).astype(np.int64)
+    b = np.round(np.maximum(b * geom.scale - 0.5, 0.0) * ONE).astype(np.int64)
+    for k, i in enumerate(cap_idx.tolist()):
+        cv2.ellipse(canvas, (int(qi[i, 0]), int(qi[i, 1])), (int(a[k]), int(b[k])),
+                    float(ang[k]), 0.0, 360.0, 1.0, -1, cv2.LINE_8, SHIFT)
+    for s, e in rr:
+        if e - s >= 2:
+            cv2.fillPoly(canvas, [np.vstack([left[s:e], right[s:e][::-1]])], 1.0,
+                         cv2.LINE_8, SHIFT)
+    return len(rr)
 
 
 def downsample(canvas: np.ndarray, factor: int) -> np.ndarray:

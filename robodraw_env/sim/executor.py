@@ -27,7 +27,7 @@ from robodraw_env.sim.camera import (
 )
 from robodraw_env.sim.canvas import CanvasGeometry, deposit, downsample
 from robodraw_env.sim.config import SimConfig
-from robodraw_env.sim.footprint import ellipse_axes, footprint_shapes, swept_halfwidth
+from robodraw_env.sim.footprint import footprint_shapes, swept_halfwidth
 from robodraw_env.sim.paper import HeightField, flat_field, smooth_field
 from robodraw_env.vision.layout import SheetLayout
 from robodraw_env.vision.marks import render_marks
@@ -162,57 +162,41 @@ class SimExecutor:
         step = cfg.brush.step_mm
         dt = step / bp.feed_mm_s
         settle = max(1, int(round(SETTLE_S / dt)))
-        holders, depths, rots, pitches = [], [], [], []
+        holders, zs, rots, pitches = [], [], [], []
         for tr in plan.trajectories():
             pts, (z, rot, pitch) = resample(tr.points / ppm, step, tr.z_mm, tr.rotation_deg,
                                             tr.pitch_deg)
             holders.append(pts)
-            depths.append(paper.sample(pts) - np.asarray(z) + cfg.brush.touch_mm)
+            zs.append(z)
             rots.append(rot)
             pitches.append(pitch)
-        sim = simulate_pymunk if cfg.brush.engine == "pymunk" else simulate_fast
+        depths: list[np.ndarray] = []
+        if holders:
+            cut = np.cumsum([len(hd) for hd in holders])[:-1]
+            surface = paper.sample(np.vstack(holders)) + cfg.brush.touch_mm
+            depths = [hs - z for hs, z in zip(np.split(surface, cut), zs)]
         if cfg.brush.engine == "pymunk":
             tips = simulate_pymunk(holders, depths, bp, dt, settle, cfg.brush.pymunk_dt_s)
         else:
-            tips = sim(holders, depths, bp, dt, settle)
+            tips = simulate_fast(holders, depths, bp, dt, settle)
         t_dyn = time.perf_counter()
 
-        # ink canvas over the image plus a border, supersampled
+        # ink canvas over the image (ink beyond it is clipped), supersampled
         cppm = cfg.canvas_px_per_mm or ppm
         ss = cfg.supersample
         h, w = plan.image_shape
-        pad = int(np.ceil(5.0 * ppm))
-        scale = cppm / ppm * ss
-        ch = int(np.ceil((h + 2 * pad) * cppm / ppm)) * ss
-        cw = int(np.ceil((w + 2 * pad) * cppm / ppm)) * ss
-        geom = CanvasGeometry((ch, cw), (-pad, -pad), scale, ss)
-        canvas = np.zeros((ch, cw), np.float32)
-        tip_px, hold_px, end_off = [], [], []
-        for hold, dep, tip, rot, pitch in zip(holders, depths, tips, rots, pitches):
-            n = len(hold)
-            hold_full = np.vstack([hold, np.repeat(hold[-1:], len(tip) - n, axis=0)])
-            extra = len(tip) - n
-            dep_full = _extend(dep, extra)
-            lag = hold_full - tip
-            S = footprint_shapes(bp, dep_full, lag, _extend(rot, extra), _extend(pitch, extra))
-            move = np.diff(tip, axis=0, prepend=tip[:1])
-            move[0] = move[1] if len(move) > 1 else move[0]
-            hold_move = np.gradient(hold_full, axis=0) if n > 1 else np.zeros_like(lag)
-            dirn = _unit_or(move, hold_move, lag)
-            hw = swept_halfwidth(S, dirn)
-            hw = np.where(dep_full > 0, hw, 0.0)
-            caps = ellipse_axes(S)
-            deposit(canvas, geom, tip * ppm, hw * ppm, dirn, (caps[0] * ppm, caps[1] * ppm, caps[2]))
-            tip_px.append(tip * ppm)
-            hold_px.append(hold * ppm)
-            end_off.append(float(np.linalg.norm(hold[-1] - tip[-1]) * ppm))
-        cov = np.clip(downsample(canvas, ss), 0.0, 1.0) * np.float32(bp.ink_density)
-        p0 = int(round(pad * cppm / ppm))
-        hh, ww = int(round(h * cppm / ppm)), int(round(w * cppm / ppm))
-        ink = cov[p0:p0 + hh, p0:p0 + ww]
+        hh, ww = max(1, int(round(h * cppm / ppm))), max(1, int(round(w * cppm / ppm)))
+        geom = CanvasGeometry((hh * ss, ww * ss), (0.0, 0.0), cppm / ppm * ss)
+        canvas = np.zeros(geom.shape, np.float32)
+        if tips:
+            self._deposit_all(canvas, geom, ppm, holders, depths, tips, rots, pitches)
+        ink = downsample(canvas, ss)  # coverage in [0, 1]
         if ink.shape != (h, w):
-            ink = cv2.resize(ink, (w, h), interpolation=cv2.INTER_LINEAR)
-        ink = np.ascontiguousarray(ink, dtype=np.float32)
+            ink = np.clip(cv2.resize(ink, (w, h), interpolation=cv2.INTER_LINEAR), 0.0, 1.0)
+        ink *= np.float32(bp.ink_density)
+        tip_px = [t * ppm for t in tips]
+        hold_px = [hd * ppm for hd in holders]
+        end_off = [float(np.linalg.norm(hd[-1] - t[-1]) * ppm) for hd, t in zip(holders, tips)]
         t_ink = time.perf_counter()
 
         if cfg.render_camera:
@@ -234,6 +218,31 @@ class SimExecutor:
                         "total": t_end - t0},
         }
         return Execution(captured=captured, layout=layout, H_true=H_true, ink=ink, info=info)
+
+    def _deposit_all(self, canvas: np.ndarray, geom: CanvasGeometry, ppm: float,
+                     holders: list[np.ndarray], depths: list[np.ndarray],
+                     tips: list[np.ndarray], rots: list[np.ndarray | None],
+                     pitches: list[np.ndarray | None]) -> None:
+        """Footprints of every stroke, laid end to end and computed in one vectorised pass."""
+        assert self.episode is not None
+        bp = self.episode.brush
+        lens = np.array([len(t) for t in tips])
+        breaks = np.zeros(int(lens.sum()), bool)
+        breaks[np.concatenate([[0], np.cumsum(lens)[:-1]])] = True
+        extra = [len(t) - len(hd) for t, hd in zip(tips, holders)]
+        tip = np.vstack(tips)
+        hold_all = np.vstack([np.vstack([hd, np.repeat(hd[-1:], x, axis=0)])
+                              for hd, x in zip(holders, extra)])
+        dep_all = np.concatenate([_extend(d, x) for d, x in zip(depths, extra)])
+        rot_all = _concat_optional(rots, extra, lens)
+        pitch_all = _concat_optional(pitches, extra, lens)
+        lag = hold_all - tip
+        S = footprint_shapes(bp, dep_all, lag, rot_all, pitch_all)
+        move = _diff_within(tip, breaks)
+        hold_move = _diff_within(hold_all, breaks)
+        dirn = _unit_or(move, hold_move, lag)
+        hw = np.where(dep_all > 0, swept_halfwidth(S, dirn), 0.0)
+        deposit(canvas, geom, tip * ppm, hw * ppm, dirn, S * ppm ** 2, breaks)
 
     # --- camera ----------------------------------------------------------------------------
     def camera_pose(self, layout: SheetLayout) -> CameraPose:
@@ -285,6 +294,27 @@ class SimExecutor:
                          self._cache[("maps", pose.size)])
         H_true = np.linalg.inv(M)
         return img, H_true / H_true[2, 2], pose
+
+
+def _concat_optional(arrays: list[np.ndarray | None], extra: list[int], lens: np.ndarray
+                     ) -> np.ndarray | None:
+    """Per-stroke optional angles laid end to end (neutral 0 where a stroke has none)."""
+    if all(a is None for a in arrays):
+        return None
+    return np.concatenate([np.zeros(n) if a is None else _extend(a, x)
+                           for a, x, n in zip(arrays, extra, lens)])
+
+
+def _diff_within(p: np.ndarray, breaks: np.ndarray) -> np.ndarray:
+    """Forward differences that do not cross stroke boundaries (first sample copies the next)."""
+    d = np.zeros_like(p)
+    d[1:] = p[1:] - p[:-1]
+    first = np.flatnonzero(breaks)
+    nxt = np.minimum(first + 1, len(p) - 1)
+    ok = ~np.isin(nxt, first)  # a one-sample stroke has no next sample of its own
+    d[first[ok]] = d[nxt[ok]]
+    d[first[~ok]] = 0.0
+    return d
 
 
 def _extend(a: np.ndarray | None, extra: int) -> np.ndarray | None:

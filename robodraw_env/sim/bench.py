@@ -1,0 +1,74 @@
+"""Benchmarks of the sim executor: one execution of a 30-stroke 580×580 drawing.
+
+``sim_execute_ms`` is brush + ink + camera (target ≤ 50 ms); ``sim_execute_train_ms`` the
+training configuration (no camera); medians over repeats, after a warm-up run (caches).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from planners.types import DrawingPlan, Stroke
+
+
+def synthetic_plan(rng: np.random.Generator, n: int = 30, size: int = 580,
+                   z_mm: float = -1.2) -> DrawingPlan:
+    """``n`` gently curved strokes of 40–200 px (12–60 mm) in a ``size``² image at 0.3 mm/px."""
+    strokes = []
+    for i in range(n):
+        p0 = rng.uniform(40, size - 40, 2)
+        ang = rng.uniform(0, 2 * np.pi)
+        length = rng.uniform(40, 200)
+        t = np.linspace(0, 1, int(length))[:, None]
+        d = np.array([np.cos(ang), np.sin(ang)])
+        nrm = np.array([-d[1], d[0]])
+        pts = p0 + t * length * d + t * (1 - t) * length * rng.uniform(-0.3, 0.3) * nrm
+        strokes.append(Stroke(i, np.clip(pts, 0, size - 1), z_mm=z_mm))
+    return DrawingPlan((size, size), 1.0 / 0.3, strokes)
+
+
+def _median_ms(fn, repeats: int) -> float:  # noqa: ANN001 - any callable
+    fn()  # warm-up: fills the per-episode caches (board, marks, lighting)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times) * 1e3)
+
+
+def run_benchmarks(quick: bool = False) -> dict[str, float]:
+    from robodraw_env.sim import SimConfig, SimExecutor, training_config
+    from robodraw_env.sim.brush import BrushParams, simulate_fast, simulate_pymunk
+    from robodraw_env.sim.config import BrushConfig
+
+    reps = 3 if quick else 15
+    plan = synthetic_plan(np.random.default_rng(0))
+    out: dict[str, float] = {}
+    for name, cfg in (("sim_execute_ms", SimConfig()),
+                      ("sim_execute_train_ms", training_config())):
+        ex = SimExecutor(cfg)
+        ex.reset(np.random.default_rng(1))
+        rng = np.random.default_rng(2)
+        parts: list[dict[str, float]] = []
+
+        def once(ex: SimExecutor = ex, rng: np.random.Generator = rng,
+                 parts: list[dict[str, float]] = parts) -> None:
+            parts.append(ex.execute(plan, rng).info["seconds"])
+
+        out[name] = round(_median_ms(once, reps), 2)
+        if name == "sim_execute_ms":
+            for k in ("dynamics", "ink", "camera"):
+                out[f"sim_{k}_ms"] = round(float(np.median([p[k] for p in parts[1:]])) * 1e3, 2)
+    # the pymunk reference engine vs the vectorised one, same single stroke
+    p = BrushParams.from_config(BrushConfig())
+    hold = [np.stack([np.arange(0, 30, 0.3), np.zeros(100)], axis=1)]
+    depth = [np.full(100, 1.0)]
+    dt = 0.3 / p.feed_mm_s
+    t_fast = _median_ms(lambda: simulate_fast(hold, depth, p, dt, 10), reps)
+    t_pm = _median_ms(lambda: simulate_pymunk(hold, depth, p, dt, 10), 1 if quick else 3)
+    out["sim_pymunk_stroke_ms"] = round(t_pm, 2)
+    out["sim_fast_stroke_ms"] = round(t_fast, 3)
+    return out

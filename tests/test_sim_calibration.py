@@ -20,7 +20,8 @@ TRUE = BrushConfig(friction_coeff=0.45, width_per_mm=1.1, width_tip_mm=0.2)
 
 def test_calibration_through_the_camera_measures_width_and_offset_growing_with_depth() -> None:
     cfg = replace(FLAT, brush=TRUE, render_camera=True)
-    r = calibrate(SimExecutor(cfg), np.random.default_rng(0), method="oracle")
+    r = calibrate(SimExecutor(cfg), np.random.default_rng(0))  # rectified from the marks
+    assert r.rectification.startswith("vision")
     w, off = np.array(r.width_mm), np.array(r.end_offset_mm)
     deep = np.array(r.z_mm) <= -0.6
     assert np.all(np.diff(w[deep]) > 0) and np.all(np.diff(off[deep]) > 0)
@@ -42,7 +43,7 @@ def test_fit_recovers_known_width_law_and_friction_from_a_calibration_sheet() ->
 def test_calibration_plan_keeps_strokes_off_the_centre_mark_and_rejects_empty_z() -> None:
     plan = calibration_plan(CalibrationLayout())
     h, w = plan.image_shape
-    assert all(s.points[:, 0].max() < w / 2 - 2 * plan.px_per_mm for s in plan.strokes)
+    assert all(s.points[:, 0].max() < w / 2 - 8 * plan.px_per_mm for s in plan.strokes)
     with pytest.raises(InputError):
         calibration_plan(CalibrationLayout(z_mm=()))
 

@@ -10,8 +10,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--backend", choices=("sim", "hardware"), default="sim")
     p.add_argument("--config", default=None, help="YAML with a 'sim' section (sim backend)")
     p.add_argument("--z", default="", help="comma-separated z values in mm (default 0 … -2.4)")
-    p.add_argument("--method", default="auto",
-                   help="rectification: a vision method (auto, dlt, ...) or oracle (sim only)")
+    p.add_argument("--method", default="dlt",
+                   help="rectification: a vision method (dlt = from the registration marks, "
+                        "auto, ecc, ga) or oracle (the sim's true homography)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--plot", default="", help="write the width/offset plot here (PNG)")
     p.add_argument("--fit", action="store_true", help="also fit the brush model to the data")

@@ -57,7 +57,7 @@ def calibration_plan(lay: CalibrationLayout) -> DrawingPlan:
         raise InputError("calibration: no z values given")
     ppm = lay.px_per_mm
     # the strokes fill the left half so the layout's centre cross (at w/2, h/2) stays clear
-    w = int(round(2 * (lay.length_mm + lay.border_mm + 4.0) * ppm))
+    w = int(round(2 * (lay.length_mm + lay.border_mm + 10.0) * ppm))
     h = int(round((2 * lay.border_mm + (len(lay.z_mm) - 1) * lay.spacing_mm) * ppm))
     strokes = []
     for i, z in enumerate(lay.z_mm):
@@ -69,56 +69,69 @@ def calibration_plan(lay: CalibrationLayout) -> DrawingPlan:
     return DrawingPlan((h, w), ppm, strokes, source="calibration")
 
 
-def rectify_capture(execution: Execution, shape: tuple[int, int], method: str = "auto"
+def commanded_reference(plan: DrawingPlan, width_mm: float = 1.0) -> np.ndarray:
+    """The test sheet as intended (bool ink, 1 mm lines): the reference to rectify against."""
+    ref = np.zeros(plan.image_shape, np.uint8)
+    t = max(1, int(round(width_mm * plan.px_per_mm)))
+    for s in plan.strokes:
+        cv2.polylines(ref, [np.round(s.points).astype(np.int32)], False, 1, t)
+    return ref.astype(bool)
+
+
+def rectify_capture(execution: Execution, plan: DrawingPlan, method: str = "dlt"
                     ) -> tuple[np.ndarray, str]:
     """The captured picture in the reference frame, and which rectification produced it.
 
     ``method="oracle"`` uses the executor's ``H_true`` (sim only). Otherwise the vision
-    pipeline's ``rectify`` (registration marks) is used when it is installed; without it we
-    fall back to ``H_true`` if the backend knows it, and say so.
+    pipeline's ``rectify`` is used (default ``dlt``: from the registration marks alone, since
+    the strokes' widths are what is being measured and must not steer the alignment); if that
+    module is missing we fall back to ``H_true`` when the backend knows it, and say so.
     """
     cap = execution.captured
     grey = cap if cap.ndim == 2 else cv2.cvtColor(cap, cv2.COLOR_RGB2GRAY)
-    h, w = shape
+    shape = plan.image_shape
     if method != "oracle":
         try:
             from robodraw_env.vision.rectify import rectify, warp_to_reference
         except ImportError:
             rectify = None
         if rectify is not None:
-            reference = np.full(shape, 255, np.uint8)
-            rect = rectify(cap, reference, layout=execution.layout, method=method)
-            return np.asarray(warp_to_reference(grey, rect.H, shape)), f"vision:{method}"
+            rect = rectify(cap, commanded_reference(plan), layout=execution.layout,
+                           method=method)
+            return np.asarray(warp_to_reference(grey, rect.H, shape)), f"vision:{rect.method}"
     if execution.H_true is None:
         raise InputError("calibration: this backend gives no true homography and the vision "
                          "rectifier (robodraw_env.vision.rectify) is not installed")
-    out = cv2.warpPerspective(grey, execution.H_true, (w, h), flags=cv2.INTER_LINEAR,
-                              borderMode=cv2.BORDER_REPLICATE)
+    out = cv2.warpPerspective(grey, execution.H_true, (shape[1], shape[0]),
+                              flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     return out, "oracle"
 
 
-def ink_mask(rectified: np.ndarray) -> np.ndarray:
+def ink_mask(rectified: np.ndarray, stroke_px: float = 40.0) -> np.ndarray:
     """Ink pixels of a rectified picture: the vision pipeline's binariser when present, else a
-    local-background threshold (robust to the lighting gradient)."""
+    local-background threshold (robust to the lighting gradient). ``stroke_px`` must exceed
+    the widest stroke."""
     try:
         from robodraw_env.vision.binarize import ink_mask as vision_ink_mask
     except ImportError:
         vision_ink_mask = None
     if vision_ink_mask is not None:
-        return np.asarray(vision_ink_mask(rectified), bool)
+        return np.asarray(vision_ink_mask(rectified, stroke_px=stroke_px), bool)
     g = rectified.astype(np.float32)
-    bg = cv2.dilate(g, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (31, 31)))
-    bg = cv2.GaussianBlur(bg, (0, 0), 8)
+    k = int(stroke_px) | 1
+    bg = cv2.dilate(g, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+    bg = cv2.GaussianBlur(bg, (0, 0), stroke_px / 4)
     return g < 0.5 * bg
 
 
 def measure_strokes(mask: np.ndarray, plan: DrawingPlan, lay: CalibrationLayout
-                    ) -> tuple[list[float], list[float], list[float]]:
+                    ) -> tuple[list[float], list[float], list[float], list[float]]:
     """Per test stroke: width (mm, area/length), ink end offset (mm, + = short of the end),
-    and the skeleton median width (mm, ``vision.width.median_width_px``)."""
+    the skeleton median width (mm, ``vision.width.median_width_px``) and the fraction of the
+    stroke's length that has ink (< 1: a broken trace, Fig 5.7)."""
     ppm = plan.px_per_mm
     half_band = int(0.45 * lay.spacing_mm * ppm)
-    widths, offsets, skel = [], [], []
+    widths, offsets, skel, cover = [], [], [], []
     for s in plan.strokes:
         y = int(round(s.points[0, 1]))
         x0, x1 = s.points[0, 0], s.points[-1, 0]
@@ -126,20 +139,19 @@ def measure_strokes(mask: np.ndarray, plan: DrawingPlan, lay: CalibrationLayout
         cols = band.sum(axis=0).astype(float)
         a, b = int(x0 + 0.3 * (x1 - x0)), int(x0 + 0.7 * (x1 - x0))
         widths.append(float(np.mean(cols[a:b])) / ppm)
-        inked = np.flatnonzero(cols[int(x0):] > 0)
-        # last inked column connected to the stroke body (ignore specks beyond a gap)
-        if len(inked) == 0:
-            offsets.append(float("nan"))
-        else:
-            brk = np.flatnonzero(np.diff(inked) > 2)
-            last = inked[brk[0]] if len(brk) else inked[-1]
-            offsets.append(float(x1 - (int(x0) + last + 0.5)) / ppm)
+        # last inked column up to 3 mm beyond the commanded end (a broken trace still ends
+        # where its last piece ends)
+        stop = min(len(cols), int(x1 + 3 * ppm))
+        inked = np.flatnonzero(cols[int(x0):stop] > 0)
+        offsets.append(float(x1 - (int(x0) + inked[-1] + 0.5)) / ppm if len(inked)
+                       else float("nan"))
+        cover.append(float(np.mean(cols[int(x0):int(x1)] > 0)))
         skel.append(median_width_px(band[:, a:b]) / ppm)
-    return widths, offsets, skel
+    return widths, offsets, skel, cover
 
 
 def calibrate(executor: Executor, rng: np.random.Generator, lay: CalibrationLayout | None = None,
-              method: str = "auto", reset: bool = True) -> CalibrationResult:
+              method: str = "dlt", reset: bool = True) -> CalibrationResult:
     """Run the calibration sheet on ``executor`` and measure it (see the module docstring)."""
     lay = lay or CalibrationLayout()
     plan = calibration_plan(lay)
@@ -148,12 +160,13 @@ def calibrate(executor: Executor, rng: np.random.Generator, lay: CalibrationLayo
     ex = executor.execute(plan, rng)
     if ex.aborted:
         raise InputError(f"calibration: the execution was aborted: {ex.reason}")
-    rect, used = rectify_capture(ex, plan.image_shape, method)
-    mask = ink_mask(rect)
-    w, off, skel = measure_strokes(mask, plan, lay)
-    extras: dict[str, Any] = {"px_per_mm": plan.px_per_mm, "length_mm": lay.length_mm}
+    rect, used = rectify_capture(ex, plan, method)
+    mask = ink_mask(rect, stroke_px=6.0 * plan.px_per_mm)
+    w, off, skel, cover = measure_strokes(mask, plan, lay)
+    extras: dict[str, Any] = {"coverage": [round(c, 4) for c in cover],
+                              "px_per_mm": plan.px_per_mm, "length_mm": lay.length_mm}
     if ex.ink is not None:  # the sim's ground truth, for checking the vision measurement
-        tw, toff, _ = measure_strokes(ex.ink > 0.5, plan, lay)
+        tw, toff, _, _ = measure_strokes(ex.ink > 0.5, plan, lay)
         extras["true_width_mm"] = [round(v, 4) for v in tw]
         extras["true_end_offset_mm"] = [round(v, 4) for v in toff]
     if "end_offset_px" in ex.info:

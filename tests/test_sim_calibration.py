@@ -15,7 +15,7 @@ from robodraw_env.sim.calibration import CalibrationLayout, calibrate, calibrati
 from robodraw_env.sim.fit import fit_calibration
 from tests.test_sim_brush import FLAT
 
-TRUE = BrushConfig(friction_coeff=0.45, width_per_mm=1.1, width_tip_mm=0.2)
+TRUE = BrushConfig(friction_coeff=0.45, preload_N=0.06, width_per_mm=1.1, width_tip_mm=0.2)
 
 
 def test_calibration_through_the_camera_measures_width_and_offset_growing_with_depth() -> None:
@@ -36,6 +36,7 @@ def test_fit_recovers_known_width_law_and_friction_from_a_calibration_sheet() ->
     fit = fit_calibration(r)
     assert fit.width_per_mm == pytest.approx(TRUE.width_per_mm, rel=0.1)
     assert fit.friction_coeff == pytest.approx(TRUE.friction_coeff, rel=0.1)
+    assert fit.preload_N == pytest.approx(TRUE.preload_N, rel=0.25)
     applied = fit.apply(BrushConfig())
     assert applied.friction_coeff == fit.friction_coeff
 

@@ -120,3 +120,26 @@ def test_radial_distortion_moves_the_marks_outward() -> None:
         return np.array([np.linalg.norm(corners[i].reshape(4, 2).mean(0) - centre) for i in order])
 
     assert np.all(radii(distorted.captured) > radii(plain.captured) + 2.0)
+
+
+def test_shipped_yaml_is_the_default_config_and_bad_keys_are_named(tmp_path) -> None:
+    from pathlib import Path
+
+    import pytest
+
+    from planners.configio import load_config
+    from planners.errors import ConfigError
+    from robodraw_env.sim import load_sim_config
+
+    path = Path(__file__).resolve().parents[1] / "configs" / "sim.yaml"
+    assert load_sim_config(path) == SimConfig() == load_config(SimConfig, path)
+    nested = tmp_path / "nested.yaml"
+    nested.write_text("sim:\n  brush:\n    friction_coeff: 0.3\n", encoding="utf-8")
+    assert load_sim_config(nested).brush.friction_coeff == 0.3
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("brush:\n  stifness_N_m: 3\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="stifness_N_m"):
+        load_sim_config(bad)
+    bad.write_text("brush:\n  friction_coeff: -1\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match="friction_coeff"):
+        load_sim_config(bad)

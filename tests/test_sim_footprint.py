@@ -56,12 +56,13 @@ def test_video_footprints_follow_pressure_and_union_is_the_stroke(tmp_path) -> N
 
 def test_fit_recovers_brush_dynamics_from_a_footprint_video() -> None:
     true = BrushConfig(friction_coeff=0.45, drag_Ns_m_per_mm=0.8, damping_Ns_m=0.35,
-                       width_per_mm=1.1, drag_elongation=0.5)
+                       preload_N=0.06, width_per_mm=1.1, drag_elongation=0.5)
     traj = spiral_trajectory(duration_s=3.0)
     v = VideoSettings()
     frames, _ = render_video(traj, BrushParams.from_config(true), np.random.default_rng(1), v)
     fit = fit_footprints(characterize(frames, v.fps, v.px_per_mm), traj, v)
     assert fit.friction_coeff == pytest.approx(0.45, rel=0.05)
+    assert fit.preload_N == pytest.approx(0.06, rel=0.1)
     assert fit.drag_Ns_m_per_mm == pytest.approx(0.8, rel=0.1)
     assert fit.damping_Ns_m == pytest.approx(0.35, rel=0.15)
     assert fit.width_per_mm == pytest.approx(1.1, rel=0.1)

@@ -5,16 +5,16 @@ equilibrium shape only after a delay set by the bristles' elasticity, so it lags
 cuts corners and stops short at stroke ends — the *offset effect*, stronger at higher pressure
 (Fig 5.3). The model, per tip (units mm, s, g; forces g·mm/s² = µN):
 
-    m ẍ = k (h − x) + c (ḣ − ẋ) − c_v p ẋ − F,   |F| ≤ μ k_n p   (Coulomb, with stick)
+    m ẍ = k (h − x) + c (ḣ − ẋ) − c_v p ẋ − F,   |F| ≤ μ (N₀ + k_n p)   (Coulomb, with stick)
 
-h is the holder, p ≥ 0 the depth below the paper surface (0 = not touching). Static friction
-holds the tip once the spring is within r = μ k_n p / k of it, so a stroke ends r short; while
-moving at speed v the tip trails by (μ k_n p + c_v p v) / k; it settles with time constant
-(c + c_v p) / k.
+h is the holder, p the depth below the paper surface (≤ 0: not touching, no friction), N₀ the
+hair tips' contact force at first touch. Static friction holds the tip once the spring is
+within r = μ (N₀ + k_n p) / k of it, so a stroke ends r short; while moving at speed v the tip
+trails by (μ (N₀ + k_n p) + c_v p v) / k; it settles with time constant (c + c_v p) / k.
 
 Two engines integrate the same equations: ``simulate_pymunk`` (pymunk bodies: a kinematic
 holder, a dynamic tip on a ``DampedSpring``, friction as a ``PivotJoint`` to the static body with
-``max_bias = 0`` and ``max_force = μ k_n p``) is the physical reference; ``simulate_fast`` is a
+``max_bias = 0`` and ``max_force = μ (N₀ + k_n p)``) is the physical reference; ``simulate_fast`` is a
 vectorised implicit integrator of the same model, stepping every stroke of a plan at once, stable
 at any step, and used by default because it is ~100× faster. A test keeps them in agreement.
 """
@@ -41,6 +41,7 @@ class BrushParams:
     damping_Ns_m: float
     friction_coeff: float
     normal_stiffness_N_mm: float
+    preload_N: float
     drag_Ns_m_per_mm: float
     width_tip_mm: float
     width_per_mm: float
@@ -73,15 +74,25 @@ class BrushParams:
         """Maximum static friction force per mm of depth (g·mm/s² per mm)."""
         return self.friction_coeff * self.normal_stiffness_N_mm * N_TO_UNITS
 
+    @property
+    def friction_preload(self) -> float:
+        """Friction force of the hair tips at first touch (g·mm/s²)."""
+        return self.friction_coeff * self.preload_N * N_TO_UNITS
+
+    def friction_force(self, depth_mm: np.ndarray) -> np.ndarray:
+        """Maximum static friction (g·mm/s²) at depth ``depth_mm``; 0 when not touching."""
+        p = np.asarray(depth_mm, float)
+        return np.where(p > 0, self.friction_preload + self.friction_per_mm * p, 0.0)
+
     # --- closed forms (what the fit recovers) ---------------------------------------------
     def end_offset_mm(self, depth_mm: float | np.ndarray) -> np.ndarray:
         """How far the tip stops short of a stroke end at depth ``depth_mm`` (settled)."""
-        return self.friction_per_mm * np.maximum(depth_mm, 0.0) / self.k
+        return self.friction_force(depth_mm) / self.k
 
     def steady_lag_mm(self, depth_mm: float | np.ndarray, speed_mm_s: float) -> np.ndarray:
         """Lag behind the holder on a long straight line at constant speed."""
         p = np.maximum(depth_mm, 0.0)
-        return (self.friction_per_mm * p + self.cv * p * speed_mm_s) / self.k
+        return (self.friction_force(p) + self.cv * p * speed_mm_s) / self.k
 
     def settle_time_s(self, depth_mm: float) -> float:
         return (self.c + self.cv * max(depth_mm, 0.0)) / self.k
@@ -149,7 +160,7 @@ def simulate_fast(holders: list[np.ndarray], depths: list[np.ndarray], params: B
     B = (m / dt) / denom
     Ck = k / denom
     meff = dt * denom
-    jmax = params.friction_per_mm * P * dt  # friction impulse available per step
+    jmax = params.friction_force(P) * dt  # friction impulse available per step
     x = Hc[0].copy()
     v = np.zeros_like(x)
     out = np.empty_like(Hc)
@@ -182,6 +193,7 @@ def simulate_pymunk(holders: list[np.ndarray], depths: list[np.ndarray], params:
     n = int(lens.max()) + settle_steps
     H = _pad(holders, n)
     P = np.maximum(_pad([d[:, None] for d in depths], n)[..., 0], 0.0)
+    F = params.friction_force(P)
     # the drag is applied outside pymunk's solver (a velocity update): keep its step small
     stiff = params.c + params.cv * float(P.max()) + 1e-9
     substep_dt = min(substep_dt, 0.05 * params.mass_g / stiff)
@@ -225,7 +237,7 @@ def simulate_pymunk(holders: list[np.ndarray], depths: list[np.ndarray], params:
             for j in range(len(holders)):
                 holds[j].position = (float(target[j, 0]), float(target[j, 1]))
                 holds[j].velocity = (float(vel[j, 0]), float(vel[j, 1]))
-                fricts[j].max_force = float(params.friction_per_mm * P[i, j])
+                fricts[j].max_force = float(F[i, j])
                 drag_coef[j] = float(params.cv * P[i, j])
             space.step(h_dt)
         for j in range(len(holders)):

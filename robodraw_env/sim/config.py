@@ -2,8 +2,8 @@
 
 Units are physical so that a fitted real brush can be dropped in: mm, s, g, N. Defaults are
 chosen to reproduce the thesis's failures (chapter 5): broken traces at z = 0 on uneven paper,
-line widths of ~1.1–1.9 mm between z = −0.9 and −1.8 mm (Fig 4.14), and an end offset of a few
-pixels at 0.3 mm/px that grows with depth (Fig 5.3). ``configs/sim.yaml`` documents each value.
+line widths of ~1.2–2.1 mm between z = −0.9 and −1.8 mm (Fig 4.14), and open T junctions whose
+gap (a few pixels at 0.3 mm/px) grows with depth (Fig 5.3), closed by 1–3 elongations of 3 px. ``configs/sim.yaml`` documents each value.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from planners.configio import load_config
+from planners.configio import load_config, load_yaml
 
 
 def _r(lo: float, hi: float) -> dict[str, tuple[float, float]]:
@@ -24,8 +24,9 @@ class BrushConfig:
     """The brush: a bristle tip dragged by the holder through a spring-damper, with paper friction.
 
     Tip dynamics (per axis, tip position x, holder h, penetration p ≥ 0):
-    ``m ẍ = k (h − x) + c (ḣ − ẋ) − μ k_n p · sign(ẋ) − c_v p ẋ`` with stick when the spring
-    cannot overcome static friction. Depth p = paper height − z + ``touch_mm``: at z = 0 the
+    ``m ẍ = k (h − x) + c (ḣ − ẋ) − μ (N₀ + k_n p) · sign(ẋ) − c_v p ẋ`` while touching, with
+    stick when the spring cannot overcome static friction; N₀ (``preload_N``) is the tip hairs'
+    contact force at first touch, so even a light stroke ends short. Depth p = paper height − z + ``touch_mm``: at z = 0 the
     hair tips just reach a flat sheet and draw a hairline. The tip stops short of a stroke end by ``μ k_n p / k``
     (the offset effect) and trails the holder by ``(μ k_n p + c_v p v) / k`` while moving.
     """
@@ -36,6 +37,7 @@ class BrushConfig:
     damping_Ns_m: float = field(default=0.5, metadata=_r(0.0, 1e3))
     friction_coeff: float = field(default=0.6, metadata=_r(0.0, 5.0))
     normal_stiffness_N_mm: float = field(default=0.1, metadata=_r(0.0, 100.0))
+    preload_N: float = field(default=0.04, metadata=_r(0.0, 100.0))
     drag_Ns_m_per_mm: float = field(default=0.5, metadata=_r(0.0, 1e3))
     touch_mm: float = field(default=0.05, metadata=_r(0.0, 5.0))
     width_tip_mm: float = field(default=0.3, metadata=_r(0.0, 10.0))
@@ -136,10 +138,17 @@ class SimConfig:
 DEFAULT_CONFIG_PATH = Path(__file__).resolve().parents[2] / "configs" / "sim.yaml"
 
 
-def load_sim_config(path: str | Path | None = None, section: str | None = "sim") -> SimConfig:
-    """Load a :class:`SimConfig` from ``path`` (default: built-in defaults, no file)."""
+def load_sim_config(path: str | Path | None = None, section: str | None = None) -> SimConfig:
+    """Load a :class:`SimConfig` from ``path`` (default: built-in defaults, no file).
+
+    The file's top-level keys are SimConfig's; a file whose only key is ``sim`` (a section
+    of a larger config) is read from that section. ``section`` names another one."""
     if path is None:
         return SimConfig()
+    if section is None:
+        raw = load_yaml(path)
+        if set(raw) == {"sim"}:
+            section = "sim"
     return load_config(SimConfig, path, section)
 
 

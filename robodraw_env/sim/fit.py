@@ -8,10 +8,10 @@ Two sources, as on the real rig:
 * the under-glass footprint video (``footprint_video.characterize``) with its commanded
   trajectory: minor axis vs depth gives the width law, (major − minor) vs lag the drag
   elongation, and the centroids' lag behind the commanded path — a dynamic trajectory, fitted
-  by simulating it — the friction, the viscous paper drag and the bristle damping.
+  by simulating it — the friction, its preload, the viscous paper drag and the bristle damping.
 
 Only ratios to the bristle stiffness k are observable from kinematics (no force sensor), so k
-and k_n stay at their configured values and μ, c_v, c are fitted relative to them.
+and k_n stay at their configured values and μ, N₀, c_v, c are fitted relative to them.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ class BrushFit:
     width_tip_mm: float | None = None
     width_per_mm: float | None = None
     friction_coeff: float | None = None
+    preload_N: float | None = None
     drag_Ns_m_per_mm: float | None = None
     damping_Ns_m: float | None = None
     drag_elongation: float | None = None
@@ -75,18 +76,18 @@ def fit_calibration(result: CalibrationResult, base: BrushConfig | None = None) 
     # the bleed is not separable from the tip width: report the tip width net of the config's
     a, b, rms_w = fit_line(p[use], w[use])
     width_tip = a - base.bleed_mm
-    # ink end offset + w/2 = beta (1 - e/2) p  (line through the origin)
+    # ink end offset + w/2 = (1 - e/2) mu (N0 + k_n p) / k  (a line in p)
     wf = a + b * p
     y = off + wf / 2.0
     ok = use & np.isfinite(y)
-    if ok.sum() < 2:
-        raise InputError("fit: fewer than 2 strokes with a measurable end")
-    slope = float(np.sum(p[ok] * y[ok]) / np.sum(p[ok] ** 2))
-    beta = slope / max(1.0 - base.drag_elongation / 2.0, 1e-3)
-    bp = BrushParams.from_config(base)
-    mu = beta * bp.k / (base.normal_stiffness_N_mm * 1e6)
-    rms_o = float(np.sqrt(np.mean((slope * p[ok] - y[ok]) ** 2)))
-    return BrushFit(width_tip_mm=width_tip, width_per_mm=b, friction_coeff=mu,
+    if ok.sum() < 3:
+        raise InputError("fit: fewer than 3 strokes with a measurable end")
+    c0, c1, rms_o = fit_line(p[ok], y[ok])
+    shrink = max(1.0 - base.drag_elongation / 2.0, 1e-3)
+    k = BrushParams.from_config(base).k
+    mu = c1 / shrink * k / (base.normal_stiffness_N_mm * 1e6)
+    n0 = max(c0, 0.0) / shrink * k / max(mu * 1e6, 1e-12)
+    return BrushFit(width_tip_mm=width_tip, width_per_mm=b, friction_coeff=mu, preload_N=n0,
                     rms_mm=float(np.hypot(rms_w, rms_o)), n_points=int(ok.sum()))
 
 
@@ -117,19 +118,20 @@ def fit_footprints(report: FootprintReport, traj: Trajectory, video: VideoSettin
     p0 = BrushParams.from_config(base)
 
     def tips(theta: np.ndarray) -> np.ndarray:
-        mu, cv, c = np.exp(theta)
-        bp = replace(p0, friction_coeff=mu, drag_Ns_m_per_mm=cv, damping_Ns_m=c)
+        mu, cv, c, n0 = np.exp(theta)
+        bp = replace(p0, friction_coeff=mu, drag_Ns_m_per_mm=cv, damping_Ns_m=c, preload_N=n0)
         return simulate_fast([traj.xy_mm], [depth], bp, traj.dt, settle_steps=0)[0][idx]
 
     def resid(theta: np.ndarray) -> np.ndarray:
         return (tips(theta) - tip_meas)[seen].ravel()
 
     x0 = np.log([base.friction_coeff, max(base.drag_Ns_m_per_mm, 1e-3),
-                 max(base.damping_Ns_m, 1e-3)])
-    sol = least_squares(resid, x0, bounds=(np.log([1e-3, 1e-4, 1e-4]), np.log([5, 50, 50])),
-                        x_scale=1.0, diff_step=1e-3, max_nfev=60)
-    mu, cv, c = np.exp(sol.x)
+                 max(base.damping_Ns_m, 1e-3), max(base.preload_N, 1e-3)])
+    sol = least_squares(resid, x0, bounds=(np.log([1e-3, 1e-4, 1e-4, 1e-5]),
+                                           np.log([5, 50, 50, 10])),
+                        x_scale=1.0, diff_step=1e-3, max_nfev=80)
+    mu, cv, c, n0 = np.exp(sol.x)
     rms = float(np.sqrt(np.mean(sol.fun ** 2)))
     return BrushFit(width_tip_mm=a - base.bleed_mm, width_per_mm=b, friction_coeff=float(mu),
-                    drag_Ns_m_per_mm=float(cv), damping_Ns_m=float(c),
+                    preload_N=float(n0), drag_Ns_m_per_mm=float(cv), damping_Ns_m=float(c),
                     drag_elongation=float(de_slope), rms_mm=rms, n_points=int(seen.sum()))

@@ -2,6 +2,8 @@
 
 ``sim_execute_ms`` is brush + ink + camera (target ≤ 50 ms); ``sim_execute_train_ms`` the
 training configuration (no camera); medians over repeats, after a warm-up run (caches).
+``*_cpu_ms`` are the same in process CPU time, which other jobs on a shared machine inflate
+less than wall time.
 """
 
 from __future__ import annotations
@@ -29,13 +31,14 @@ def synthetic_plan(rng: np.random.Generator, n: int = 30, size: int = 580,
     return DrawingPlan((size, size), 1.0 / 0.3, strokes)
 
 
-def _median_ms(fn, repeats: int) -> float:  # noqa: ANN001 - any callable
-    fn()  # warm-up: fills the per-episode caches (board, marks, lighting)
+def _median_ms(fn, repeats: int, clock=time.perf_counter) -> float:  # noqa: ANN001
+    """Median milliseconds of ``fn()`` after one warm-up call (fills the episode caches)."""
+    fn()
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return float(np.median(times) * 1e3)
 
 
@@ -59,6 +62,8 @@ def run_benchmarks(quick: bool = False) -> dict[str, float]:
             parts.append(ex.execute(plan, rng).info["seconds"])
 
         out[name] = round(_median_ms(once, reps), 2)
+        # CPU time of this process: robust to other jobs on a shared machine
+        out[name.replace("_ms", "_cpu_ms")] = round(_median_ms(once, reps, time.process_time), 2)
         if name == "sim_execute_ms":
             for k in ("dynamics", "ink", "camera"):
                 out[f"sim_{k}_ms"] = round(float(np.median([p[k] for p in parts[1:]])) * 1e3, 2)

@@ -28,7 +28,7 @@ from robodraw_env.sim.camera import (
 from robodraw_env.sim.canvas import CanvasGeometry, deposit, downsample
 from robodraw_env.sim.config import SimConfig
 from robodraw_env.sim.footprint import footprint_shapes, swept_halfwidth
-from robodraw_env.sim.paper import HeightField, flat_field, smooth_field
+from robodraw_env.sim.paper import HeightField, smooth_field
 from robodraw_env.vision.layout import SheetLayout
 from robodraw_env.vision.marks import render_marks
 
@@ -70,7 +70,6 @@ class SimExecutor:
         self.config = config or SimConfig()
         self.episode: EpisodeParams | None = None
         self._cache: dict[Any, Any] = {}
-        self.paper_override: HeightField | None = None  # tests/calibration: a fixed paper
 
     # --- episode ---------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> None:
@@ -123,8 +122,6 @@ class SimExecutor:
 
     def _paper(self, layout: SheetLayout, rng: np.random.Generator) -> HeightField:
         """Board (per episode, cached) + this sheet's waviness (fresh), over the sheet in mm."""
-        if self.paper_override is not None:
-            return self.paper_override
         assert self.episode is not None
         pc = self.config.paper
         x0, y0, x1, y1 = (v / layout.px_per_mm for v in layout.sheet_bounds_px())
@@ -335,9 +332,3 @@ def _unit_or(*candidates: np.ndarray) -> np.ndarray:
         done |= ok
     out[~done] = (1.0, 0.0)
     return out
-
-
-def flat_paper_for(layout: SheetLayout) -> HeightField:
-    """A flat sheet over ``layout``'s bounds (set as ``SimExecutor.paper_override``)."""
-    x0, y0, x1, y1 = (v / layout.px_per_mm for v in layout.sheet_bounds_px())
-    return flat_field((x1 - x0, y1 - y0), (x0, y0))

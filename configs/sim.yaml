@@ -4,7 +4,7 @@
 # a file with everything under one "sim:" key is accepted by load_sim_config too).
 # Units: mm, s, g, N. Defaults reproduce the thesis's failures (chapter 5): at z = 0 the trace
 # breaks on uneven paper; lines reach ~1.2-2.1 mm between z = -0.9 and -1.8 mm (Fig 4.14);
-# the tip stops short of stroke ends by 1 mm + 2.5 mm per mm of depth (offset effect, Fig 5.3).
+# the tip stops short of stroke ends by 1.2 mm + 1.5 mm per mm of depth (offset effect, Fig 5.3).
 render_camera: true        # false = fast training: ink in the reference frame, H_true = I
 canvas_px_per_mm: null     # ink canvas resolution; null = the plan's px_per_mm
 supersample: 2             # draw ink this many times finer, area-average (anti-aliasing)
@@ -13,12 +13,12 @@ brush:
   mass_g: 3.0              # effective moving mass of the bristle tip
   stiffness_N_m: 24.0      # lateral bristle stiffness k (spring holder -> tip)
   damping_Ns_m: 0.5        # internal bristle damping c (settling time c/k = 21 ms)
-  friction_coeff: 0.6      # paper friction mu on the tip
+  friction_coeff: 0.35     # paper friction mu on the tip
   normal_stiffness_N_mm: 0.1   # normal force per mm of depth (k_n)
-  preload_N: 0.04          # hair tips' contact force at first touch (N0)
+  preload_N: 0.08          # hair tips' contact force at first touch (N0)
   # friction = mu (N0 + k_n p) while touching (p = depth below the local paper surface)
   drag_Ns_m_per_mm: 0.5    # viscous paper drag per mm of depth (c_v): lag grows with speed
-  # end offset = mu (N0 + k_n p) / k = 1.0 mm + 2.5 mm per mm of depth; steady lag adds c_v p v / k
+  # end offset = mu (N0 + k_n p) / k = 1.17 mm + 1.46 mm per mm of depth; steady lag adds c_v p v / k
   touch_mm: 0.05           # hair tips reach this far below z = 0: a hairline on flat paper
   width_tip_mm: 0.3        # line width at first contact
   width_per_mm: 0.9        # width growth per mm of depth (Fig 4.14 slope)

@@ -129,3 +129,13 @@ def test_brush_rotation_and_pitch_change_the_footprint() -> None:
     w_pitched = _width_mm(_execute(FLAT, plan_of([pitched])).ink)
     w_upright = _width_mm(_execute(FLAT, plan_of([s])).ink)
     assert w_pitched > 1.2 * w_upright
+
+
+def test_executor_with_the_pymunk_engine_draws_the_same_ink() -> None:
+    plan = plan_of([line(0, (20, 60), (120, 60), -1.0), line(1, (70, 140), (70, 60), -1.0)],
+                   shape=(160, 140))
+    fast = _execute(FLAT, plan)
+    ref = _execute(replace(FLAT, brush=replace(FLAT.brush, engine="pymunk")), plan)
+    a, b = fast.ink > 0.5, ref.ink > 0.5
+    assert (a & b).sum() / (a | b).sum() > 0.9
+    assert np.allclose(fast.info["end_offset_px"], ref.info["end_offset_px"], rtol=0.1)

@@ -51,11 +51,14 @@ def test_calibration_plan_keeps_strokes_off_the_centre_mark_and_rejects_empty_z(
 
 def test_calibrate_command_json(capsys: pytest.CaptureFixture[str], tmp_path) -> None:
     png = tmp_path / "cal.png"
-    assert main(["calibrate", "--json", "--z", "0,-0.6,-1.2", "--plot", str(png), "--fit"]) == 0
+    z = "0,-0.6,-1.2,-1.8,-2.4"
+    assert main(["calibrate", "--json", "--z", z, "--plot", str(png), "--fit"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["z_mm"] == [0.0, -0.6, -1.2]
-    assert len(out["width_mm"]) == len(out["end_offset_mm"]) == 3
-    assert out["width_mm"][2] > out["width_mm"][1]
+    assert out["z_mm"] == [0.0, -0.6, -1.2, -1.8, -2.4]
+    assert len(out["width_mm"]) == len(out["end_offset_mm"]) == len(out["coverage"]) == 5
+    assert out["width_mm"][4] > out["width_mm"][2] > out["width_mm"][1]
     assert "friction_coeff" in out["fit"] and png.stat().st_size > 0
     assert main(["calibrate", "--z", "a,b"]) == 2
     assert "--z" in capsys.readouterr().err
+    assert main(["calibrate", "--z", "0.5,0.4", "--fit"]) == 2  # above the paper: nothing to fit
+    assert "unbroken" in capsys.readouterr().err

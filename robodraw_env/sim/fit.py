@@ -65,14 +65,21 @@ def fit_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
     return float(coef[0]), float(coef[1]), rms
 
 
-def fit_calibration(result: CalibrationResult, base: BrushConfig | None = None) -> BrushFit:
-    """Width law and friction from a calibration sheet (flat paper assumed: depth = −z + touch)."""
+def fit_calibration(result: CalibrationResult, base: BrushConfig | None = None,
+                    min_coverage: float = 0.95) -> BrushFit:
+    """Width law and friction from a calibration sheet (depth = −z + touch: the paper's mean
+    height is taken as z = 0; strokes broken by unevenness are left out)."""
     base = base or BrushConfig()
     z = np.asarray(result.z_mm, float)
     w = np.asarray(result.width_mm, float)
     off = np.asarray(result.end_offset_mm, float)
     p = -z + base.touch_mm
-    use = (p > 0) & np.isfinite(w) & (w > 0)
+    cover = np.asarray(result.extras.get("coverage", np.ones(len(z))), float)
+    # broken traces (uneven paper at shallow z) measure the paper, not the brush: leave them out
+    use = (p > 0) & np.isfinite(w) & (w > 0) & (cover >= min_coverage)
+    if use.sum() < 3:
+        raise InputError(f"fit: only {int(use.sum())} unbroken test strokes (coverage >= "
+                         f"{min_coverage}); calibrate with more or deeper z values")
     # the bleed is not separable from the tip width: report the tip width net of the config's
     a, b, rms_w = fit_line(p[use], w[use])
     width_tip = a - base.bleed_mm
@@ -85,8 +92,11 @@ def fit_calibration(result: CalibrationResult, base: BrushConfig | None = None) 
     c0, c1, rms_o = fit_line(p[ok], y[ok])
     shrink = max(1.0 - base.drag_elongation / 2.0, 1e-3)
     k = BrushParams.from_config(base).k
+    if c1 <= 0 or b <= 0:
+        raise InputError(f"fit: width ({b:+.3f} mm/mm) and end offset ({c1:+.3f} mm/mm) must "
+                         "grow with depth; these measurements do not fit the brush model")
     mu = c1 / shrink * k / (base.normal_stiffness_N_mm * 1e6)
-    n0 = max(c0, 0.0) / shrink * k / max(mu * 1e6, 1e-12)
+    n0 = max(c0, 0.0) / shrink * k / (mu * 1e6)
     return BrushFit(width_tip_mm=width_tip, width_per_mm=b, friction_coeff=mu, preload_N=n0,
                     rms_mm=float(np.hypot(rms_w, rms_o)), n_points=int(ok.sum()))
 

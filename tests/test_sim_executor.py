@@ -143,3 +143,14 @@ def test_shipped_yaml_is_the_default_config_and_bad_keys_are_named(tmp_path) -> 
     bad.write_text("brush:\n  friction_coeff: -1\n", encoding="utf-8")
     with pytest.raises(ConfigError, match="friction_coeff"):
         load_sim_config(bad)
+
+
+def test_non_finite_plan_is_refused_with_the_stroke_named() -> None:
+    import pytest
+
+    from planners.errors import InputError
+
+    bad = plan_of([line(0, (20, 100), (180, 100), -1.0), line(7, (20, 50), (180, 50), -1.0)])
+    bad.strokes[1].points[3, 0] = np.nan
+    with pytest.raises(InputError, match="stroke 7"):
+        SimExecutor().execute(bad, np.random.default_rng(0))

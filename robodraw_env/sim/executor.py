@@ -161,6 +161,8 @@ class SimExecutor:
         settle = max(1, int(round(SETTLE_S / dt)))
         holders, zs, rots, pitches = [], [], [], []
         for tr in plan.trajectories():
+            if not (np.all(np.isfinite(tr.points)) and np.all(np.isfinite(tr.z_mm))):
+                raise InputError(f"plan: stroke {tr.stroke_id} has non-finite points or z")
             pts, (z, rot, pitch) = resample(tr.points / ppm, step, tr.z_mm, tr.rotation_deg,
                                             tr.pitch_deg)
             holders.append(pts)

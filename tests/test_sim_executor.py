@@ -154,3 +154,12 @@ def test_non_finite_plan_is_refused_with_the_stroke_named() -> None:
     bad.strokes[1].points[3, 0] = np.nan
     with pytest.raises(InputError, match="stroke 7"):
         SimExecutor().execute(bad, np.random.default_rng(0))
+
+
+def test_camera_noise_is_gaussian_with_the_configured_spread() -> None:
+    from robodraw_env.sim.camera import gaussian_noise
+
+    x = gaussian_noise(np.random.default_rng(0), (400, 500)).astype(np.float64)
+    assert abs(x.mean()) < 0.01 and abs(x.std() - 1.0) < 0.01
+    assert abs(np.mean(x ** 4) - 3.0) < 0.1  # Gaussian kurtosis, not uniform (1.8)
+    assert np.array_equal(x, gaussian_noise(np.random.default_rng(0), (400, 500)))

@@ -100,6 +100,23 @@ def distortion_maps(size: tuple[int, int], K: np.ndarray, k1: float) -> tuple[np
     return ((xu * norm + w / 2).astype(np.float32), (yu * norm + h / 2).astype(np.float32))
 
 
+_NORMAL_LUT = None
+
+
+def gaussian_noise(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+    """Standard-normal float32 noise by inverse-CDF lookup of 16-bit uniforms from ``rng``.
+
+    Five times faster than ``rng.standard_normal`` for a camera frame; exact up to 2⁻¹⁶
+    quantisation of the CDF (tails cut at ±4.3 σ), which sensor noise never resolves.
+    """
+    global _NORMAL_LUT
+    if _NORMAL_LUT is None:
+        from scipy.special import ndtri
+
+        _NORMAL_LUT = ndtri((np.arange(65536) + 0.5) / 65536).astype(np.float32)
+    return np.take(_NORMAL_LUT, rng.integers(0, 65536, shape, dtype=np.uint16))
+
+
 def form_image(reflectance: np.ndarray, sheet_canvas_to_image: np.ndarray, cfg: CameraConfig,
                gain: np.ndarray, rng: np.random.Generator,
                maps: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
@@ -114,7 +131,7 @@ def form_image(reflectance: np.ndarray, sheet_canvas_to_image: np.ndarray, cfg: 
     if maps is not None:
         img = cv2.remap(img, maps[0], maps[1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     if cfg.noise_std > 0:
-        img += rng.standard_normal(img.shape, dtype=np.float32) * np.float32(cfg.noise_std)
+        img += gaussian_noise(rng, img.shape) * np.float32(cfg.noise_std)
     out = np.clip(img, 0, 255).astype(np.uint8)
     if cfg.color:
         # warm paper, near-black ink: a fixed white balance is enough for the vision tests

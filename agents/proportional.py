@@ -3,19 +3,45 @@
 - Δl at every unsatisfied node = the measured gap from where the ink stops to the planned
   end, plus a small margin (the rule uses a fixed 3 px whatever the gap).
 - Δz from the measured width: the step that moves the executed/target width ratio to
-  ``target_width_ratio`` along the width-vs-depth slope, which starts from the brush
-  calibration (``ratio_per_mm``) and is re-estimated by the secant of the last two
-  executions, so it adapts to the episode's brush.
+  ``target_width_ratio`` along the width-vs-depth slope. The slope starts from the brush
+  calibration (``robodraw calibrate`` output: width vs z, e.g.
+  ``configs/calibration/sim_default.json``) at the current depth, divided by the target's
+  line width, and is re-estimated by the secant of the last two executions, so it adapts to
+  the episode's brush.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from agents.obs import glob, node_col
+from configs import CONFIG_DIR
+from planners.errors import InputError
+from robodraw_env.env import TARGET_WIDTH_SCALE_MM
+
+DEFAULT_CALIBRATION = CONFIG_DIR / "calibration" / "sim_default.json"
+
+
+def load_calibration(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """(z_mm, width_mm) of a ``robodraw calibrate --json`` result, sorted by z."""
+    p = Path(path)
+    try:
+        d = json.loads(p.read_text())
+        z = np.asarray(d["z_mm"], float)
+        w = np.asarray(d["width_mm"], float)
+    except FileNotFoundError:
+        raise InputError(f"{p}: calibration file not found") from None
+    except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"{p}: not a calibration (needs z_mm and width_mm lists): {exc}") from None
+    if z.shape != w.shape or z.size < 2 or not (np.all(np.isfinite(z)) and np.all(np.isfinite(w))):
+        raise InputError(f"{p}: z_mm and width_mm must be finite lists of the same length >= 2")
+    order = np.argsort(z)
+    return z[order], w[order]
 
 
 @dataclass
@@ -30,23 +56,37 @@ class ProportionalPolicy:
     gap_margin_px: float = 1.0
     min_dl_px: float = 2.0
     broken_dz_mm: float = -0.4
+    calibration: tuple[np.ndarray, np.ndarray] | None = None
     _prev: tuple[float, float] | None = field(default=None, repr=False)
     _slope: float = field(default=0.0, repr=False)
 
     @classmethod
-    def for_env(cls, env: Any, **kwargs: Any) -> ProportionalPolicy:
+    def for_env(cls, env: Any, calibration: str | Path | None = DEFAULT_CALIBRATION,
+                **kwargs: Any) -> ProportionalPolicy:
         cfg = env.unwrapped.config
+        cal = load_calibration(calibration) if calibration is not None else None
         return cls(dz_max_mm=cfg.dz_max_mm, dl_max_px=cfg.dl_max_px, z_min_mm=cfg.z_min_mm,
-                   z_max_mm=cfg.z_max_mm, **kwargs)
+                   z_max_mm=cfg.z_max_mm, calibration=cal, **kwargs)
+
+    def _calibrated_slope(self, z: float, target_width_mm: float) -> float | None:
+        """d(width ratio)/dz from the calibration curve around ``z`` (None if unusable)."""
+        if self.calibration is None or target_width_mm <= 0:
+            return None
+        zs, ws = self.calibration
+        h = 0.3
+        dw = (np.interp(z + h, zs, ws) - np.interp(z - h, zs, ws)) / (2 * h)
+        s = float(dw / target_width_mm)
+        return s if s < -0.05 else None
 
     def reset(self) -> None:
         self._prev = None
-        self._slope = self.ratio_per_mm
+        self._slope = 0.0  # the first step takes the calibration's slope at its depth
 
     def _dz(self, obs: dict[str, np.ndarray]) -> float:
         z = self.z_min_mm + glob(obs, "z") * (self.z_max_mm - self.z_min_mm)
         ratio = 2.0 * glob(obs, "width_ratio")
-        slope = self._slope or self.ratio_per_mm
+        target_mm = glob(obs, "target_width") * TARGET_WIDTH_SCALE_MM
+        slope = self._slope or self._calibrated_slope(z, target_mm) or self.ratio_per_mm
         if self._prev is not None:
             z0, r0 = self._prev
             if abs(z - z0) > 1e-3 and ratio > 0.05 and r0 > 0.05:

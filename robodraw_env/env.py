@@ -23,7 +23,8 @@ from robodraw_env.nodes import node_slots
 
 NODE_FEATURES = ("present", "kind", "x", "y", "radius", "ok", "gap", "elongation", "merged")
 GLOBAL_FEATURES = ("thickness", "too_thin", "too_thick", "iou", "f1", "z", "iteration",
-                   "width_ratio", "connected", "covered", "threshold")
+                   "width_ratio", "connected", "covered", "threshold", "target_width")
+TARGET_WIDTH_SCALE_MM = 5.0
 _PLAN_CACHE_SIZE = 64
 
 
@@ -54,9 +55,10 @@ class RoboDrawEnv(gym.Env):
     - ``nodes``: float32 ``(j_max, 9)``: present, kind (0 junction, 1 free end), x, y
       (fractions of the image), MIC radius / 20 px, ok (connected / covered), gap / (2 dl_max),
       elongation so far / max_elongation, merged-node count / 8 — all in [0, 1].
-    - ``globals``: float32 ``(11,)``: O_r/R_o squashed to [0, 1), too thin, too thick, IoU,
+    - ``globals``: float32 ``(12,)``: O_r/R_o squashed to [0, 1), too thin, too thick, IoU,
       F1, z in [z_min, z_max] → [0, 1], iteration fraction, executed/target width / 2,
-      connected-junction fraction, covered-end fraction, the thickness threshold squashed.
+      connected-junction fraction, covered-end fraction, the thickness threshold squashed,
+      the target's line width / 5 mm.
 
     ## Rewards
     Quality gain of this execution over the previous one minus ``reward.execution_cost``
@@ -378,6 +380,7 @@ class RoboDrawEnv(gym.Env):
             float(np.mean(list(conn.values()))) if conn else 1.0,
             float(np.mean(list(cov.values()))) if cov else 1.0,
             _squash(c.thickness_threshold),
+            a.target_width_px / plan.px_per_mm / TARGET_WIDTH_SCALE_MM,
         ], np.float32)
         return {"overlap": self._overlap_channels(), "nodes": nodes,
                 "globals": np.clip(glob, 0.0, 1.0).astype(np.float32)}

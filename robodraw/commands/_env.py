@@ -12,17 +12,26 @@ def add_env_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--env-id", default="robodraw/Draw-v0", help="registered env id (variant)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--max-iterations", type=int, default=None, help="executions per episode")
+    p.add_argument("--hardware-profile", default=None, metavar="PATH",
+                   help="robot profile YAML for --backend hardware (see configs/hardware/example.yaml)")
 
 
 def make_env(args: argparse.Namespace, **overrides: Any) -> Any:
     import gymnasium as gym
 
     import robodraw_env
-    from planners.errors import ConfigError, RobodrawError
+    from planners.errors import ConfigError
 
     if args.backend == "hardware":
-        raise RobodrawError("the hardware backend is not available in this version: no motion-"
-                            "controller driver or hardware profile is implemented yet; use --backend sim")
+        profile_path = getattr(args, "hardware_profile", None)
+        if not profile_path:
+            raise ConfigError("--backend hardware needs --hardware-profile PATH (the robot's profile "
+                              "YAML; configs/hardware/example.yaml documents every key)")
+        from hardware.executor import HardwareExecutor
+        from hardware.profile import load_profile
+
+        overrides.setdefault("executor", HardwareExecutor(load_profile(profile_path)))
+        overrides.setdefault("rectification", "vision")  # no ground truth off the simulator
     if args.env_id not in robodraw_env.ENV_IDS:
         raise ConfigError(f"--env-id: expected one of {list(robodraw_env.ENV_IDS)}, got {args.env_id!r}")
     kwargs: dict[str, Any] = dict(overrides)

@@ -1,0 +1,251 @@
+"""The serial driver for a GRBL-like controller: ok-acknowledged streaming, e-stop, timeouts.
+
+One line is in flight at a time: the next is written only after the controller answered
+``ok`` to the previous, so an ``error``/``ALARM`` stops the program at the line that caused
+it and nothing queued behind it moves the robot. Every motion line is re-checked against
+the safety envelope just before it is written. A port that vanishes (cable pulled, device
+gone) raises :class:`ConnectionLost` naming the port and the line in flight.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+import time
+from collections.abc import Callable, Iterable
+from typing import Any
+
+from hardware.errors import ConnectionLost, ControllerError, EmergencyStop, HardwareError
+from hardware.protocol import (
+    BANNER,
+    REALTIME_HOLD,
+    REALTIME_RESET,
+    REALTIME_STATUS,
+    ProgramLine,
+    Reply,
+    Status,
+    parse_reply,
+    parse_status,
+)
+from hardware.safety import SafetyEnvelope
+from planners.errors import MissingExtraError
+
+
+def _serial_module() -> Any:
+    try:
+        import serial
+    except ModuleNotFoundError:
+        raise MissingExtraError("serial", "hardware") from None
+    return serial
+
+
+class GrblDriver:
+    """One controller on one serial port."""
+
+    def __init__(self, port: str, baud: int = 115200, *, reply_timeout_s: float = 10.0,
+                 connect_timeout_s: float = 2.0, envelope: SafetyEnvelope | None = None) -> None:
+        self.port = port
+        self.baud = baud
+        self.reply_timeout_s = reply_timeout_s
+        self.connect_timeout_s = connect_timeout_s
+        self.envelope = envelope
+        self.messages: list[str] = []
+        """Every non-acknowledgement line the controller sent (banner, [MSG:…], alarms)."""
+        self.last_status: Status | None = None
+        self._ser: Any = None
+        self._buf = bytearray()
+        self._write_lock = threading.Lock()
+        self._stop = threading.Event()
+        self._in_flight: str | None = None
+
+    # --- connection ---------------------------------------------------------------------------
+    @property
+    def is_open(self) -> bool:
+        return self._ser is not None
+
+    def open(self) -> None:
+        """Open the port and wait for the controller (its banner, or an answer to ``?``)."""
+        serial = _serial_module()
+        if self._ser is not None:
+            return
+        try:
+            self._ser = serial.Serial(self.port, self.baud, timeout=0.02, write_timeout=1.0)
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise HardwareError(f"serial port {self.port}: cannot open it: {exc}") from None
+        self._buf.clear()
+        self._stop.clear()
+        self.last_status = None
+        # a controller that resets on open prints its banner; one that does not answers '?'
+        self._write_raw(REALTIME_STATUS)
+        deadline = time.monotonic() + self.connect_timeout_s
+        asked_again = False
+        while True:
+            line = self._readline(min(deadline, time.monotonic() + self.connect_timeout_s / 2))
+            if line is None:
+                if time.monotonic() >= deadline:
+                    self.close()
+                    raise HardwareError(f"serial port {self.port}: no controller answered within "
+                                        f"{self.connect_timeout_s:g} s (wrong port or baud {self.baud}?)")
+                if not asked_again:  # the first '?' may have been lost while it booted
+                    self._write_raw(REALTIME_STATUS)
+                    asked_again = True
+                continue
+            st = parse_status(line)
+            if st is not None:
+                self.last_status = st
+                return
+            if line.startswith("Grbl"):
+                return
+            self.messages.append(line)
+
+    def close(self) -> None:
+        if self._ser is not None:
+            # a vanished port may fail to close; it is gone either way
+            with contextlib.suppress(Exception):
+                self._ser.close()
+            self._ser = None
+
+    def __enter__(self) -> GrblDriver:
+        self.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- low level ---------------------------------------------------------------------------
+    def _lost(self, exc: BaseException | str) -> ConnectionLost:
+        err = ConnectionLost(self.port, self._in_flight, str(exc))
+        self.close()
+        return err
+
+    def _write_raw(self, data: bytes) -> None:
+        if self._ser is None:
+            raise ConnectionLost(self.port, self._in_flight, "port is not open")
+        serial = _serial_module()
+        try:
+            with self._write_lock:
+                self._ser.write(data)
+                self._ser.flush()
+        except (serial.SerialException, OSError) as exc:
+            raise self._lost(exc) from None
+
+    def _readline(self, deadline: float) -> str | None:
+        """The next line from the controller, or None at ``deadline``."""
+        serial = _serial_module()
+        while True:
+            nl = self._buf.find(b"\n")
+            if nl >= 0:
+                raw = bytes(self._buf[:nl])
+                del self._buf[:nl + 1]
+                text = raw.decode("ascii", "replace").strip()
+                if text:
+                    return text
+                continue
+            if time.monotonic() >= deadline:
+                return None
+            if self._ser is None:
+                raise ConnectionLost(self.port, self._in_flight, "port is not open")
+            try:
+                chunk = self._ser.read(max(1, self._ser.in_waiting))
+            except (serial.SerialException, OSError, TypeError) as exc:
+                raise self._lost(exc) from None
+            if chunk:
+                self._buf.extend(chunk)
+            elif self._stop.is_set():
+                return None
+
+    def _await_reply(self, what: str, timeout_s: float) -> Reply:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            if self._stop.is_set():
+                raise EmergencyStop(f"serial port {self.port}: e-stop while {what!r} was in flight")
+            line = self._readline(min(deadline, time.monotonic() + 0.05))
+            if line is None:
+                if self._stop.is_set():
+                    continue
+                if time.monotonic() >= deadline:
+                    raise self._lost(f"no reply to {what!r} within {timeout_s:g} s")
+                continue
+            reply = parse_reply(line)
+            if reply is not None:
+                return reply
+            st = parse_status(line)
+            if st is not None:
+                self.last_status = st
+            else:
+                self.messages.append(line)
+
+    # --- commands -----------------------------------------------------------------------------
+    def send(self, command: ProgramLine | str, timeout_s: float | None = None) -> Reply:
+        """Write one line (after the envelope re-check) and wait for its acknowledgement."""
+        text = command.text if isinstance(command, ProgramLine) else command.strip()
+        if self.envelope is not None:
+            self.envelope.check(command)
+        self._in_flight = text
+        self._write_raw((text + "\n").encode("ascii"))
+        reply = self._await_reply(text, self.reply_timeout_s if timeout_s is None else timeout_s)
+        self._in_flight = None
+        if reply.kind != "ok":
+            raise ControllerError(self.port, text, reply.text, reply.meaning)
+        return reply
+
+    def stream(self, lines: Iterable[ProgramLine | str],
+               on_ack: Callable[[int, ProgramLine | str], None] | None = None) -> int:
+        """Send ``lines`` one after another, each after the previous ``ok``; returns the count.
+
+        Raises :class:`EmergencyStop` (after :meth:`estop`), :class:`ControllerError` or
+        :class:`ConnectionLost` at the line concerned; lines after it are never written.
+        """
+        n = 0
+        for line in lines:
+            if self._stop.is_set():
+                raise EmergencyStop(f"serial port {self.port}: e-stop after {n} lines")
+            self.send(line)
+            n += 1
+            if on_ack is not None:
+                on_ack(n, line)
+        return n
+
+    def status(self, timeout_s: float = 1.0) -> Status:
+        """Ask ``?`` and return the report (state and machine position)."""
+        self._write_raw(REALTIME_STATUS)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            line = self._readline(deadline)
+            if line is None:
+                raise self._lost(f"no status report within {timeout_s:g} s")
+            st = parse_status(line)
+            if st is not None:
+                self.last_status = st
+                return st
+            if parse_reply(line) is None:
+                self.messages.append(line)
+
+    def estop(self) -> None:
+        """Feed hold now (real-time ``!``) and stop streaming; safe to call from any thread."""
+        self._stop.set()
+        if self._ser is not None:
+            with contextlib.suppress(ConnectionLost):
+                self._write_raw(REALTIME_HOLD)
+
+    @property
+    def stopped(self) -> bool:
+        return self._stop.is_set()
+
+    def recover(self, timeout_s: float = 2.0) -> None:
+        """After an e-stop or alarm: soft reset (flushes the controller's queue), unlock."""
+        self._stop.clear()
+        self._in_flight = None
+        self._write_raw(REALTIME_RESET)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            line = self._readline(deadline)
+            if line is None:
+                break
+            if line.startswith("Grbl") or line == BANNER:
+                break
+            self.messages.append(line)
+        self.send("$X", timeout_s)
+
+    def home(self, timeout_s: float = 120.0) -> None:
+        self.send("$H", timeout_s)

@@ -1,0 +1,163 @@
+"""The hardware profile: port, sheet placement, pen heights, feeds, safety envelope, camera.
+
+One YAML file per robot (``configs/hardware/example.yaml`` documents every key with the
+thesis platform's numbers: drawing area up to 800 × 700 mm, z travel 150 mm). Machine
+coordinates are mm (X, Y, Z) and degrees (A = brush rotation about Z, B = pitch).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from planners.configio import load_config
+from planners.errors import ConfigError
+
+Marks = Literal["both", "aruco", "crosses"]
+
+
+@dataclass(frozen=True)
+class SerialConfig:
+    """How to reach the motion controller (a GRBL-like controller on a serial line)."""
+
+    port: str = "/dev/ttyUSB0"
+    baud: int = field(default=115200, metadata={"range": (300, 4_000_000)})
+    connect_timeout_s: float = field(default=2.0, metadata={"range": (0.01, 120.0)})
+    """How long to wait for the controller's banner after opening the port."""
+    reply_timeout_s: float = field(default=10.0, metadata={"range": (0.01, 3600.0)})
+    """How long one line may wait for its ``ok``: the longest single move must fit in it."""
+    home_timeout_s: float = field(default=120.0, metadata={"range": (0.01, 3600.0)})
+    home_on_connect: bool = False
+
+
+@dataclass(frozen=True)
+class SheetPlacement:
+    """Where the drawing lies on the machine bed."""
+
+    origin_x_mm: float = 100.0
+    """Machine X of the drawing's top-left corner (target-image pixel (0, 0))."""
+    origin_y_mm: float = 600.0
+    """Machine Y of the drawing's top-left corner."""
+    flip_y: bool = True
+    """True when machine +Y points up the sheet (image y points down), the usual case."""
+    margin_mm: float = field(default=25.0, metadata={"range": (0.0, 500.0)})
+    """Paper margin around the drawing, where the registration marks are printed."""
+    marks: Marks = "both"
+    """Which registration marks the sheet carries (``robodraw_env.vision.layout``)."""
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """Pen heights, feeds and the park position, in machine coordinates."""
+
+    pen_down_z_mm: float = field(default=0.0, metadata={"range": (-1000.0, 1000.0)})
+    """Machine Z at which the brush tip just touches the paper (plan z = 0)."""
+    pen_up_z_mm: float = field(default=5.0, metadata={"range": (-1000.0, 1000.0)})
+    """Machine Z for travel between strokes."""
+    travel_feed_mm_min: float = field(default=6000.0, metadata={"range": (1.0, 100_000.0)})
+    draw_feed_mm_min: float = field(default=1500.0, metadata={"range": (1.0, 100_000.0)})
+    plunge_feed_mm_min: float = field(default=300.0, metadata={"range": (1.0, 100_000.0)})
+    simplify_tol_px: float = field(default=0.25, metadata={"range": (0.0, 100.0)})
+    decimals: int = field(default=3, metadata={"range": (0, 6)})
+    park_x_mm: float | None = None
+    """Where the brush waits (at pen-up height) while the camera photographs the sheet,
+    out of its view; ``None`` leaves it over the last stroke's end."""
+    park_y_mm: float | None = None
+
+
+@dataclass(frozen=True)
+class AxisRange:
+    min: float
+    max: float
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """The safety envelope: no command outside it is ever sent.
+
+    Checked for the whole plan before anything moves, and again for each line just before
+    it is written to the port.
+    """
+
+    x: AxisRange = AxisRange(0.0, 800.0)
+    y: AxisRange = AxisRange(0.0, 700.0)
+    z: AxisRange = AxisRange(-4.0, 145.0)
+    a: AxisRange = AxisRange(-180.0, 180.0)
+    b: AxisRange = AxisRange(-45.0, 45.0)
+    max_feed_xy_mm_min: float = field(default=8000.0, metadata={"range": (1.0, 100_000.0)})
+    """Highest feed allowed on a move that travels in X/Y."""
+    max_feed_z_mm_min: float = field(default=1000.0, metadata={"range": (1.0, 100_000.0)})
+    """Highest feed allowed on a move along Z alone (plunge / lift)."""
+    max_depth_mm: float = field(default=3.0, metadata={"range": (0.0, 50.0)})
+    """Deepest the brush may press below the paper surface (``motion.pen_down_z_mm``)."""
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """The camera that photographs the sheet (≈30° from it, thesis §2.3)."""
+
+    kind: Literal["opencv", "folder"] = "opencv"
+    source: str = "0"
+    """``opencv``: a device index ("0") or a stream URL; ``folder``: a directory of images
+    served in name order (replaying a recorded session)."""
+    width: int = field(default=0, metadata={"range": (0, 16384)})
+    """Requested frame width in px (0 = the camera's default); height likewise."""
+    height: int = field(default=0, metadata={"range": (0, 16384)})
+    warmup_frames: int = field(default=3, metadata={"range": (0, 100)})
+    """Frames read and discarded before the one kept (auto-exposure settles)."""
+    settle_s: float = field(default=0.0, metadata={"range": (0.0, 60.0)})
+    """Wait after parking before the picture (vibration, ink sheen)."""
+
+
+@dataclass(frozen=True)
+class HardwareProfile:
+    """One robot: everything the hardware executor needs."""
+
+    name: str = "robot"
+    serial: SerialConfig = SerialConfig()
+    sheet: SheetPlacement = SheetPlacement()
+    motion: MotionConfig = MotionConfig()
+    safety: SafetyConfig = SafetyConfig()
+    camera: CameraConfig = CameraConfig()
+    lift_after_estop: bool = True
+    """After an e-stop, unlock the controller and raise the brush to pen-up height."""
+
+    def __post_init__(self) -> None:
+        s, m = self.safety, self.motion
+        for axis in "xyzab":
+            r: AxisRange = getattr(s, axis)
+            if not r.min < r.max:
+                raise ConfigError(f"safety.{axis}: min ({r.min}) must be below max ({r.max})")
+        if m.pen_up_z_mm <= m.pen_down_z_mm:
+            raise ConfigError(f"motion.pen_up_z_mm ({m.pen_up_z_mm}) must be above "
+                              f"motion.pen_down_z_mm ({m.pen_down_z_mm})")
+        if not s.z.min <= m.pen_up_z_mm <= s.z.max:
+            raise ConfigError(f"motion.pen_up_z_mm ({m.pen_up_z_mm}) lies outside safety.z "
+                              f"[{s.z.min}, {s.z.max}]")
+        if not s.z.min <= m.pen_down_z_mm <= s.z.max:
+            raise ConfigError(f"motion.pen_down_z_mm ({m.pen_down_z_mm}) lies outside safety.z "
+                              f"[{s.z.min}, {s.z.max}]")
+        if (m.park_x_mm is None) != (m.park_y_mm is None):
+            raise ConfigError("motion.park_x_mm and motion.park_y_mm: give both or neither")
+        if (m.park_x_mm is not None and m.park_y_mm is not None
+                and not (s.x.min <= m.park_x_mm <= s.x.max and s.y.min <= m.park_y_mm <= s.y.max)):
+            raise ConfigError(f"motion park position ({m.park_x_mm}, {m.park_y_mm}) lies "
+                              f"outside the safety envelope")
+        for name in ("travel_feed_mm_min", "draw_feed_mm_min"):
+            if getattr(m, name) > s.max_feed_xy_mm_min:
+                raise ConfigError(f"motion.{name} ({getattr(m, name)}) exceeds "
+                                  f"safety.max_feed_xy_mm_min ({s.max_feed_xy_mm_min})")
+        if m.plunge_feed_mm_min > s.max_feed_z_mm_min:
+            raise ConfigError(f"motion.plunge_feed_mm_min ({m.plunge_feed_mm_min}) exceeds "
+                              f"safety.max_feed_z_mm_min ({s.max_feed_z_mm_min})")
+
+    @property
+    def deepest_z_mm(self) -> float:
+        """Lowest machine Z any command may reach: the axis limit or the depth limit."""
+        return max(self.safety.z.min, self.motion.pen_down_z_mm - self.safety.max_depth_mm)
+
+
+def load_profile(path: str | Path) -> HardwareProfile:
+    """Read a hardware profile YAML (unknown keys, wrong types and bad ranges are errors)."""
+    return load_config(HardwareProfile, path)

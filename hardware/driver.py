@@ -39,6 +39,17 @@ def _serial_module() -> Any:
     return serial
 
 
+def _port_errors() -> tuple[type[BaseException], ...]:
+    """What a vanished port raises: pyserial's errors, OS errors, termios errors (tcdrain)."""
+    errs: list[type[BaseException]] = [_serial_module().SerialException, OSError, TypeError]
+    try:
+        import termios
+        errs.append(termios.error)
+    except ImportError:  # not POSIX
+        pass
+    return tuple(errs)
+
+
 class GrblDriver:
     """One controller on one serial port."""
 
@@ -121,17 +132,16 @@ class GrblDriver:
     def _write_raw(self, data: bytes) -> None:
         if self._ser is None:
             raise ConnectionLost(self.port, self._in_flight, "port is not open")
-        serial = _serial_module()
         try:
             with self._write_lock:
                 self._ser.write(data)
                 self._ser.flush()
-        except (serial.SerialException, OSError) as exc:
+        except _port_errors() as exc:
             raise self._lost(exc) from None
 
     def _readline(self, deadline: float) -> str | None:
         """The next line from the controller, or None at ``deadline``."""
-        serial = _serial_module()
+        errors = _port_errors()
         while True:
             nl = self._buf.find(b"\n")
             if nl >= 0:
@@ -147,7 +157,7 @@ class GrblDriver:
                 raise ConnectionLost(self.port, self._in_flight, "port is not open")
             try:
                 chunk = self._ser.read(max(1, self._ser.in_waiting))
-            except (serial.SerialException, OSError, TypeError) as exc:
+            except errors as exc:
                 raise self._lost(exc) from None
             if chunk:
                 self._buf.extend(chunk)

@@ -64,7 +64,7 @@ class Faults:
     reply_delay_s: float = 0.0
     """Seconds each line takes before its ``ok`` (a slow controller or a long move)."""
     silent: bool = False
-    """Never reply to lines (a hung controller)."""
+    """Never answer lines or status queries (a hung controller, a wrong port)."""
 
 
 class ProtocolEmulator:
@@ -135,6 +135,15 @@ class ProtocolEmulator:
                 setattr(self, name, -1)
 
     # --- helpers for tests --------------------------------------------------------------------
+    @property
+    def motion_count(self) -> int:
+        """Motion lines received so far (the fault counters count these)."""
+        return self._motion_count
+
+    def vanish_after(self, n_more: int) -> None:
+        """Close the pty when the ``n_more``-th motion line from now arrives."""
+        self.faults.vanish_at_motion = self._motion_count + n_more
+
     def motion_lines(self) -> list[str]:
         """The received lines that are G0/G1 moves."""
         out = []
@@ -210,6 +219,8 @@ class ProtocolEmulator:
     def _realtime(self, ch: bytes) -> None:
         self.realtime.append(ch.decode("ascii"))
         if ch == REALTIME_STATUS:
+            if self.faults.silent:
+                return
             state = self.state
             if state == "Idle" and self._pending:
                 state = "Run"

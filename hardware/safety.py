@@ -83,9 +83,10 @@ class SafetyEnvelope:
                 if bad:
                     raise SafetyError(f"refused {command.where()} {command.text!r}: {bad}")
             if not command.rapid:
-                xy = True
+                xy = True  # a Z-only plunge/lift gets the Z limit; anything else the X/Y one
                 if command.start is not None:
-                    xy = any(abs(a - b) > 1e-9 for a, b in zip(command.start[:2], command.target[:2]))
+                    d = [abs(a - b) > 1e-9 for a, b in zip(command.start, command.target)]
+                    xy = not (d[2] and not (d[0] or d[1]))
                 bad = self._feed_violation(command.feed, xy)
                 if bad:
                     raise SafetyError(f"refused {command.where()} {command.text!r}: {bad}")

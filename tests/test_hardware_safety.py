@@ -109,3 +109,10 @@ def test_replies_and_status_reports_parse() -> None:
     assert parse_reply("[MSG:Caution: Unlocked]") is None
     st = parse_status("<Idle|MPos:1.000,2.500,-0.300,0.000,5.000|FS:0,0>")
     assert st is not None and st.idle and st.mpos == (1.0, 2.5, -0.3, 0.0, 5.0)
+
+
+def test_a_travel_move_that_stays_put_is_not_a_plunge() -> None:
+    # the next stroke starts where the last ended: the travel G1 moves nothing, at travel feed
+    env = SafetyEnvelope.from_profile(HardwareProfile())
+    lines = parse_program("G0 Z5\nG1 X10 Y10 F6000\nG1 X10 Y10 F6000\nG1 Z-1 F300\n", (0, 0, 10, 0, 0))
+    assert env.check_program(lines) == 4

@@ -1,0 +1,183 @@
+"""The hardware executor and driver against the project's emulator over a real pty."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from hardware.camera import FolderCamera
+from hardware.driver import GrblDriver
+from hardware.emulator import Faults, ProtocolEmulator, SoftLimits
+from hardware.errors import ConnectionLost, ControllerError, HardwareError
+from hardware.executor import HardwareExecutor
+from hardware.program import build_program
+from hardware.sheet import render_sheet
+from tests.hardware_helpers import profile_for, small_plan
+
+RNG = np.random.default_rng(0)
+
+
+@pytest.fixture
+def frames(tmp_path: Path) -> Path:
+    """A folder camera's frames: the blank sheet of ``small_plan`` (straight down)."""
+    d = tmp_path / "frames"
+    d.mkdir()
+    return d
+
+
+def _executor(emu: ProtocolEmulator, frames: Path, **serial: float) -> HardwareExecutor:
+    ex = HardwareExecutor(profile_for(emu.port, **serial), camera=FolderCamera(frames, loop=True))
+    img = render_sheet(ex.layout_for(small_plan()))
+    cv2.imwrite(str(frames / "f000.png"), img)
+    return ex
+
+
+@pytest.fixture
+def emulator() -> Iterator[ProtocolEmulator]:
+    with ProtocolEmulator() as emu:
+        yield emu
+
+
+def test_plan_inside_the_envelope_streams_completely(emulator: ProtocolEmulator, frames: Path) -> None:
+    ex = _executor(emulator, frames)
+    plan = small_plan()
+    ex.reset(RNG)
+    start = emulator.position
+    result = ex.execute(plan, RNG)
+    expected = build_program(plan, ex.profile, start)
+    assert not result.aborted, result.reason
+    # the controller received exactly the program, motion lines included, in order
+    assert emulator.log == [ln.text for ln in expected.lines]
+    assert emulator.motion_lines() == [ln.text for ln in expected.motion_lines]
+    assert emulator.position[2] == ex.profile.motion.pen_up_z_mm  # brush up at the end
+    assert result.info["lines_sent"] == len(expected.lines)
+    assert result.captured.ndim == 3 and result.layout.image_size == (120, 120)
+    assert result.H_true is None and result.ink is None
+    ex.close()
+
+
+def test_plan_outside_the_envelope_sends_no_motion(emulator: ProtocolEmulator, frames: Path) -> None:
+    ex = _executor(emulator, frames)
+    ex.reset(RNG)
+    plan = small_plan()
+    plan.z_offset_mm = -5.0  # deeper than max_depth_mm below the paper
+    result = ex.execute(plan, RNG)
+    assert result.aborted and result.reason.startswith("safety refusal")
+    assert "axis Z" in result.reason and "stroke 1 (id 0)" in result.reason
+    assert emulator.motion_lines() == [] and emulator.log == []
+    # one far elongation in the middle of the plan: still nothing sent, not even the strokes before
+    plan = small_plan()
+    plan.elongate(2, "end", 5000.0)
+    result = ex.execute(plan, RNG)
+    assert result.aborted and "stroke 3 (id 2)" in result.reason and "axis X" in result.reason
+    assert emulator.log == []
+    ex.close()
+
+
+def test_driver_rechecks_each_line_before_writing(emulator: ProtocolEmulator) -> None:
+    ex = HardwareExecutor(profile_for(emulator.port))
+    with GrblDriver(emulator.port, reply_timeout_s=1.0, connect_timeout_s=0.5,
+                    envelope=ex.envelope) as drv:
+        drv.send("G1 X10 Y10 F1000")
+        with pytest.raises(HardwareError, match="axis X = 900"):
+            drv.send("G1 X900 F1000")
+    assert emulator.log == ["G1 X10 Y10 F1000"]
+
+
+def test_port_vanishing_mid_program_aborts_naming_port_and_line(frames: Path) -> None:
+    with ProtocolEmulator(faults=Faults(vanish_at_motion=6)) as emu:
+        ex = _executor(emu, frames)
+        ex.reset(RNG)
+        plan = small_plan()
+        lines = build_program(plan, ex.profile, emu.position).lines
+        result = ex.execute(plan, RNG)
+        sixth = [ln for ln in lines if ln.is_motion][5].text
+        assert result.aborted
+        assert emu.port in result.reason and repr(sixth) in result.reason
+        assert "connection lost" in result.reason and "COULD NOT LIFT" in result.reason
+        assert result.info["captured_source"] == "camera"  # the camera still shows the sheet
+        ex.close()
+
+
+def test_silent_controller_times_out_as_a_lost_connection(emulator: ProtocolEmulator) -> None:
+    with GrblDriver(emulator.port, reply_timeout_s=0.2, connect_timeout_s=0.5) as drv:
+        emulator.faults.silent = True
+        t0 = time.monotonic()
+        with pytest.raises(ConnectionLost, match=r"no reply to 'G0 Z5' within 0.2 s"):
+            drv.send("G0 Z5")
+        assert time.monotonic() - t0 < 1.0
+
+
+def test_controller_alarm_is_reported_and_the_brush_lifted(frames: Path) -> None:
+    with ProtocolEmulator(faults=Faults(alarm_at_motion=5, alarm_code=1)) as emu:
+        ex = _executor(emu, frames)
+        ex.reset(RNG)
+        result = ex.execute(small_plan(), RNG)
+        assert result.aborted and "ALARM:1" in result.reason and "hard limit" in result.reason
+        assert "brush lifted" in result.reason
+        assert emu.log[-2:] == ["$X", "G0 Z5.000"]  # unlocked, then lifted; nothing else moved
+        assert emu.position[2] == ex.profile.motion.pen_up_z_mm
+        ex.close()
+
+
+def test_emulator_soft_limits_raise_alarm_and_lock_out(frames: Path) -> None:
+    # the machine is smaller than the profile believes: its own soft limit must catch it
+    limits = SoftLimits(lo=(0.0, 0.0, -5.0, -360.0, -90.0), hi=(110.0, 700.0, 145.0, 360.0, 90.0))
+    with ProtocolEmulator(limits) as emu:
+        ex = _executor(emu, frames)
+        ex.reset(RNG)
+        result = ex.execute(small_plan(), RNG)  # x up to 100 + 30 mm = 130 > 110
+        assert result.aborted and "ALARM:2" in result.reason and "soft limit" in result.reason
+        beyond = [ln for ln in emu.motion_lines()
+                  if any(w.startswith("X") and float(w[1:]) > 110.0 for w in ln.split())]
+        assert len(beyond) == 1 and repr(beyond[0]) in result.reason  # refused, streaming stopped
+        assert emu.position[0] <= 110.0 and emu.position[2] == ex.profile.motion.pen_up_z_mm
+        with GrblDriver(emu.port, reply_timeout_s=1.0, connect_timeout_s=0.5) as drv:
+            with pytest.raises(ControllerError, match="ALARM:2"):
+                drv.send("G1 X200 F100")
+            with pytest.raises(ControllerError, match="error:9"):
+                drv.send("G1 X10 F100")  # locked out until unlocked
+            drv.send("$X")
+            drv.send("G1 X10 F100")
+        ex.close()
+
+
+def test_estop_stops_streaming_and_lifts(frames: Path) -> None:
+    with ProtocolEmulator(faults=Faults(reply_delay_s=0.02)) as emu:
+        ex = _executor(emu, frames)
+        ex.reset(RNG)
+        plan = small_plan(n_strokes=3)
+        n_motion = len(build_program(plan, ex.profile, emu.position).motion_lines)
+
+        def press_estop() -> None:
+            deadline = time.monotonic() + 2.0
+            while len(emu.motion_lines()) < 4 and time.monotonic() < deadline:
+                time.sleep(0.002)
+            ex.estop()
+
+        t = threading.Thread(target=press_estop)
+        t.start()
+        result = ex.execute(plan, RNG)
+        t.join()
+        assert result.aborted and result.reason.startswith("e-stop") and "brush lifted" in result.reason
+        assert "!" in emu.realtime and "\x18" in emu.realtime  # feed hold, then reset
+        sent_moves = emu.motion_lines()
+        assert len(sent_moves) < n_motion  # streaming stopped early
+        assert sent_moves[-1] == "G0 Z5.000" and emu.log[-2] == "$X"
+        assert emu.position[2] == ex.profile.motion.pen_up_z_mm
+        ex.close()
+
+
+def test_missing_controller_is_a_clear_error(tmp_path: Path) -> None:
+    with ProtocolEmulator(banner=False, faults=Faults(silent=True)) as emu:
+        with pytest.raises(HardwareError, match=f"{emu.port}: no controller answered within 0.2 s"):
+            GrblDriver(emu.port, connect_timeout_s=0.2).open()
+        assert emu.realtime == ["?", "?"]  # asked twice, in case the first was lost at boot
+    with pytest.raises(HardwareError, match="cannot open"):
+        GrblDriver(str(tmp_path / "no-such-port")).open()

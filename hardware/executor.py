@@ -10,7 +10,7 @@ the episode with that reason — and the brush is lifted whenever the controller
 from __future__ import annotations
 
 import contextlib
-import threading
+import sys
 import time
 from collections.abc import Callable
 from typing import Any
@@ -58,7 +58,6 @@ class HardwareExecutor:
         self.on_new_sheet = on_new_sheet
         self.executions = 0
         self._homed = False
-        self._lock = threading.Lock()
 
     # --- Executor ------------------------------------------------------------------------------
     @property
@@ -127,6 +126,14 @@ class HardwareExecutor:
 
         try:
             self.driver.stream(program.lines, on_ack=acked)
+        except KeyboardInterrupt:
+            # Ctrl-C is the operator's stop: hold, lift, then stop the whole run (not just
+            # this execution: an evaluation would otherwise start drawing the next episode)
+            self.driver.estop()
+            clause = self._lift(recover=True) if self.profile.lift_after_estop else ""
+            print(f"robodraw: interrupted; feed hold sent to {self.driver.port}{clause}",
+                  file=sys.stderr, flush=True)
+            raise
         except EmergencyStop as exc:
             reason = f"e-stop: {exc}"
             if self.profile.lift_after_estop:

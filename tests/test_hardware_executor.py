@@ -181,3 +181,33 @@ def test_missing_controller_is_a_clear_error(tmp_path: Path) -> None:
         assert emu.realtime == ["?", "?"]  # asked twice, in case the first was lost at boot
     with pytest.raises(HardwareError, match="cannot open"):
         GrblDriver(str(tmp_path / "no-such-port")).open()
+
+
+def test_ctrl_c_holds_lifts_and_stops_the_run(frames: Path) -> None:
+    import os
+    import signal
+
+    with ProtocolEmulator(faults=Faults(reply_delay_s=0.05)) as emu:
+        ex = _executor(emu, frames)
+        ex.reset(RNG)
+        running = threading.Event()
+
+        def operator_presses_ctrl_c() -> None:
+            deadline = time.monotonic() + 2.0
+            while len(emu.motion_lines()) < 2 and time.monotonic() < deadline:
+                time.sleep(0.002)
+            if running.is_set():
+                os.kill(os.getpid(), signal.SIGINT)
+
+        t = threading.Thread(target=operator_presses_ctrl_c)
+        running.set()
+        t.start()
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                ex.execute(small_plan(), RNG)
+        finally:
+            running.clear()
+            t.join()
+        assert "!" in emu.realtime and emu.log[-1] == "G0 Z5.000"
+        assert emu.position[2] == ex.profile.motion.pen_up_z_mm
+        ex.close()

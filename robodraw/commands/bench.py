@@ -11,6 +11,7 @@ SUITES: tuple[str, ...] = (
     "robodraw_env.sim.bench:run_benchmarks",
     "robodraw_env.bench:run_benchmarks",
     "planners.stroke_bench:run_benchmarks",
+    "hardware.bench:run_benchmarks",
 )
 
 

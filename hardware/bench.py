@@ -1,0 +1,65 @@
+"""Benchmarks of the hardware path (``robodraw bench --only hardware``).
+
+Figures: ok-acknowledged streaming rate to the emulator over a real pty (the driver's own
+overhead: a real controller adds its planning and motion time), and the time to build and
+safety-check the program of a 30-stroke, 580 × 580 px plan. Medians over repeats.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any
+
+import numpy as np
+
+from planners.types import DrawingPlan, Stroke
+
+
+def _plan(rng: np.random.Generator, n: int = 30, size: int = 580) -> DrawingPlan:
+    strokes = []
+    for i in range(n):
+        p0 = rng.uniform(60, size - 60, 2)
+        ang = rng.uniform(0, 2 * np.pi)
+        length = rng.uniform(40, 200)
+        t = np.linspace(0, 1, int(length))[:, None]
+        d = np.array([np.cos(ang), np.sin(ang)])
+        bend = np.array([-d[1], d[0]]) * rng.uniform(-20, 20)
+        pts = p0 + t * d * length + (4 * t * (1 - t)) * bend
+        strokes.append(Stroke(i, np.clip(pts, 1, size - 2), z_mm=-1.2))
+    return DrawingPlan((size, size), 1 / 0.3, strokes)
+
+
+def run_benchmarks(quick: bool = False) -> dict[str, Any]:
+    from hardware.driver import GrblDriver
+    from hardware.emulator import ProtocolEmulator
+    from hardware.profile import HardwareProfile
+    from hardware.program import build_program
+    from hardware.safety import SafetyEnvelope
+
+    reps = 3 if quick else 7
+    prof = HardwareProfile()
+    env = SafetyEnvelope.from_profile(prof)
+    plan = _plan(np.random.default_rng(0))
+    start = (0.0, 0.0, 10.0, 0.0, 0.0)
+    check_s = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        env.check_plan(plan, prof)
+        prog = build_program(plan, prof, start)
+        env.check_program(prog.lines)
+        check_s.append(time.perf_counter() - t0)
+    n_lines = 200 if quick else 1000
+    lines = [f"G1 X{10 + (k % 100) * 0.5:.3f} Y{20 + (k % 37) * 0.25:.3f} Z-1 F1500" for k in range(n_lines)]
+    rates = []
+    with ProtocolEmulator() as emu:
+        with GrblDriver(emu.port, reply_timeout_s=2.0, connect_timeout_s=1.0, envelope=env) as drv:
+            for _ in range(reps):
+                t0 = time.perf_counter()
+                drv.stream(lines)
+                rates.append(n_lines / (time.perf_counter() - t0))
+    return {
+        "hardware_program_lines_30_strokes": len(prog.lines),
+        "hardware_build_and_check_ms_30_strokes": round(1000 * statistics.median(check_s), 2),
+        "hardware_stream_lines_per_s_pty": round(statistics.median(rates), 1),
+    }

@@ -52,12 +52,12 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     n_lines = 200 if quick else 1000
     lines = [f"G1 X{10 + (k % 100) * 0.5:.3f} Y{20 + (k % 37) * 0.25:.3f} Z-1 F1500" for k in range(n_lines)]
     rates = []
-    with ProtocolEmulator() as emu:
-        with GrblDriver(emu.port, reply_timeout_s=2.0, connect_timeout_s=1.0, envelope=env) as drv:
-            for _ in range(reps):
-                t0 = time.perf_counter()
-                drv.stream(lines)
-                rates.append(n_lines / (time.perf_counter() - t0))
+    with ProtocolEmulator() as emu, GrblDriver(emu.port, reply_timeout_s=2.0, connect_timeout_s=1.0,
+                                                envelope=env) as drv:
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            drv.stream(lines)
+            rates.append(n_lines / (time.perf_counter() - t0))
     return {
         "hardware_program_lines_30_strokes": len(prog.lines),
         "hardware_build_and_check_ms_30_strokes": round(1000 * statistics.median(check_s), 2),

@@ -1,8 +1,10 @@
 """The serial driver for a GRBL-like controller: ok-acknowledged streaming, e-stop, timeouts.
 
-One line is in flight at a time: the next is written only after the controller answered
-``ok`` to the previous, so an ``error``/``ALARM`` stops the program at the line that caused
-it and nothing queued behind it moves the robot. Every motion line is re-checked against
+By default one line is in flight at a time: the next is written only after the controller
+answered ``ok`` to the previous, so an ``error``/``ALARM`` stops the program at the line that
+caused it and nothing queued behind it moves the robot. ``mode="buffered"`` counts characters
+against the controller's receive buffer instead (smoother motion on dense polylines) and
+flushes the controller with a reset on any error. Every motion line is re-checked against
 the safety envelope just before it is written. A port that vanishes (cable pulled, device
 gone) raises :class:`ConnectionLost` naming the port and the line in flight.
 """
@@ -12,8 +14,9 @@ from __future__ import annotations
 import contextlib
 import threading
 import time
-from collections.abc import Callable, Iterable
-from typing import Any
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any, Literal
 
 from hardware.errors import ConnectionLost, ControllerError, EmergencyStop, HardwareError
 from hardware.protocol import (
@@ -29,6 +32,8 @@ from hardware.protocol import (
 )
 from hardware.safety import SafetyEnvelope
 from planners.errors import MissingExtraError
+
+StreamMode = Literal["ack", "buffered"]
 
 
 def _serial_module() -> Any:
@@ -54,8 +59,14 @@ class GrblDriver:
     """One controller on one serial port."""
 
     def __init__(self, port: str, baud: int = 115200, *, reply_timeout_s: float = 10.0,
-                 connect_timeout_s: float = 2.0, envelope: SafetyEnvelope | None = None) -> None:
+                 connect_timeout_s: float = 2.0, envelope: SafetyEnvelope | None = None,
+                 mode: StreamMode = "ack", rx_buffer_bytes: int = 128) -> None:
+        if mode not in ("ack", "buffered"):
+            raise ValueError(f"mode must be 'ack' or 'buffered', got {mode!r}")
         self.port = port
+        self.mode: StreamMode = mode
+        self.rx_buffer_bytes = rx_buffer_bytes
+        self.needs_unlock = False
         self.baud = baud
         self.reply_timeout_s = reply_timeout_s
         self.connect_timeout_s = connect_timeout_s
@@ -201,20 +212,76 @@ class GrblDriver:
 
     def stream(self, lines: Iterable[ProgramLine | str],
                on_ack: Callable[[int, ProgramLine | str], None] | None = None) -> int:
-        """Send ``lines`` one after another, each after the previous ``ok``; returns the count.
+        """Send ``lines`` and wait for every acknowledgement; returns how many were acknowledged.
+
+        ``mode="ack"``: one line in flight, the next written after the previous ``ok``.
+        ``mode="buffered"``: GRBL's character counting — lines are written while their bytes
+        fit the controller's receive buffer (``rx_buffer_bytes``), so its planner sees the
+        next segments and does not stop at every polyline vertex; on any ``error``/``ALARM``
+        the driver holds and soft-resets at once, so nothing queued behind the bad line runs.
 
         Raises :class:`EmergencyStop` (after :meth:`estop`), :class:`ControllerError` or
-        :class:`ConnectionLost` at the line concerned; lines after it are never written.
+        :class:`ConnectionLost` at the oldest unacknowledged line.
         """
-        n = 0
-        for line in lines:
+        if self.mode == "ack":
+            n = 0
+            for line in lines:
+                if self._stop.is_set():
+                    raise EmergencyStop(f"serial port {self.port}: e-stop after {n} lines")
+                self.send(line)
+                n += 1
+                if on_ack is not None:
+                    on_ack(n, line)
+            return n
+        return self._stream_buffered(iter(lines), on_ack)
+
+    def _stream_buffered(self, it: Iterator[ProgramLine | str],
+                         on_ack: Callable[[int, ProgramLine | str], None] | None) -> int:
+        inflight: deque[tuple[ProgramLine | str, str, int]] = deque()
+        used = 0
+        acked = 0
+        nxt: ProgramLine | str | None = next(it, None)
+        while nxt is not None or inflight:
             if self._stop.is_set():
-                raise EmergencyStop(f"serial port {self.port}: e-stop after {n} lines")
-            self.send(line)
-            n += 1
+                raise EmergencyStop(f"serial port {self.port}: e-stop after {acked} lines "
+                                    f"({len(inflight)} in the controller's buffer)")
+            while nxt is not None:
+                text = nxt.text if isinstance(nxt, ProgramLine) else nxt.strip()
+                size = len(text) + 1
+                if size > self.rx_buffer_bytes:
+                    raise HardwareError(f"line {text!r} ({size} bytes) does not fit the controller's "
+                                        f"{self.rx_buffer_bytes}-byte receive buffer")
+                if inflight and used + size > self.rx_buffer_bytes:
+                    break
+                if self.envelope is not None:
+                    self.envelope.check(nxt)  # just before this line is written
+                self._in_flight = inflight[0][1] if inflight else text
+                self._write_raw((text + "\n").encode("ascii"))
+                inflight.append((nxt, text, size))
+                used += size
+                nxt = next(it, None)
+            line, text, size = inflight[0]
+            self._in_flight = text
+            reply = self._await_reply(text, self.reply_timeout_s)
+            inflight.popleft()
+            used -= size
+            if reply.kind != "ok":
+                queued = len(inflight)
+                self._flush_controller()
+                self._in_flight = None
+                extra = f"; {queued} queued lines after it were flushed by a reset" if queued else ""
+                raise ControllerError(self.port, text, reply.text, reply.meaning + extra)
+            acked += 1
             if on_ack is not None:
-                on_ack(n, line)
-        return n
+                on_ack(acked, line)
+        self._in_flight = None
+        return acked
+
+    def _flush_controller(self) -> None:
+        """Hold and soft-reset: drop whatever the controller still has queued."""
+        self._write_raw(REALTIME_HOLD)
+        self._write_raw(REALTIME_RESET)
+        self.needs_unlock = True
 
     def status(self, timeout_s: float = 1.0) -> Status:
         """Ask ``?`` and return the report (state and machine position)."""
@@ -256,6 +323,7 @@ class GrblDriver:
                 break
             self.messages.append(line)
         self.send("$X", timeout_s)
+        self.needs_unlock = False
 
     def home(self, timeout_s: float = 120.0) -> None:
         self.send("$H", timeout_s)

@@ -50,6 +50,7 @@ class _Pending:
     due: float
     target: Pos | None = None
     alarm_state: bool = False
+    nbytes: int = 0
 
 
 @dataclass
@@ -71,7 +72,7 @@ class ProtocolEmulator:
     """The emulated controller. Use as a context manager, or call :meth:`start`/:meth:`stop`."""
 
     def __init__(self, limits: SoftLimits | None = None, *, start: Pos = (0.0, 0.0, 10.0, 0.0, 0.0),
-                 faults: Faults | None = None, banner: bool = True) -> None:
+                 faults: Faults | None = None, banner: bool = True, rx_buffer_bytes: int = 128) -> None:
         self.limits = limits or SoftLimits()
         self.faults = faults or Faults()
         self.position: Pos = tuple(float(v) for v in start)  # type: ignore[assignment]
@@ -83,6 +84,14 @@ class ProtocolEmulator:
         self.sent: list[str] = []
         """Every line the emulator wrote back."""
         self.vanished = False
+        self.rx_buffer_bytes = rx_buffer_bytes
+        self.overflows = 0
+        """Lines that arrived while the receive buffer was full (a real controller loses bytes)."""
+        self._rx_used = 0
+        self._line_bytes = 0
+        self.max_unanswered = 0
+        """Most lines ever received and not yet answered (1 under ok-per-line streaming)."""
+        self._unanswered = 0
         self._banner = banner
         self._held = False
         self._pending: deque[_Pending] = deque()
@@ -210,6 +219,8 @@ class ProtocolEmulator:
         now = time.monotonic()
         while self._pending and not self._held and self._pending[0].due <= now:
             p = self._pending.popleft()
+            self._rx_used -= p.nbytes
+            self._unanswered -= p.nbytes > 0
             if p.target is not None:
                 self.position = p.target
             if p.alarm_state:
@@ -234,6 +245,8 @@ class ProtocolEmulator:
         elif ch == REALTIME_RESET:
             moving = any(p.target is not None for p in self._pending)
             self._pending.clear()
+            self._rx_used = 0
+            self._unanswered = 0
             self._held = False
             if moving:
                 self.state = "Alarm"
@@ -245,9 +258,21 @@ class ProtocolEmulator:
             return
         last = self._pending[-1].due if self._pending else time.monotonic()
         due = max(last, time.monotonic()) + self.faults.reply_delay_s
-        self._pending.append(_Pending(reply, due, target, alarm))
+        if alarm:
+            self.state = "Alarm"  # at parse time, as GRBL does: lines queued behind get error:9
+        final = not reply.startswith("[")  # ok / error / ALARM frees the line's buffer space
+        self._pending.append(_Pending(reply, due, target, alarm, self._line_bytes if final else 0))
+        if final:
+            self._line_bytes = 0
 
     def _line(self, line: str) -> None:
+        nbytes = len(line) + 1
+        if self._rx_used + nbytes > self.rx_buffer_bytes:
+            self.overflows += 1
+        self._rx_used += nbytes
+        self._line_bytes = nbytes
+        self._unanswered += 1
+        self.max_unanswered = max(self.max_unanswered, self._unanswered)
         line = line.strip()
         self.log.append(line)
         try:

@@ -51,7 +51,8 @@ class HardwareExecutor:
         s = profile.serial
         self.driver = driver or GrblDriver(s.port, s.baud, reply_timeout_s=s.reply_timeout_s,
                                            connect_timeout_s=s.connect_timeout_s,
-                                           envelope=self.envelope)
+                                           envelope=self.envelope, mode=s.streaming,
+                                           rx_buffer_bytes=s.rx_buffer_bytes)
         if self.driver.envelope is None:
             self.driver.envelope = self.envelope
         self._camera = camera
@@ -142,7 +143,7 @@ class HardwareExecutor:
                 reason += "; brush left where it stopped (lift_after_estop is false)"
         except ControllerError as exc:
             reason = f"controller: {exc}"
-            reason += self._lift(recover=exc.is_alarm)
+            reason += self._lift(recover=exc.is_alarm or self.driver.needs_unlock)
         except ConnectionLost as exc:
             reason = f"connection lost: {exc}"
             reason += self._lift(recover=False)

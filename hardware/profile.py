@@ -29,6 +29,11 @@ class SerialConfig:
     """How long one line may wait for its ``ok``: the longest single move must fit in it."""
     home_timeout_s: float = field(default=120.0, metadata={"range": (0.01, 3600.0)})
     home_on_connect: bool = False
+    streaming: Literal["ack", "buffered"] = "ack"
+    """``ack``: one line in flight (stops exactly at a refused line); ``buffered``: GRBL-style
+    character counting, so the controller plans through polyline vertices without stopping."""
+    rx_buffer_bytes: int = field(default=128, metadata={"range": (16, 65536)})
+    """The controller's serial receive buffer (GRBL: 128 bytes); ``buffered`` mode only."""
 
 
 @dataclass(frozen=True)

@@ -12,10 +12,10 @@ from planners.types import DrawingPlan, Stroke
 PPM = 1.0 / 0.3
 
 
-def profile_for(port: str, **serial: float) -> HardwareProfile:
+def profile_for(port: str, streaming: str = "ack") -> HardwareProfile:
     """The default (thesis platform) profile on ``port`` with sub-second timeouts."""
-    s = SerialConfig(port=port, reply_timeout_s=serial.get("reply_timeout_s", 1.0),
-                     connect_timeout_s=serial.get("connect_timeout_s", 0.5))
+    s = SerialConfig(port=port, reply_timeout_s=1.0, connect_timeout_s=0.5,
+                     streaming=streaming)  # type: ignore[arg-type]
     return replace(HardwareProfile(), serial=s)
 
 

@@ -31,8 +31,11 @@ def frames(tmp_path: Path) -> Path:
     return d
 
 
-def _executor(emu: ProtocolEmulator, frames: Path, **serial: float) -> HardwareExecutor:
-    ex = HardwareExecutor(profile_for(emu.port, **serial), camera=FolderCamera(frames, loop=True))
+MODES = pytest.mark.parametrize("streaming", ["ack", "buffered"])
+
+
+def _executor(emu: ProtocolEmulator, frames: Path, streaming: str = "ack") -> HardwareExecutor:
+    ex = HardwareExecutor(profile_for(emu.port, streaming), camera=FolderCamera(frames, loop=True))
     img = render_sheet(ex.layout_for(small_plan()))
     cv2.imwrite(str(frames / "f000.png"), img)
     return ex
@@ -44,8 +47,10 @@ def emulator() -> Iterator[ProtocolEmulator]:
         yield emu
 
 
-def test_plan_inside_the_envelope_streams_completely(emulator: ProtocolEmulator, frames: Path) -> None:
-    ex = _executor(emulator, frames)
+@MODES
+def test_plan_inside_the_envelope_streams_completely(emulator: ProtocolEmulator, frames: Path,
+                                                      streaming: str) -> None:
+    ex = _executor(emulator, frames, streaming)
     plan = small_plan()
     ex.reset(RNG)
     start = emulator.position
@@ -59,6 +64,8 @@ def test_plan_inside_the_envelope_streams_completely(emulator: ProtocolEmulator,
     assert result.info["lines_sent"] == len(expected.lines)
     assert result.captured.ndim == 3 and result.layout.image_size == (120, 120)
     assert result.H_true is None and result.ink is None
+    assert emulator.overflows == 0  # character counting never overran the receive buffer
+    assert (emulator.max_unanswered == 1) == (streaming == "ack")
     ex.close()
 
 
@@ -90,16 +97,21 @@ def test_driver_rechecks_each_line_before_writing(emulator: ProtocolEmulator) ->
     assert emulator.log == ["G1 X10 Y10 F1000"]
 
 
-def test_port_vanishing_mid_program_aborts_naming_port_and_line(frames: Path) -> None:
+@MODES
+def test_port_vanishing_mid_program_aborts_naming_port_and_line(frames: Path, streaming: str) -> None:
     with ProtocolEmulator(faults=Faults(vanish_at_motion=6)) as emu:
-        ex = _executor(emu, frames)
+        ex = _executor(emu, frames, streaming)
         ex.reset(RNG)
         plan = small_plan()
         lines = build_program(plan, ex.profile, emu.position).lines
         result = ex.execute(plan, RNG)
-        sixth = [ln for ln in lines if ln.is_motion][5].text
-        assert result.aborted
-        assert emu.port in result.reason and repr(sixth) in result.reason
+        sixth = [ln for ln in lines if ln.is_motion][5]
+        assert result.aborted and emu.port in result.reason
+        if streaming == "ack":
+            assert repr(sixth.text) in result.reason
+        else:  # the oldest unacknowledged line: the sixth motion or one whose ok was lost with it
+            named = [ln for ln in lines[:sixth.index + 1] if f"{ln.text!r} was in flight" in result.reason]
+            assert len(named) == 1
         assert "connection lost" in result.reason and "COULD NOT LIFT" in result.reason
         assert result.info["captured_source"] == "camera"  # the camera still shows the sheet
         ex.close()
@@ -114,29 +126,35 @@ def test_silent_controller_times_out_as_a_lost_connection(emulator: ProtocolEmul
         assert time.monotonic() - t0 < 1.0
 
 
-def test_controller_alarm_is_reported_and_the_brush_lifted(frames: Path) -> None:
+@MODES
+def test_controller_alarm_is_reported_and_the_brush_lifted(frames: Path, streaming: str) -> None:
     with ProtocolEmulator(faults=Faults(alarm_at_motion=5, alarm_code=1)) as emu:
-        ex = _executor(emu, frames)
+        ex = _executor(emu, frames, streaming)
         ex.reset(RNG)
+        moves = build_program(small_plan(), ex.profile, emu.position).motion_lines
         result = ex.execute(small_plan(), RNG)
         assert result.aborted and "ALARM:1" in result.reason and "hard limit" in result.reason
         assert "brush lifted" in result.reason
-        assert emu.log[-2:] == ["$X", "G0 Z5.000"]  # unlocked, then lifted; nothing else moved
+        assert emu.log[-2:] == ["$X", "G0 Z5.000"]  # unlocked, then lifted
+        # nothing queued behind the alarmed line moved the machine: X/Y where the 4th move ended
+        assert moves[3].target is not None and emu.position[:2] == moves[3].target[:2]
         assert emu.position[2] == ex.profile.motion.pen_up_z_mm
         ex.close()
 
 
-def test_emulator_soft_limits_raise_alarm_and_lock_out(frames: Path) -> None:
+@MODES
+def test_emulator_soft_limits_raise_alarm_and_lock_out(frames: Path, streaming: str) -> None:
     # the machine is smaller than the profile believes: its own soft limit must catch it
     limits = SoftLimits(lo=(0.0, 0.0, -5.0, -360.0, -90.0), hi=(110.0, 700.0, 145.0, 360.0, 90.0))
     with ProtocolEmulator(limits) as emu:
-        ex = _executor(emu, frames)
+        ex = _executor(emu, frames, streaming)
         ex.reset(RNG)
         result = ex.execute(small_plan(), RNG)  # x up to 100 + 30 mm = 130 > 110
         assert result.aborted and "ALARM:2" in result.reason and "soft limit" in result.reason
         beyond = [ln for ln in emu.motion_lines()
                   if any(w.startswith("X") and float(w[1:]) > 110.0 for w in ln.split())]
-        assert len(beyond) == 1 and repr(beyond[0]) in result.reason  # refused, streaming stopped
+        assert repr(beyond[0]) in result.reason  # the first line beyond the limit is named
+        assert len(beyond) == 1 or streaming == "buffered"  # (buffered: more were queued, none ran)
         assert emu.position[0] <= 110.0 and emu.position[2] == ex.profile.motion.pen_up_z_mm
         with GrblDriver(emu.port, reply_timeout_s=1.0, connect_timeout_s=0.5) as drv:
             with pytest.raises(ControllerError, match="ALARM:2"):
@@ -148,9 +166,10 @@ def test_emulator_soft_limits_raise_alarm_and_lock_out(frames: Path) -> None:
         ex.close()
 
 
-def test_estop_stops_streaming_and_lifts(frames: Path) -> None:
+@MODES
+def test_estop_stops_streaming_and_lifts(frames: Path, streaming: str) -> None:
     with ProtocolEmulator(faults=Faults(reply_delay_s=0.02)) as emu:
-        ex = _executor(emu, frames)
+        ex = _executor(emu, frames, streaming)
         ex.reset(RNG)
         plan = small_plan(n_strokes=3)
         n_motion = len(build_program(plan, ex.profile, emu.position).motion_lines)

@@ -12,6 +12,10 @@ serial:
   reply_timeout_s: 10.0     # longest wait for one line's "ok" (the longest single move must fit)
   home_timeout_s: 120.0     # how long $H may take
   home_on_connect: false    # run $H (home on the limit switches) when the port is first opened
+  streaming: ack            # ack: one line in flight, stops exactly at a refused line;
+                            # buffered: GRBL character counting, the controller plans through
+                            #   polyline vertices instead of stopping at each (smoother strokes)
+  rx_buffer_bytes: 128      # the controller's receive buffer (GRBL: 128), buffered mode only
 
 sheet:
   origin_x_mm: 100.0        # machine X of the drawing's top-left corner (image pixel (0, 0))

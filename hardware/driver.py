@@ -71,6 +71,8 @@ class GrblDriver:
         self.reply_timeout_s = reply_timeout_s
         self.connect_timeout_s = connect_timeout_s
         self.envelope = envelope
+        self.transcript: Callable[[str, str], None] | None = None
+        """Called with ("tx"|"rx", text) for every line and real-time byte on the wire."""
         self.messages: list[str] = []
         """Every non-acknowledgement line the controller sent (banner, [MSG:…], alarms)."""
         self.last_status: Status | None = None
@@ -143,6 +145,8 @@ class GrblDriver:
     def _write_raw(self, data: bytes) -> None:
         if self._ser is None:
             raise ConnectionLost(self.port, self._in_flight, "port is not open")
+        if self.transcript is not None:
+            self.transcript("tx", data.decode("ascii", "replace").rstrip("\n"))
         try:
             with self._write_lock:
                 self._ser.write(data)
@@ -160,6 +164,8 @@ class GrblDriver:
                 del self._buf[:nl + 1]
                 text = raw.decode("ascii", "replace").strip()
                 if text:
+                    if self.transcript is not None:
+                        self.transcript("rx", text)
                     return text
                 continue
             if time.monotonic() >= deadline:

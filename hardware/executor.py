@@ -29,6 +29,7 @@ from hardware.errors import (
 )
 from hardware.profile import HardwareProfile
 from hardware.program import build_program, lift_line, park_line
+from hardware.runlog import SerialLog
 from hardware.safety import SafetyEnvelope
 from hardware.sheet import render_sheet
 from planners.types import DrawingPlan
@@ -58,6 +59,7 @@ class HardwareExecutor:
         self._camera = camera
         self.on_new_sheet = on_new_sheet
         self.executions = 0
+        self.serial_log = SerialLog(profile.log_dir) if profile.log_dir else None
         self._homed = False
 
     # --- Executor ------------------------------------------------------------------------------
@@ -119,6 +121,9 @@ class HardwareExecutor:
         self.executions += 1
         if self.on_new_sheet is not None:
             self.on_new_sheet(self.executions)
+        if self.serial_log is not None:
+            info["transcript"] = str(self.serial_log.begin(self.executions, program.text))
+            self.driver.transcript = self.serial_log.record
 
         reason = ""
 
@@ -158,6 +163,10 @@ class HardwareExecutor:
         captured, source = self._photograph(layout)
         if source != "camera":
             reason = f"{reason}; {source}" if reason else source
+        if self.serial_log is not None:
+            self.serial_log.end({"aborted": bool(reason), "reason": reason,
+                                 "lines_sent": info["lines_sent"], "lines_total": info["lines_total"]})
+            self.driver.transcript = None
         info["captured_source"] = "camera" if source == "camera" else "placeholder"
         info["seconds"] = time.perf_counter() - t0
         if self.driver.last_status is not None:

@@ -127,6 +127,9 @@ class HardwareProfile:
     camera: CameraConfig = CameraConfig()
     lift_after_estop: bool = True
     """After an e-stop, unlock the controller and raise the brush to pen-up height."""
+    log_dir: str = ""
+    """When set, each execution's program and serial transcript are written there
+    (``hardware.runlog``); empty: no wire log."""
 
     def __post_init__(self) -> None:
         s, m = self.safety, self.motion

@@ -230,3 +230,25 @@ def test_ctrl_c_holds_lifts_and_stops_the_run(frames: Path) -> None:
         assert "!" in emu.realtime and emu.log[-1] == "G0 Z5.000"
         assert emu.position[2] == ex.profile.motion.pen_up_z_mm
         ex.close()
+
+
+def test_wire_log_holds_the_program_and_every_line_exchanged(tmp_path: Path, frames: Path) -> None:
+    from dataclasses import replace
+
+    from hardware.runlog import read_transcript
+
+    with ProtocolEmulator(faults=Faults(alarm_at_motion=7)) as emu:
+        prof = replace(profile_for(emu.port), log_dir=str(tmp_path / "wire"))
+        ex = HardwareExecutor(prof, camera=FolderCamera(frames, loop=True))
+        cv2.imwrite(str(frames / "f000.png"), render_sheet(ex.layout_for(small_plan())))
+        ex.reset(RNG)
+        result = ex.execute(small_plan(), RNG)
+        assert result.aborted
+        entries = read_transcript(result.info["transcript"])
+        tx_lines = [e["text"] for e in entries if e.get("dir") == "tx" and len(e["text"]) > 1]
+        assert tx_lines == emu.log  # every line the controller received, in order
+        assert any(e.get("dir") == "rx" and e["text"] == "ALARM:1" for e in entries)
+        assert entries[-1]["end"]["aborted"] and "ALARM:1" in entries[-1]["end"]["reason"]
+        program = (tmp_path / "wire" / "execution_001.nc").read_text()
+        assert program.startswith("; robodraw plan") and "M2" in program
+        ex.close()

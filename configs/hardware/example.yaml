@@ -54,3 +54,5 @@ camera:
   settle_s: 0.5             # wait after parking before the picture
 
 lift_after_estop: true      # after an e-stop: reset, unlock ($X) and raise the brush to pen-up
+log_dir: ""                 # set (e.g. runs/robot-wire) to keep each execution's program (.nc)
+                            # and a timed serial transcript (.serial.jsonl); "" = off

@@ -51,15 +51,22 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
         check_s.append(time.perf_counter() - t0)
     n_lines = 200 if quick else 1000
     lines = [f"G1 X{10 + (k % 100) * 0.5:.3f} Y{20 + (k % 37) * 0.25:.3f} Z-1 F1500" for k in range(n_lines)]
-    rates = []
-    with ProtocolEmulator() as emu, GrblDriver(emu.port, reply_timeout_s=2.0, connect_timeout_s=1.0,
-                                                envelope=env) as drv:
-        for _ in range(reps):
-            t0 = time.perf_counter()
-            drv.stream(lines)
-            rates.append(n_lines / (time.perf_counter() - t0))
+    rates: dict[str, list[float]] = {"ack": [], "buffered": []}
+    for _ in range(reps):  # both modes interleaved in one process: same load for both
+        for mode in ("ack", "buffered"):
+            with ProtocolEmulator() as emu, GrblDriver(emu.port, reply_timeout_s=2.0, connect_timeout_s=1.0,
+                                                        envelope=env, mode=mode) as drv:  # type: ignore[arg-type]
+                t0 = time.perf_counter()
+                drv.stream(lines)
+                rates[mode].append(n_lines / (time.perf_counter() - t0))
+                if len(emu.log) != n_lines or emu.overflows:
+                    raise RuntimeError(f"{mode} streaming lost lines: {len(emu.log)}/{n_lines}, "
+                                       f"{emu.overflows} buffer overflows")
+    ack, buf = statistics.median(rates["ack"]), statistics.median(rates["buffered"])
     return {
         "hardware_program_lines_30_strokes": len(prog.lines),
         "hardware_build_and_check_ms_30_strokes": round(1000 * statistics.median(check_s), 2),
-        "hardware_stream_lines_per_s_pty": round(statistics.median(rates), 1),
+        "hardware_stream_lines_per_s_pty_ack": round(ack, 1),
+        "hardware_stream_lines_per_s_pty_buffered": round(buf, 1),
+        "hardware_buffered_over_ack": round(buf / ack, 2),
     }

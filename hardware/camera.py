@@ -37,6 +37,10 @@ class OpenCVCamera:
         self.width, self.height, self.warmup_frames = width, height, warmup_frames
         self._cap: cv2.VideoCapture | None = None
 
+    def open(self) -> None:
+        """Open the device now (raises CameraError), so a broken camera shows before drawing."""
+        self._open()
+
     def _open(self) -> cv2.VideoCapture:
         if self._cap is None:
             cap = cv2.VideoCapture(self.source)

@@ -82,9 +82,12 @@ class HardwareExecutor:
                                 "clear it (home with $H or unlock with $X) before drawing")
 
     def reset(self, rng: np.random.Generator) -> None:
-        """Start an episode: connect. The real robot has no per-episode randomness; ``rng``
-        is accepted for the interface and not used."""
+        """Start an episode: connect, and open the camera now rather than find it broken
+        after a drawing. The real robot has no per-episode randomness; ``rng`` is unused."""
         self.connect()
+        opener = getattr(self.camera, "open", None)
+        if callable(opener):
+            opener()
 
     def layout_for(self, plan: DrawingPlan) -> SheetLayout:
         h, w = plan.image_shape
@@ -139,6 +142,9 @@ class HardwareExecutor:
             clause = self._lift(recover=True) if self.profile.lift_after_estop else ""
             print(f"robodraw: interrupted; feed hold sent to {self.driver.port}{clause}",
                   file=sys.stderr, flush=True)
+            if self.serial_log is not None:
+                self.serial_log.end({"aborted": True, "reason": f"interrupted (Ctrl-C){clause}"})
+                self.driver.transcript = None
             raise
         except EmergencyStop as exc:
             reason = f"e-stop: {exc}"

@@ -9,6 +9,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("calibrate", help="measure stroke width and end offset vs z")
     p.add_argument("--backend", choices=("sim", "hardware"), default="sim")
     p.add_argument("--config", default=None, help="YAML with a 'sim' section (sim backend)")
+    p.add_argument("--hardware-profile", default=None, metavar="PATH",
+                   help="robot profile YAML for --backend hardware (see configs/hardware/example.yaml)")
     p.add_argument("--z", default="", help="comma-separated z values in mm (default 0 … -2.4)")
     p.add_argument("--method", default="auto",
                    help="rectification: a vision method (auto, dlt, ...) or oracle (sim only)")
@@ -47,11 +49,15 @@ def run(args: argparse.Namespace) -> int:
 
     if args.backend == "hardware":
         try:
-            from hardware.executor import HardwareExecutor  # type: ignore[import-not-found]
+            from hardware.executor import HardwareExecutor
+            from hardware.profile import load_profile
         except ImportError:
             raise InputError("calibrate --backend hardware: the hardware package is not "
                              "installed in this build") from None
-        executor = HardwareExecutor()
+        if not args.hardware_profile:
+            raise InputError("calibrate --backend hardware needs --hardware-profile PATH (the "
+                             "robot's profile YAML; see configs/hardware/example.yaml)")
+        executor = HardwareExecutor(load_profile(args.hardware_profile))
     else:
         from robodraw_env.sim import SimExecutor, load_sim_config
 

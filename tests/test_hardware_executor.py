@@ -168,7 +168,7 @@ def test_emulator_soft_limits_raise_alarm_and_lock_out(frames: Path, streaming: 
 
 @MODES
 def test_estop_stops_streaming_and_lifts(frames: Path, streaming: str) -> None:
-    with ProtocolEmulator(faults=Faults(reply_delay_s=0.02)) as emu:
+    with ProtocolEmulator(faults=Faults(reply_delay_s=0.04)) as emu:
         ex = _executor(emu, frames, streaming)
         ex.reset(RNG)
         plan = small_plan(n_strokes=3)
@@ -203,32 +203,24 @@ def test_missing_controller_is_a_clear_error(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_holds_lifts_and_stops_the_run(frames: Path) -> None:
-    import os
-    import signal
-
-    with ProtocolEmulator(faults=Faults(reply_delay_s=0.05)) as emu:
+    with ProtocolEmulator(faults=Faults(reply_delay_s=0.01)) as emu:
         ex = _executor(emu, frames)
         ex.reset(RNG)
-        running = threading.Event()
+        pressed = []
 
-        def operator_presses_ctrl_c() -> None:
-            deadline = time.monotonic() + 2.0
-            while len(emu.motion_lines()) < 2 and time.monotonic() < deadline:
-                time.sleep(0.002)
-            if running.is_set():
-                os.kill(os.getpid(), signal.SIGINT)
+        def ctrl_c_after_three_moves(direction: str, text: str) -> None:
+            # Ctrl-C arrives in the main thread while it waits on the wire: deterministic here
+            if direction == "rx" and len(emu.motion_lines()) >= 3 and not pressed:
+                pressed.append(text)
+                raise KeyboardInterrupt
 
-        t = threading.Thread(target=operator_presses_ctrl_c)
-        running.set()
-        t.start()
-        try:
-            with pytest.raises(KeyboardInterrupt):
-                ex.execute(small_plan(), RNG)
-        finally:
-            running.clear()
-            t.join()
-        assert "!" in emu.realtime and emu.log[-1] == "G0 Z5.000"
+        ex.driver.transcript = ctrl_c_after_three_moves
+        with pytest.raises(KeyboardInterrupt):
+            ex.execute(small_plan(), RNG)
+        assert pressed and "!" in emu.realtime and emu.log[-2:] == ["$X", "G0 Z5.000"]
         assert emu.position[2] == ex.profile.motion.pen_up_z_mm
+        n_motion = len(build_program(small_plan(), ex.profile, emu.position).motion_lines)
+        assert len(emu.motion_lines()) < n_motion
         ex.close()
 
 

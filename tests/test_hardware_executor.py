@@ -53,6 +53,7 @@ def test_plan_inside_the_envelope_streams_completely(emulator: ProtocolEmulator,
     ex = _executor(emulator, frames, streaming)
     plan = small_plan()
     ex.reset(RNG)
+    emulator.faults.reply_delay_s = 0.01  # a controller busy moving: buffered lines queue up
     start = emulator.position
     result = ex.execute(plan, RNG)
     expected = build_program(plan, ex.profile, start)

@@ -189,11 +189,14 @@ class HardwareExecutor:
 
     # --- internals ------------------------------------------------------------------------------
     def _refused(self, layout: SheetLayout, reason: str, info: dict[str, Any]) -> Execution:
-        """Nothing moved: the sheet is as it was, so no frame is taken (a replayed session's
-        frames stay in step) and a blank sheet stands in for it."""
-        info["captured_source"] = "placeholder"
-        return Execution(captured=render_sheet(layout), layout=layout, aborted=True,
-                         reason=reason, info=info)
+        """Nothing moved. The camera still photographs the (untouched) sheet: the env finds
+        its homography in the first picture of an episode and reuses it, so that picture
+        must be a real view even when the first plan is refused."""
+        captured, source = self._photograph(layout)
+        if source != "camera":
+            reason = f"{reason}; {source}"
+        info["captured_source"] = "camera" if source == "camera" else "placeholder"
+        return Execution(captured=captured, layout=layout, aborted=True, reason=reason, info=info)
 
     def _lift(self, recover: bool) -> str:
         """Raise the brush if the controller still listens; a clause for the reason."""

@@ -1,8 +1,8 @@
 """A straight-down picture of a sheet (marks + optional ink) in the reference frame.
 
-Used where no camera frame exists — a plan refused before anything moved, a camera that
-failed — so the env still gets an image in which the marks are found and no ink is drawn
-(the execution is reported aborted anyway), and by tests as a synthetic camera frame.
+Used where no camera frame exists (the camera failed), so the env still gets an image in
+which the marks are found (the execution is reported aborted anyway), and by tests as a
+synthetic, straight-down camera frame.
 """
 
 from __future__ import annotations

@@ -79,6 +79,7 @@ def test_plan_outside_the_envelope_sends_no_motion(emulator: ProtocolEmulator, f
     assert result.aborted and result.reason.startswith("safety refusal")
     assert "axis Z" in result.reason and "stroke 1 (id 0)" in result.reason
     assert emulator.motion_lines() == [] and emulator.log == []
+    assert result.info["captured_source"] == "camera"  # the untouched sheet, for the env's H
     # one far elongation in the middle of the plan: still nothing sent, not even the strokes before
     plan = small_plan()
     plan.elongate(2, "end", 5000.0)
@@ -245,3 +246,17 @@ def test_wire_log_holds_the_program_and_every_line_exchanged(tmp_path: Path, fra
         program = (tmp_path / "wire" / "execution_001.nc").read_text()
         assert program.startswith("; robodraw plan") and "M2" in program
         ex.close()
+
+
+def test_camera_failure_after_drawing_is_an_abort_with_the_brush_up(tmp_path: Path,
+                                                                    emulator: ProtocolEmulator) -> None:
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    ex = HardwareExecutor(profile_for(emulator.port), camera=FolderCamera(empty))
+    ex.connect()
+    result = ex.execute(small_plan(), RNG)
+    assert result.aborted and "no picture" in result.reason and "no image files" in result.reason
+    assert result.info["captured_source"] == "placeholder" and result.captured.ndim == 3
+    assert result.info["lines_sent"] == result.info["lines_total"]  # the drawing itself finished
+    assert emulator.position[2] == ex.profile.motion.pen_up_z_mm
+    ex.close()

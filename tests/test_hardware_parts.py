@@ -55,3 +55,21 @@ def test_emulator_rejects_what_a_controller_would() -> None:
 def test_calibrate_on_hardware_needs_a_profile(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["calibrate", "--backend", "hardware"]) == 2
     assert "--hardware-profile" in capsys.readouterr().err
+
+
+def test_home_on_connect_homes_once_before_drawing(tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from hardware.executor import HardwareExecutor
+    from tests.hardware_helpers import profile_for, small_plan
+
+    with ProtocolEmulator() as emu:
+        prof = profile_for(emu.port)
+        prof = replace(prof, serial=replace(prof.serial, home_on_connect=True))
+        cv2.imwrite(str(tmp_path / "f.png"), np.full((64, 64, 3), 240, np.uint8))
+        ex = HardwareExecutor(prof, camera=FolderCamera(tmp_path, loop=True))
+        ex.reset(np.random.default_rng(0))
+        assert emu.log == ["$H"] and emu.position == emu.limits.home
+        ex.execute(small_plan(), np.random.default_rng(0))
+        assert emu.log.count("$H") == 1 and emu.log[1] == "G21"
+        ex.close()

@@ -286,11 +286,18 @@ class RoboDrawEnv(gym.Env):
         assert ep is not None
         execution = self.executor.execute(ep["plan"], self.np_random)
         ep["executions"] += 1
+        ep["last_execution"] = execution
         target: np.ndarray = ep["drawing"].ink
+        if execution.aborted:
+            # an aborted execution's picture is not a drawing to learn from or to rectify
+            # (no H is cached from it): keep the last assessment, or an empty sheet's
+            if ep["assessment"] is None:
+                ep["rectified"] = np.zeros_like(target, dtype=bool)
+                ep["assessment"] = assess(target, ep["rectified"], ep["plan"], self._assess_config)
+            return execution
         executed = self._rectified_ink(execution, target)
         ep["rectified"] = executed
         ep["assessment"] = assess(target, executed, ep["plan"], self._assess_config)
-        ep["last_execution"] = execution
         return execution
 
     def _rectified_ink(self, execution: Execution, target: np.ndarray) -> np.ndarray:

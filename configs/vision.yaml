@@ -5,8 +5,10 @@ rectify:
   objective: symmetric    # symmetric (O_r + R_o) | thesis (Eqn 4.3, O_r alone)
   use_markers: true
   ink_stroke_px: 16.0     # larger than the widest stroke, for the paper-level estimate
-  ecc_content: drawing    # drawing | both | marks
-  ecc_levels: 5
+  ecc_content: auto       # auto (marks when found, else drawing) | marks | drawing | both
+  ecc_levels: 5           # pyramid levels on the drawing
+  ecc_marks_levels: 2     # pyramid levels on the thin registration crosses
+  ecc_marks_aruco: false  # ArUco squares in the marks template too
   ecc_iterations: 40
   ecc_eps: 1.0e-5
   ecc_gauss_size: 1
@@ -24,7 +26,7 @@ rectify:
     seed_start: true
     max_points: 6000      # ink pixels sampled per image (fixed subsample)
     gray_code: true       # Gray-coded genes (Sheffield bs2rv option)
-    extra_stages: 4       # finer GA runs around the best; 0 = the thesis exactly
+    extra_stages: 4       # finer GA runs around the best (0 and gray_code false = the thesis exactly)
     stage_shrink: 2.5
 assess:
   thickness_threshold: 0.3   # press more while O_r/R_o < 0.3 (DESIGN errata)

@@ -88,16 +88,25 @@ def test_ga_from_rough_corners(scene):
     assert r.method == "corners+ga" and r.cost < 0.25 * r.initial_cost
 
 
-def test_ecc_failure_falls_back_and_says_so(scene):
-    ink, views = scene
-    v = views[0]
-    # markers are visible but the drawing was never executed: content ECC cannot correlate
-    blank_ink = np.zeros_like(ink)
-    blank = synthetic_view(blank_ink, np.random.default_rng(21), gradient=0.5, noise_sigma=4.0)
+def test_unexecuted_sheet_still_registers_and_content_ecc_falls_back():
+    ink = random_line_drawing(np.random.default_rng(11))
+    # the marks are on the sheet but the drawing was never executed
+    blank = synthetic_view(np.zeros_like(ink), np.random.default_rng(21), gradient=0.5, noise_sigma=4.0)
     r = rectify(blank.image, ink, blank.layout, None, "auto")
+    assert r.method == "markers+ecc" and r.converged and err(r.H, blank) < 0.15
+    # forcing ECC on the (absent) drawing fails: the markers estimate is kept, and said so
+    r = rectify(blank.image, ink, blank.layout, None, "auto", RectifyConfig(ecc_content="drawing"))
     assert not r.converged and "kept the markers estimate" in r.message
     assert r.method == "markers" and err(r.H, blank) < 1.5
-    assert v is not None
+
+
+def test_thick_broken_execution_does_not_pull_the_marks_estimate():
+    ink = random_line_drawing(np.random.default_rng(12))
+    ex = cv2.dilate(ink.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    ex[::40] = False  # broken traces every 40 rows
+    v = synthetic_view(ex, np.random.default_rng(23), gradient=0.5, noise_sigma=4.0)
+    r = rectify(v.image, ink, v.layout)
+    assert r.method == "markers+ecc" and err(r.H, v) < 0.15
 
 
 def test_no_marks_and_no_corners_is_a_clear_error(scene):

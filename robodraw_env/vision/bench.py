@@ -93,6 +93,23 @@ def run_benchmarks(quick: bool = False) -> dict:
     out["rectify_markers_corner_err_px_worst"] = round(float(np.max(errs_m)), 4)
     out["plain_ecc_corner_err_px"] = round(float(np.median(plain)), 3)
 
+    # an execution unlike the target (thicker, with gaps): the marks keep H exact, content cannot
+    rng = np.random.default_rng(99)
+    thick = cv2.dilate(ink.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    for _ in range(25):
+        x, y = rng.integers(50, 530, 2)
+        thick[y - 6:y + 6, x - 6:x + 6] = False
+    e_m, e_c = [], []
+    for k in range(2 if quick else 5):
+        r_ = np.random.default_rng(2000 + k)
+        v = synthetic_view(thick, r_)
+        rough = v.corners_true + r_.uniform(-20.0, 20.0, (4, 2))
+        e_m.append(corner_error_px(rectify(v.image, ink, v.layout).H, v.H_true, v.layout.image_corners_px()).max())
+        e_c.append(corner_error_px(rectify(v.image, ink, no_marks, rough).H, v.H_true,
+                                   v.layout.image_corners_px()).max())
+    out["rectify_thick_exec_markers_corner_err_px"] = round(float(np.median(e_m)), 4)
+    out["rectify_thick_exec_corners_corner_err_px"] = round(float(np.median(e_c)), 4)
+
     # the thesis GA from the rough corners
     g_secs, g_ratio, g_err = [], [], []
     for k, (v, rough) in enumerate(views[: (2 if quick else 5)]):

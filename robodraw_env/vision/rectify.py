@@ -52,8 +52,12 @@ class RectifyConfig:
     use_markers: bool = True  # look for ArUco markers and crosses of the layout
     ink_stroke_px: float = field(default=16.0, metadata={"range": (2.0, 200.0)})  # > widest stroke
     # ECC: template content, pyramid, stopping
-    ecc_content: str = "drawing"  # drawing | both (drawing + crosses) | marks (crosses only)
-    ecc_levels: int = field(default=5, metadata={"range": (1, 8)})
+    # auto: the registration marks when they were found (unbiased by the execution), else the
+    # target drawing | marks | drawing | both
+    ecc_content: str = "auto"
+    ecc_levels: int = field(default=5, metadata={"range": (1, 8)})  # pyramid on the drawing
+    ecc_marks_levels: int = field(default=2, metadata={"range": (1, 8)})  # on thin marks: few
+    ecc_marks_aruco: bool = False  # put the ArUco squares in the marks template too
     ecc_iterations: int = field(default=40, metadata={"range": (1, 1000)})
     ecc_eps: float = field(default=1e-5, metadata={"range": (0.0, 1.0)})
     ecc_gauss_size: int = field(default=1, metadata={"range": (1, 31)})
@@ -65,8 +69,9 @@ class RectifyConfig:
             raise ConfigError(f"rectify.method: expected one of {list(METHODS)}, got {self.method!r}")
         if self.objective not in ("symmetric", "thesis"):
             raise ConfigError(f"rectify.objective: expected 'symmetric' or 'thesis', got {self.objective!r}")
-        if self.ecc_content not in ("drawing", "both", "marks"):
-            raise ConfigError(f"rectify.ecc_content: expected drawing, both or marks, got {self.ecc_content!r}")
+        if self.ecc_content not in ("auto", "drawing", "both", "marks"):
+            raise ConfigError(f"rectify.ecc_content: expected auto, drawing, both or marks, "
+                              f"got {self.ecc_content!r}")
         if self.ecc_gauss_size % 2 == 0:
             raise ConfigError(f"rectify.ecc_gauss_size: expected an odd number, got {self.ecc_gauss_size}")
 
@@ -165,6 +170,7 @@ def rectify(captured: np.ndarray, reference: np.ndarray, layout: SheetLayout | N
     initial = overlap_cost(cap, ref, H, cfg.objective, cfg.ink_stroke_px)
     H_start = H.copy()
     converged, msg, how = True, "", start
+    content = ""
     if method == "dlt":
         pass
     elif method == "ga":
@@ -182,17 +188,25 @@ def rectify(captured: np.ndarray, reference: np.ndarray, layout: SheetLayout | N
         H, how = res.H, f"{start}+ga"
         msg = f"GA: {res.evaluations} evaluations, objective {res.initial_cost:.0f} -> {res.cost:.0f}"
     else:  # ecc, auto
-        tmpl = build_template(ref, layout, cfg.ecc_content, cfg.ecc_template_blur)
-        res = ecc_refine(tmpl, reflectance(cap, cfg.ink_stroke_px), H, levels=cfg.ecc_levels,
+        content = cfg.ecc_content
+        if content == "auto":
+            content = "marks" if start in ("markers", "crosses") else "drawing"
+        if content in ("marks", "both") and start == "corners":
+            content = "drawing"  # no marks were found: nothing to align them to
+        tmpl = build_template(ref, layout, content, cfg.ecc_template_blur,
+                              use_aruco=cfg.ecc_marks_aruco)
+        levels = cfg.ecc_marks_levels if content == "marks" else cfg.ecc_levels
+        res = ecc_refine(tmpl, reflectance(cap, cfg.ink_stroke_px), H, levels=levels,
                          iterations=cfg.ecc_iterations, eps=cfg.ecc_eps, gauss_size=cfg.ecc_gauss_size)
         converged, msg = res.converged, res.message
         if res.levels_done > 0:
             H, how = res.H, f"{start}+ecc"
+            msg = msg or f"ECC on the {'registration marks' if content == 'marks' else 'drawing'}"
         else:
             msg = msg or "ECC did not run"
             msg += f"; kept the {start} estimate"
     cost = overlap_cost(cap, ref, H, cfg.objective, cfg.ink_stroke_px)
-    if method in ("ecc", "auto") and cost > initial and converged:
+    if method in ("ecc", "auto") and content != "marks" and cost > initial and converged:
         # content alignment made the overlap worse than the start: trust the start and say so
         msg = (f"ECC increased the objective ({initial:.0f} -> {cost:.0f}); kept the {start} estimate")
         converged, how, H, cost = False, start, H_start, initial

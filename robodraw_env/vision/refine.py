@@ -10,6 +10,7 @@ from coarse to fine. OpenCV raises when ECC diverges; we then keep the best esti
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -39,33 +40,54 @@ class Template:
     offset: float
 
 
+@lru_cache(maxsize=8)
+def _render_marks_precisely(layout: SheetLayout, shape: tuple[int, int], off: int,
+                            supersample: int) -> np.ndarray:
+    """Mark coverage on the reference grid (+ ``off``), rendered at ``supersample``× and averaged.
+
+    The shared renderer snaps thick lines and marker patches to whole canvas pixels, so it is
+    exact only where the marks fall on integer canvas positions (e.g. 10 px/mm for the default
+    layout at 1/0.3 px/mm × 3); rendering finer and area-averaging keeps that error ≤ 0.5/s px.
+    """
+    s = int(supersample)
+    h, w = shape
+    A = np.array([[s, 0, (s - 1) / 2.0 + s * off], [0, s, (s - 1) / 2.0 + s * off], [0, 0, 1.0]])
+    big = render_marks(layout, (h * s, w * s), A)
+    out = cv2.resize(big, (w, h), interpolation=cv2.INTER_AREA) if s > 1 else big
+    out.setflags(write=False)  # cached: shared between calls
+    return out
+
+
 def build_template(reference_ink: np.ndarray, layout: SheetLayout | None, content: str,
-                   blur_sigma: float = 1.2, mark_pad_px: float = 6.0) -> Template:
+                   blur_sigma: float = 1.2, mark_pad_px: float = 6.0, use_aruco: bool = False,
+                   supersample: int = 3) -> Template:
     """Template for ``content`` ∈ {"marks", "drawing", "both"}.
 
-    "marks": the layout's crosses (exact, drawn with sub-pixel precision), masked to their
-    neighbourhoods — unbiased by how well the robot drew. "drawing": the target ink inside the
-    image rectangle — the thesis's choice, for photos without marks.
+    "marks": the layout's registration marks outside the drawing area (crosses; ArUco too if
+    ``use_aruco``), masked to their neighbourhoods — independent of how well the robot drew,
+    so a thick, thin or broken execution cannot pull the homography. "drawing": the target
+    ink inside the image rectangle — the thesis's choice, for photos without marks.
     """
+    from dataclasses import replace
+
     h, w = reference_ink.shape
-    use_marks = content in ("marks", "both") and layout is not None and layout.use_crosses
-    off = int(np.ceil(layout.margin_px)) if use_marks else 8
+    use_marks = content in ("marks", "both") and layout is not None and (layout.use_crosses or use_aruco)
+    off = int(np.ceil(layout.margin_px)) + 2 if use_marks else 8
     H_, W_ = h + 2 * off, w + 2 * off
     cov = np.zeros((H_, W_), np.float32)
     mask = np.zeros((H_, W_), np.uint8)
+    if use_marks:
+        lay = replace(layout, use_aruco=use_aruco and layout.use_aruco)
+        marks = _render_marks_precisely(lay, (H_, W_), off, supersample).copy()
+        marks[off:off + h, off:off + w] = 0.0  # marks inside the drawing area may be inked over
+        cov = np.maximum(cov, marks)
+        k = int(2 * mark_pad_px + 1)
+        mask = cv2.dilate((marks > 0.05).astype(np.uint8),
+                          cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+        mask[off:off + h, off:off + w] = 0
     if content in ("drawing", "both"):
         cov[off:off + h, off:off + w] = reference_ink.astype(np.float32)
         mask[off:off + h, off:off + w] = 1
-    if use_marks:
-        from dataclasses import replace
-
-        crosses_only = replace(layout, use_aruco=False)
-        A = np.array([[1.0, 0, off], [0, 1.0, off], [0, 0, 1]])
-        marks = render_marks(crosses_only, (H_, W_), A)
-        cov = np.maximum(cov, marks)
-        near = cv2.dilate((marks > 0.05).astype(np.uint8),
-                          cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (int(2 * mark_pad_px + 1),) * 2))
-        mask = np.maximum(mask, near)
     img = 1.0 - cov
     if blur_sigma > 0:
         img = cv2.GaussianBlur(img, (0, 0), blur_sigma)

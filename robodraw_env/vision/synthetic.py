@@ -87,11 +87,12 @@ def camera_homography(layout: SheetLayout, rng: np.random.Generator, view_size: 
 def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayout | None = None,
                    view_size: tuple[int, int] = (768, 576), tilt_deg: float = 30.0,
                    yaw_deg: float | None = None, fill: float = 0.85, blur_sigma: float = 0.8,
-                   noise_sigma: float = 3.0, gradient: float = 0.4, supersample: int = 2,
+                   noise_sigma: float = 3.0, gradient: float = 0.4, supersample: int = 3,
                    px_per_mm: float = 1 / 0.3) -> SyntheticView:
     """Render ``ink`` (bool, reference frame) on a sheet, on a table, as a camera sees it.
 
-    ``gradient``: fractional brightness drop across the view (0.4 = the dark side gets 60 % of
+    ``supersample`` 3 puts the default layout's marks (1/0.3 px/mm) on whole canvas pixels,
+    where the shared renderer is exact. ``gradient``: fractional brightness drop across the view (0.4 = the dark side gets 60 % of
     the light of the bright side), in a random direction; ``noise_sigma`` in grey levels.
     """
     ink = np.asarray(ink).astype(bool)

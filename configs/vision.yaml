@@ -4,7 +4,7 @@ rectify:
   method: auto            # auto | dlt | ga | ecc
   objective: symmetric    # symmetric (O_r + R_o) | thesis (Eqn 4.3, O_r alone)
   use_markers: true
-  ink_stroke_px: 16.0     # larger than the widest stroke, for the paper-level estimate
+  ink_stroke_px: 24.0     # larger than the widest stroke, for the paper-level estimate
   ecc_content: auto       # auto (marks when found, else drawing) | marks | drawing | both
   ecc_levels: 5           # pyramid levels on the drawing
   ecc_marks_levels: 2     # pyramid levels on the thin registration crosses
@@ -32,6 +32,8 @@ assess:
   thickness_threshold: 0.3   # press more while O_r/R_o < 0.3 (DESIGN errata)
   thickness_upper: 3.0       # accept only while O_r/R_o <= 3
   min_iou: 0.4
+  thickness_deadband: 0.05   # too thin only when R_o > 5 % of the original's ink
+  thick_min_excess: 0.5      # too thick only when O_r > 50 % of the original's ink
   require_ends_covered: false
   junction_disc_scale: 1.0
   junction_disc_min_px: 3.0

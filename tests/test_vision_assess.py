@@ -120,3 +120,29 @@ def test_branch_points_of_a_plus_and_a_line():
     m[2:19, 10] = True
     bp = np.argwhere(branch_points(m))
     assert len(bp) >= 1 and np.abs(bp - 10).max() <= 1
+
+
+def test_lattice_with_open_junctions_through_the_camera():
+    """End to end: camera view → rectify → ink mask → assess, on a 16-junction lattice."""
+    from robodraw_env.vision.binarize import ink_mask
+    from robodraw_env.vision.rectify import rectify, warp_to_reference
+    from robodraw_env.vision.synthetic import lattice_plan, plan_ink, synthetic_view
+
+    plan = lattice_plan()
+    target = plan_ink(plan, 6.0)
+    good = synthetic_view(plan_ink(plan, 7.0), np.random.default_rng(1))
+    gapped = plan.copy()
+    for s in gapped.strokes[::3]:  # every third stroke stops 14 px short of both its junctions
+        u = (s.points[-1] - s.points[0]) / np.linalg.norm(s.points[-1] - s.points[0])
+        s.points = np.array([s.points[0] + 14 * u, s.points[-1] - 14 * u])
+    bad = synthetic_view(plan_ink(gapped, 7.0), np.random.default_rng(2))
+    out = []
+    for v in (good, bad):
+        r = rectify(v.image, target, v.layout)
+        out.append(assess(target, ink_mask(warp_to_reference(v.image, r.H, target.shape)), plan))
+    a, b = out
+    assert a.accepted and all(a.junction_connected.values()) and a.iou > 0.7
+    assert abs(a.width_px - a.target_width_px) <= 2.5
+    opened = {n.id for n in plan.junctions for sid, _ in n.ends if sid in {s.id for s in gapped.strokes[::3]}}
+    assert {j for j, ok in b.junction_connected.items() if not ok} == opened
+    assert not b.accepted

@@ -12,7 +12,7 @@ from robodraw_env.vision.width import median_width_px
 def test_gradient_and_blur_keep_widths():
     h, w = 200, 400
     truth = np.zeros((h, w), np.uint8)
-    for k, t in enumerate((3, 6, 10)):
+    for k, t in enumerate((3, 6, 18)):
         cv2.line(truth, (30, 40 + 60 * k), (370, 40 + 60 * k), 1, t)
     light = np.linspace(1.0, 0.35, w)[None, :] * np.linspace(1.0, 0.8, h)[:, None]
     img = (230 * (1 - truth) + 25 * truth) * light

@@ -31,6 +31,12 @@ class AssessConfig:
     thickness_threshold: float = field(default=0.3, metadata={"range": (0.0, 100.0)})  # press more while O_r/R_o < this
     thickness_upper: float = field(default=3.0, metadata={"range": (0.0, 1e9)})  # accept only while O_r/R_o <= this
     min_iou: float = field(default=0.4, metadata={"range": (0.0, 1.0)})  # and IoU >= this
+    # O_r/R_o is noise when R_o is tiny (a near-perfect execution): "too thin" needs R_o above
+    # this fraction of the original's ink ...
+    thickness_deadband: float = field(default=0.05, metadata={"range": (0.0, 1.0)})
+    # ... and once strokes cover the original, R_o -> 0 and O_r/R_o explodes for a stroke only a
+    # pixel too wide: "too thick" also needs O_r above this fraction of the original's ink
+    thick_min_excess: float = field(default=0.5, metadata={"range": (0.0, 100.0)})
     require_ends_covered: bool = False  # the thesis terminates on thickness + junctions only
     junction_disc_scale: float = field(default=1.0, metadata={"range": (0.1, 10.0)})  # disc = scale × MIC radius
     junction_disc_min_px: float = field(default=3.0, metadata={"range": (0.0, 100.0)})
@@ -142,10 +148,12 @@ def _arm_points(stroke: Stroke, centre: np.ndarray, radius: float) -> np.ndarray
 
 
 def _junction_connected(executed: np.ndarray, skel: np.ndarray, branch: np.ndarray,
-                        plan: DrawingPlan, j, cfg: AssessConfig) -> bool:
+                        plan: DrawingPlan, j, cfg: AssessConfig, half_width: float) -> bool:
     h, w = executed.shape
     R = max(j.radius * cfg.junction_disc_scale, cfg.junction_disc_min_px)
-    R2 = R + cfg.arm_margin_px
+    # arms are sampled beyond the other strokes' ink: a missing arm must not be "found" on the
+    # edge of a thick stroke crossing the disc
+    R2 = max(R, half_width) + cfg.arm_margin_px
     cx, cy = float(j.xy[0]), float(j.xy[1])
     x0, x1 = max(int(np.floor(cx - R2 - 2)), 0), min(int(np.ceil(cx + R2 + 2)) + 1, w)
     y0, y1 = max(int(np.floor(cy - R2 - 2)), 0), min(int(np.ceil(cy + R2 + 2)) + 1, h)
@@ -245,12 +253,15 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
     iou = inter / union if union else 1.0
     f1 = 2 * inter / (info.n_ink + n_ex) if (info.n_ink + n_ex) else 1.0
     ratio = (O_r + 1.0) / (R_o + 1.0)
-    too_thin = ratio < cfg.thickness_threshold
-    too_thick = ratio > cfg.thickness_upper
+    band = cfg.thickness_deadband * info.n_ink
+    too_thin = ratio < cfg.thickness_threshold and R_o > band
+    too_thick = ratio > cfg.thickness_upper and O_r > cfg.thick_min_excess * info.n_ink
 
     skel = skeletonize(ex) if n_ex else np.zeros_like(ex)
     branch = branch_points(skel)
-    connected = {j.id: _junction_connected(ex, skel, branch, plan, j, cfg)
+    width_px = _widths(ex, skel)
+    half = 0.5 * max(width_px, info.width_px)
+    connected = {j.id: _junction_connected(ex, skel, branch, plan, j, cfg, half)
                  for j in plan.junctions if j.kind == "junction"}
 
     reach = max(3.0 * info.width_px, 6.0)
@@ -272,7 +283,8 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
     if too_thin:
         reasons.append(f"too thin: O_r/R_o = {ratio:.3f} < {cfg.thickness_threshold}")
     if too_thick:
-        reasons.append(f"too thick: O_r/R_o = {ratio:.3f} > {cfg.thickness_upper}")
+        reasons.append(f"too thick: O_r/R_o = {ratio:.3f} > {cfg.thickness_upper} and O_r = "
+                       f"{O_r / max(info.n_ink, 1):.2f} of the original's ink > {cfg.thick_min_excess}")
     if iou < cfg.min_iou:
         reasons.append(f"IoU {iou:.3f} < {cfg.min_iou}")
     open_j = [jid for jid, ok in connected.items() if not ok]
@@ -284,5 +296,5 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
             reasons.append(f"{len(open_e)} stroke ends not covered: {open_e}")
     return Assessment(O_r=O_r, R_o=R_o, iou=float(iou), f1=float(f1), thickness_ratio=float(ratio),
                       too_thin=bool(too_thin), too_thick=bool(too_thick), junction_connected=connected,
-                      end_covered=covered, end_gap_px=gaps, width_px=_widths(ex, skel),
+                      end_covered=covered, end_gap_px=gaps, width_px=width_px,
                       target_width_px=info.width_px, accepted=not reasons, reasons=reasons)

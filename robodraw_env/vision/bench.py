@@ -18,7 +18,12 @@ from robodraw_env.vision.binarize import ink_mask, to_gray
 from robodraw_env.vision.dlt import corner_error_px, dlt_homography
 from robodraw_env.vision.layout import SheetLayout
 from robodraw_env.vision.rectify import RectifyConfig, rectify, warp_to_reference
-from robodraw_env.vision.synthetic import random_line_drawing, synthetic_view
+from robodraw_env.vision.synthetic import (
+    lattice_plan,
+    plan_ink,
+    random_line_drawing,
+    synthetic_view,
+)
 
 
 def _views(n: int, seed: int = 0):
@@ -46,23 +51,6 @@ def _plain_ecc(v, ink: np.ndarray, rough: np.ndarray) -> float:
     except cv2.error:
         H = H0
     return float(corner_error_px(H, v.H_true, v.layout.image_corners_px()).max())
-
-
-def _plan_for(ink: np.ndarray):
-    """A small hand-made plan (a T and a cross) matching a drawing made for it."""
-    from planners.types import DrawingPlan, Junction, Stroke
-
-    strokes = [Stroke(0, [[100, 100], [290, 100]], start_node=1, end_node=0),
-               Stroke(1, [[290, 100], [480, 100]], start_node=0, end_node=2),
-               Stroke(2, [[290, 100], [290, 480]], start_node=0, end_node=3),
-               Stroke(3, [[120, 300], [460, 300]], start_node=4, end_node=5)]
-    nodes = [Junction(0, [290, 100], 4.0, "junction", [(0, "end"), (1, "start"), (2, "start")]),
-             Junction(1, [100, 100], 4.0, "free_end", [(0, "start")]),
-             Junction(2, [480, 100], 4.0, "free_end", [(1, "end")]),
-             Junction(3, [290, 480], 4.0, "free_end", [(2, "end")]),
-             Junction(4, [120, 300], 4.0, "free_end", [(3, "start")]),
-             Junction(5, [460, 300], 4.0, "free_end", [(3, "end")])]
-    return DrawingPlan(ink.shape, 1 / 0.3, strokes, nodes)
 
 
 def run_benchmarks(quick: bool = False) -> dict:
@@ -127,16 +115,19 @@ def run_benchmarks(quick: bool = False) -> dict:
     r = rectify(v.image, ink, no_marks, rough, "ga", thesis_cfg, np.random.default_rng(0))
     out["ga_thesis_single_run_cost_ratio"] = round(r.cost / r.initial_cost, 4)
 
-    # per-step assessment: warp + ink mask + assess, with H reused
-    plan = _plan_for(ink)
-    v, _ = views[0]
+    # per-step assessment: warp + ink mask + assess, with H reused, on a 16-junction lattice
+    plan = lattice_plan((h, w))
+    target = plan_ink(plan, 6.0)
+    v = synthetic_view(plan_ink(plan, 7.0), np.random.default_rng(7))
     H = v.H_true
     ts = []
     for _ in range(5 if quick else 25):
         t = time.perf_counter()
         rect = warp_to_reference(v.image, H, (h, w))
         ex = ink_mask(rect)
-        assess(ink, ex, plan)
+        a = assess(target, ex, plan)
         ts.append(time.perf_counter() - t)
     out["assess_ms_580"] = round(1000 * float(np.median(ts)), 2)
+    out["assess_lattice_iou"] = round(a.iou, 4)
+    out["assess_lattice_junctions_connected"] = f"{a.n_connected}/{len(a.junction_connected)}"
     return out

@@ -39,9 +39,13 @@ def paper_level(gray: np.ndarray, stroke_px: float = 12.0) -> np.ndarray:
     f = max(1, int(stroke_px // 6))
     small = cv2.resize(gray, (max(1, w // f), max(1, h // f)), interpolation=cv2.INTER_AREA) if f > 1 else gray
     k = int(2 * np.ceil(stroke_px / f) + 1)
+    # odd reflection at the borders continues a lighting ramp linearly; even reflection or
+    # replication would bend it and bias the paper level by ~10 % near the image edges
+    p = int(k + 3 * (k / 2.0) + 1)
+    padded = np.pad(small, p, mode="reflect", reflect_type="odd")
     kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (k, k))
-    closed = cv2.morphologyEx(small, cv2.MORPH_CLOSE, kernel)
-    closed = cv2.GaussianBlur(closed, (0, 0), sigmaX=k / 2.0)
+    closed = cv2.morphologyEx(padded, cv2.MORPH_CLOSE, kernel)
+    closed = cv2.GaussianBlur(closed, (0, 0), sigmaX=k / 2.0)[p:-p, p:-p]
     if f > 1:
         closed = cv2.resize(closed, (w, h), interpolation=cv2.INTER_LINEAR)
     return np.maximum(closed, 1.0)
@@ -53,7 +57,7 @@ def reflectance(image: np.ndarray, stroke_px: float = 12.0) -> np.ndarray:
     return np.clip(g / paper_level(g, stroke_px), 0.0, 1.5).astype(np.float32)
 
 
-def ink_mask(image: np.ndarray, stroke_px: float = 12.0, level: float | None = None,
+def ink_mask(image: np.ndarray, stroke_px: float = 24.0, level: float | None = None,
              min_contrast: float = 0.25) -> np.ndarray:
     """Bool mask, True = ink, of a grey/RGB image (or pass a bool mask through unchanged).
 
@@ -69,8 +73,8 @@ def ink_mask(image: np.ndarray, stroke_px: float = 12.0, level: float | None = N
         return a
     r = reflectance(a, stroke_px)
     if level is None:
-        sub = r[::2, ::2]
-        ink = float(np.percentile(sub, 0.5)) if sub.size else 1.0
+        sub = r[::2, ::2].ravel()
+        ink = float(np.partition(sub, sub.size // 200)[sub.size // 200]) if sub.size else 1.0
         if ink > 1.0 - min_contrast:
             return np.zeros(r.shape, bool)
         level = 0.5 * (1.0 + max(ink, 0.0))

@@ -50,7 +50,7 @@ class RectifyConfig:
     method: str = "auto"  # auto | dlt | ga | ecc
     objective: str = "symmetric"  # symmetric (O_r + R_o) | thesis (Eqn 4.3: O_r alone)
     use_markers: bool = True  # look for ArUco markers and crosses of the layout
-    ink_stroke_px: float = field(default=16.0, metadata={"range": (2.0, 200.0)})  # > widest stroke
+    ink_stroke_px: float = field(default=24.0, metadata={"range": (2.0, 200.0)})  # > widest stroke
     # ECC: template content, pyramid, stopping
     # auto: the registration marks when they were found (unbiased by the execution), else the
     # target drawing | marks | drawing | both
@@ -104,7 +104,7 @@ def warp_to_reference(captured: np.ndarray, H: np.ndarray, shape: tuple[int, int
 
 
 def overlap_cost(captured: np.ndarray, ref_ink: np.ndarray, H: np.ndarray, objective: str,
-                 stroke_px: float = 16.0) -> float:
+                 stroke_px: float = 24.0) -> float:
     """o(H) on the rectified image itself: O_r (thesis) or O_r + R_o (symmetric)."""
     rect = warp_to_reference(to_gray(captured), H, ref_ink.shape)
     ex = ink_mask(rect, stroke_px=stroke_px)

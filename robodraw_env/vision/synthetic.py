@@ -41,6 +41,49 @@ def random_line_drawing(rng: np.random.Generator, shape: tuple[int, int] = (580,
     return img.astype(bool)
 
 
+def lattice_plan(shape: tuple[int, int] = (580, 580), n: int = 4, mic_radius: float = 3.5):
+    """A window-lattice drawing plan: ``n``×``n`` crossings joined by straight strokes.
+
+    Strokes are split at every crossing (as stroke extraction does), so the plan has
+    ``n²`` junctions — 4 of degree 2 at the corners, the rest of degree 3 or 4 — like the
+    thesis's case 1 (26 junctions). Plain geometry for tests and benchmarks.
+    """
+    from planners.types import DrawingPlan, Junction, Stroke
+
+    h, w = shape
+    xs = np.linspace(0.15 * w, 0.85 * w, n)
+    ys = np.linspace(0.15 * h, 0.85 * h, n)
+    node_id = {(i, j): i * n + j for i in range(n) for j in range(n)}
+    ends: dict[int, list] = {k: [] for k in node_id.values()}
+    strokes = []
+    for i in range(n):
+        for j in range(n):
+            for di, dj in ((0, 1), (1, 0)):
+                a, b = (i, j), (i + di, j + dj)
+                if b not in node_id:
+                    continue
+                sid = len(strokes)
+                pa = np.array([xs[a[1]], ys[a[0]]])
+                pb = np.array([xs[b[1]], ys[b[0]]])
+                pts = pa + np.linspace(0, 1, 12)[:, None] * (pb - pa)
+                strokes.append(Stroke(sid, pts, start_node=node_id[a], end_node=node_id[b]))
+                ends[node_id[a]].append((sid, "start"))
+                ends[node_id[b]].append((sid, "end"))
+    nodes = [Junction(k, [xs[j], ys[i]], mic_radius, "junction", ends[k]) for (i, j), k in node_id.items()]
+    return DrawingPlan(shape, 1 / 0.3, strokes, nodes)
+
+
+def plan_ink(plan, width_px: float = 6.0, elongate: bool = False) -> np.ndarray:
+    """Bool mask of a plan's strokes drawn ``width_px`` wide (round caps), in its image frame."""
+    h, w = plan.image_shape
+    img = np.zeros((h, w), np.uint8)
+    t = max(1, int(round(width_px)))
+    polys = [tr.points for tr in plan.trajectories()] if elongate else [s.points for s in plan.strokes]
+    for pts in polys:
+        cv2.polylines(img, [np.round(np.asarray(pts) * 16).astype(np.int32)], False, 1, t, cv2.LINE_8, shift=4)
+    return img.astype(bool)
+
+
 def sheet_canvas(ink: np.ndarray, layout: SheetLayout, supersample: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """Ink coverage of the whole sheet at ``supersample``× and the 3×3 map reference px → canvas px.
 

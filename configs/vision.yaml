@@ -9,6 +9,7 @@ rectify:
   ecc_levels: 5           # pyramid levels on the drawing
   ecc_marks_levels: 2     # pyramid levels on the thin registration crosses
   ecc_marks_aruco: false  # ArUco squares in the marks template too
+  ecc_marks_paper_px: 10.0  # paper-level kernel for ECC on the marks (just wider than the crosses)
   ecc_iterations: 40
   ecc_eps: 1.0e-5
   ecc_gauss_size: 1
@@ -24,7 +25,7 @@ rectify:
     p_c: 0.7
     mutation_scale: 0.7   # p_m = 0.7 / l_bit
     seed_start: true
-    max_points: 6000      # ink pixels sampled per image (fixed subsample)
+    max_points: 8000      # ink pixels sampled per image (fixed subsample)
     gray_code: true       # Gray-coded genes (Sheffield bs2rv option)
     extra_stages: 4       # finer GA runs around the best (0 and gray_code false = the thesis exactly)
     stage_shrink: 2.5

@@ -38,7 +38,7 @@ class GAConfig:
     p_c: float = field(default=0.7, metadata={"range": (0.0, 1.0)})
     mutation_scale: float = field(default=0.7, metadata={"range": (0.0, 10.0)})  # p_m = this / l_bit
     seed_start: bool = True  # put ΔP ≈ 0 (the rough points themselves) into the first population
-    max_points: int = field(default=6000, metadata={"range": (100, 10_000_000)})
+    max_points: int = field(default=8000, metadata={"range": (100, 10_000_000)})
     gray_code: bool = True  # Sheffield bs2rv option: Gray-coded genes (no Hamming cliffs)
     # Our addition, 0 = the thesis exactly: after the first run, ``extra_stages`` more runs
     # centred on the best ΔP so far, each with range and d_r divided by ``stage_shrink`` and

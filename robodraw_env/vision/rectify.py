@@ -58,6 +58,9 @@ class RectifyConfig:
     ecc_levels: int = field(default=5, metadata={"range": (1, 8)})  # pyramid on the drawing
     ecc_marks_levels: int = field(default=2, metadata={"range": (1, 8)})  # on thin marks: few
     ecc_marks_aruco: bool = False  # put the ArUco squares in the marks template too
+    # paper-level kernel for ECC on the marks: just wider than the 2 px crosses; a wider one
+    # lets the table edge and the lighting's curvature bias the crosses (0.07 -> 0.12 px)
+    ecc_marks_paper_px: float = field(default=10.0, metadata={"range": (2.0, 200.0)})
     ecc_iterations: int = field(default=40, metadata={"range": (1, 1000)})
     ecc_eps: float = field(default=1e-5, metadata={"range": (0.0, 1.0)})
     ecc_gauss_size: int = field(default=1, metadata={"range": (1, 31)})
@@ -196,7 +199,8 @@ def rectify(captured: np.ndarray, reference: np.ndarray, layout: SheetLayout | N
         tmpl = build_template(ref, layout, content, cfg.ecc_template_blur,
                               use_aruco=cfg.ecc_marks_aruco)
         levels = cfg.ecc_marks_levels if content == "marks" else cfg.ecc_levels
-        res = ecc_refine(tmpl, reflectance(cap, cfg.ink_stroke_px), H, levels=levels,
+        paper_px = cfg.ecc_marks_paper_px if content == "marks" else cfg.ink_stroke_px
+        res = ecc_refine(tmpl, reflectance(cap, paper_px), H, levels=levels,
                          iterations=cfg.ecc_iterations, eps=cfg.ecc_eps, gauss_size=cfg.ecc_gauss_size)
         converged, msg = res.converged, res.message
         if res.levels_done > 0:

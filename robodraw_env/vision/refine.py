@@ -72,7 +72,15 @@ def build_template(reference_ink: np.ndarray, layout: SheetLayout | None, conten
 
     h, w = reference_ink.shape
     use_marks = content in ("marks", "both") and layout is not None and (layout.use_crosses or use_aruco)
-    off = int(np.ceil(layout.margin_px)) + 2 if use_marks else 8
+    off = 8
+    if use_marks:
+        # just wide enough for the marks used: the crosses sit close around the drawing, and
+        # every template pixel costs ECC time
+        pad = layout.cross_arm_mm * layout.px_per_mm + 2 * mark_pad_px + 4
+        reach = layout.cross_inset_mm * layout.px_per_mm + pad if layout.use_crosses else 0.0
+        if use_aruco and layout.use_aruco:
+            reach = layout.margin_px + 2
+        off = int(np.ceil(min(reach, layout.margin_px + 2)))
     H_, W_ = h + 2 * off, w + 2 * off
     cov = np.zeros((H_, W_), np.float32)
     mask = np.zeros((H_, W_), np.uint8)

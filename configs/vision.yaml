@@ -10,6 +10,8 @@ rectify:
   ecc_marks_levels: 2     # pyramid levels on the thin registration crosses
   ecc_marks_aruco: false  # ArUco squares in the marks template too
   ecc_marks_paper_px: 10.0  # paper-level kernel for ECC on the marks (just wider than the crosses)
+  ecc_marks_global: false   # false: ECC per cross + DLT; true: one homography ECC on all marks
+  ecc_cross_passes: 2
   ecc_iterations: 40
   ecc_eps: 1.0e-5
   ecc_gauss_size: 1

@@ -65,7 +65,7 @@ def test_markers_then_ecc_without_any_clicking(scene):
     ink, views = scene
     v = views[0]
     r = rectify(v.image, ink, v.layout, None, "auto")
-    assert r.method == "markers+ecc" and err(r.H, v) < 0.15 and r.n_correspondences >= 20
+    assert r.method == "markers+ecc" and err(r.H, v) < 0.15 and r.n_correspondences == 8
     dlt = rectify(v.image, ink, v.layout, None, "dlt")
     assert dlt.method == "markers" and err(dlt.H, v) < 1.5 and dlt.cost >= r.cost
 
@@ -147,3 +147,22 @@ def test_cli_json(scene, tmp_path, capsys):
     assert ov.shape == (580, 580, 3)
     assert main(["rectify", str(cap), "--reference", str(ref), "--corners", "1,2"]) == 2
     assert "expected 8 numbers" in capsys.readouterr().err
+
+
+def test_global_marks_ecc_agrees_with_per_cross_ecc(scene):
+    ink, views = scene
+    v = views[1]
+    local = rectify(v.image, ink, v.layout)
+    glob = rectify(v.image, ink, v.layout, config=RectifyConfig(ecc_marks_global=True))
+    assert local.method == glob.method == "markers+ecc"
+    assert err(local.H, v) < 0.15 and err(glob.H, v) < 0.15
+
+
+def test_crosses_alone_from_rough_corners():
+    # a sheet with only the robot's crosses (no printed ArUco) and hand-picked rough corners
+    ink = random_line_drawing(np.random.default_rng(13))
+    lay = SheetLayout((580, 580), 1 / 0.3, use_aruco=False)
+    v = synthetic_view(ink, np.random.default_rng(31), layout=lay)
+    rough = v.corners_true + np.random.default_rng(3).uniform(-20, 20, (4, 2))
+    r = rectify(v.image, ink, lay, rough)
+    assert r.method == "crosses+ecc" and err(r.H, v) < 0.15

@@ -156,3 +156,59 @@ def marker_homography(image: np.ndarray, layout: SheetLayout,
     if not source:
         return None, corr, ""
     return H, allc, source
+
+
+def refine_crosses_ecc(image: np.ndarray, layout: SheetLayout, H: np.ndarray, passes: int = 2,
+                       paper_px: float = 10.0, blur_sigma: float = 1.2,
+                       exclude_inside: bool = True) -> tuple[np.ndarray, Correspondences, str]:
+    """Sub-pixel cross centres by ECC (translation) in locally rectified patches, then DLT.
+
+    Each cross is symmetric, so blur and line thickness cannot shift the estimate; only the
+    8 crosses around the drawing are used (the centre one may be inked over). Each pass
+    re-rectifies the patches with the newest H, so the local perspective left is negligible.
+    Returns ``(H, correspondences, message)``; ``H`` is unchanged if too few crosses converge.
+    """
+    from robodraw_env.vision.binarize import reflectance
+
+    corr = empty()
+    if not layout.use_crosses:
+        return H, corr, "no crosses in the layout"
+    refl = reflectance(image, paper_px)
+    tmpl, c = cross_template(layout, pad=4)
+    tmpl = 1.0 - tmpl
+    if blur_sigma > 0:
+        tmpl = cv2.GaussianBlur(tmpl, (0, 0), blur_sigma)
+    n = tmpl.shape[0]
+    w, h = layout.image_size
+    centres = layout.cross_centres_px()
+    keep = [k for k, p in enumerate(centres)
+            if not (exclude_inside and 0 <= p[0] <= w and 0 <= p[1] <= h)]
+    crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-6)
+    msg = ""
+    for _ in range(passes):
+        Hinv = np.linalg.inv(H)
+        corr = empty()
+        for k in keep:
+            centre = centres[k]
+            o = centre - c  # patch pixel (u, v) <-> reference o + (u, v)
+            T = np.array([[1, 0, -o[0]], [0, 1, -o[1]], [0, 0, 1.0]]) @ H
+            patch = cv2.warpPerspective(refl, T, (n, n), flags=cv2.INTER_LINEAR,
+                                        borderMode=cv2.BORDER_REPLICATE)
+            if float(patch.std()) < 1e-3:
+                continue
+            W = np.eye(2, 3, dtype=np.float32)
+            try:
+                _, W = cv2.findTransformECC(tmpl, patch, W, cv2.MOTION_TRANSLATION, crit, None, 1)
+            except cv2.error:
+                continue  # not a cross here (occluded, off the picture): leave it out
+            t = W[:, 2].astype(float)
+            if np.hypot(*t) > 3.0:
+                continue  # jumped to something else
+            found_ref = centre + t
+            corr.extend(apply_homography(Hinv, found_ref[None])[0], centre)
+            corr.cross_ids.append(k)
+        if len(corr) < 4:
+            msg = f"only {len(corr)} crosses refined; kept the previous estimate"
+            return H, corr, msg
+        H = dlt_homography(corr.captured, corr.reference)
+    return H, corr, msg

@@ -19,7 +19,7 @@ from robodraw_env.vision.binarize import ink_mask, reflectance, to_gray
 from robodraw_env.vision.dlt import dlt_homography
 from robodraw_env.vision.ga import GAConfig, InkObjective, ga_refine_staged
 from robodraw_env.vision.layout import SheetLayout
-from robodraw_env.vision.markers import marker_homography
+from robodraw_env.vision.markers import marker_homography, refine_crosses_ecc
 from robodraw_env.vision.refine import build_template, ecc_refine
 
 METHODS = ("auto", "dlt", "ga", "ecc")
@@ -61,6 +61,9 @@ class RectifyConfig:
     # paper-level kernel for ECC on the marks: just wider than the 2 px crosses; a wider one
     # lets the table edge and the lighting's curvature bias the crosses (0.07 -> 0.12 px)
     ecc_marks_paper_px: float = field(default=10.0, metadata={"range": (2.0, 200.0)})
+    # marks: ECC per cross + DLT (fast, default) or one homography ECC on all marks at once
+    ecc_marks_global: bool = False
+    ecc_cross_passes: int = field(default=2, metadata={"range": (1, 10)})
     ecc_iterations: int = field(default=40, metadata={"range": (1, 1000)})
     ecc_eps: float = field(default=1e-5, metadata={"range": (0.0, 1.0)})
     ecc_gauss_size: int = field(default=1, metadata={"range": (1, 31)})
@@ -196,19 +199,31 @@ def rectify(captured: np.ndarray, reference: np.ndarray, layout: SheetLayout | N
             content = "marks" if start in ("markers", "crosses") else "drawing"
         if content in ("marks", "both") and start == "corners":
             content = "drawing"  # no marks were found: nothing to align them to
-        tmpl = build_template(ref, layout, content, cfg.ecc_template_blur,
-                              use_aruco=cfg.ecc_marks_aruco)
-        levels = cfg.ecc_marks_levels if content == "marks" else cfg.ecc_levels
-        paper_px = cfg.ecc_marks_paper_px if content == "marks" else cfg.ink_stroke_px
-        res = ecc_refine(tmpl, reflectance(cap, paper_px), H, levels=levels,
-                         iterations=cfg.ecc_iterations, eps=cfg.ecc_eps, gauss_size=cfg.ecc_gauss_size)
-        converged, msg = res.converged, res.message
-        if res.levels_done > 0:
-            H, how = res.H, f"{start}+ecc"
-            msg = msg or f"ECC on the {'registration marks' if content == 'marks' else 'drawing'}"
+        if content == "marks" and not cfg.ecc_marks_global:
+            # ECC per cross (translation, in patches rectified by H), then DLT of the centres
+            Hc, corr, msg = refine_crosses_ecc(cap, layout, H, passes=cfg.ecc_cross_passes,
+                                               paper_px=cfg.ecc_marks_paper_px,
+                                               blur_sigma=cfg.ecc_template_blur)
+            if msg:
+                converged, msg = False, f"cross ECC: {msg} ({start} estimate)"
+            else:
+                H, how, n_corr = Hc, f"{start}+ecc", len(corr)
+                msg = f"ECC on {len(corr)} registration crosses"
         else:
-            msg = msg or "ECC did not run"
-            msg += f"; kept the {start} estimate"
+            tmpl = build_template(ref, layout, content, cfg.ecc_template_blur,
+                                  use_aruco=cfg.ecc_marks_aruco)
+            levels = cfg.ecc_marks_levels if content == "marks" else cfg.ecc_levels
+            paper_px = cfg.ecc_marks_paper_px if content == "marks" else cfg.ink_stroke_px
+            res = ecc_refine(tmpl, reflectance(cap, paper_px), H, levels=levels,
+                             iterations=cfg.ecc_iterations, eps=cfg.ecc_eps,
+                             gauss_size=cfg.ecc_gauss_size)
+            converged, msg = res.converged, res.message
+            if res.levels_done > 0:
+                H, how = res.H, f"{start}+ecc"
+                msg = msg or f"ECC on the {'registration marks' if content == 'marks' else 'drawing'}"
+            else:
+                msg = msg or "ECC did not run"
+                msg += f"; kept the {start} estimate"
     cost = overlap_cost(cap, ref, H, cfg.objective, cfg.ink_stroke_px)
     if method in ("ecc", "auto") and content != "marks" and cost > initial and converged:
         # content alignment made the overlap worse than the start: trust the start and say so

@@ -182,3 +182,19 @@ def test_centre_cross_is_removed_from_the_execution_but_strokes_are_kept():
     clean = remove_marks(ex, lay, target)
     assert not clean[276:304, 276:304].any()  # all four arms are gone
     assert clean[100:106, 60:520].mean() > 0.9 and clean[287:293, 205:245].mean() > 0.9
+
+
+def test_two_markers_lost_still_registers_or_refuses_cleanly():
+    # markers 2 and 3 (bottom) covered: 2 markers on one side fix H badly; the crosses rescue it
+    ink = random_line_drawing(np.random.default_rng(14))
+    v = synthetic_view(ink, np.random.default_rng(51))
+    img = v.image.copy()
+    lay = v.layout
+    for mid in (2, 3):
+        c = lay.aruco_corners_px()[mid]
+        cap = np.c_[c, np.ones(4)] @ np.linalg.inv(v.H_true).T
+        cap = cap[:, :2] / cap[:, 2:]
+        cv2.fillConvexPoly(img, np.round(cap).astype(np.int32), (200, 200, 190))
+    assert len(detect_aruco(img, lay).aruco_ids) == 2
+    r = rectify(img, ink, lay)
+    assert r.method in ("markers+ecc", "crosses+ecc") and err(r.H, v) < 0.3

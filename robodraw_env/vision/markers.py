@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from planners.errors import InputError
 from robodraw_env.vision.binarize import to_gray
 from robodraw_env.vision.dlt import apply_homography, dlt_homography
 from robodraw_env.vision.layout import SheetLayout
@@ -124,37 +125,69 @@ def find_crosses(image: np.ndarray, layout: SheetLayout, H: np.ndarray,
     return out
 
 
+def _fit_rejecting_outliers(corr: Correspondences, max_px: float = 2.0
+                            ) -> tuple[np.ndarray | None, Correspondences]:
+    """DLT, drop correspondences off by more than ``max_px`` (reference px), refit once."""
+    try:
+        H = dlt_homography(corr.captured, corr.reference)
+    except InputError:
+        return None, corr
+    res = np.linalg.norm(apply_homography(H, corr.captured) - corr.reference, axis=1)
+    keep = res <= max(max_px, 3.0 * float(np.median(res)))
+    if keep.all():
+        return H, corr
+    n_aruco = len(corr.aruco_ids) * 4
+    ids_a = [i for k, i in enumerate(corr.aruco_ids) if keep[4 * k:4 * k + 4].all()]
+    ids_c = [i for k, i in enumerate(corr.cross_ids) if keep[n_aruco + k]]
+    kept = Correspondences(corr.captured[keep], corr.reference[keep], ids_a, ids_c)
+    try:
+        return dlt_homography(kept.captured, kept.reference), kept
+    except InputError:
+        return None, kept
+
+
 def marker_homography(image: np.ndarray, layout: SheetLayout,
                       H0: np.ndarray | None = None) -> tuple[np.ndarray | None, Correspondences, str]:
-    """Homography (captured → reference) from ArUco corners and crosses; ``None`` if too few.
+    """Homography (captured → reference) from ArUco corners and crosses; ``None`` if unreliable.
 
     ``H0`` is an optional rough estimate (e.g. from hand-picked corners) used to look for the
-    crosses when no ArUco marker is visible. Returns ``(H, correspondences, source)``.
+    crosses when fewer than 3 ArUco markers are visible (2 markers on one side of the sheet
+    fix a homography badly). Correspondences that disagree with the fit by > 2 px are
+    dropped; a fit that still leaves residuals > 1 px (median) is refused.
+    Returns ``(H, correspondences, source)``.
     """
     corr = detect_aruco(image, layout)
     H = None
     source = ""
-    if len(corr) >= 4:
+    wide = 25.0
+    if len(corr.aruco_ids) >= 3:
         H = dlt_homography(corr.captured, corr.reference)
-        source = "markers"
+        source, wide = "markers", 10.0
     elif H0 is not None:
         H = np.asarray(H0, float)
+    elif len(corr.aruco_ids) == 2:
+        H = dlt_homography(corr.captured, corr.reference)  # rough: only to look for the crosses
     if H is None:
         return None, corr, ""
+    allc = corr
     # two passes: a wide search from the rough estimate, then a tight one from the refined one
-    for search in (25.0 if not source else 10.0, 4.0):
+    for search in (wide, 4.0):
         crosses = find_crosses(image, layout, H, search_px=search)
-        allc = Correspondences(np.vstack([corr.captured, crosses.captured]),
+        cand = Correspondences(np.vstack([corr.captured, crosses.captured]),
                                np.vstack([corr.reference, crosses.reference]),
                                list(corr.aruco_ids), list(crosses.cross_ids))
-        if len(allc) >= 4:
-            try:
-                H = dlt_homography(allc.captured, allc.reference)
-            except Exception:
-                break
-            source = "markers" if corr.aruco_ids else "crosses"
+        if len(cand) < 4:
+            break
+        Hn, kept = _fit_rejecting_outliers(cand)
+        if Hn is None:
+            break
+        H, allc = Hn, kept
+        source = "markers" if kept.aruco_ids else "crosses"
     if not source:
         return None, corr, ""
+    res = np.linalg.norm(apply_homography(H, allc.captured) - allc.reference, axis=1)
+    if len(allc) < 4 or float(np.median(res)) > 1.0:
+        return None, allc, ""
     return H, allc, source
 
 
@@ -210,5 +243,8 @@ def refine_crosses_ecc(image: np.ndarray, layout: SheetLayout, H: np.ndarray, pa
         if len(corr) < 4:
             msg = f"only {len(corr)} crosses refined; kept the previous estimate"
             return H, corr, msg
-        H = dlt_homography(corr.captured, corr.reference)
+        try:
+            H = dlt_homography(corr.captured, corr.reference)
+        except InputError as exc:  # e.g. the 4 crosses left lie on one line
+            return H, corr, f"refined crosses do not fix a homography ({exc}); kept the previous estimate"
     return H, corr, msg

@@ -198,3 +198,19 @@ def test_two_markers_lost_still_registers_or_refuses_cleanly():
     assert len(detect_aruco(img, lay).aruco_ids) == 2
     r = rectify(img, ink, lay)
     assert r.method in ("markers+ecc", "crosses+ecc") and err(r.H, v) < 0.3
+
+
+def test_thesis_objective_is_O_r(scene):
+    from robodraw_env.vision.binarize import to_gray
+    from robodraw_env.vision.rectify import overlap_cost
+
+    ink, views = scene
+    v = views[0]
+    ex = ink_mask(warp_to_reference(to_gray(v.image), v.H_true, ink.shape), stroke_px=24.0)
+    O_r, R_o = int((ex & ~ink).sum()), int((ink & ~ex).sum())
+    assert overlap_cost(v.image, ink, v.H_true, "thesis") == O_r
+    assert overlap_cost(v.image, ink, v.H_true, "symmetric") == O_r + R_o
+    rough = v.corners_true + np.random.default_rng(8).uniform(-20, 20, (4, 2))
+    cfg = RectifyConfig(objective="thesis", ga=GAConfig(n_ind=40, n_gen=30, extra_stages=1))
+    r = rectify(v.image, ink, NO_MARKS, rough, "ga", cfg, np.random.default_rng(1))
+    assert r.method == "corners+ga" and r.cost < r.initial_cost

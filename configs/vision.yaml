@@ -16,6 +16,7 @@ rectify:
   ecc_eps: 1.0e-5
   ecc_gauss_size: 1
   ecc_template_blur: 1.2
+  ecc_width_match_px: 0.75  # drawing ECC: re-align to a template of the execution's width
   ga:                     # thesis Result 1 (580x580)
     d_r: 0.5
     d_min: -20.0

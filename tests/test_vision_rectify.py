@@ -214,3 +214,14 @@ def test_thesis_objective_is_O_r(scene):
     cfg = RectifyConfig(objective="thesis", ga=GAConfig(n_ind=40, n_gen=30, extra_stages=1))
     r = rectify(v.image, ink, NO_MARKS, rough, "ga", cfg, np.random.default_rng(1))
     assert r.method == "corners+ga" and r.cost < r.initial_cost
+
+
+def test_thinner_execution_from_rough_corners_is_width_matched():
+    ink = random_line_drawing(np.random.default_rng(15))
+    thin = cv2.erode(ink.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    v = synthetic_view(thin, np.random.default_rng(61), gradient=0.5, noise_sigma=4.0)
+    rough = v.corners_true + np.random.default_rng(4).uniform(-20, 20, (4, 2))
+    plain = rectify(v.image, ink, NO_MARKS, rough, config=RectifyConfig(ecc_width_match_px=0.0))
+    matched = rectify(v.image, ink, NO_MARKS, rough)
+    assert "matched to the execution" in matched.message
+    assert err(matched.H, v) < 0.2 and err(matched.H, v) < err(plain.H, v)

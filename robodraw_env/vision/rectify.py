@@ -68,6 +68,9 @@ class RectifyConfig:
     ecc_eps: float = field(default=1e-5, metadata={"range": (0.0, 1.0)})
     ecc_gauss_size: int = field(default=1, metadata={"range": (1, 31)})
     ecc_template_blur: float = field(default=1.2, metadata={"range": (0.0, 10.0)})
+    # drawing ECC: if the execution's strokes are wider/thinner than the original's by more
+    # than this (px), align again to a template of the execution's width (0 = off)
+    ecc_width_match_px: float = field(default=0.75, metadata={"range": (0.0, 100.0)})
     ga: GAConfig = GAConfig()
 
     def __post_init__(self) -> None:
@@ -142,6 +145,31 @@ def overlap_cost(captured: np.ndarray, ref_ink: np.ndarray, H: np.ndarray, objec
     O_r = int(np.count_nonzero(ex & ~ref_ink))
     R_o = int(np.count_nonzero(ref_ink & ~ex))
     return float(O_r if objective == "thesis" else O_r + R_o)
+
+
+def _match_widths(cap: np.ndarray, ref: np.ndarray, H: np.ndarray, cfg: RectifyConfig
+                  ) -> tuple[np.ndarray, str]:
+    """Re-run drawing ECC against a template of the execution's stroke width, if it differs."""
+    from robodraw_env.vision.refine import width_matched_template
+    from robodraw_env.vision.width import median_width_px
+
+    w_ref = median_width_px(ref)
+    refl = reflectance(cap, cfg.ink_stroke_px)
+    delta = 0.0
+    note = ""
+    for _ in range(2):
+        w_ex = median_width_px(ink_mask(warp_to_reference(to_gray(cap), H, ref.shape), cfg.ink_stroke_px))
+        if abs(w_ex - w_ref - delta) <= cfg.ecc_width_match_px:
+            break
+        delta = w_ex - w_ref
+        tmpl = width_matched_template(ref, delta, cfg.ecc_template_blur)
+        res = ecc_refine(tmpl, refl, H, levels=3, iterations=cfg.ecc_iterations, eps=cfg.ecc_eps,
+                         gauss_size=cfg.ecc_gauss_size)
+        if res.levels_done == 0 or not res.converged:
+            return H, f"; width-matched ECC failed ({res.message}), kept the plain ECC estimate"
+        H = res.H
+        note = f"; template matched to the execution's strokes ({delta:+.1f} px wide)"
+    return H, note
 
 
 def _check_corners(corners: np.ndarray | None) -> np.ndarray | None:
@@ -246,6 +274,9 @@ def rectify(captured: np.ndarray, reference: np.ndarray, layout: SheetLayout | N
             if res.levels_done > 0:
                 H, how = res.H, f"{start}+ecc"
                 msg = msg or f"ECC on the {'registration marks' if content == 'marks' else 'drawing'}"
+                if content == "drawing" and converged and cfg.ecc_width_match_px > 0:
+                    H, note = _match_widths(cap, ref, H, cfg)
+                    msg += note
             else:
                 msg = msg or "ECC did not run"
                 msg += f"; kept the {start} estimate"

@@ -102,6 +102,30 @@ def build_template(reference_ink: np.ndarray, layout: SheetLayout | None, conten
     return Template(img.astype(np.float32), mask, float(off))
 
 
+def width_matched_template(reference_ink: np.ndarray, delta_px: float, blur_sigma: float = 1.2,
+                           off: int = 8) -> Template:
+    """Drawing template with every stroke grown (``delta_px`` > 0) or thinned by ``delta_px`` in
+    width, by the signed distance to the original's ink edge.
+
+    ECC against strokes of another width is pulled along the drawing's weakly constrained
+    directions (a thicker execution moved the corners ~4 px); against a template of the
+    execution's width it is not.
+    """
+    ink = np.asarray(reference_ink, bool)
+    h, w = ink.shape
+    din = cv2.distanceTransform(np.pad(ink.astype(np.uint8), 1), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    dout = cv2.distanceTransform((~ink).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    signed = np.where(ink, din - 0.5, 0.5 - dout)
+    cov = np.clip(signed + 0.5 + delta_px / 2.0, 0.0, 1.0).astype(np.float32)
+    img = np.ones((h + 2 * off, w + 2 * off), np.float32)
+    img[off:off + h, off:off + w] = 1.0 - cov
+    mask = np.zeros(img.shape, np.uint8)
+    mask[off:off + h, off:off + w] = 1
+    if blur_sigma > 0:
+        img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
+    return Template(img, mask, float(off))
+
+
 def _scale(level: int) -> np.ndarray:
     s = 0.5 ** level
     return np.diag([s, s, 1.0])

@@ -116,3 +116,14 @@ def test_thesis_objective_rewards_shrinking_and_symmetric_does_not():
     sym = InkObjective(cap, ref, rng, objective="symmetric")
     assert thesis((shrink @ H)[None])[0] < thesis(H[None])[0]
     assert sym((shrink @ H)[None])[0] > 10 * sym(H[None])[0]
+
+
+def test_chamfer_objective_is_lowest_near_the_truth():
+    rng = np.random.default_rng(9)
+    ref, cap, corners, true_cap = _scene(rng)
+    obj = InkObjective(cap, ref, rng, objective="chamfer")
+    shifts = np.array([0.0, 1.0, 3.0, 8.0])
+    H = np.stack([dlt_homography(true_cap + s, corners) for s in shifts])
+    vals = obj(H)
+    assert np.all(np.diff(vals) > 0)  # grows with the misalignment, smoothly
+    assert vals[0] < 1.0  # px: near zero at the truth

@@ -10,7 +10,13 @@ The thesis evaluated each individual by warping the whole image (45–60 min in 
 whole generation is evaluated at once by mapping *ink pixels only*: executed ink that lands off
 the original's ink (O_r, weighted by the homography's area change) and original ink whose
 pre-image is not executed ink (R_o). The default objective is O_r + R_o, which cannot be won by
-shrinking the drawing into the original's strokes; ``objective="thesis"`` is Eqn 4.3's O_r.
+shrinking the drawing into the original's strokes; ``objective="thesis"`` is Eqn 4.3's O_r;
+``"chamfer"`` is a symmetric truncated distance (a smoother landscape, for experiments).
+
+Defaults depart from the thesis in two configurable ways, both because one thesis run from
+±20 px corners stops at ~0.1–0.2 of the initial objective on thin lines: genes are Gray coded
+(no Hamming cliffs), and ``extra_stages`` finer runs follow around the best individual.
+``gray_code=False, extra_stages=0`` is the thesis exactly.
 """
 
 from __future__ import annotations
@@ -40,7 +46,7 @@ class GAConfig:
     seed_start: bool = True  # put ΔP ≈ 0 (the rough points themselves) into the first population
     max_points: int = field(default=8000, metadata={"range": (100, 10_000_000)})
     gray_code: bool = True  # Sheffield bs2rv option: Gray-coded genes (no Hamming cliffs)
-    # Our addition, 0 = the thesis exactly: after the first run, ``extra_stages`` more runs
+    # Our addition (0 = the thesis): after the first run, ``extra_stages`` more runs
     # centred on the best ΔP so far, each with range and d_r divided by ``stage_shrink`` and
     # half the generations. One GA run at d_r = 0.5 px stops short of sub-pixel alignment.
     extra_stages: int = field(default=4, metadata={"range": (0, 10)})
@@ -76,7 +82,7 @@ class InkObjective:
     """O_r, R_o of many homographies at once, from ink pixel lists (see module docstring)."""
 
     def __init__(self, captured_ink: np.ndarray, reference_ink: np.ndarray, rng: np.random.Generator,
-                 max_points: int = 6000, objective: str = "symmetric",
+                 max_points: int = 8000, objective: str = "symmetric",
                  truncate_px: float = 20.0) -> None:
         if objective not in OBJECTIVES:
             raise ConfigError(f"objective: expected one of {list(OBJECTIVES)}, got {objective!r}")

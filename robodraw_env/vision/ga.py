@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from planners.errors import ConfigError, InputError
@@ -96,10 +97,10 @@ class InkObjective:
         if len(cx) == 0:
             raise InputError("captured: no ink found in the camera image")
         self.n_ref = len(rx)
+        self.ref_code = (1 + self.ref).astype(np.uint8)
+        self.cap_code = self.cap.astype(np.uint8)
         self.truncate_px = float(truncate_px)
         if objective == "chamfer":
-            import cv2
-
             def dt(m: np.ndarray) -> np.ndarray:
                 d = cv2.distanceTransform((~m).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
                 return np.minimum(d, self.truncate_px).astype(np.float32)
@@ -141,15 +142,18 @@ class InkObjective:
         """(O_r, R_o) for a batch of homographies ``H`` (B, 3, 3), captured → reference."""
         H = np.asarray(H, np.float64).reshape(-1, 3, 3)
         # O_r: executed ink mapped into the reference frame, off the original's ink, weighted by
-        # the area one camera pixel covers there (|det H| / w³)
+        # the area one camera pixel covers there (|det H| / w³). The lookup is one nearest-pixel
+        # remap of a code image: 0 outside the frame, 1 paper, 2 ink.
         x, y, w = self._map(H, self.cap_pts)
-        inside, on_ink = self._lookup(self.ref, x, y)
-        area = (np.abs(np.linalg.det(H)).astype(np.float32)[:, None] / np.abs(w) ** 3)
-        O_r = ((inside & ~on_ink) * area).sum(axis=1, dtype=np.float64) * self.cap_w
+        code = cv2.remap(self.ref_code, x, y, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
+                         borderValue=0)
+        area = np.abs(np.linalg.det(H)).astype(np.float32)[:, None] / np.abs(w) ** 3
+        O_r = ((code == 1) * area).sum(axis=1, dtype=np.float64) * self.cap_w
         # R_o: original ink whose pre-image in the camera is not executed ink
         x, y, _ = self._map(np.linalg.inv(H), self.ref_pts)
-        _, covered = self._lookup(self.cap, x, y)
-        R_o = (~covered).sum(axis=1) * self.ref_w
+        covered = cv2.remap(self.cap_code, x, y, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
+                            borderValue=0)
+        R_o = (covered == 0).sum(axis=1) * self.ref_w
         return O_r, R_o
 
     def chamfer(self, H: np.ndarray) -> np.ndarray:

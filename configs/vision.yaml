@@ -30,7 +30,8 @@ rectify:
     seed_start: true
     max_points: 8000      # ink pixels sampled per image (fixed subsample)
     gray_code: true       # Gray-coded genes (Sheffield bs2rv option)
-    extra_stages: 4       # finer GA runs around the best (0 and gray_code false = the thesis exactly)
+    first_runs: 2         # independent thesis runs, the best continues (1 = the thesis)
+    extra_stages: 4       # finer GA runs around the best (0, first_runs 1, gray_code false = the thesis exactly)
     stage_shrink: 2.5
 assess:
   thickness_threshold: 0.3   # press more while O_r/R_o < 0.3 (DESIGN errata)

@@ -110,7 +110,7 @@ def run_benchmarks(quick: bool = False) -> dict:
     out["ga_cost_ratio"] = round(float(np.median(g_ratio)), 4)
     out["ga_cost_ratio_worst"] = round(float(np.max(g_ratio)), 4)
     out["ga_corner_err_px"] = round(float(np.median(g_err)), 3)
-    thesis_cfg = replace(cfg, ga=replace(cfg.ga, extra_stages=0))
+    thesis_cfg = replace(cfg, ga=replace(cfg.ga, extra_stages=0, first_runs=1, gray_code=False))
     v, rough = views[0]
     r = rectify(v.image, ink, no_marks, rough, "ga", thesis_cfg, np.random.default_rng(0))
     out["ga_thesis_single_run_cost_ratio"] = round(r.cost / r.initial_cost, 4)

@@ -16,7 +16,8 @@ shrinking the drawing into the original's strokes; ``objective="thesis"`` is Eqn
 Defaults depart from the thesis in two configurable ways, both because one thesis run from
 ±20 px corners stops at ~0.1–0.2 of the initial objective on thin lines: genes are Gray coded
 (no Hamming cliffs), and ``extra_stages`` finer runs follow around the best individual.
-``gray_code=False, extra_stages=0`` is the thesis exactly.
+Two independent first runs are made and the better one continues (``first_runs``).
+``gray_code=False, first_runs=1, extra_stages=0`` is the thesis exactly.
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ class GAConfig:
     # centred on the best ΔP so far, each with range and d_r divided by ``stage_shrink`` and
     # half the generations. One GA run at d_r = 0.5 px stops short of sub-pixel alignment.
     extra_stages: int = field(default=4, metadata={"range": (0, 10)})
+    first_runs: int = field(default=2, metadata={"range": (1, 20)})  # independent thesis runs; best kept
     stage_shrink: float = field(default=2.5, metadata={"range": (1.5, 100.0)})
 
     @property
@@ -230,9 +232,10 @@ def ga_refine_staged(rough_points: np.ndarray, ref_points: np.ndarray, objective
     from dataclasses import replace
 
     P0 = np.asarray(rough_points, np.float64).reshape(4, 2)
-    res = ga_refine(P0, ref_points, objective, cfg, rng)
-    history = [res.history]
-    delta, evals = res.delta.copy(), res.evaluations
+    runs = [ga_refine(P0, ref_points, objective, cfg, rng) for _ in range(cfg.first_runs)]
+    res = min(runs, key=lambda r: r.cost)
+    history = [np.minimum.reduce([r.history for r in runs])]
+    delta, evals = res.delta.copy(), sum(r.evaluations for r in runs)
     stage_cfg = cfg
     best = res
     for _ in range(cfg.extra_stages):

@@ -110,6 +110,19 @@ def _widths(mask: np.ndarray, skel: np.ndarray) -> float:
     return float(np.median(2.0 * d[skel[y0:y1, x0:x1]] - 1.0))
 
 
+def _skeleton(mask: np.ndarray) -> np.ndarray:
+    """Skeleton of ``mask``, computed on its bounding box only (thinning costs per pixel)."""
+    ys = np.flatnonzero(mask.any(axis=1))
+    xs = np.flatnonzero(mask.any(axis=0))
+    out = np.zeros_like(mask)
+    if len(ys) == 0:
+        return out
+    y0, y1 = max(ys[0] - 1, 0), ys[-1] + 2
+    x0, x1 = max(xs[0] - 1, 0), xs[-1] + 2
+    out[y0:y1, x0:x1] = skeletonize(mask[y0:y1, x0:x1])
+    return out
+
+
 @dataclass
 class _TargetInfo:
     n_ink: int
@@ -125,7 +138,7 @@ def _target_info(target: np.ndarray) -> _TargetInfo:
                           digest_size=16).digest()
     info = _CACHE.get(key)
     if info is None:
-        info = _TargetInfo(int(np.count_nonzero(target)), _widths(target, skeletonize(target)))
+        info = _TargetInfo(int(np.count_nonzero(target)), _widths(target, _skeleton(target)))
         _CACHE[key] = info
         while len(_CACHE) > 32:
             _CACHE.popitem(last=False)
@@ -134,12 +147,12 @@ def _target_info(target: np.ndarray) -> _TargetInfo:
 
 # --- junctions --------------------------------------------------------------------------------
 
-def _arm_points(stroke: Stroke, centre: np.ndarray, radius: float) -> np.ndarray:
-    """Where the stroke's polyline crosses the circle (``centre``, ``radius``): one point per arm.
+def _arm_points(pts: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """Where a polyline (resampled every 0.5 px) crosses the circle (``centre``, ``radius``).
 
-    A stroke ending at the junction gives one crossing; one passing through it gives two.
+    One point per arm: a stroke ending at the junction gives one crossing, one passing
+    through it two.
     """
-    pts, _ = _resample(stroke.points, 0.5)
     if len(pts) < 2:
         return np.zeros((0, 2))
     d = np.linalg.norm(pts - centre, axis=1) - radius
@@ -147,8 +160,8 @@ def _arm_points(stroke: Stroke, centre: np.ndarray, radius: float) -> np.ndarray
     return pts[k + 1] if len(k) else np.zeros((0, 2))
 
 
-def _junction_connected(executed: np.ndarray, skel: np.ndarray, branch: np.ndarray,
-                        plan: DrawingPlan, j, cfg: AssessConfig, half_width: float) -> bool:
+def _junction_connected(executed: np.ndarray, skel: np.ndarray, dense: dict[int, np.ndarray],
+                        j, cfg: AssessConfig, half_width: float) -> bool:
     h, w = executed.shape
     R = max(j.radius * cfg.junction_disc_scale, cfg.junction_disc_min_px)
     # arms are sampled beyond the other strokes' ink: a missing arm must not be "found" on the
@@ -162,7 +175,9 @@ def _junction_connected(executed: np.ndarray, skel: np.ndarray, branch: np.ndarr
     yy, xx = np.mgrid[y0:y1, x0:x1]
     r2 = (xx - cx) ** 2 + (yy - cy) ** 2
     degree = len(j.ends)
-    if degree >= 3 and not (branch[y0:y1, x0:x1] & (r2 <= R * R)).any():
+    sk = skel[max(y0 - 1, 0):y1 + 1, max(x0 - 1, 0):x1 + 1]
+    branch = branch_points(sk)[y0 - max(y0 - 1, 0):, x0 - max(x0 - 1, 0):][:y1 - y0, :x1 - x0]
+    if degree >= 3 and not (branch & (r2 <= R * R)).any():
         return False  # the thesis's test: no branch pixel of the execution inside the disc
     if degree < 3 and not (skel[y0:y1, x0:x1] & (r2 <= R * R)).any():
         return False  # a corner (two ends) must at least be inked through the disc
@@ -174,11 +189,9 @@ def _junction_connected(executed: np.ndarray, skel: np.ndarray, branch: np.ndarr
     if not centre_labels:
         return False
     for sid in dict.fromkeys(sid for sid, _ in j.ends):
-        try:
-            s = plan.stroke_by_id(sid)
-        except KeyError:
+        if sid not in dense:
             continue
-        for p in _arm_points(s, j.xy, R2):  # none: a stroke shorter than the disc
+        for p in _arm_points(dense[sid], j.xy, R2):  # none: a stroke shorter than the disc
             px, py = int(round(p[0])) - x0, int(round(p[1])) - y0
             win = labels[max(py - 1, 0):py + 2, max(px - 1, 0):px + 2]
             if not (set(np.unique(win).tolist()) & centre_labels):
@@ -257,11 +270,11 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
     too_thin = ratio < cfg.thickness_threshold and R_o > band
     too_thick = ratio > cfg.thickness_upper and O_r > cfg.thick_min_excess * info.n_ink
 
-    skel = skeletonize(ex) if n_ex else np.zeros_like(ex)
-    branch = branch_points(skel)
+    skel = _skeleton(ex) if n_ex else np.zeros_like(ex)
     width_px = _widths(ex, skel)
     half = 0.5 * max(width_px, info.width_px)
-    connected = {j.id: _junction_connected(ex, skel, branch, plan, j, cfg, half)
+    dense = {s.id: _resample(s.points, 0.5)[0] for s in plan.strokes}
+    connected = {j.id: _junction_connected(ex, skel, dense, j, cfg, half)
                  for j in plan.junctions if j.kind == "junction"}
 
     reach = max(3.0 * info.width_px, 6.0)

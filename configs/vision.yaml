@@ -4,13 +4,19 @@ rectify:
   method: auto            # auto | dlt | ga | ecc
   objective: symmetric    # symmetric (O_r + R_o) | thesis (Eqn 4.3, O_r alone)
   use_markers: true
-  ink_stroke_px: 16.0     # larger than the widest stroke, for the paper-level estimate
-  ecc_content: drawing    # drawing | both | marks
-  ecc_levels: 5
+  ink_stroke_px: 24.0     # larger than the widest stroke, for the paper-level estimate
+  ecc_content: auto       # auto (marks when found, else drawing) | marks | drawing | both
+  ecc_levels: 5           # pyramid levels on the drawing
+  ecc_marks_levels: 2     # pyramid levels on the thin registration crosses
+  ecc_marks_aruco: false  # ArUco squares in the marks template too
+  ecc_marks_paper_px: 10.0  # paper-level kernel for ECC on the marks (just wider than the crosses)
+  ecc_marks_global: false   # false: ECC per cross + DLT; true: one homography ECC on all marks
+  ecc_cross_passes: 2
   ecc_iterations: 40
   ecc_eps: 1.0e-5
   ecc_gauss_size: 1
   ecc_template_blur: 1.2
+  ecc_width_match_px: 0.75  # drawing ECC: re-align to a template of the execution's width
   ga:                     # thesis Result 1 (580x580)
     d_r: 0.5
     d_min: -20.0
@@ -22,14 +28,17 @@ rectify:
     p_c: 0.7
     mutation_scale: 0.7   # p_m = 0.7 / l_bit
     seed_start: true
-    max_points: 6000      # ink pixels sampled per image (fixed subsample)
+    max_points: 8000      # ink pixels sampled per image (fixed subsample)
     gray_code: true       # Gray-coded genes (Sheffield bs2rv option)
-    extra_stages: 4       # finer GA runs around the best; 0 = the thesis exactly
+    first_runs: 2         # independent thesis runs, the best continues (1 = the thesis)
+    extra_stages: 4       # finer GA runs around the best (0, first_runs 1, gray_code false = the thesis exactly)
     stage_shrink: 2.5
 assess:
   thickness_threshold: 0.3   # press more while O_r/R_o < 0.3 (DESIGN errata)
   thickness_upper: 3.0       # accept only while O_r/R_o <= 3
   min_iou: 0.4
+  thickness_deadband: 0.05   # too thin only when R_o > 5 % of the original's ink
+  thick_min_excess: 0.5      # too thick only when O_r > 50 % of the original's ink
   require_ends_covered: false
   junction_disc_scale: 1.0
   junction_disc_min_px: 3.0

@@ -65,7 +65,7 @@ def test_markers_then_ecc_without_any_clicking(scene):
     ink, views = scene
     v = views[0]
     r = rectify(v.image, ink, v.layout, None, "auto")
-    assert r.method == "markers+ecc" and err(r.H, v) < 0.15 and r.n_correspondences >= 20
+    assert r.method == "markers+ecc" and err(r.H, v) < 0.15 and r.n_correspondences == 8
     dlt = rectify(v.image, ink, v.layout, None, "dlt")
     assert dlt.method == "markers" and err(dlt.H, v) < 1.5 and dlt.cost >= r.cost
 
@@ -88,16 +88,25 @@ def test_ga_from_rough_corners(scene):
     assert r.method == "corners+ga" and r.cost < 0.25 * r.initial_cost
 
 
-def test_ecc_failure_falls_back_and_says_so(scene):
-    ink, views = scene
-    v = views[0]
-    # markers are visible but the drawing was never executed: content ECC cannot correlate
-    blank_ink = np.zeros_like(ink)
-    blank = synthetic_view(blank_ink, np.random.default_rng(21), gradient=0.5, noise_sigma=4.0)
+def test_unexecuted_sheet_still_registers_and_content_ecc_falls_back():
+    ink = random_line_drawing(np.random.default_rng(11))
+    # the marks are on the sheet but the drawing was never executed
+    blank = synthetic_view(np.zeros_like(ink), np.random.default_rng(21), gradient=0.5, noise_sigma=4.0)
     r = rectify(blank.image, ink, blank.layout, None, "auto")
+    assert r.method == "markers+ecc" and r.converged and err(r.H, blank) < 0.15
+    # forcing ECC on the (absent) drawing fails: the markers estimate is kept, and said so
+    r = rectify(blank.image, ink, blank.layout, None, "auto", RectifyConfig(ecc_content="drawing"))
     assert not r.converged and "kept the markers estimate" in r.message
     assert r.method == "markers" and err(r.H, blank) < 1.5
-    assert v is not None
+
+
+def test_thick_broken_execution_does_not_pull_the_marks_estimate():
+    ink = random_line_drawing(np.random.default_rng(12))
+    ex = cv2.dilate(ink.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    ex[::40] = False  # broken traces every 40 rows
+    v = synthetic_view(ex, np.random.default_rng(23), gradient=0.5, noise_sigma=4.0)
+    r = rectify(v.image, ink, v.layout)
+    assert r.method == "markers+ecc" and err(r.H, v) < 0.15
 
 
 def test_no_marks_and_no_corners_is_a_clear_error(scene):
@@ -138,3 +147,81 @@ def test_cli_json(scene, tmp_path, capsys):
     assert ov.shape == (580, 580, 3)
     assert main(["rectify", str(cap), "--reference", str(ref), "--corners", "1,2"]) == 2
     assert "expected 8 numbers" in capsys.readouterr().err
+
+
+def test_global_marks_ecc_agrees_with_per_cross_ecc(scene):
+    ink, views = scene
+    v = views[1]
+    local = rectify(v.image, ink, v.layout)
+    glob = rectify(v.image, ink, v.layout, config=RectifyConfig(ecc_marks_global=True))
+    assert local.method == glob.method == "markers+ecc"
+    assert err(local.H, v) < 0.15 and err(glob.H, v) < 0.15
+
+
+def test_crosses_alone_from_rough_corners():
+    # a sheet with only the robot's crosses (no printed ArUco) and hand-picked rough corners
+    ink = random_line_drawing(np.random.default_rng(13))
+    lay = SheetLayout((580, 580), 1 / 0.3, use_aruco=False)
+    v = synthetic_view(ink, np.random.default_rng(31), layout=lay)
+    rough = v.corners_true + np.random.default_rng(3).uniform(-20, 20, (4, 2))
+    r = rectify(v.image, ink, lay, rough)
+    assert r.method == "crosses+ecc" and err(r.H, v) < 0.15
+
+
+def test_centre_cross_is_removed_from_the_execution_but_strokes_are_kept():
+    from robodraw_env.vision.rectify import remove_marks
+
+    lay = SheetLayout((580, 580), 1 / 0.3)
+    target = np.zeros((580, 580), bool)
+    target[100:106, 50:530] = True  # a stroke far from the centre cross
+    target[285:295, 200:250] = True  # and one that ends under the cross's left arm
+    v = synthetic_view(target, np.random.default_rng(41), layout=lay)
+    r = rectify(v.image, target, lay)
+    ex = ink_mask(warp_to_reference(v.image, r.H, target.shape))
+    assert ex[288:292, 286:294].any()  # the cross is there, right in the drawing area
+    clean = remove_marks(ex, lay, target)
+    assert not clean[276:304, 276:304].any()  # all four arms are gone
+    assert clean[100:106, 60:520].mean() > 0.9 and clean[287:293, 205:245].mean() > 0.9
+
+
+def test_two_markers_lost_still_registers_or_refuses_cleanly():
+    # markers 2 and 3 (bottom) covered: 2 markers on one side fix H badly; the crosses rescue it
+    ink = random_line_drawing(np.random.default_rng(14))
+    v = synthetic_view(ink, np.random.default_rng(51))
+    img = v.image.copy()
+    lay = v.layout
+    for mid in (2, 3):
+        c = lay.aruco_corners_px()[mid]
+        cap = np.c_[c, np.ones(4)] @ np.linalg.inv(v.H_true).T
+        cap = cap[:, :2] / cap[:, 2:]
+        cv2.fillConvexPoly(img, np.round(cap).astype(np.int32), (200, 200, 190))
+    assert len(detect_aruco(img, lay).aruco_ids) == 2
+    r = rectify(img, ink, lay)
+    assert r.method in ("markers+ecc", "crosses+ecc") and err(r.H, v) < 0.3
+
+
+def test_thesis_objective_is_O_r(scene):
+    from robodraw_env.vision.binarize import to_gray
+    from robodraw_env.vision.rectify import overlap_cost
+
+    ink, views = scene
+    v = views[0]
+    ex = ink_mask(warp_to_reference(to_gray(v.image), v.H_true, ink.shape), stroke_px=24.0)
+    O_r, R_o = int((ex & ~ink).sum()), int((ink & ~ex).sum())
+    assert overlap_cost(v.image, ink, v.H_true, "thesis") == O_r
+    assert overlap_cost(v.image, ink, v.H_true, "symmetric") == O_r + R_o
+    rough = v.corners_true + np.random.default_rng(8).uniform(-20, 20, (4, 2))
+    cfg = RectifyConfig(objective="thesis", ga=GAConfig(n_ind=40, n_gen=30, extra_stages=1))
+    r = rectify(v.image, ink, NO_MARKS, rough, "ga", cfg, np.random.default_rng(1))
+    assert r.method == "corners+ga" and r.cost < r.initial_cost
+
+
+def test_thinner_execution_from_rough_corners_is_width_matched():
+    ink = random_line_drawing(np.random.default_rng(15))
+    thin = cv2.erode(ink.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    v = synthetic_view(thin, np.random.default_rng(61), gradient=0.5, noise_sigma=4.0)
+    rough = v.corners_true + np.random.default_rng(4).uniform(-20, 20, (4, 2))
+    plain = rectify(v.image, ink, NO_MARKS, rough, config=RectifyConfig(ecc_width_match_px=0.0))
+    matched = rectify(v.image, ink, NO_MARKS, rough)
+    assert "matched to the execution" in matched.message
+    assert err(matched.H, v) < 0.2 and err(matched.H, v) < err(plain.H, v)

@@ -18,7 +18,12 @@ from robodraw_env.vision.binarize import ink_mask, to_gray
 from robodraw_env.vision.dlt import corner_error_px, dlt_homography
 from robodraw_env.vision.layout import SheetLayout
 from robodraw_env.vision.rectify import RectifyConfig, rectify, warp_to_reference
-from robodraw_env.vision.synthetic import random_line_drawing, synthetic_view
+from robodraw_env.vision.synthetic import (
+    lattice_plan,
+    plan_ink,
+    random_line_drawing,
+    synthetic_view,
+)
 
 
 def _views(n: int, seed: int = 0):
@@ -46,23 +51,6 @@ def _plain_ecc(v, ink: np.ndarray, rough: np.ndarray) -> float:
     except cv2.error:
         H = H0
     return float(corner_error_px(H, v.H_true, v.layout.image_corners_px()).max())
-
-
-def _plan_for(ink: np.ndarray):
-    """A small hand-made plan (a T and a cross) matching a drawing made for it."""
-    from planners.types import DrawingPlan, Junction, Stroke
-
-    strokes = [Stroke(0, [[100, 100], [290, 100]], start_node=1, end_node=0),
-               Stroke(1, [[290, 100], [480, 100]], start_node=0, end_node=2),
-               Stroke(2, [[290, 100], [290, 480]], start_node=0, end_node=3),
-               Stroke(3, [[120, 300], [460, 300]], start_node=4, end_node=5)]
-    nodes = [Junction(0, [290, 100], 4.0, "junction", [(0, "end"), (1, "start"), (2, "start")]),
-             Junction(1, [100, 100], 4.0, "free_end", [(0, "start")]),
-             Junction(2, [480, 100], 4.0, "free_end", [(1, "end")]),
-             Junction(3, [290, 480], 4.0, "free_end", [(2, "end")]),
-             Junction(4, [120, 300], 4.0, "free_end", [(3, "start")]),
-             Junction(5, [460, 300], 4.0, "free_end", [(3, "end")])]
-    return DrawingPlan(ink.shape, 1 / 0.3, strokes, nodes)
 
 
 def run_benchmarks(quick: bool = False) -> dict:
@@ -93,6 +81,23 @@ def run_benchmarks(quick: bool = False) -> dict:
     out["rectify_markers_corner_err_px_worst"] = round(float(np.max(errs_m)), 4)
     out["plain_ecc_corner_err_px"] = round(float(np.median(plain)), 3)
 
+    # an execution unlike the target (thicker, with gaps): the marks keep H exact, content cannot
+    rng = np.random.default_rng(99)
+    thick = cv2.dilate(ink.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    for _ in range(25):
+        x, y = rng.integers(50, 530, 2)
+        thick[y - 6:y + 6, x - 6:x + 6] = False
+    e_m, e_c = [], []
+    for k in range(2 if quick else 5):
+        r_ = np.random.default_rng(2000 + k)
+        v = synthetic_view(thick, r_)
+        rough = v.corners_true + r_.uniform(-20.0, 20.0, (4, 2))
+        e_m.append(corner_error_px(rectify(v.image, ink, v.layout).H, v.H_true, v.layout.image_corners_px()).max())
+        e_c.append(corner_error_px(rectify(v.image, ink, no_marks, rough).H, v.H_true,
+                                   v.layout.image_corners_px()).max())
+    out["rectify_thick_exec_markers_corner_err_px"] = round(float(np.median(e_m)), 4)
+    out["rectify_thick_exec_corners_corner_err_px"] = round(float(np.median(e_c)), 4)
+
     # the thesis GA from the rough corners
     g_secs, g_ratio, g_err = [], [], []
     for k, (v, rough) in enumerate(views[: (2 if quick else 5)]):
@@ -105,21 +110,24 @@ def run_benchmarks(quick: bool = False) -> dict:
     out["ga_cost_ratio"] = round(float(np.median(g_ratio)), 4)
     out["ga_cost_ratio_worst"] = round(float(np.max(g_ratio)), 4)
     out["ga_corner_err_px"] = round(float(np.median(g_err)), 3)
-    thesis_cfg = replace(cfg, ga=replace(cfg.ga, extra_stages=0))
+    thesis_cfg = replace(cfg, ga=replace(cfg.ga, extra_stages=0, first_runs=1, gray_code=False))
     v, rough = views[0]
     r = rectify(v.image, ink, no_marks, rough, "ga", thesis_cfg, np.random.default_rng(0))
     out["ga_thesis_single_run_cost_ratio"] = round(r.cost / r.initial_cost, 4)
 
-    # per-step assessment: warp + ink mask + assess, with H reused
-    plan = _plan_for(ink)
-    v, _ = views[0]
+    # per-step assessment: warp + ink mask + assess, with H reused, on a 16-junction lattice
+    plan = lattice_plan((h, w))
+    target = plan_ink(plan, 6.0)
+    v = synthetic_view(plan_ink(plan, 7.0), np.random.default_rng(7))
     H = v.H_true
     ts = []
     for _ in range(5 if quick else 25):
         t = time.perf_counter()
         rect = warp_to_reference(v.image, H, (h, w))
         ex = ink_mask(rect)
-        assess(ink, ex, plan)
+        a = assess(target, ex, plan)
         ts.append(time.perf_counter() - t)
     out["assess_ms_580"] = round(1000 * float(np.median(ts)), 2)
+    out["assess_lattice_iou"] = round(a.iou, 4)
+    out["assess_lattice_junctions_connected"] = f"{a.n_connected}/{len(a.junction_connected)}"
     return out

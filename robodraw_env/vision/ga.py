@@ -10,7 +10,14 @@ The thesis evaluated each individual by warping the whole image (45–60 min in 
 whole generation is evaluated at once by mapping *ink pixels only*: executed ink that lands off
 the original's ink (O_r, weighted by the homography's area change) and original ink whose
 pre-image is not executed ink (R_o). The default objective is O_r + R_o, which cannot be won by
-shrinking the drawing into the original's strokes; ``objective="thesis"`` is Eqn 4.3's O_r.
+shrinking the drawing into the original's strokes; ``objective="thesis"`` is Eqn 4.3's O_r;
+``"chamfer"`` is a symmetric truncated distance (a smoother landscape, for experiments).
+
+Defaults depart from the thesis in two configurable ways, both because one thesis run from
+±20 px corners stops at ~0.1–0.2 of the initial objective on thin lines: genes are Gray coded
+(no Hamming cliffs), and ``extra_stages`` finer runs follow around the best individual.
+Two independent first runs are made and the better one continues (``first_runs``).
+``gray_code=False, first_runs=1, extra_stages=0`` is the thesis exactly.
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import cv2
 import numpy as np
 
 from planners.errors import ConfigError, InputError
@@ -38,12 +46,13 @@ class GAConfig:
     p_c: float = field(default=0.7, metadata={"range": (0.0, 1.0)})
     mutation_scale: float = field(default=0.7, metadata={"range": (0.0, 10.0)})  # p_m = this / l_bit
     seed_start: bool = True  # put ΔP ≈ 0 (the rough points themselves) into the first population
-    max_points: int = field(default=6000, metadata={"range": (100, 10_000_000)})
+    max_points: int = field(default=8000, metadata={"range": (100, 10_000_000)})
     gray_code: bool = True  # Sheffield bs2rv option: Gray-coded genes (no Hamming cliffs)
-    # Our addition, 0 = the thesis exactly: after the first run, ``extra_stages`` more runs
+    # Our addition (0 = the thesis): after the first run, ``extra_stages`` more runs
     # centred on the best ΔP so far, each with range and d_r divided by ``stage_shrink`` and
     # half the generations. One GA run at d_r = 0.5 px stops short of sub-pixel alignment.
     extra_stages: int = field(default=4, metadata={"range": (0, 10)})
+    first_runs: int = field(default=2, metadata={"range": (1, 20)})  # independent thesis runs; best kept
     stage_shrink: float = field(default=2.5, metadata={"range": (1.5, 100.0)})
 
     @property
@@ -76,7 +85,7 @@ class InkObjective:
     """O_r, R_o of many homographies at once, from ink pixel lists (see module docstring)."""
 
     def __init__(self, captured_ink: np.ndarray, reference_ink: np.ndarray, rng: np.random.Generator,
-                 max_points: int = 6000, objective: str = "symmetric",
+                 max_points: int = 8000, objective: str = "symmetric",
                  truncate_px: float = 20.0) -> None:
         if objective not in OBJECTIVES:
             raise ConfigError(f"objective: expected one of {list(OBJECTIVES)}, got {objective!r}")
@@ -90,10 +99,10 @@ class InkObjective:
         if len(cx) == 0:
             raise InputError("captured: no ink found in the camera image")
         self.n_ref = len(rx)
+        self.ref_code = (1 + self.ref).astype(np.uint8)
+        self.cap_code = self.cap.astype(np.uint8)
         self.truncate_px = float(truncate_px)
         if objective == "chamfer":
-            import cv2
-
             def dt(m: np.ndarray) -> np.ndarray:
                 d = cv2.distanceTransform((~m).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
                 return np.minimum(d, self.truncate_px).astype(np.float32)
@@ -135,15 +144,18 @@ class InkObjective:
         """(O_r, R_o) for a batch of homographies ``H`` (B, 3, 3), captured → reference."""
         H = np.asarray(H, np.float64).reshape(-1, 3, 3)
         # O_r: executed ink mapped into the reference frame, off the original's ink, weighted by
-        # the area one camera pixel covers there (|det H| / w³)
+        # the area one camera pixel covers there (|det H| / w³). The lookup is one nearest-pixel
+        # remap of a code image: 0 outside the frame, 1 paper, 2 ink.
         x, y, w = self._map(H, self.cap_pts)
-        inside, on_ink = self._lookup(self.ref, x, y)
-        area = (np.abs(np.linalg.det(H)).astype(np.float32)[:, None] / np.abs(w) ** 3)
-        O_r = ((inside & ~on_ink) * area).sum(axis=1, dtype=np.float64) * self.cap_w
+        code = cv2.remap(self.ref_code, x, y, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
+                         borderValue=0)
+        area = np.abs(np.linalg.det(H)).astype(np.float32)[:, None] / np.abs(w) ** 3
+        O_r = ((code == 1) * area).sum(axis=1, dtype=np.float64) * self.cap_w
         # R_o: original ink whose pre-image in the camera is not executed ink
         x, y, _ = self._map(np.linalg.inv(H), self.ref_pts)
-        _, covered = self._lookup(self.cap, x, y)
-        R_o = (~covered).sum(axis=1) * self.ref_w
+        covered = cv2.remap(self.cap_code, x, y, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
+                            borderValue=0)
+        R_o = (covered == 0).sum(axis=1) * self.ref_w
         return O_r, R_o
 
     def chamfer(self, H: np.ndarray) -> np.ndarray:
@@ -220,9 +232,10 @@ def ga_refine_staged(rough_points: np.ndarray, ref_points: np.ndarray, objective
     from dataclasses import replace
 
     P0 = np.asarray(rough_points, np.float64).reshape(4, 2)
-    res = ga_refine(P0, ref_points, objective, cfg, rng)
-    history = [res.history]
-    delta, evals = res.delta.copy(), res.evaluations
+    runs = [ga_refine(P0, ref_points, objective, cfg, rng) for _ in range(cfg.first_runs)]
+    res = min(runs, key=lambda r: r.cost)
+    history = [np.minimum.reduce([r.history for r in runs])]
+    delta, evals = res.delta.copy(), sum(r.evaluations for r in runs)
     stage_cfg = cfg
     best = res
     for _ in range(cfg.extra_stages):

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from planners.errors import InputError
 from robodraw_env.vision.binarize import to_gray
 from robodraw_env.vision.dlt import apply_homography, dlt_homography
 from robodraw_env.vision.layout import SheetLayout
@@ -124,35 +125,126 @@ def find_crosses(image: np.ndarray, layout: SheetLayout, H: np.ndarray,
     return out
 
 
+def _fit_rejecting_outliers(corr: Correspondences, max_px: float = 2.0
+                            ) -> tuple[np.ndarray | None, Correspondences]:
+    """DLT, drop correspondences off by more than ``max_px`` (reference px), refit once."""
+    try:
+        H = dlt_homography(corr.captured, corr.reference)
+    except InputError:
+        return None, corr
+    res = np.linalg.norm(apply_homography(H, corr.captured) - corr.reference, axis=1)
+    keep = res <= max(max_px, 3.0 * float(np.median(res)))
+    if keep.all():
+        return H, corr
+    n_aruco = len(corr.aruco_ids) * 4
+    ids_a = [i for k, i in enumerate(corr.aruco_ids) if keep[4 * k:4 * k + 4].all()]
+    ids_c = [i for k, i in enumerate(corr.cross_ids) if keep[n_aruco + k]]
+    kept = Correspondences(corr.captured[keep], corr.reference[keep], ids_a, ids_c)
+    try:
+        return dlt_homography(kept.captured, kept.reference), kept
+    except InputError:
+        return None, kept
+
+
 def marker_homography(image: np.ndarray, layout: SheetLayout,
                       H0: np.ndarray | None = None) -> tuple[np.ndarray | None, Correspondences, str]:
-    """Homography (captured → reference) from ArUco corners and crosses; ``None`` if too few.
+    """Homography (captured → reference) from ArUco corners and crosses; ``None`` if unreliable.
 
     ``H0`` is an optional rough estimate (e.g. from hand-picked corners) used to look for the
-    crosses when no ArUco marker is visible. Returns ``(H, correspondences, source)``.
+    crosses when fewer than 3 ArUco markers are visible (2 markers on one side of the sheet
+    fix a homography badly). Correspondences that disagree with the fit by > 2 px are
+    dropped; a fit that still leaves residuals > 1 px (median) is refused.
+    Returns ``(H, correspondences, source)``.
     """
     corr = detect_aruco(image, layout)
     H = None
     source = ""
-    if len(corr) >= 4:
+    wide = 25.0
+    if len(corr.aruco_ids) >= 3:
         H = dlt_homography(corr.captured, corr.reference)
-        source = "markers"
+        source, wide = "markers", 10.0
     elif H0 is not None:
         H = np.asarray(H0, float)
+    elif len(corr.aruco_ids) == 2:
+        H = dlt_homography(corr.captured, corr.reference)  # rough: only to look for the crosses
     if H is None:
         return None, corr, ""
+    allc = corr
     # two passes: a wide search from the rough estimate, then a tight one from the refined one
-    for search in (25.0 if not source else 10.0, 4.0):
+    for search in (wide, 4.0):
         crosses = find_crosses(image, layout, H, search_px=search)
-        allc = Correspondences(np.vstack([corr.captured, crosses.captured]),
+        cand = Correspondences(np.vstack([corr.captured, crosses.captured]),
                                np.vstack([corr.reference, crosses.reference]),
                                list(corr.aruco_ids), list(crosses.cross_ids))
-        if len(allc) >= 4:
-            try:
-                H = dlt_homography(allc.captured, allc.reference)
-            except Exception:
-                break
-            source = "markers" if corr.aruco_ids else "crosses"
+        if len(cand) < 4:
+            break
+        Hn, kept = _fit_rejecting_outliers(cand)
+        if Hn is None:
+            break
+        H, allc = Hn, kept
+        source = "markers" if kept.aruco_ids else "crosses"
     if not source:
         return None, corr, ""
+    res = np.linalg.norm(apply_homography(H, allc.captured) - allc.reference, axis=1)
+    if len(allc) < 4 or float(np.median(res)) > 1.0:
+        return None, allc, ""
     return H, allc, source
+
+
+def refine_crosses_ecc(image: np.ndarray, layout: SheetLayout, H: np.ndarray, passes: int = 2,
+                       paper_px: float = 10.0, blur_sigma: float = 1.2,
+                       exclude_inside: bool = True) -> tuple[np.ndarray, Correspondences, str]:
+    """Sub-pixel cross centres by ECC (translation) in locally rectified patches, then DLT.
+
+    Each cross is symmetric, so blur and line thickness cannot shift the estimate; only the
+    8 crosses around the drawing are used (the centre one may be inked over). Each pass
+    re-rectifies the patches with the newest H, so the local perspective left is negligible.
+    Returns ``(H, correspondences, message)``; ``H`` is unchanged if too few crosses converge.
+    """
+    from robodraw_env.vision.binarize import reflectance
+
+    corr = empty()
+    if not layout.use_crosses:
+        return H, corr, "no crosses in the layout"
+    refl = reflectance(image, paper_px)
+    tmpl, c = cross_template(layout, pad=4)
+    tmpl = 1.0 - tmpl
+    if blur_sigma > 0:
+        tmpl = cv2.GaussianBlur(tmpl, (0, 0), blur_sigma)
+    n = tmpl.shape[0]
+    w, h = layout.image_size
+    centres = layout.cross_centres_px()
+    keep = [k for k, p in enumerate(centres)
+            if not (exclude_inside and 0 <= p[0] <= w and 0 <= p[1] <= h)]
+    crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 50, 1e-6)
+    msg = ""
+    for _ in range(passes):
+        Hinv = np.linalg.inv(H)
+        corr = empty()
+        for k in keep:
+            centre = centres[k]
+            o = centre - c  # patch pixel (u, v) <-> reference o + (u, v)
+            T = np.array([[1, 0, -o[0]], [0, 1, -o[1]], [0, 0, 1.0]]) @ H
+            patch = cv2.warpPerspective(refl, T, (n, n), flags=cv2.INTER_LINEAR,
+                                        borderMode=cv2.BORDER_REPLICATE)
+            if float(patch.std()) < 1e-3:
+                continue
+            W = np.eye(2, 3, dtype=np.float32)
+            try:
+                _, W = cv2.findTransformECC(tmpl, patch, W, cv2.MOTION_TRANSLATION, crit, None, 1)
+            except cv2.error:
+                continue  # not a cross here (occluded, off the picture): leave it out
+            t = W[:, 2].astype(float)
+            if np.hypot(*t) > 3.0:
+                continue  # jumped to something else
+            found_ref = centre + t
+            corr.extend(apply_homography(Hinv, found_ref[None])[0], centre)
+            corr.cross_ids.append(k)
+        if len(corr) < 4:
+            msg = f"only {len(corr)} crosses refined; kept the previous estimate"
+            return H, corr, msg
+        try:
+            H = dlt_homography(corr.captured, corr.reference)
+        except InputError as exc:  # e.g. the 4 crosses left lie on one line
+            return H, corr, f"refined crosses do not fix a homography ({exc}); kept the previous estimate"
+    return H, corr, msg

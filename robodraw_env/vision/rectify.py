@@ -19,7 +19,7 @@ from robodraw_env.vision.binarize import ink_mask, reflectance, to_gray
 from robodraw_env.vision.dlt import dlt_homography
 from robodraw_env.vision.ga import GAConfig, InkObjective, ga_refine_staged
 from robodraw_env.vision.layout import SheetLayout
-from robodraw_env.vision.markers import marker_homography
+from robodraw_env.vision.markers import marker_homography, refine_crosses_ecc
 from robodraw_env.vision.refine import build_template, ecc_refine
 
 METHODS = ("auto", "dlt", "ga", "ecc")
@@ -50,14 +50,27 @@ class RectifyConfig:
     method: str = "auto"  # auto | dlt | ga | ecc
     objective: str = "symmetric"  # symmetric (O_r + R_o) | thesis (Eqn 4.3: O_r alone)
     use_markers: bool = True  # look for ArUco markers and crosses of the layout
-    ink_stroke_px: float = field(default=16.0, metadata={"range": (2.0, 200.0)})  # > widest stroke
+    ink_stroke_px: float = field(default=24.0, metadata={"range": (2.0, 200.0)})  # > widest stroke
     # ECC: template content, pyramid, stopping
-    ecc_content: str = "drawing"  # drawing | both (drawing + crosses) | marks (crosses only)
-    ecc_levels: int = field(default=5, metadata={"range": (1, 8)})
+    # auto: the registration marks when they were found (unbiased by the execution), else the
+    # target drawing | marks | drawing | both
+    ecc_content: str = "auto"
+    ecc_levels: int = field(default=5, metadata={"range": (1, 8)})  # pyramid on the drawing
+    ecc_marks_levels: int = field(default=2, metadata={"range": (1, 8)})  # on thin marks: few
+    ecc_marks_aruco: bool = False  # put the ArUco squares in the marks template too
+    # paper-level kernel for ECC on the marks: just wider than the 2 px crosses; a wider one
+    # lets the table edge and the lighting's curvature bias the crosses (0.07 -> 0.12 px)
+    ecc_marks_paper_px: float = field(default=10.0, metadata={"range": (2.0, 200.0)})
+    # marks: ECC per cross + DLT (fast, default) or one homography ECC on all marks at once
+    ecc_marks_global: bool = False
+    ecc_cross_passes: int = field(default=2, metadata={"range": (1, 10)})
     ecc_iterations: int = field(default=40, metadata={"range": (1, 1000)})
     ecc_eps: float = field(default=1e-5, metadata={"range": (0.0, 1.0)})
     ecc_gauss_size: int = field(default=1, metadata={"range": (1, 31)})
     ecc_template_blur: float = field(default=1.2, metadata={"range": (0.0, 10.0)})
+    # drawing ECC: if the execution's strokes are wider/thinner than the original's by more
+    # than this (px), align again to a template of the execution's width (0 = off)
+    ecc_width_match_px: float = field(default=0.75, metadata={"range": (0.0, 100.0)})
     ga: GAConfig = GAConfig()
 
     def __post_init__(self) -> None:
@@ -65,8 +78,9 @@ class RectifyConfig:
             raise ConfigError(f"rectify.method: expected one of {list(METHODS)}, got {self.method!r}")
         if self.objective not in ("symmetric", "thesis"):
             raise ConfigError(f"rectify.objective: expected 'symmetric' or 'thesis', got {self.objective!r}")
-        if self.ecc_content not in ("drawing", "both", "marks"):
-            raise ConfigError(f"rectify.ecc_content: expected drawing, both or marks, got {self.ecc_content!r}")
+        if self.ecc_content not in ("auto", "drawing", "both", "marks"):
+            raise ConfigError(f"rectify.ecc_content: expected auto, drawing, both or marks, "
+                              f"got {self.ecc_content!r}")
         if self.ecc_gauss_size % 2 == 0:
             raise ConfigError(f"rectify.ecc_gauss_size: expected an odd number, got {self.ecc_gauss_size}")
 
@@ -98,14 +112,64 @@ def warp_to_reference(captured: np.ndarray, H: np.ndarray, shape: tuple[int, int
                                flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
+def marks_in_frame(layout: SheetLayout, shape: tuple[int, int], pad_px: float = 2.0) -> np.ndarray:
+    """Bool mask of the layout's marks that fall inside the reference frame (e.g. the centre cross).
+
+    The 3×3 crosses put one in the middle of the drawing; in a rectified execution it is ink
+    the robot drew on purpose, not part of the drawing.
+    """
+    from robodraw_env.vision.refine import _render_marks_precisely
+
+    h, w = shape
+    cov = _render_marks_precisely(layout, (h, w), 0, 3)
+    k = int(2 * np.ceil(pad_px) + 1)
+    return cv2.dilate((cov > 0.05).astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
+
+
+def remove_marks(executed: np.ndarray, layout: SheetLayout, target: np.ndarray | None = None,
+                 pad_px: float = 2.0) -> np.ndarray:
+    """``executed`` without the registration marks inside the frame; where the original has ink
+    (a stroke crossing the centre cross), the execution is kept as it is."""
+    m = marks_in_frame(layout, executed.shape, pad_px)
+    if target is not None:
+        near = cv2.dilate(np.asarray(target, np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
+        m &= ~near
+    return np.asarray(executed, bool) & ~m
+
+
 def overlap_cost(captured: np.ndarray, ref_ink: np.ndarray, H: np.ndarray, objective: str,
-                 stroke_px: float = 16.0) -> float:
+                 stroke_px: float = 24.0) -> float:
     """o(H) on the rectified image itself: O_r (thesis) or O_r + R_o (symmetric)."""
     rect = warp_to_reference(to_gray(captured), H, ref_ink.shape)
     ex = ink_mask(rect, stroke_px=stroke_px)
     O_r = int(np.count_nonzero(ex & ~ref_ink))
     R_o = int(np.count_nonzero(ref_ink & ~ex))
     return float(O_r if objective == "thesis" else O_r + R_o)
+
+
+def _match_widths(cap: np.ndarray, ref: np.ndarray, H: np.ndarray, cfg: RectifyConfig
+                  ) -> tuple[np.ndarray, str]:
+    """Re-run drawing ECC against a template of the execution's stroke width, if it differs."""
+    from robodraw_env.vision.refine import width_matched_template
+    from robodraw_env.vision.width import median_width_px
+
+    w_ref = median_width_px(ref)
+    refl = reflectance(cap, cfg.ink_stroke_px)
+    delta = 0.0
+    note = ""
+    for _ in range(2):
+        w_ex = median_width_px(ink_mask(warp_to_reference(to_gray(cap), H, ref.shape), cfg.ink_stroke_px))
+        if abs(w_ex - w_ref - delta) <= cfg.ecc_width_match_px:
+            break
+        delta = w_ex - w_ref
+        tmpl = width_matched_template(ref, delta, cfg.ecc_template_blur)
+        res = ecc_refine(tmpl, refl, H, levels=3, iterations=cfg.ecc_iterations, eps=cfg.ecc_eps,
+                         gauss_size=cfg.ecc_gauss_size)
+        if res.levels_done == 0 or not res.converged:
+            return H, f"; width-matched ECC failed ({res.message}), kept the plain ECC estimate"
+        H = res.H
+        note = f"; template matched to the execution's strokes ({delta:+.1f} px wide)"
+    return H, note
 
 
 def _check_corners(corners: np.ndarray | None) -> np.ndarray | None:
@@ -165,6 +229,7 @@ def rectify(captured: np.ndarray, reference: np.ndarray, layout: SheetLayout | N
     initial = overlap_cost(cap, ref, H, cfg.objective, cfg.ink_stroke_px)
     H_start = H.copy()
     converged, msg, how = True, "", start
+    content = ""
     if method == "dlt":
         pass
     elif method == "ga":
@@ -182,17 +247,41 @@ def rectify(captured: np.ndarray, reference: np.ndarray, layout: SheetLayout | N
         H, how = res.H, f"{start}+ga"
         msg = f"GA: {res.evaluations} evaluations, objective {res.initial_cost:.0f} -> {res.cost:.0f}"
     else:  # ecc, auto
-        tmpl = build_template(ref, layout, cfg.ecc_content, cfg.ecc_template_blur)
-        res = ecc_refine(tmpl, reflectance(cap, cfg.ink_stroke_px), H, levels=cfg.ecc_levels,
-                         iterations=cfg.ecc_iterations, eps=cfg.ecc_eps, gauss_size=cfg.ecc_gauss_size)
-        converged, msg = res.converged, res.message
-        if res.levels_done > 0:
-            H, how = res.H, f"{start}+ecc"
+        content = cfg.ecc_content
+        if content == "auto":
+            content = "marks" if start in ("markers", "crosses") else "drawing"
+        if content in ("marks", "both") and start == "corners":
+            content = "drawing"  # no marks were found: nothing to align them to
+        if content == "marks" and not cfg.ecc_marks_global:
+            # ECC per cross (translation, in patches rectified by H), then DLT of the centres
+            Hc, corr, msg = refine_crosses_ecc(cap, layout, H, passes=cfg.ecc_cross_passes,
+                                               paper_px=cfg.ecc_marks_paper_px,
+                                               blur_sigma=cfg.ecc_template_blur)
+            if msg:
+                converged, msg = False, f"cross ECC: {msg} ({start} estimate)"
+            else:
+                H, how, n_corr = Hc, f"{start}+ecc", len(corr)
+                msg = f"ECC on {len(corr)} registration crosses"
         else:
-            msg = msg or "ECC did not run"
-            msg += f"; kept the {start} estimate"
+            tmpl = build_template(ref, layout, content, cfg.ecc_template_blur,
+                                  use_aruco=cfg.ecc_marks_aruco)
+            levels = cfg.ecc_marks_levels if content == "marks" else cfg.ecc_levels
+            paper_px = cfg.ecc_marks_paper_px if content == "marks" else cfg.ink_stroke_px
+            res = ecc_refine(tmpl, reflectance(cap, paper_px), H, levels=levels,
+                             iterations=cfg.ecc_iterations, eps=cfg.ecc_eps,
+                             gauss_size=cfg.ecc_gauss_size)
+            converged, msg = res.converged, res.message
+            if res.levels_done > 0:
+                H, how = res.H, f"{start}+ecc"
+                msg = msg or f"ECC on the {'registration marks' if content == 'marks' else 'drawing'}"
+                if content == "drawing" and converged and cfg.ecc_width_match_px > 0:
+                    H, note = _match_widths(cap, ref, H, cfg)
+                    msg += note
+            else:
+                msg = msg or "ECC did not run"
+                msg += f"; kept the {start} estimate"
     cost = overlap_cost(cap, ref, H, cfg.objective, cfg.ink_stroke_px)
-    if method in ("ecc", "auto") and cost > initial and converged:
+    if method in ("ecc", "auto") and content != "marks" and cost > initial and converged:
         # content alignment made the overlap worse than the start: trust the start and say so
         msg = (f"ECC increased the objective ({initial:.0f} -> {cost:.0f}); kept the {start} estimate")
         converged, how, H, cost = False, start, H_start, initial

@@ -34,3 +34,14 @@ def test_width_of_drawn_lines():
         assert abs(widths[-1] - true) <= 1.0
     assert widths == sorted(widths)
     assert median_width_px(np.zeros((5, 5), bool)) == 0.0
+
+
+def test_no_registration_mark_lands_inside_the_drawing():
+    """Marks inside the frame would count as executed ink outside the original."""
+    layout = SheetLayout((400, 300), 1 / 0.3)
+    m = layout.margin_px
+    A = np.array([[1.0, 0, m], [0, 1.0, m], [0, 0, 1]])
+    shape = (int(300 + 2 * m), int(400 + 2 * m))
+    marks = render_marks(layout, shape, A)
+    inside = marks[int(np.ceil(m)):int(m) + 300, int(np.ceil(m)):int(m) + 400]
+    assert marks.sum() > 0 and inside.max() == 0.0

@@ -168,22 +168,6 @@ def test_crosses_alone_from_rough_corners():
     assert r.method == "crosses+ecc" and err(r.H, v) < 0.15
 
 
-def test_centre_cross_is_removed_from_the_execution_but_strokes_are_kept():
-    from robodraw_env.vision.rectify import remove_marks
-
-    lay = SheetLayout((580, 580), 1 / 0.3)
-    target = np.zeros((580, 580), bool)
-    target[100:106, 50:530] = True  # a stroke far from the centre cross
-    target[285:295, 200:250] = True  # and one that ends under the cross's left arm
-    v = synthetic_view(target, np.random.default_rng(41), layout=lay)
-    r = rectify(v.image, target, lay)
-    ex = ink_mask(warp_to_reference(v.image, r.H, target.shape))
-    assert ex[288:292, 286:294].any()  # the cross is there, right in the drawing area
-    clean = remove_marks(ex, lay, target)
-    assert not clean[276:304, 276:304].any()  # all four arms are gone
-    assert clean[100:106, 60:520].mean() > 0.9 and clean[287:293, 205:245].mean() > 0.9
-
-
 def test_two_markers_lost_still_registers_or_refuses_cleanly():
     # markers 2 and 3 (bottom) covered: 2 markers on one side fix H badly; the crosses rescue it
     ink = random_line_drawing(np.random.default_rng(14))

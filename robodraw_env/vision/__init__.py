@@ -2,7 +2,7 @@
 
 Knows nothing of the env, torch or Stable-Baselines3 (DESIGN.md dependency rule).
 
-- ``rectify.rectify`` / ``warp_to_reference`` / ``remove_marks``: camera image → reference frame
+- ``rectify.rectify`` / ``warp_to_reference``: camera image → reference frame
   (markers or rough corners, then ECC or the thesis's GA); ``RectifyConfig``.
 - ``binarize.ink_mask``: ink under uneven lighting.
 - ``assess.assess``: O_r, R_o, IoU/F1, thickness band, junction connectivity, stroke-end gaps,

@@ -112,31 +112,6 @@ def warp_to_reference(captured: np.ndarray, H: np.ndarray, shape: tuple[int, int
                                flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
-def marks_in_frame(layout: SheetLayout, shape: tuple[int, int], pad_px: float = 2.0) -> np.ndarray:
-    """Bool mask of the layout's marks that fall inside the reference frame (e.g. the centre cross).
-
-    The 3×3 crosses put one in the middle of the drawing; in a rectified execution it is ink
-    the robot drew on purpose, not part of the drawing.
-    """
-    from robodraw_env.vision.refine import _render_marks_precisely
-
-    h, w = shape
-    cov = _render_marks_precisely(layout, (h, w), 0, 3)
-    k = int(2 * np.ceil(pad_px) + 1)
-    return cv2.dilate((cov > 0.05).astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
-
-
-def remove_marks(executed: np.ndarray, layout: SheetLayout, target: np.ndarray | None = None,
-                 pad_px: float = 2.0) -> np.ndarray:
-    """``executed`` without the registration marks inside the frame; where the original has ink
-    (a stroke crossing the centre cross), the execution is kept as it is."""
-    m = marks_in_frame(layout, executed.shape, pad_px)
-    if target is not None:
-        near = cv2.dilate(np.asarray(target, np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
-        m &= ~near
-    return np.asarray(executed, bool) & ~m
-
-
 def overlap_cost(captured: np.ndarray, ref_ink: np.ndarray, H: np.ndarray, objective: str,
                  stroke_px: float = 24.0) -> float:
     """o(H) on the rectified image itself: O_r (thesis) or O_r + R_o (symmetric)."""

@@ -1,0 +1,446 @@
+"""GA-based full brush-stroke generation (thesis chapter 6), automatic and vectorised.
+
+A chromosome is binary (§6.4 item 7, Eqn 5.4): one gene per control-point group C_i (which of
+its candidate points the curve uses) and ``n`` pressure genes P_i in [pres_min, pres_max]. The
+trajectory is a curve over the chosen control points (a global Bezier as in the thesis, or a
+Catmull-Rom spline, i.e. piecewise cubic Bezier, through them); the pressure is linearly
+interpolated between the pressure points along it (Fig 6.11) and picks the size of a 2-D
+brush template stamped at every curve point, turned to the tangent (Fig 6.5).
+
+Objective (minimised, §6.3): ``w1·p1 + w2·p2`` unpainted inner / outer pixels (Eqn 5.1) +
+``w3·p3' + w4·p4'`` painted skin / out-of-skin pixels (Eqn 5.2) + ``w5·Σ|ΔP|`` (Eqn 5.3).
+Operators as the thesis (Chipperfield's GA toolbox): linear ranking fitness, stochastic
+universal sampling of ``N_ind·p_s`` parents, multi-point crossover with ``p_c``, bit mutation
+``p_m = 0.7 / l_bit``, fitness-based reinsertion (the best parents survive, so the best objective
+never worsens). Differences, for speed and autonomy: the control-point groups come from the
+stroke's skeleton and width (``planners.stroke_groups``), part of the initial population is
+seeded from that skeleton and the distance transform, and populations are rendered at a
+reduced resolution (``ga_max_side_px``) with one ``cv2.fillConvexPoly`` per stamp.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import cv2
+import numpy as np
+
+from planners.brush_templates import BrushLibrary, fill_stamps, render_gray
+from planners.errors import ConfigError, InputError
+from planners.stroke_groups import (
+    ControlGroups,
+    bernstein_basis,
+    catmull_rom_basis,
+    control_groups,
+)
+from planners.stroke_regions import StrokeRegions, stroke_regions
+from planners.types import DrawingPlan, Junction, Stroke
+
+CurveKind = Literal["bezier", "catmull_rom"]
+
+
+@dataclass(frozen=True)
+class StrokeGAConfig:
+    """Settings of the GA stroke generator; defaults follow thesis §6.4 (Result 3–6)."""
+
+    template: Literal["circular_spray", "water_drop", "water_drop_spray"] = "water_drop"
+    n_templates: int = field(default=50, metadata={"range": (2, 1000)})
+    min_template_px: float = field(default=2.0, metadata={"range": (0.5, 1000.0)})
+    max_template_px: float = field(default=100.0, metadata={"range": (1.0, 5000.0)})
+    pres_min: int = field(default=1, metadata={"range": (0, 1000)})
+    pres_max: int = field(default=50, metadata={"range": (1, 1000)})
+    n_pressure: int = field(default=20, metadata={"range": (2, 200)})
+    regions: tuple[float, float, float] = field(default=(0.35, 0.65, 0.85), metadata={"range": (0.0, 10.0)})
+    weights: tuple[float, float, float, float, float] = field(default=(3.0, 1.0, 1.0, 3.0, 1.0),
+                                                              metadata={"range": (0.0, 1e6)})
+    n_ind: int = field(default=60, metadata={"range": (4, 10000)})
+    n_gen: int = field(default=151, metadata={"range": (0, 100000)})
+    p_s: float = field(default=0.7, metadata={"range": (0.01, 1.0)})
+    p_c: float = field(default=0.7, metadata={"range": (0.0, 1.0)})
+    mutation: float = field(default=0.7, metadata={"range": (0.0, 100.0)})  # p_m = mutation / l_bit
+    n_crossover_points: int = field(default=2, metadata={"range": (1, 64)})
+    selective_pressure: float = field(default=2.0, metadata={"range": (1.0, 2.0)})
+    n_curve_points: int = field(default=200, metadata={"range": (2, 100000)})
+    curve: CurveKind = "catmull_rom"
+    cp_spacing_px: float = field(default=3.0, metadata={"range": (0.25, 100.0)})  # "inv"
+    n_groups: int = field(default=0, metadata={"range": (0, 1000)})  # 0: from the stroke length
+    max_groups: int = field(default=23, metadata={"range": (2, 1000)})
+    lateral: float = field(default=0.6, metadata={"range": (0.0, 5.0)})
+    end_reach: float = field(default=2.0, metadata={"range": (0.0, 20.0)})
+    seed_fraction: float = field(default=0.5, metadata={"range": (0.0, 1.0)})
+    ga_max_side_px: int = field(default=128, metadata={"range": (16, 4096)})
+    # pressure → depth: the footprint's width (mm) grows by width_per_mm_depth per mm pressed
+    px_per_mm: float = field(default=1.0 / 0.3, metadata={"range": (1e-3, 1e4)})
+    tip_width_mm: float = field(default=0.6, metadata={"range": (0.0, 100.0)})
+    width_per_mm_depth: float = field(default=2.5, metadata={"range": (1e-3, 1e3)})
+    max_depth_mm: float = field(default=15.0, metadata={"range": (0.0, 150.0)})
+
+    def library(self, max_width_px: float = 0.0) -> BrushLibrary:
+        """The template library; grown (same count, larger top size) if the stroke is wider."""
+        if self.pres_max <= self.pres_min:
+            raise ConfigError(f"pres_max must exceed pres_min, got [{self.pres_min}, {self.pres_max}]")
+        lib = BrushLibrary(self.template, self.n_templates, self.min_template_px,
+                           self.max_template_px, float(self.pres_min), float(self.pres_max))
+        need = 1.15 * max_width_px / lib.aspect
+        if need > lib.max_size_px:
+            lib = BrushLibrary(self.template, self.n_templates, self.min_template_px, need,
+                               float(self.pres_min), float(self.pres_max))
+        return lib
+
+
+@dataclass
+class StrokeResult:
+    """A generated brush stroke: trajectory (px of the input image), pressure, depth, rendering."""
+
+    points: np.ndarray  # (K, 2) trajectory, input-image px
+    pressure: np.ndarray  # (K,) interpolated pressure level
+    width_px: np.ndarray  # (K,) footprint width the pressure selects
+    angle_deg: np.ndarray  # (K,) template orientation = tangent direction (brush z-rotation)
+    z_mm: np.ndarray  # (K,) depth (≤ 0 presses)
+    control_points: np.ndarray  # (m, 2) the chosen control points
+    pressure_genes: np.ndarray  # (n,) pressure at the pressure points
+    ink: np.ndarray  # (H, W) bool, the rendered stroke (template cores)
+    image: np.ndarray  # (H, W) uint8 preview, ink black on white (spray rim grey)
+    iou: float
+    seconds: float
+    history: np.ndarray  # best objective after each generation (index 0 = initial population)
+    objective: float
+    terms: dict[str, float]
+    l_bit: int
+    n_groups: int
+    template: str
+
+    def summary(self) -> dict[str, Any]:
+        return {"iou": round(self.iou, 4), "seconds": round(self.seconds, 3),
+                "objective": round(self.objective, 2), "l_bit": self.l_bit,
+                "n_groups": self.n_groups, "template": self.template,
+                "n_points": int(len(self.points)), "terms": self.terms}
+
+
+def iou(a: np.ndarray, b: np.ndarray) -> float:
+    a, b = np.asarray(a, bool), np.asarray(b, bool)
+    union = int((a | b).sum())
+    return float((a & b).sum()) / union if union else 1.0
+
+
+# --- chromosome coding ----------------------------------------------------------------------
+@dataclass
+class _Coding:
+    """Bit layout: group genes then pressure genes; values = bits @ weights (one matmul)."""
+
+    sizes: np.ndarray  # (m,) candidate points per group
+    bits: np.ndarray  # (m + n,) bits per gene
+    weights: np.ndarray  # (l_bit, m + n) powers of two
+    n_levels: int  # pressure levels pres_max - pres_min + 1
+
+    @classmethod
+    def build(cls, sizes: list[int], n_pressure: int, n_levels: int) -> _Coding:
+        gb = [int(np.ceil(np.log2(s))) if s > 1 else 0 for s in sizes]
+        pb = int(np.ceil(np.log2(n_levels)))
+        bits = np.array(gb + [pb] * n_pressure)
+        w = np.zeros((int(bits.sum()), len(bits)))
+        pos = 0
+        for g, b in enumerate(bits):
+            w[pos:pos + b, g] = 2.0 ** np.arange(b - 1, -1, -1)
+            pos += b
+        return cls(np.array(sizes), bits, w, n_levels)
+
+    @property
+    def l_bit(self) -> int:
+        return int(self.bits.sum())
+
+    def decode(self, pop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(N, l_bit) bits → group indices (N, m) and pressure levels 0.. (N, n)."""
+        v = pop.astype(np.float64) @ self.weights
+        span = 2.0 ** self.bits
+        m = len(self.sizes)
+        idx = np.floor(v[:, :m] * self.sizes / span[:m]).astype(np.int64)
+        lev = np.floor(v[:, m:] * self.n_levels / span[m:]).astype(np.int64)
+        return idx, lev
+
+    def encode(self, idx: np.ndarray, lev: np.ndarray) -> np.ndarray:
+        """Inverse of ``decode`` for one individual."""
+        span = 2.0 ** self.bits
+        m = len(self.sizes)
+        vals = np.concatenate([np.ceil(idx * span[:m] / self.sizes), np.ceil(lev * span[m:] / self.n_levels)])
+        out = np.zeros(self.l_bit, np.uint8)
+        pos = 0
+        for v, b in zip(vals.astype(np.int64), self.bits):
+            for k in range(b):
+                out[pos + k] = (v >> (b - 1 - k)) & 1
+            pos += b
+        return out
+
+
+# --- GA operators (Chipperfield et al.'s toolbox, as in the thesis) ----------------------------
+def ranking(obj: np.ndarray, sp: float = 2.0) -> np.ndarray:
+    """Linear ranking fitness: best (lowest objective) gets ``sp``, worst ``2 - sp``."""
+    n = len(obj)
+    order = np.argsort(-obj, kind="stable")  # worst first
+    fit = np.empty(n)
+    fit[order] = 2 - sp + 2 * (sp - 1) * np.arange(n) / max(n - 1, 1)
+    return fit
+
+
+def sus(fitness: np.ndarray, n_sel: int, rng: np.random.Generator) -> np.ndarray:
+    """Stochastic universal sampling: ``n_sel`` equally spaced pointers on the fitness wheel."""
+    c = np.cumsum(fitness)
+    ptr = rng.random() * c[-1] / n_sel + np.arange(n_sel) * c[-1] / n_sel
+    sel = np.searchsorted(c, ptr, side="right")
+    sel = np.minimum(sel, len(fitness) - 1)
+    return rng.permutation(sel)
+
+
+def crossover_mp(pop: np.ndarray, p_c: float, n_points: int, rng: np.random.Generator) -> np.ndarray:
+    """Multi-point crossover of consecutive pairs, each pair with probability ``p_c``."""
+    out = pop.copy()
+    n, length = pop.shape
+    n_pairs = n // 2
+    if n_pairs == 0 or length < 2:
+        return out
+    do = rng.random(n_pairs) < p_c
+    cuts = np.zeros((n_pairs, length), np.int64)
+    k = min(n_points, length - 1)
+    for i in np.nonzero(do)[0]:
+        cuts[i, rng.choice(np.arange(1, length), size=k, replace=False)] = 1
+    swap = (np.cumsum(cuts, axis=1) % 2).astype(bool)
+    a, b = out[0:2 * n_pairs:2], out[1:2 * n_pairs:2]
+    a_new = np.where(swap, b, a)
+    b_new = np.where(swap, a, b)
+    out[0:2 * n_pairs:2], out[1:2 * n_pairs:2] = a_new, b_new
+    return out
+
+
+def mutate(pop: np.ndarray, p_m: float, rng: np.random.Generator) -> np.ndarray:
+    flip = rng.random(pop.shape) < p_m
+    return np.where(flip, 1 - pop, pop).astype(np.uint8)
+
+
+# --- the problem ---------------------------------------------------------------------------
+@dataclass
+class _Problem:
+    """A stroke prepared for the GA: groups, coding, bases and the reduced-size cost map."""
+
+    groups: ControlGroups
+    coding: _Coding
+    library: BrushLibrary
+    all_points: np.ndarray  # (sum n_i, 2) crop px
+    offsets: np.ndarray  # (m,)
+    curve_basis: np.ndarray  # (K, m)
+    pres_basis: np.ndarray  # (K, n)
+    scale: float
+    small_shape: tuple[int, int]
+    regions: StrokeRegions
+    cost: np.ndarray
+    const: float
+    w5: float
+    pres_min: int
+
+    def trajectory(self, idx: np.ndarray, lev: np.ndarray, basis: np.ndarray | None = None,
+                   pbasis: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Curve points (N, K, 2) crop px, tangent angles (N, K) rad, pressures (N, K)."""
+        basis = self.curve_basis if basis is None else basis
+        pbasis = self.pres_basis if pbasis is None else pbasis
+        ctrl = self.all_points[self.offsets[None] + idx]  # (N, m, 2)
+        pts = np.einsum("km,nmd->nkd", basis, ctrl)
+        d = np.gradient(pts, axis=1) if pts.shape[1] > 1 else np.zeros_like(pts)
+        ang = np.arctan2(d[..., 1], d[..., 0])
+        pres = (lev + self.pres_min).astype(np.float64) @ pbasis.T
+        return pts, ang, pres
+
+    def evaluate(self, pop: np.ndarray) -> np.ndarray:
+        """Objective of every individual (in full-resolution pixel units)."""
+        idx, lev = self.coding.decode(pop)
+        pts, ang, pres = self.trajectory(idx, lev)
+        polys = self.library.polygons(pts * self.scale, ang, pres, scale=self.scale)
+        canvas = np.zeros((len(pop),) + self.small_shape, np.uint8)
+        for i in range(len(pop)):
+            fill_stamps(canvas[i], polys[i])
+        flat = canvas.reshape(len(pop), -1).astype(np.float32)
+        region = self.const + flat @ self.cost.ravel()
+        smooth = self.w5 * np.abs(np.diff(lev, axis=1)).sum(axis=1)
+        return region / self.scale**2 + smooth
+
+
+def _interp_basis(n_samples: int, n_knots: int) -> np.ndarray:
+    """(n_samples, n_knots) linear interpolation between evenly spaced pressure points."""
+    u = np.linspace(0.0, n_knots - 1, n_samples)
+    j = np.minimum(u.astype(int), n_knots - 2)
+    t = u - j
+    b = np.zeros((n_samples, n_knots))
+    b[np.arange(n_samples), j] = 1 - t
+    b[np.arange(n_samples), j + 1] += t
+    return b
+
+
+def _prepare(crop: np.ndarray, cfg: StrokeGAConfig, start_hint: np.ndarray | None) -> _Problem:
+    groups = control_groups(crop, m=cfg.n_groups or None, inv=cfg.cp_spacing_px, lateral=cfg.lateral,
+                            end_reach=cfg.end_reach, curve=cfg.curve, n_curve_points=cfg.n_curve_points,
+                            start_hint=start_hint, max_groups=cfg.max_groups)
+    lib = cfg.library(2.0 * float(groups.halfwidth.max()))
+    n_levels = cfg.pres_max - cfg.pres_min + 1
+    coding = _Coding.build(groups.sizes, cfg.n_pressure, n_levels)
+    all_points = np.vstack(groups.points)
+    offsets = np.concatenate([[0], np.cumsum(groups.sizes)[:-1]]).astype(np.int64)
+    basis_fn = bernstein_basis if cfg.curve == "bezier" else catmull_rom_basis
+    h, w = crop.shape
+    scale = min(1.0, cfg.ga_max_side_px / max(h, w))
+    small_shape = (max(1, int(round(h * scale))), max(1, int(round(w * scale))))
+    small = cv2.resize(crop.astype(np.float32), (small_shape[1], small_shape[0]),
+                       interpolation=cv2.INTER_AREA) >= 0.5
+    if not small.any():
+        small = cv2.resize(crop.astype(np.uint8), (small_shape[1], small_shape[0]),
+                           interpolation=cv2.INTER_NEAREST).astype(bool) | small
+    # the exact scale of the resized grid (x and y differ by rounding; use the mean)
+    scale = 0.5 * (small_shape[0] / h + small_shape[1] / w)
+    regions = stroke_regions(small, cfg.regions)
+    cost, const = regions.cost_map(cfg.weights[:4])
+    return _Problem(groups, coding, lib, all_points, offsets,
+                    basis_fn(cfg.n_curve_points, groups.m), _interp_basis(cfg.n_curve_points, cfg.n_pressure),
+                    scale, small_shape, regions, cost, const, cfg.weights[4], cfg.pres_min)
+
+
+def _seed_levels(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray) -> np.ndarray:
+    """Pressure levels whose template width matches the stroke width along the seed curve."""
+    knots = np.linspace(0, cfg.n_curve_points - 1, cfg.n_pressure).round().astype(int)
+    pts, _, _ = prob.trajectory(idx[None], np.zeros((1, cfg.n_pressure), np.int64))
+    pts = pts[0, knots]
+    d = np.linalg.norm(pts[:, None] - prob.groups.spine[None], axis=2)
+    hw = prob.groups.halfwidth[d.argmin(axis=1)]
+    p = prob.library.pressure_for_width(2.0 * hw + 1.0)
+    return np.clip(np.rint(p) - cfg.pres_min, 0, prob.coding.n_levels - 1).astype(np.int64)
+
+
+def _initial_population(prob: _Problem, cfg: StrokeGAConfig, rng: np.random.Generator) -> np.ndarray:
+    """Random individuals (the thesis) plus a seeded share around the skeleton/width seed."""
+    pop = rng.integers(0, 2, size=(cfg.n_ind, prob.coding.l_bit), dtype=np.uint8)
+    n_seed = int(round(cfg.seed_fraction * cfg.n_ind))
+    if n_seed == 0:
+        return pop
+    sizes = prob.coding.sizes
+    idx0 = np.array(prob.groups.seed, np.int64)
+    lev0 = _seed_levels(prob, cfg, idx0)
+    for k in range(n_seed):
+        if k == 0:
+            idx, lev = idx0, lev0
+        else:
+            idx = np.clip(idx0 + rng.integers(-1, 2, size=idx0.shape), 0, sizes - 1)
+            lev = np.clip(lev0 + rng.integers(-2, 3, size=lev0.shape), 0, prob.coding.n_levels - 1)
+        pop[k] = prob.coding.encode(idx, lev)
+    return pop
+
+
+def _crop_box(mask: np.ndarray, margin: int) -> tuple[int, int, int, int]:
+    ys, xs = np.nonzero(mask)
+    return ys.min() - margin, ys.max() + 1 + margin, xs.min() - margin, xs.max() + 1 + margin
+
+
+def generate_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
+                    rng: np.random.Generator | None = None,
+                    start_hint: np.ndarray | None = None) -> StrokeResult:
+    """Find a brush trajectory and pressure profile that paints the sample stroke ``mask``.
+
+    ``mask``: 2-D array, True/nonzero = ink (one stroke). ``start_hint``: (x, y) near the end
+    the brush should start from (default: top, or left for a horizontal stroke).
+    Returns the trajectory in the mask's pixel frame with pressure, footprint width, depth
+    (``z_mm``, ≤ 0), the rendering at full resolution, its IoU with the mask, the time taken
+    and the best objective after every generation.
+    """
+    cfg = config or StrokeGAConfig()
+    rng = rng if rng is not None else np.random.default_rng(0)
+    t0 = time.perf_counter()
+    m = np.asarray(mask)
+    if m.ndim != 2:
+        raise InputError(f"stroke mask: expected a 2-D image, got shape {m.shape}")
+    m = m.astype(bool)
+    if m.sum() < 3:
+        raise InputError(f"stroke mask: needs at least 3 ink pixels, got {int(m.sum())}")
+    # pad so the crop (stroke + room for the largest stamp) never leaves the array
+    pre_lib = cfg.library()
+    margin = int(np.ceil(0.65 * pre_lib.max_size_px)) + 4
+    ys, xs = np.nonzero(m)
+    est_w = 2.0 * float(cv2.distanceTransform(np.pad(m.astype(np.uint8), 1), cv2.DIST_L2, 5).max())
+    margin = max(margin, int(np.ceil(0.65 * cfg.library(est_w).max_size_px)) + 4)
+    y0, y1, x0, x1 = ys.min() - margin, ys.max() + 1 + margin, xs.min() - margin, xs.max() + 1 + margin
+    padded = np.pad(m, margin)
+    crop = padded[y0 + margin:y1 + margin, x0 + margin:x1 + margin]
+    hint = None if start_hint is None else np.asarray(start_hint, float) - [x0, y0]
+    prob = _prepare(crop, cfg, hint)
+
+    pop = _initial_population(prob, cfg, rng)
+    obj = prob.evaluate(pop)
+    history = [float(obj.min())]
+    n_sel = max(2, int(round(cfg.n_ind * cfg.p_s)))
+    p_m = cfg.mutation / prob.coding.l_bit
+    for _ in range(cfg.n_gen):
+        fit = ranking(obj, cfg.selective_pressure)
+        parents = pop[sus(fit, n_sel, rng)]
+        children = mutate(crossover_mp(parents, cfg.p_c, cfg.n_crossover_points, rng), p_m, rng)
+        child_obj = prob.evaluate(children)
+        # fitness-based reinsertion: the children replace the worst parents
+        worst = np.argsort(obj)[::-1][: len(children)]
+        pop[worst], obj[worst] = children, child_obj
+        history.append(float(obj.min()))
+    best = pop[int(np.argmin(obj))]
+    return _finish(prob, cfg, best, float(obj.min()), np.array(history), m.shape, (x0, y0), t0, m)
+
+
+def _finish(prob: _Problem, cfg: StrokeGAConfig, best: np.ndarray, best_obj: float,
+            history: np.ndarray, shape: tuple[int, int], origin: tuple[int, int], t0: float,
+            mask: np.ndarray) -> StrokeResult:
+    idx, lev = prob.coding.decode(best[None])
+    pts, ang, pres = prob.trajectory(idx, lev)
+    pts, ang, pres = pts[0] + np.array(origin, float), ang[0], pres[0]
+    lib = prob.library
+    ink = fill_stamps(np.zeros(shape, np.uint8), lib.polygons(pts, ang, pres)).astype(bool)
+    image = render_gray(shape, lib, pts, ang, pres)
+    width = lib.width_px(pres)
+    width_mm = width / cfg.px_per_mm
+    z = -np.clip((width_mm - cfg.tip_width_mm) / cfg.width_per_mm_depth, 0.0, cfg.max_depth_mm)
+    ctrl = prob.all_points[prob.offsets + idx[0]] + np.array(origin, float)
+    region_terms = prob.regions.terms(_render_small(prob, idx, lev))
+    terms = {"p1_inner_unpainted": region_terms[0] / prob.scale**2,
+             "p2_outer_unpainted": region_terms[1] / prob.scale**2,
+             "p3_skin_painted": region_terms[2] / prob.scale**2,
+             "p4_outskin_painted": region_terms[3] / prob.scale**2,
+             "pressure_variation": float(np.abs(np.diff(lev[0])).sum())}
+    return StrokeResult(points=pts, pressure=pres, width_px=width, angle_deg=np.rad2deg(ang), z_mm=z,
+                        control_points=ctrl, pressure_genes=(lev[0] + cfg.pres_min).astype(float),
+                        ink=ink, image=image, iou=iou(ink, mask), seconds=time.perf_counter() - t0,
+                        history=history, objective=best_obj,
+                        terms={k: round(float(v), 2) for k, v in terms.items()},
+                        l_bit=prob.coding.l_bit, n_groups=prob.groups.m, template=lib.kind)
+
+
+def _render_small(prob: _Problem, idx: np.ndarray, lev: np.ndarray) -> np.ndarray:
+    pts, ang, pres = prob.trajectory(idx, lev)
+    polys = prob.library.polygons(pts[0] * prob.scale, ang[0], pres[0], scale=prob.scale)
+    return fill_stamps(np.zeros(prob.small_shape, np.uint8), polys).astype(bool)
+
+
+# --- from results to an executable plan --------------------------------------------------------
+def results_to_plan(results: list[StrokeResult], image_shape: tuple[int, int],
+                    px_per_mm: float = 1.0 / 0.3, source: str = "") -> DrawingPlan:
+    """A ``DrawingPlan`` of the generated strokes, in the given order, with per-point depth and
+    brush rotation (the template's front follows the tangent); a free-end node at each end."""
+    strokes: list[Stroke] = []
+    nodes: list[Junction] = []
+    for i, r in enumerate(results):
+        a, b = 2 * i, 2 * i + 1
+        strokes.append(Stroke(id=i, points=r.points, z_mm=r.z_mm, rotation_deg=r.angle_deg,
+                              start_node=a, end_node=b, width_px=float(np.median(r.width_px))))
+        nodes.append(Junction(a, r.points[0], float(r.width_px[0]) / 2, "free_end", [(i, "start")]))
+        nodes.append(Junction(b, r.points[-1], float(r.width_px[-1]) / 2, "free_end", [(i, "end")]))
+    meta = {"generator": "stroke_ga", "strokes": [r.summary() for r in results]}
+    return DrawingPlan(image_shape=(int(image_shape[0]), int(image_shape[1])), px_per_mm=px_per_mm,
+                       strokes=strokes, junctions=nodes, source=source, meta=meta)
+
+
+def load_stroke_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> StrokeGAConfig:
+    """``StrokeGAConfig`` from a YAML file's ``stroke`` section (or the defaults)."""
+    from planners.configio import load_config
+
+    return load_config(StrokeGAConfig, path, "stroke" if path is not None else None, overrides)

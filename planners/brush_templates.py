@@ -130,7 +130,7 @@ class BrushLibrary:
         """The template image (uint8 ink density, 255 = full ink) for display and inspection."""
         size = float(self.size_px(pressure))
         spray = 1.3 if self.has_spray else 1.0
-        half = int(np.ceil(size * spray / 2)) + 2
+        half = int(np.ceil(size * spray * 0.75)) + 2  # the drop centroid sits off-centre
         img = np.zeros((2 * half + 1, 2 * half + 1), np.uint8)
         centre = np.array([half, half], float)
         ang = np.deg2rad(angle_deg)

@@ -20,6 +20,7 @@ reduced resolution (``ga_max_side_px``) with one ``cv2.fillConvexPoly`` per stam
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,10 +47,11 @@ CurveKind = Literal["bezier", "catmull_rom"]
 class StrokeGAConfig:
     """Settings of the GA stroke generator; defaults follow thesis §6.4 (Result 3–6)."""
 
-    template: Literal["circular_spray", "water_drop", "water_drop_spray"] = "water_drop"
+    template: Literal["circular_spray", "water_drop", "water_drop_spray"] = "circular_spray"
     n_templates: int = field(default=50, metadata={"range": (2, 1000)})
     min_template_px: float = field(default=2.0, metadata={"range": (0.5, 1000.0)})
     max_template_px: float = field(default=100.0, metadata={"range": (1.0, 5000.0)})
+    fit_library: bool = True  # False: the thesis's fixed 2..100 px library (grown only if too small)
     pres_min: int = field(default=1, metadata={"range": (0, 1000)})
     pres_max: int = field(default=50, metadata={"range": (1, 1000)})
     n_pressure: int = field(default=20, metadata={"range": (2, 200)})
@@ -65,13 +67,16 @@ class StrokeGAConfig:
     selective_pressure: float = field(default=2.0, metadata={"range": (1.0, 2.0)})
     n_curve_points: int = field(default=200, metadata={"range": (2, 100000)})
     curve: CurveKind = "catmull_rom"
-    cp_spacing_px: float = field(default=3.0, metadata={"range": (0.25, 100.0)})  # "inv"
+    cp_spacing_px: float = field(default=2.0, metadata={"range": (0.25, 100.0)})  # "inv" (thesis 3)
     n_groups: int = field(default=0, metadata={"range": (0, 1000)})  # 0: from the stroke length
     max_groups: int = field(default=23, metadata={"range": (2, 1000)})
     lateral: float = field(default=0.6, metadata={"range": (0.0, 5.0)})
     end_reach: float = field(default=2.0, metadata={"range": (0.0, 20.0)})
     seed_fraction: float = field(default=0.5, metadata={"range": (0.0, 1.0)})
     ga_max_side_px: int = field(default=128, metadata={"range": (16, 4096)})
+    # local search after the GA (0 = the thesis's plain GA), at up to refine_max_side_px
+    refine_rounds: int = field(default=30, metadata={"range": (0, 100000)})
+    refine_max_side_px: int = field(default=512, metadata={"range": (16, 8192)})
     # pressure → depth: the footprint's width (mm) grows by width_per_mm_depth per mm pressed
     px_per_mm: float = field(default=1.0 / 0.3, metadata={"range": (1e-3, 1e4)})
     tip_width_mm: float = field(default=0.6, metadata={"range": (0.0, 100.0)})
@@ -85,6 +90,10 @@ class StrokeGAConfig:
         lib = BrushLibrary(self.template, self.n_templates, self.min_template_px,
                            self.max_template_px, float(self.pres_min), float(self.pres_max))
         need = 1.15 * max_width_px / lib.aspect
+        if self.fit_library and max_width_px > 0:
+            # same number of templates, spread over the sizes this stroke needs: finer steps
+            return BrushLibrary(self.template, self.n_templates, self.min_template_px,
+                                max(need, 2 * self.min_template_px), float(self.pres_min), float(self.pres_max))
         if need > lib.max_size_px:
             lib = BrushLibrary(self.template, self.n_templates, self.min_template_px, need,
                                float(self.pres_min), float(self.pres_max))
@@ -112,11 +121,13 @@ class StrokeResult:
     l_bit: int
     n_groups: int
     template: str
+    refine_rounds: int = 0
 
     def summary(self) -> dict[str, Any]:
         return {"iou": round(self.iou, 4), "seconds": round(self.seconds, 3),
                 "objective": round(self.objective, 2), "l_bit": self.l_bit,
                 "n_groups": self.n_groups, "template": self.template,
+                "refine_rounds": self.refine_rounds,
                 "n_points": int(len(self.points)), "terms": self.terms}
 
 
@@ -254,12 +265,16 @@ class _Problem:
     def evaluate(self, pop: np.ndarray) -> np.ndarray:
         """Objective of every individual (in full-resolution pixel units)."""
         idx, lev = self.coding.decode(pop)
+        return self.evaluate_genes(idx, lev)
+
+    def evaluate_genes(self, idx: np.ndarray, lev: np.ndarray) -> np.ndarray:
+        """Objective for decoded genes: group indices (N, m), pressure levels (N, n)."""
         pts, ang, pres = self.trajectory(idx, lev)
         polys = self.library.polygons(pts * self.scale, ang, pres, scale=self.scale)
-        canvas = np.zeros((len(pop),) + self.small_shape, np.uint8)
-        for i in range(len(pop)):
+        canvas = np.zeros((len(idx),) + self.small_shape, np.uint8)
+        for i in range(len(idx)):
             fill_stamps(canvas[i], polys[i])
-        flat = canvas.reshape(len(pop), -1).astype(np.float32)
+        flat = canvas.reshape(len(idx), -1).astype(np.float32)
         region = self.const + flat @ self.cost.ravel()
         smooth = self.w5 * np.abs(np.diff(lev, axis=1)).sum(axis=1)
         return region / self.scale**2 + smooth
@@ -286,8 +301,17 @@ def _prepare(crop: np.ndarray, cfg: StrokeGAConfig, start_hint: np.ndarray | Non
     all_points = np.vstack(groups.points)
     offsets = np.concatenate([[0], np.cumsum(groups.sizes)[:-1]]).astype(np.int64)
     basis_fn = bernstein_basis if cfg.curve == "bezier" else catmull_rom_basis
+    scale, small_shape, regions, cost, const = _raster(crop, cfg, cfg.ga_max_side_px)
+    return _Problem(groups, coding, lib, all_points, offsets,
+                    basis_fn(cfg.n_curve_points, groups.m), _interp_basis(cfg.n_curve_points, cfg.n_pressure),
+                    scale, small_shape, regions, cost, const, cfg.weights[4], cfg.pres_min)
+
+
+def _raster(crop: np.ndarray, cfg: StrokeGAConfig, max_side: int) -> tuple[
+        float, tuple[int, int], StrokeRegions, np.ndarray, float]:
+    """The sample stroke resized to at most ``max_side`` px, its regions and cost map."""
     h, w = crop.shape
-    scale = min(1.0, cfg.ga_max_side_px / max(h, w))
+    scale = min(1.0, max_side / max(h, w))
     small_shape = (max(1, int(round(h * scale))), max(1, int(round(w * scale))))
     small = cv2.resize(crop.astype(np.float32), (small_shape[1], small_shape[0]),
                        interpolation=cv2.INTER_AREA) >= 0.5
@@ -298,9 +322,60 @@ def _prepare(crop: np.ndarray, cfg: StrokeGAConfig, start_hint: np.ndarray | Non
     scale = 0.5 * (small_shape[0] / h + small_shape[1] / w)
     regions = stroke_regions(small, cfg.regions)
     cost, const = regions.cost_map(cfg.weights[:4])
-    return _Problem(groups, coding, lib, all_points, offsets,
-                    basis_fn(cfg.n_curve_points, groups.m), _interp_basis(cfg.n_curve_points, cfg.n_pressure),
-                    scale, small_shape, regions, cost, const, cfg.weights[4], cfg.pres_min)
+    return scale, small_shape, regions, cost, const
+
+
+def _refine(prob: _Problem, idx: np.ndarray, lev: np.ndarray, rounds: int) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Greedy local search in gene space (the heuristic step §6.5 asks for): every round
+    evaluates all ±1 control-point and ±1/±2 pressure-level moves as one batch and takes the
+    best single move, or all improving moves at once when that is better still."""
+    idx, lev = idx.copy(), lev.copy()
+    cur = float(prob.evaluate_genes(idx[None], lev[None])[0])
+    m, n = len(idx), len(lev)
+    sizes = prob.coding.sizes
+    n_lev = prob.coding.n_levels
+    done = 0
+    for _ in range(rounds):
+        moves: list[tuple[int, int]] = []  # (gene, delta); genes >= m are pressure genes
+        for g in range(m):
+            for d in (-1, 1):
+                if 0 <= idx[g] + d < sizes[g]:
+                    moves.append((g, d))
+        for j in range(n):
+            for d in (-2, -1, 1, 2):
+                if 0 <= lev[j] + d < n_lev:
+                    moves.append((m + j, d))
+        if not moves:
+            break
+        ci = np.repeat(idx[None], len(moves), 0)
+        cl = np.repeat(lev[None], len(moves), 0)
+        for k, (g, d) in enumerate(moves):
+            if g < m:
+                ci[k, g] += d
+            else:
+                cl[k, g - m] += d
+        obj = prob.evaluate_genes(ci, cl)
+        k_best = int(np.argmin(obj))
+        if obj[k_best] >= cur - 1e-6:
+            break
+        # all improving moves together (the best one per gene)
+        comb_i, comb_l = idx.copy(), lev.copy()
+        best_per_gene: dict[int, tuple[float, int]] = {}
+        for k, (g, d) in enumerate(moves):
+            if obj[k] < cur and (g not in best_per_gene or obj[k] < best_per_gene[g][0]):
+                best_per_gene[g] = (float(obj[k]), d)
+        for g, (_, d) in best_per_gene.items():
+            if g < m:
+                comb_i[g] += d
+            else:
+                comb_l[g - m] += d
+        comb = float(prob.evaluate_genes(comb_i[None], comb_l[None])[0]) if len(best_per_gene) > 1 else np.inf
+        if comb < obj[k_best]:
+            idx, lev, cur = comb_i, comb_l, comb
+        else:
+            idx, lev, cur = ci[k_best], cl[k_best], float(obj[k_best])
+        done += 1
+    return idx, lev, cur, done
 
 
 def _seed_levels(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray) -> np.ndarray:
@@ -385,13 +460,21 @@ def generate_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
         pop[worst], obj[worst] = children, child_obj
         history.append(float(obj.min()))
     best = pop[int(np.argmin(obj))]
-    return _finish(prob, cfg, best, float(obj.min()), np.array(history), m.shape, (x0, y0), t0, m)
-
-
-def _finish(prob: _Problem, cfg: StrokeGAConfig, best: np.ndarray, best_obj: float,
-            history: np.ndarray, shape: tuple[int, int], origin: tuple[int, int], t0: float,
-            mask: np.ndarray) -> StrokeResult:
     idx, lev = prob.coding.decode(best[None])
+    idx, lev = idx[0], lev[0]
+    refine_rounds = 0
+    if cfg.refine_rounds > 0:
+        fine = dataclasses.replace(prob, **dict(zip(
+            ("scale", "small_shape", "regions", "cost", "const"), _raster(crop, cfg, cfg.refine_max_side_px))))
+        idx, lev, _, refine_rounds = _refine(fine, idx, lev, cfg.refine_rounds)
+    best_obj = float(prob.evaluate_genes(idx[None], lev[None])[0])
+    return _finish(prob, cfg, idx, lev, best_obj, np.array(history), m.shape, (x0, y0), t0, m, refine_rounds)
+
+
+def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarray, best_obj: float,
+            history: np.ndarray, shape: tuple[int, int], origin: tuple[int, int], t0: float,
+            mask: np.ndarray, refine_rounds: int) -> StrokeResult:
+    idx, lev = idx[None], lev[None]
     pts, ang, pres = prob.trajectory(idx, lev)
     pts, ang, pres = pts[0] + np.array(origin, float), ang[0], pres[0]
     lib = prob.library
@@ -412,7 +495,8 @@ def _finish(prob: _Problem, cfg: StrokeGAConfig, best: np.ndarray, best_obj: flo
                         ink=ink, image=image, iou=iou(ink, mask), seconds=time.perf_counter() - t0,
                         history=history, objective=best_obj,
                         terms={k: round(float(v), 2) for k, v in terms.items()},
-                        l_bit=prob.coding.l_bit, n_groups=prob.groups.m, template=lib.kind)
+                        l_bit=prob.coding.l_bit, n_groups=prob.groups.m, template=lib.kind,
+                        refine_rounds=refine_rounds)
 
 
 def _render_small(prob: _Problem, idx: np.ndarray, lev: np.ndarray) -> np.ndarray:

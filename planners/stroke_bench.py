@@ -1,0 +1,156 @@
+"""Benchmark of GA stroke generation on real Kai-style strokes, beside the disc baseline.
+
+Strokes come from the npm package ``hanzi-writer-data`` (per-character JSON: each stroke's
+outline as an SVG path and its median, from the Arphic PL KaitiM fonts via Make Me a Hanzi).
+It is not bundled; fetch it once with::
+
+    mkdir -p ~/.cache/robodraw && cd ~/.cache/robodraw && npm pack hanzi-writer-data && tar xzf hanzi-writer-data-*.tgz
+
+or point ``ROBODRAW_HANZI_DATA`` at the unpacked ``package`` folder. Without it the benchmark
+uses synthetic tapered strokes and says so (``stroke_source``).
+
+The *disc baseline* paints a disc of the distance-transform radius at every skeleton pixel: it
+reaches about 0.94 IoU but is no brush plan (hundreds of disconnected stamps, no trajectory).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import time
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+from skimage.morphology import skeletonize
+
+from planners.errors import InputError
+
+BENCH_CHARS = "永天中之"
+
+
+def hanzi_data_dir() -> Path | None:
+    env = os.environ.get("ROBODRAW_HANZI_DATA")
+    cands = [Path(env)] if env else []
+    cands.append(Path.home() / ".cache" / "robodraw" / "package")
+    cands.append(Path.home() / ".cache" / "robodraw" / "hanzi-writer-data" / "package")
+    for c in cands:
+        if (c / "永.json").is_file():
+            return c
+    return None
+
+
+def _path_polygon(d: str, n: int = 8) -> np.ndarray:
+    """Flatten an SVG path of M/L/Q/C/Z commands (absolute) into a polygon."""
+    toks = re.findall(r"[MLQCZ]|-?\d+(?:\.\d+)?", d)
+    pts: list[np.ndarray] = []
+    cur = np.zeros(2)
+    cmd = "M"
+    i = 0
+    us = np.linspace(0, 1, n + 1)[1:]
+    while i < len(toks):
+        if toks[i] in "MLQCZ":
+            cmd = toks[i]
+            i += 1
+            if cmd == "Z":
+                continue
+        nums = {"M": 2, "L": 2, "Q": 4, "C": 6}[cmd]
+        v = np.array([float(t) for t in toks[i:i + nums]])
+        i += nums
+        if cmd in ("M", "L"):
+            cur = v
+            pts.append(cur)
+        elif cmd == "Q":
+            c, e = v[:2], v[2:]
+            pts.extend((1 - u) ** 2 * cur + 2 * u * (1 - u) * c + u * u * e for u in us)
+            cur = e
+        else:
+            c1, c2, e = v[:2], v[2:4], v[4:]
+            pts.extend((1 - u) ** 3 * cur + 3 * u * (1 - u) ** 2 * c1 + 3 * u * u * (1 - u) * c2 + u**3 * e
+                       for u in us)
+            cur = e
+    return np.array(pts)
+
+
+def hanzi_strokes(char: str, size: int = 512, data_dir: Path | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``(mask, median)`` per stroke of ``char`` rendered at ``size`` px (median: (k, 2) px)."""
+    base = data_dir or hanzi_data_dir()
+    if base is None or not (base / f"{char}.json").is_file():
+        raise InputError(f"hanzi-writer-data for {char!r} not found; see planners.stroke_bench docs")
+    d = json.loads((base / f"{char}.json").read_text(encoding="utf-8"))
+    s = size / 1024.0
+    out = []
+    for path, med in zip(d["strokes"], d["medians"]):
+        poly = _path_polygon(path)
+        poly = np.stack([poly[:, 0] * s, (900 - poly[:, 1]) * s], axis=1)  # font units: y up, 900 ascent
+        img = np.zeros((size, size), np.uint8)
+        cv2.fillPoly(img, [np.round(poly * 16).astype(np.int32)], 1, cv2.LINE_8, 4)
+        m = np.asarray(med, float)
+        out.append((img.astype(bool), np.stack([m[:, 0] * s, (900 - m[:, 1]) * s], axis=1)))
+    return out
+
+
+def synthetic_stroke(rng: np.random.Generator, size: int = 320) -> tuple[np.ndarray, np.ndarray]:
+    """A tapered, curved brush-like stroke (press at the start, thin tail) and its start point."""
+    a = rng.uniform(0.15, 0.3, 2) * size
+    b = rng.uniform(0.7, 0.85, 2) * size
+    c = (a + b) / 2 + rng.normal(0, 0.12 * size, 2)
+    t = np.linspace(0, 1, 300)[:, None]
+    pts = (1 - t) ** 2 * a + 2 * t * (1 - t) * c + t**2 * b
+    w0 = rng.uniform(0.06, 0.1) * size
+    r = w0 * (1.0 - 0.75 * t[:, 0] ** 1.5) * (0.85 + 0.15 * np.sin(np.pi * np.minimum(t[:, 0] * 4, 1)))
+    img = np.zeros((size, size), np.uint8)
+    for p, rr in zip(pts, r):
+        cv2.circle(img, (int(round(p[0] * 16)), int(round(p[1] * 16))), int(round(rr * 16)), 1, -1, cv2.LINE_8, 4)
+    return img.astype(bool), a
+
+
+def disc_baseline(mask: np.ndarray) -> np.ndarray:
+    """A disc of the distance-transform radius at every skeleton pixel (no trajectory)."""
+    m = np.asarray(mask).astype(bool)
+    dt = cv2.distanceTransform(np.pad(m, 1).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    out = np.zeros(m.shape, np.uint8)
+    ys, xs = np.nonzero(skeletonize(m))
+    for x, y in zip(xs, ys):
+        cv2.circle(out, (int(x), int(y)), int(round(dt[y, x])), 1, -1)
+    return out.astype(bool)
+
+
+def bench_strokes(n: int, seed: int = 0) -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
+    """``n`` benchmark strokes (mask, start point) and where they come from."""
+    base = hanzi_data_dir()
+    if base is not None:
+        strokes: list[tuple[np.ndarray, np.ndarray]] = []
+        for ch in BENCH_CHARS:
+            for m, med in hanzi_strokes(ch, 512, base):
+                strokes.append((m, med[0]))
+        idx = np.linspace(0, len(strokes) - 1, min(n, len(strokes))).round().astype(int)
+        return [strokes[i] for i in idx], f"hanzi-writer-data Kai strokes of {BENCH_CHARS}"
+    rng = np.random.default_rng(seed)
+    return [synthetic_stroke(rng) for _ in range(n)], "synthetic tapered strokes (hanzi-writer-data not found)"
+
+
+def run_benchmarks(quick: bool = False) -> dict[str, Any]:
+    """``stroke_seconds``/``stroke_iou``: medians over ≥ 5 strokes; the disc baseline beside."""
+    from planners.stroke_ga import StrokeGAConfig, generate_stroke, iou
+
+    strokes, source = bench_strokes(5 if quick else 10)
+    cfg = StrokeGAConfig()
+    ious, secs, base = [], [], []
+    for k, (m, start) in enumerate(strokes):
+        t = time.perf_counter()
+        r = generate_stroke(m, cfg, np.random.default_rng(k), start_hint=start)
+        secs.append(time.perf_counter() - t)
+        ious.append(r.iou)
+        base.append(iou(disc_baseline(m), m))
+    return {
+        "stroke_seconds": round(float(np.median(secs)), 3),
+        "stroke_iou": round(float(np.median(ious)), 4),
+        "stroke_iou_min": round(float(np.min(ious)), 4),
+        "stroke_disc_baseline_iou": round(float(np.median(base)), 4),
+        "stroke_n": len(strokes),
+        "stroke_template": cfg.template,
+        "stroke_source": source,
+    }

@@ -133,10 +133,10 @@ def bench_strokes(n: int, seed: int = 0) -> tuple[list[tuple[np.ndarray, np.ndar
 
 
 def run_benchmarks(quick: bool = False) -> dict[str, Any]:
-    """``stroke_seconds``/``stroke_iou``: medians over ≥ 5 strokes; the disc baseline beside."""
+    """``stroke_seconds``/``stroke_iou``: medians over 16 strokes (5 when quick), disc baseline beside."""
     from planners.stroke_ga import StrokeGAConfig, generate_stroke, iou
 
-    strokes, source = bench_strokes(5 if quick else 10)
+    strokes, source = bench_strokes(5 if quick else 16)
     cfg = StrokeGAConfig()
     ious, secs, base = [], [], []
     for k, (m, start) in enumerate(strokes):

@@ -74,6 +74,9 @@ class StrokeGAConfig:
     end_reach: float = field(default=2.0, metadata={"range": (0.0, 20.0)})
     seed_fraction: float = field(default=0.5, metadata={"range": (0.0, 1.0)})
     ga_max_side_px: int = field(default=128, metadata={"range": (16, 4096)})
+    ga_min_width_px: float = field(default=0.0, metadata={"range": (0.0, 1000.0)})  # floor on the median width at GA size (0: off)
+    ga_vertices: int = field(default=12, metadata={"range": (6, 256)})  # template outline at GA size
+    stamp_spacing_px: float = field(default=1.0, metadata={"range": (0.1, 20.0)})  # at the evaluated size
     # local search after the GA (0 = the thesis's plain GA), at up to refine_max_side_px
     refine_rounds: int = field(default=30, metadata={"range": (0, 100000)})
     refine_max_side_px: int = field(default=512, metadata={"range": (16, 8192)})
@@ -240,7 +243,7 @@ class _Problem:
     library: BrushLibrary
     all_points: np.ndarray  # (sum n_i, 2) crop px
     offsets: np.ndarray  # (m,)
-    curve_basis: np.ndarray  # (K, m)
+    curve_basis: np.ndarray  # (K, m) the curve points the objective stamps
     pres_basis: np.ndarray  # (K, n)
     scale: float
     small_shape: tuple[int, int]
@@ -249,6 +252,9 @@ class _Problem:
     const: float
     w5: float
     pres_min: int
+    full_library: BrushLibrary  # the result is rendered with these: all n_curve_points
+    full_basis: np.ndarray
+    full_pbasis: np.ndarray
 
     def trajectory(self, idx: np.ndarray, lev: np.ndarray, basis: np.ndarray | None = None,
                    pbasis: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -301,17 +307,37 @@ def _prepare(crop: np.ndarray, cfg: StrokeGAConfig, start_hint: np.ndarray | Non
     all_points = np.vstack(groups.points)
     offsets = np.concatenate([[0], np.cumsum(groups.sizes)[:-1]]).astype(np.int64)
     basis_fn = bernstein_basis if cfg.curve == "bezier" else catmull_rom_basis
-    scale, small_shape, regions, cost, const = _raster(crop, cfg, cfg.ga_max_side_px)
-    return _Problem(groups, coding, lib, all_points, offsets,
-                    basis_fn(cfg.n_curve_points, groups.m), _interp_basis(cfg.n_curve_points, cfg.n_pressure),
-                    scale, small_shape, regions, cost, const, cfg.weights[4], cfg.pres_min)
+    full_basis = basis_fn(cfg.n_curve_points, groups.m)
+    full_pbasis = _interp_basis(cfg.n_curve_points, cfg.n_pressure)
+    prob = _Problem(groups, coding, lib, all_points, offsets, full_basis, full_pbasis,
+                    1.0, crop.shape, None, None, 0.0, cfg.weights[4], cfg.pres_min,  # type: ignore[arg-type]
+                    lib, full_basis, full_pbasis)
+    return _at_resolution(prob, crop, cfg, cfg.ga_max_side_px, cfg.ga_vertices)
 
 
-def _raster(crop: np.ndarray, cfg: StrokeGAConfig, max_side: int) -> tuple[
+def _at_resolution(prob: _Problem, crop: np.ndarray, cfg: StrokeGAConfig, max_side: int,
+                   n_vertices: int) -> _Problem:
+    """The problem evaluated on the stroke resized to ``max_side``, with about one stamp per
+    ``stamp_spacing_px`` of curve there (fewer stamps at low resolution look the same)."""
+    scale, small_shape, regions, cost, const = _raster(crop, cfg, max_side,
+                                                       2.0 * float(np.median(prob.groups.halfwidth)))
+    length = float(len(prob.groups.spine)) * scale
+    k = int(np.clip(round(length / cfg.stamp_spacing_px), 24, cfg.n_curve_points))
+    basis_fn = bernstein_basis if cfg.curve == "bezier" else catmull_rom_basis
+    lib = dataclasses.replace(prob.full_library, n_vertices=n_vertices)
+    return dataclasses.replace(prob, library=lib, curve_basis=basis_fn(k, prob.groups.m),
+                               pres_basis=_interp_basis(k, cfg.n_pressure), scale=scale,
+                               small_shape=small_shape, regions=regions, cost=cost, const=const)
+
+
+def _raster(crop: np.ndarray, cfg: StrokeGAConfig, max_side: int, width_px: float = 0.0) -> tuple[
         float, tuple[int, int], StrokeRegions, np.ndarray, float]:
-    """The sample stroke resized to at most ``max_side`` px, its regions and cost map."""
+    """The sample stroke resized to at most ``max_side`` px — but not so far that its median
+    width ``width_px`` drops below ``ga_min_width_px`` — its regions and cost map."""
     h, w = crop.shape
     scale = min(1.0, max_side / max(h, w))
+    if width_px > 0:
+        scale = min(1.0, max(scale, cfg.ga_min_width_px / width_px))
     small_shape = (max(1, int(round(h * scale))), max(1, int(round(w * scale))))
     small = cv2.resize(crop.astype(np.float32), (small_shape[1], small_shape[0]),
                        interpolation=cv2.INTER_AREA) >= 0.5
@@ -381,7 +407,8 @@ def _refine(prob: _Problem, idx: np.ndarray, lev: np.ndarray, rounds: int) -> tu
 def _seed_levels(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray) -> np.ndarray:
     """Pressure levels whose template width matches the stroke width along the seed curve."""
     knots = np.linspace(0, cfg.n_curve_points - 1, cfg.n_pressure).round().astype(int)
-    pts, _, _ = prob.trajectory(idx[None], np.zeros((1, cfg.n_pressure), np.int64))
+    pts, _, _ = prob.trajectory(idx[None], np.zeros((1, cfg.n_pressure), np.int64),
+                                prob.full_basis, prob.full_pbasis)
     pts = pts[0, knots]
     d = np.linalg.norm(pts[:, None] - prob.groups.spine[None], axis=2)
     hw = prob.groups.halfwidth[d.argmin(axis=1)]
@@ -464,8 +491,7 @@ def generate_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
     idx, lev = idx[0], lev[0]
     refine_rounds = 0
     if cfg.refine_rounds > 0:
-        fine = dataclasses.replace(prob, **dict(zip(
-            ("scale", "small_shape", "regions", "cost", "const"), _raster(crop, cfg, cfg.refine_max_side_px))))
+        fine = _at_resolution(prob, crop, cfg, cfg.refine_max_side_px, prob.full_library.n_vertices)
         idx, lev, _, refine_rounds = _refine(fine, idx, lev, cfg.refine_rounds)
     best_obj = float(prob.evaluate_genes(idx[None], lev[None])[0])
     return _finish(prob, cfg, idx, lev, best_obj, np.array(history), m.shape, (x0, y0), t0, m, refine_rounds)
@@ -475,9 +501,9 @@ def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarra
             history: np.ndarray, shape: tuple[int, int], origin: tuple[int, int], t0: float,
             mask: np.ndarray, refine_rounds: int) -> StrokeResult:
     idx, lev = idx[None], lev[None]
-    pts, ang, pres = prob.trajectory(idx, lev)
+    pts, ang, pres = prob.trajectory(idx, lev, prob.full_basis, prob.full_pbasis)
     pts, ang, pres = pts[0] + np.array(origin, float), ang[0], pres[0]
-    lib = prob.library
+    lib = prob.full_library
     ink = fill_stamps(np.zeros(shape, np.uint8), lib.polygons(pts, ang, pres)).astype(bool)
     image = render_gray(shape, lib, pts, ang, pres)
     width = lib.width_px(pres)

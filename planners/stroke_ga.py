@@ -28,6 +28,7 @@ from typing import Any, Literal
 
 import cv2
 import numpy as np
+from skimage.morphology import skeletonize
 
 from planners.brush_templates import BrushLibrary, fill_stamps, render_gray
 from planners.errors import ConfigError, InputError
@@ -74,6 +75,7 @@ class StrokeGAConfig:
     end_reach: float = field(default=2.0, metadata={"range": (0.0, 20.0)})
     seed_fraction: float = field(default=0.5, metadata={"range": (0.0, 1.0)})
     ga_max_side_px: int = field(default=128, metadata={"range": (16, 4096)})
+    min_work_width_px: float = field(default=8.0, metadata={"range": (0.0, 100.0)})  # thinner: upsample
     ga_min_width_px: float = field(default=0.0, metadata={"range": (0.0, 1000.0)})  # floor on the median width at GA size (0: off)
     ga_vertices: int = field(default=12, metadata={"range": (6, 256)})  # template outline at GA size
     stamp_spacing_px: float = field(default=1.0, metadata={"range": (0.1, 20.0)})  # at the evaluated size
@@ -125,6 +127,7 @@ class StrokeResult:
     n_groups: int
     template: str
     refine_rounds: int = 0
+    library: BrushLibrary | None = None  # the templates it was rendered with (input-image px)
 
     def summary(self) -> dict[str, Any]:
         return {"iou": round(self.iou, 4), "seconds": round(self.seconds, 3),
@@ -460,12 +463,42 @@ def generate_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
     m = m.astype(bool)
     if m.sum() < 3:
         raise InputError(f"stroke mask: needs at least 3 ink pixels, got {int(m.sum())}")
+    dist = cv2.distanceTransform(np.pad(m.astype(np.uint8), 1), cv2.DIST_L2, 5)[1:-1, 1:-1]
+    width = 2.0 * float(np.median(dist[skeletonize(m)])) if m.any() else 0.0
+    k = int(min(8, np.ceil(cfg.min_work_width_px / max(width, 1e-6)))) if cfg.min_work_width_px > 0 else 1
+    if k <= 1:
+        return _generate(m, cfg, rng, start_hint, t0, float(dist.max()))
+    # a thin stroke: work on a k-times larger copy, then scale the trajectory back
+    big = np.repeat(np.repeat(m, k, axis=0), k, axis=1)
+    hint = None if start_hint is None else np.asarray(start_hint, float) * k + (k - 1) / 2
+    r = _generate(big, dataclasses.replace(cfg, px_per_mm=cfg.px_per_mm * k), rng, hint, t0,
+                  float(dist.max()) * k)
+    return _downscale(r, k, m, cfg, t0)
+
+
+def _downscale(r: StrokeResult, k: int, mask: np.ndarray, cfg: StrokeGAConfig, t0: float) -> StrokeResult:
+    """The result of a k-times upsampled stroke in the original pixels (re-rendered there)."""
+    lib = r.library
+    small = dataclasses.replace(lib, min_size_px=lib.min_size_px / k, max_size_px=lib.max_size_px / k)
+    pts = (r.points - (k - 1) / 2) / k
+    ang = np.deg2rad(r.angle_deg)
+    ink = fill_stamps(np.zeros(mask.shape, np.uint8), small.polygons(pts, ang, r.pressure)).astype(bool)
+    return dataclasses.replace(
+        r, points=pts, width_px=r.width_px / k, control_points=(r.control_points - (k - 1) / 2) / k,
+        ink=ink, image=render_gray(mask.shape, small, pts, ang, r.pressure), iou=iou(ink, mask),
+        objective=r.objective / k**2, history=r.history / k**2,
+        terms={n: (v / k**2 if n.startswith("p") and n != "pressure_variation" else v) for n, v in r.terms.items()},
+        library=small, seconds=time.perf_counter() - t0)
+
+
+def _generate(m: np.ndarray, cfg: StrokeGAConfig, rng: np.random.Generator, start_hint: np.ndarray | None,
+              t0: float, max_dist: float) -> StrokeResult:
     # pad so the crop (stroke + room for the largest stamp) never leaves the array
-    pre_lib = cfg.library()
-    margin = int(np.ceil(0.65 * pre_lib.max_size_px)) + 4
+    lib_need = cfg.library(2.0 * max_dist)
+    if not cfg.fit_library:
+        lib_need = max(cfg.library(), lib_need, key=lambda b: b.max_size_px)
+    margin = int(np.ceil(0.65 * lib_need.max_size_px)) + 4
     ys, xs = np.nonzero(m)
-    est_w = 2.0 * float(cv2.distanceTransform(np.pad(m.astype(np.uint8), 1), cv2.DIST_L2, 5).max())
-    margin = max(margin, int(np.ceil(0.65 * cfg.library(est_w).max_size_px)) + 4)
     y0, y1, x0, x1 = ys.min() - margin, ys.max() + 1 + margin, xs.min() - margin, xs.max() + 1 + margin
     padded = np.pad(m, margin)
     crop = padded[y0 + margin:y1 + margin, x0 + margin:x1 + margin]
@@ -522,7 +555,7 @@ def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarra
                         history=history, objective=best_obj,
                         terms={k: round(float(v), 2) for k, v in terms.items()},
                         l_bit=prob.coding.l_bit, n_groups=prob.groups.m, template=lib.kind,
-                        refine_rounds=refine_rounds)
+                        refine_rounds=refine_rounds, library=lib)
 
 
 def _render_small(prob: _Problem, idx: np.ndarray, lev: np.ndarray) -> np.ndarray:

@@ -25,6 +25,7 @@ stroke:
   max_groups: 23
   lateral: 0.6                  # interior group half-length / local half-width
   end_reach: 2.0                # end groups reach this many tip half-widths inward
+  excursion_min: 0.6            # visit skeleton side branches (a turn's shoulder) longer than this x half-width; 0: never
   seed_fraction: 0.5            # share of the initial population seeded from skeleton + distance transform
   ga_max_side_px: 128           # GA renders the stroke at most this large
   refine_rounds: 30             # greedy local search after the GA (0: plain GA)

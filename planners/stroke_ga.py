@@ -73,6 +73,8 @@ class StrokeGAConfig:
     max_groups: int = field(default=23, metadata={"range": (2, 1000)})
     lateral: float = field(default=0.6, metadata={"range": (0.0, 5.0)})
     end_reach: float = field(default=2.0, metadata={"range": (0.0, 20.0)})
+    # visit skeleton side branches longer than this × the local half-width (0: never)
+    excursion_min: float = field(default=0.6, metadata={"range": (0.0, 100.0)})
     seed_fraction: float = field(default=0.5, metadata={"range": (0.0, 1.0)})
     ga_max_side_px: int = field(default=128, metadata={"range": (16, 4096)})
     min_work_width_px: float = field(default=8.0, metadata={"range": (0.0, 100.0)})  # thinner: upsample
@@ -303,7 +305,7 @@ def _interp_basis(n_samples: int, n_knots: int) -> np.ndarray:
 def _prepare(crop: np.ndarray, cfg: StrokeGAConfig, start_hint: np.ndarray | None) -> _Problem:
     groups = control_groups(crop, m=cfg.n_groups or None, inv=cfg.cp_spacing_px, lateral=cfg.lateral,
                             end_reach=cfg.end_reach, curve=cfg.curve, n_curve_points=cfg.n_curve_points,
-                            start_hint=start_hint, max_groups=cfg.max_groups)
+                            start_hint=start_hint, max_groups=cfg.max_groups, spur_min=cfg.excursion_min)
     lib = cfg.library(2.0 * float(groups.halfwidth.max()))
     n_levels = cfg.pres_max - cfg.pres_min + 1
     coding = _Coding.build(groups.sizes, cfg.n_pressure, n_levels)

@@ -48,13 +48,21 @@ def distance_map(mask: np.ndarray) -> np.ndarray:
     return cv2.distanceTransform(m, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
 
 
-def _longest_skeleton_path(mask: np.ndarray) -> np.ndarray:
-    """Pixel path (P, 2) in (x, y) along the longest geodesic of the largest skeleton component."""
+def _longest_skeleton_path(mask: np.ndarray, dist: np.ndarray | None = None,
+                           spur_min: float = 0.0) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Pixel path (P, 2) in (x, y) along the longest geodesic of the largest skeleton component,
+    and the tips of the excursions spliced into it.
+
+    With ``spur_min`` > 0, every side branch of the skeleton longer than ``spur_min`` × the
+    half-width where it leaves the path (the shoulder of a turning stroke, a pressed bulge) is
+    visited out and back, as a calligrapher presses the brush into a corner; branches within
+    a half-width of the path ends are left to the end groups.
+    """
     sk = skeletonize(mask)
     ys, xs = np.nonzero(sk)
     n = len(xs)
     if n < 2:
-        return np.stack([xs, ys], axis=1).astype(float)
+        return np.stack([xs, ys], axis=1).astype(float), []
     idx = -np.ones(sk.shape, np.int64)
     idx[ys, xs] = np.arange(n)
     rows, cols, wts = [], [], []
@@ -83,7 +91,41 @@ def _longest_skeleton_path(mask: np.ndarray) -> np.ndarray:
     while path[-1] != a:
         path.append(int(pred[path[-1]]))
     path = np.array(path[::-1])
-    return np.stack([xs[path], ys[path]], axis=1).astype(float)
+    tips: list[np.ndarray] = []
+    if spur_min > 0 and dist is not None and len(path) > 4:
+        on_path = np.zeros(n, bool)
+        on_path[path] = True
+        db, pb, src = dijkstra(g, directed=False, indices=path, min_only=True, return_predecessors=True)
+        pos = {int(v): i for i, v in enumerate(path)}
+        arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs[path]), np.diff(ys[path])))])
+        hw_path = dist[ys[path], xs[path]]
+        cand = np.nonzero(~on_path & np.isfinite(db) & (src >= 0))[0]
+        best: dict[int, int] = {}
+        for v in cand:
+            a_node = int(src[v])
+            if a_node not in best or db[v] > db[best[a_node]]:
+                best[a_node] = int(v)
+        inserts: list[tuple[int, list[int]]] = []
+        for a_node, tip in best.items():
+            i = pos[a_node]
+            h = float(hw_path[i])
+            if db[tip] < spur_min * max(h, 1.0):
+                continue
+            if arc[i] < h + 2 or arc[-1] - arc[i] < h + 2:
+                continue
+            route = [tip]
+            while route[-1] != a_node:
+                route.append(int(pb[route[-1]]))
+            route = route[::-1][1:]  # attach → tip, without the attach node
+            # go out only as far as a stamp still paints the corner (distance ≥ 0.4 h)
+            keep = [v for v in route if dist[ys[v], xs[v]] >= 0.4 * h]
+            if len(keep) < 2:
+                continue
+            inserts.append((i, keep + keep[-2::-1]))
+            tips.append(np.array([xs[keep[-1]], ys[keep[-1]]], float))
+        for i, exc in sorted(inserts, key=lambda t: -t[0]):
+            path = np.concatenate([path[: i + 1], np.array(exc, np.int64), path[i:]])
+    return np.stack([xs[path], ys[path]], axis=1).astype(float), tips
 
 
 def _resample(poly: np.ndarray, step: float = 1.0) -> np.ndarray:
@@ -121,19 +163,21 @@ def _extend_to_tip(mask: np.ndarray, spine: np.ndarray, back: float) -> np.ndarr
     return np.vstack([spine] + ([np.array(ext)] if ext else []))
 
 
-def stroke_spine(mask: np.ndarray, start_hint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def stroke_spine(mask: np.ndarray, start_hint: np.ndarray | None = None,
+                 spur_min: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Spine (S, 2) from tip to tip, 1 px apart, and the half-width (distance) along it.
 
     The skeleton forks into the corners of a blunt stroke end; those last half-widths are cut
     and replaced by a straight run along the end tangent out to the stroke tip. Direction: from
     the end nearest ``start_hint`` if given, else the calligraphic default — top to bottom, or
-    left to right for a mostly horizontal stroke.
+    left to right for a mostly horizontal stroke. Also returns the spine indices of the
+    excursion tips (``spur_min``, see :func:`_longest_skeleton_path`).
     """
     m = np.asarray(mask).astype(bool)
     if not m.any():
         raise InputError("stroke mask: no ink pixels")
     dist = distance_map(m)
-    path = _longest_skeleton_path(m)
+    path, tips = _longest_skeleton_path(m, dist, spur_min)
     if len(path) < 2:  # a dot: use the principal axis of the ink
         ys, xs = np.nonzero(m)
         pts = np.stack([xs, ys], axis=1).astype(float)
@@ -169,7 +213,8 @@ def stroke_spine(mask: np.ndarray, start_hint: np.ndarray | None = None) -> tupl
     xi = np.clip(np.rint(spine[:, 0]).astype(int), 0, m.shape[1] - 1)
     yi = np.clip(np.rint(spine[:, 1]).astype(int), 0, m.shape[0] - 1)
     hw = np.maximum(dist[yi, xi], 0.5)
-    return spine, hw
+    tip_idx = np.array(sorted({int(np.argmin(np.linalg.norm(spine - t, axis=1))) for t in tips}), np.int64)
+    return spine, hw, tip_idx
 
 
 def _points_on_segment(a: np.ndarray, b: np.ndarray, inv: float) -> np.ndarray:
@@ -206,7 +251,7 @@ def catmull_rom_basis(n_points: int, m: int) -> np.ndarray:
 def control_groups(mask: np.ndarray, m: int | None = None, inv: float = 3.0,
                    lateral: float = 0.6, end_reach: float = 2.0, curve: str = "catmull_rom",
                    n_curve_points: int = 200, start_hint: np.ndarray | None = None,
-                   max_groups: int = 23) -> ControlGroups:
+                   max_groups: int = 23, spur_min: float = 0.0) -> ControlGroups:
     """Build ``m`` control-point groups for the stroke ``mask`` (px of that mask).
 
     ``lateral``: half-length of an interior group as a fraction of the local half-width;
@@ -215,7 +260,7 @@ def control_groups(mask: np.ndarray, m: int | None = None, inv: float = 3.0,
     polygon of the spine (a global Bezier does not pass through its control points), with
     ``"catmull_rom"`` on the spine itself.
     """
-    spine, hw = stroke_spine(mask, start_hint)
+    spine, hw, tip_idx = stroke_spine(mask, start_hint, spur_min)
     s_len = len(spine) - 1
     if m is None:
         m = int(np.clip(round(s_len / max(2.0 * float(np.median(hw)), 6.0)) + 2, 4, max_groups))
@@ -241,6 +286,12 @@ def control_groups(mask: np.ndarray, m: int | None = None, inv: float = 3.0,
         seed.append(int(np.argmin(np.abs(d - want))))
     s0, s1 = reach[0] * 0.5, s_len - reach[1] * 0.5
     stations = np.linspace(s0, s1, m)[1:-1]
+    tip_idx = tip_idx[(tip_idx > s0) & (tip_idx < s1)]
+    if len(tip_idx) and curve != "bezier":
+        # a station at every excursion tip; drop the regular ones too close to it
+        gap = 0.5 * (s1 - s0) / max(m - 1, 1)
+        stations = stations[np.min(np.abs(stations[:, None] - tip_idx[None]), axis=1) > gap]
+        stations = np.sort(np.concatenate([stations, tip_idx.astype(float)]))
     if curve == "bezier" and m > 2:
         # fit a Bezier to the spine with fixed ends; interior control points are its polygon
         b = bernstein_basis(len(spine), m)
@@ -254,9 +305,14 @@ def control_groups(mask: np.ndarray, m: int | None = None, inv: float = 3.0,
         centres = spine[st_idx]
     interior: list[np.ndarray] = []
     interior_seed: list[int] = []
+    tip_set = set(int(t) for t in tip_idx)
     for c, i in zip(centres, st_idx):
         a = max(lateral * hw[i], 0.5 * inv)
-        pts = _points_on_segment(c - a * normal[i], c + a * normal[i], inv)
+        if int(i) in tip_set:  # along the excursion: how deep into the corner
+            back = spine[max(0, int(i) - int(np.ceil(a))): int(i) + 1]
+            pts = _resample(back, inv) if len(back) > 1 else back
+        else:
+            pts = _points_on_segment(c - a * normal[i], c + a * normal[i], inv)
         interior.append(pts)
         interior_seed.append(int(np.argmin(np.linalg.norm(pts - c, axis=1))))
     groups = [points[0]] + interior + [points[1]]

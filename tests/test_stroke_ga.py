@@ -134,3 +134,23 @@ def test_bad_masks_are_input_errors() -> None:
         generate_stroke(np.zeros((20, 20), bool), FAST)
     with pytest.raises(InputError, match="2-D"):
         generate_stroke(np.ones((3, 4, 5), bool), FAST)
+
+
+def test_excursion_presses_into_the_shoulder_of_a_turn() -> None:
+    # 横折: a horizontal then a vertical bar, pressed into a bulging shoulder at the turn
+    m = np.zeros((160, 180), bool)
+    m[20:50, 20:150] = True
+    m[20:140, 120:150] = True
+    yy, xx = np.mgrid[:160, :180]
+    m |= (xx - 150) ** 2 + (yy - 20) ** 2 <= 14**2
+    corner = np.array([156.0, 12.0])
+    plain = control_groups(m, inv=2.0, start_hint=(20, 35), spur_min=0.0)
+    visit = control_groups(m, inv=2.0, start_hint=(20, 35), spur_min=0.6)
+    d_plain = np.linalg.norm(plain.spine - corner, axis=1).min()
+    d_visit = np.linalg.norm(visit.spine - corner, axis=1).min()
+    assert d_visit < d_plain - 5
+    # and the whole plan gets better for it
+    cfg = dataclasses.replace(FAST, n_gen=15)
+    r0 = generate_stroke(m, dataclasses.replace(cfg, excursion_min=0.0), np.random.default_rng(0), (20, 35))
+    r1 = generate_stroke(m, dataclasses.replace(cfg, excursion_min=0.6), np.random.default_rng(0), (20, 35))
+    assert r1.iou > r0.iou

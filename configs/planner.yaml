@@ -15,10 +15,12 @@ extract:
   hole_width_frac: 0.5
   spur_factor: 1.0       # prune end branches shorter than this × the local line width
   mic_scale: 1.2         # erase skeleton inside mic_scale × MIC radius at junctions
-  tangent_window_factor: 2.0
-  tangent_window_min_px: 8.0
-  tangent_window_max_px: 30.0
-  bezier_degree: 3
+  tangent_window_factor: 3.5   # Bezier tangent window: 3.5 line widths, clipped to [20, 40] px
+  tangent_window_min_px: 20.0
+  tangent_window_max_px: 40.0
+  tangent_skip_factor: 0.0
+  bezier_degree: 2             # least-squares quadratic Bezier (thesis §3.4)
+  bezier_pin_ends: false
   join_unpaired_to_centre: true
   smooth_window: 5
   reconnect: true

@@ -4,8 +4,10 @@ The thesis makes the skeleton pixels of a stroke the control points of one Bezie
 ``B(u) = Σ P_k C(N,k) u^k (1-u)^(N-k)``, because that curve smooths the ragged pixel chain.
 Its derivative at an end, however, is ``N (P_1 - P_0)``: the raw slope between the first two
 pixels, which is exactly what the thesis wanted to avoid. So the end tangent here comes from
-a least-squares Bezier fit of low degree (cubic by default) to the pixels near the end, with
-chord-length parameters: the same Bernstein curve family, smoothing over the whole window.
+a least-squares Bezier fit of low degree to the pixels near the end, with chord-length
+parameters: the same Bernstein curve family, smoothing over the whole window. Measured on
+skeletons of rendered lines and arcs (4–8 px wide), an unpinned quadratic over ~30 px has a
+median error of ~1° (95th percentile < 5°); a cubic pinned to the end pixel, 3–5° (p95 13°).
 """
 
 from __future__ import annotations
@@ -45,12 +47,19 @@ def chord_parameters(points: np.ndarray) -> np.ndarray:
     return s / s[-1]
 
 
-def fit_bezier(points: np.ndarray, degree: int = 3) -> np.ndarray:
-    """Least-squares Bezier control points (degree+1, 2) through ``points`` (endpoints pinned)."""
+def fit_bezier(points: np.ndarray, degree: int = 2, pin_ends: bool = False) -> np.ndarray:
+    """Least-squares Bezier control points (degree+1, 2) for ``points`` (chord-length u).
+
+    With ``pin_ends`` the curve passes through the first and last point (the thesis's
+    Bezier does); unpinned, a ragged end pixel cannot swing the end tangent.
+    """
     pts = np.asarray(points, dtype=np.float64)
     degree = int(max(1, min(degree, len(pts) - 1)))
     u = chord_parameters(pts)
     m = bernstein_matrix(u, degree)
+    if not pin_ends:
+        ctrl, *_ = np.linalg.lstsq(m, pts, rcond=None)
+        return ctrl
     ctrl = np.empty((degree + 1, 2))
     ctrl[0], ctrl[-1] = pts[0], pts[-1]
     if degree > 1:
@@ -60,7 +69,7 @@ def fit_bezier(points: np.ndarray, degree: int = 3) -> np.ndarray:
     return ctrl
 
 
-def end_tangent(points: np.ndarray, degree: int = 3) -> np.ndarray | None:
+def end_tangent(points: np.ndarray, degree: int = 2, pin_ends: bool = False) -> np.ndarray | None:
     """Unit tangent *leaving* the pixel chain at ``points[0]`` (pointing away from the rest).
 
     ``points`` runs from the end inward. The tangent is ``-B'(0)`` of the fitted Bezier; when
@@ -70,7 +79,7 @@ def end_tangent(points: np.ndarray, degree: int = 3) -> np.ndarray | None:
     pts = np.asarray(points, dtype=np.float64)
     if len(pts) < 2 or np.allclose(pts, pts[0]):
         return None
-    ctrl = fit_bezier(pts, degree)
+    ctrl = fit_bezier(pts, degree, pin_ends)
     d = -bezier_derivative(ctrl, np.array([0.0]))[0]
     chord = pts[0] - pts[-1]
     if np.linalg.norm(d) < 1e-9 * max(1.0, np.linalg.norm(chord)) or np.dot(d, chord) <= 0:

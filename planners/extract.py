@@ -44,11 +44,17 @@ class ExtractConfig:
     """Prune end branches shorter than spur_factor × the local line width."""
     mic_scale: float = field(default=1.2, metadata={"range": (0.5, 4.0)})
     """Erase skeleton inside discs of mic_scale × MIC radius at each branch pixel (§3.3)."""
-    tangent_window_factor: float = field(default=2.0, metadata={"range": (0.5, 20.0)})
-    """Bezier tangent window along the skeleton from a cut end: factor × line width ..."""
-    tangent_window_min_px: float = field(default=8.0, metadata={"range": (2.0, 200.0)})
-    tangent_window_max_px: float = field(default=30.0, metadata={"range": (2.0, 400.0)})
-    bezier_degree: int = field(default=3, metadata={"range": (1, 10)})
+    tangent_window_factor: float = field(default=3.5, metadata={"range": (0.5, 20.0)})
+    """Bezier tangent window along the skeleton from a cut end: factor × line width,
+    clipped to [tangent_window_min_px, tangent_window_max_px]."""
+    tangent_window_min_px: float = field(default=20.0, metadata={"range": (2.0, 200.0)})
+    tangent_window_max_px: float = field(default=40.0, metadata={"range": (2.0, 400.0)})
+    tangent_skip_factor: float = field(default=0.0, metadata={"range": (0.0, 10.0)})
+    """At a junction, start the tangent window this many line widths beyond the cut, where
+    the skeleton is no longer pulled toward the other arms."""
+    bezier_degree: int = field(default=2, metadata={"range": (1, 10)})
+    bezier_pin_ends: bool = False
+    """Pin the fitted Bezier to the end pixel (thesis style); off: least squares throughout."""
     join_unpaired_to_centre: bool = True
     """Extend a stroke end left unpaired at a junction straight to the junction centre."""
     smooth_window: int = field(default=5, metadata={"range": (1, 51)})
@@ -75,7 +81,7 @@ def denoise(ink: np.ndarray, config: ExtractConfig) -> np.ndarray:
     """Remove ink specks and fill pin-holes, both scaled by the line width."""
     ink = ink.astype(bool)
     dt = cv2.distanceTransform(ink.astype(np.uint8), cv2.DIST_L2, 3)
-    width = float(max(1.0, 2.0 * np.percentile(dt[dt > 0], 90) - 1.0)) if ink.any() else 1.0
+    width = float(max(1.0, 2.0 * np.percentile(dt[dt > 0], 98) - 1.0)) if ink.any() else 1.0
     speck = max(config.min_speck_px, config.speck_width_frac * width * width)
     hole = max(config.max_hole_px, config.hole_width_frac * width * width)
     eight = np.ones((3, 3), dtype=bool)
@@ -298,13 +304,17 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
         for side in (0, 1):
             seq = pts if side == 0 else pts[::-1]
             s = s_all if side == 0 else s_all[-1] - s_all[::-1]
-            m = int(np.searchsorted(s, win, side="right"))
-            window = seq[:max(m, 2)]
             root = edge_roots[eid][side]
+            skip = cfg.tangent_skip_factor * width_all if root is not None else 0.0
+            if s[-1] < skip + win:
+                skip = max(0.0, s[-1] - win)
+            i0 = int(np.searchsorted(s, skip, side="left"))
+            m = int(np.searchsorted(s, skip + win, side="right"))
+            window = seq[i0:max(m, i0 + 2)]
             if root is not None and s[-1] < 0.5 * win:
                 # a stub too short for a fit: it points away from the junction centre
                 window = np.vstack([centre[root][None], seq])
-            tangents[(eid, side)] = end_tangent(window, cfg.bezier_degree)
+            tangents[(eid, side)] = end_tangent(window, cfg.bezier_degree, cfg.bezier_pin_ends)
 
     # --- reconnection across each junction (Eqn 3.3–3.5)
     link: dict[tuple[int, int], tuple[int, int]] = {}

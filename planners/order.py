@@ -199,14 +199,15 @@ class _Tour:
 
     # --- moves --------------------------------------------------------------------------
     def _try_or3(self, a: int) -> list[int] | None:
+        """Reversal-free 3-opt: a→a1 … b→b1 … c→c1 becomes a→b1 … c→a1 … b→c1."""
+        if not self.allow_reverse:
+            return self._try_or3_fixed(a)
         d, m = self.d, self.m
         a1 = self.succ(a)
         daa = d(a, a1)
         for b1 in self.N[a]:
             g1 = daa - d(a, b1)
-            if g1 <= 1e-9:
-                continue
-            if b1 in (a1, a):
+            if g1 <= 1e-9 or b1 in (a1, a):
                 continue
             b = self.pred(b1)
             rb1 = self.rel(a, b1)
@@ -219,15 +220,47 @@ class _Tour:
                 if rc1 <= rb1:
                     continue
                 c = self.pred(c1)
-                gain = g2 + d(c, c1) - d(c, a1)
-                if gain > 1e-7:
-                    i = self.pos[a]
-                    t = self.tour[i:] + self.tour[:i]
-                    ra1, rb, rc = 1, rb1 - 1, rc1 - 1
-                    self.tour = [a] + t[rb1:rc + 1] + t[ra1:rb + 1] + t[rc1:]
-                    self._index()
-                    return [a, a1, b, b1, c, c1]
+                if g2 + d(c, c1) - d(c, a1) > 1e-7:
+                    return self._apply_or3(a, a1, b, b1, c, c1, rb1, rc1)
         return None
+
+    def _try_or3_fixed(self, a: int) -> list[int] | None:
+        """The same move with fixed directions: one distance matrix, sorted candidate lists."""
+        D, m, pos, tour, N = self.M[0][0], self.m, self.pos, self.tour, self.N
+        pa = pos[a]
+        a1 = tour[(pa + 1) % m]
+        Da = D[a]
+        daa = Da[a1]
+        for b1 in N[a]:
+            g1 = daa - Da[b1]
+            if g1 <= 1e-9:
+                break
+            if b1 in (a1, a):
+                continue
+            pb1 = pos[b1]
+            b = tour[pb1 - 1]
+            rb1 = (pb1 - pa) % m
+            Db = D[b]
+            g1b = g1 + Db[b1]
+            for c1 in N[b]:
+                g2 = g1b - Db[c1]
+                if g2 <= 1e-9:
+                    break
+                rc1 = m if c1 == a else (pos[c1] - pa) % m
+                if rc1 <= rb1:
+                    continue
+                c = tour[pos[c1] - 1]
+                if g2 + D[c][c1] - D[c][a1] > 1e-7:
+                    return self._apply_or3(a, a1, b, b1, c, c1, rb1, rc1)
+        return None
+
+    def _apply_or3(self, a: int, a1: int, b: int, b1: int, c: int, c1: int,
+                   rb1: int, rc1: int) -> list[int]:
+        i = self.pos[a]
+        t = self.tour[i:] + self.tour[:i]
+        self.tour = [a] + t[rb1:rc1] + t[1:rb1] + t[rc1:]
+        self._index()
+        return [a, a1, b, b1, c, c1]
 
     def _try_2opt(self, a: int) -> list[int] | None:
         a1 = self.succ(a)
@@ -287,9 +320,17 @@ class _Tour:
                     active[a] = True
                     q.append(a)
 
-    def double_bridge(self, rng: np.random.Generator) -> list[int]:
+    def double_bridge(self, rng: np.random.Generator, span: int = 30) -> list[int]:
+        """Segment-swap kick A B C D → A C B D, local: B and C at most ``span`` long each."""
         m = self.m
-        p1, p2, p3 = (int(x) for x in np.sort(rng.choice(np.arange(1, m), size=3, replace=False)))
+        if m - 1 <= 3 * span:
+            p1, p2, p3 = (int(x) for x in np.sort(rng.choice(np.arange(1, m), size=3, replace=False)))
+        else:
+            p1 = int(rng.integers(1, m - 2))
+            p2 = min(m - 2, p1 + int(rng.integers(1, span + 1)))
+            p3 = min(m - 1, p2 + int(rng.integers(1, span + 1)))
+            if not p1 < p2 < p3:
+                p1, p2, p3 = m - 3, m - 2, m - 1
         t = self.tour
         self.tour = t[:p1] + t[p2:p3] + t[p1:p2] + t[p3:]
         self._index()

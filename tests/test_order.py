@@ -1,0 +1,191 @@
+"""Stroke order: solvers against brute force, and plans that stay consistent when reordered."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from planners.errors import ConfigError
+from planners.extract import extract_plan
+from planners.order import (
+    OrderConfig,
+    order_strokes,
+    path_cost,
+    solve_best,
+    solve_ce,
+    solve_preorder,
+)
+from planners.synthetic import render
+from planners.types import Drawing
+
+
+def _instance(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    s = rng.uniform(0, 300, (n, 2))
+    a = rng.uniform(0, 2 * np.pi, n)
+    e = s + np.stack([np.cos(a), np.sin(a)], axis=1) * rng.uniform(5, 60, n)[:, None]
+    return s, e
+
+
+def _brute(s: np.ndarray, e: np.ndarray, reverse: bool) -> float:
+    n = len(s)
+    flips = itertools.product([False, True], repeat=n) if reverse else [(False,) * n]
+    flips = list(flips)
+    return min(path_cost(s, e, np.array(p), np.array(f))
+               for p in itertools.permutations(range(n)) for f in flips)
+
+
+def _held_karp(s: np.ndarray, e: np.ndarray) -> float:
+    """Exact open-path optimum by dynamic programming over subsets (fixed directions)."""
+    n = len(s)
+    d = np.linalg.norm(e[:, None, :] - s[None, :, :], axis=2)
+    inf = float("inf")
+    best = np.full((1 << n, n), inf)
+    for i in range(n):
+        best[1 << i, i] = 0.0
+    for mask in range(1, 1 << n):
+        row = best[mask]
+        for last in range(n):
+            c = row[last]
+            if c == inf:
+                continue
+            for nxt in range(n):
+                if mask & (1 << nxt):
+                    continue
+                m2 = mask | (1 << nxt)
+                v = c + d[last, nxt]
+                if v < best[m2, nxt]:
+                    best[m2, nxt] = v
+    return float(best[(1 << n) - 1].min())
+
+
+def test_held_karp_agrees_with_enumeration() -> None:
+    s, e = _instance(6, np.random.default_rng(99))
+    assert _held_karp(s, e) == pytest.approx(_brute(s, e, False), rel=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_best_matches_brute_force_fixed_direction(seed: int) -> None:
+    s, e = _instance(7, np.random.default_rng(seed))
+    o, f = solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(0))
+    assert not f.any() and sorted(o.tolist()) == list(range(7))
+    assert path_cost(s, e, o, f) == pytest.approx(_brute(s, e, False), rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_best_matches_brute_force_with_reversal(seed: int) -> None:
+    s, e = _instance(5, np.random.default_rng(10 + seed))
+    o, f = solve_best(s, e, allow_reverse=True, rng=np.random.default_rng(0))
+    assert path_cost(s, e, o, f) == pytest.approx(_brute(s, e, True), rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_best_local_search_matches_the_exact_optimum_on_ten_strokes(seed: int) -> None:
+    # n >= 8 takes the iterated-local-search path, not the exhaustive one
+    s, e = _instance(10, np.random.default_rng(20 + seed))
+    o, f = solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(1))
+    assert path_cost(s, e, o, f) == pytest.approx(_held_karp(s, e), rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_ce_finds_the_optimum_of_small_instances(seed: int) -> None:
+    s, e = _instance(6, np.random.default_rng(30 + seed))
+    cfg = OrderConfig(ce_distance="plain")
+    o, info = solve_ce(s, e, np.random.default_rng(seed), cfg)
+    assert sorted(o.tolist()) == list(range(6)) and info["iterations"] >= 1
+    assert path_cost(s, e, o) == pytest.approx(_brute(s, e, False), rel=1e-6)
+
+
+def test_ce_with_the_squared_objective_minimises_eqn_3_6() -> None:
+    s, e = _instance(6, np.random.default_rng(3))
+    o, info = solve_ce(s, e, np.random.default_rng(0), OrderConfig(ce_distance="squared"))
+    best_sq = min(path_cost(s, e, np.array(p), squared=True) for p in itertools.permutations(range(6)))
+    assert path_cost(s, e, o, squared=True) == pytest.approx(best_sq, rel=1e-6)
+    assert info["objective"] == pytest.approx(best_sq, rel=1e-6)
+
+
+def test_best_beats_ce_and_greedy_on_a_larger_instance() -> None:
+    s, e = _instance(60, np.random.default_rng(5))
+    o, f = solve_best(s, e, False, np.random.default_rng(0), OrderConfig(time_budget_s=0.3))
+    oc, _ = solve_ce(s, e, np.random.default_rng(0),
+                     OrderConfig(ce_distance="plain", ce_samples=200, ce_max_iter=30))
+    assert path_cost(s, e, o, f) < path_cost(s, e, oc)
+    assert path_cost(s, e, o, f) < path_cost(s, e, np.arange(60))
+
+
+def _grid_plan() -> tuple[Drawing, object]:
+    lines = [np.array([[20, 20 + 25 * k], [180, 20 + 25 * k]], float) for k in range(5)]
+    lines.append(np.array([[100, 10], [100, 130]], float))
+    d = Drawing(ink=render(lines, (200, 200), 6.0) < 128)
+    return d, extract_plan(d)
+
+
+@pytest.mark.parametrize("method", ["preorder", "ce", "best"])
+@pytest.mark.parametrize("reverse", [True, False])
+def test_order_strokes_keeps_the_plan_consistent(method: str, reverse: bool) -> None:
+    _, plan = _grid_plan()
+    cfg = OrderConfig(ce_samples=200, ce_max_iter=20)
+    out = order_strokes(plan, method, allow_reverse=reverse, rng=np.random.default_rng(0), config=cfg)
+    assert sorted(s.id for s in out.strokes) == sorted(s.id for s in plan.strokes)
+    if not reverse:
+        for s in out.strokes:
+            assert np.array_equal(s.points, plan.stroke_by_id(s.id).points)
+    # every node end still names the stroke end that lies there, and the strokes agree
+    for j in out.junctions:
+        for sid, which in j.ends:
+            s = out.stroke_by_id(sid)
+            p = s.start if which == "start" else s.end
+            assert np.linalg.norm(p - j.xy) < j.radius + 1.0
+            assert (s.start_node if which == "start" else s.end_node) == j.id
+    assert out.meta["order"]["method"] == method
+    assert out.meta["order"]["pen_up_px"] == pytest.approx(out.pen_up_px(), abs=1e-3)
+    assert out.meta["order"]["pen_up_mm"] == pytest.approx(out.pen_up_px() / plan.px_per_mm, abs=1e-3)
+    assert plan.meta.get("order") is None  # the input plan is left alone
+
+
+def test_reversed_strokes_carry_swapped_tangents_and_elongations() -> None:
+    _, plan = _grid_plan()
+    for s in plan.strokes:
+        plan.elongate(s.id, "start", 2.0)
+    out = order_strokes(plan, "best", allow_reverse=True)
+    flipped = [s for s in out.strokes if not np.array_equal(s.points, plan.stroke_by_id(s.id).points)]
+    assert out.meta["order"]["reversed"] == len(flipped)
+    for s in flipped:
+        orig = plan.stroke_by_id(s.id)
+        assert np.array_equal(s.points, orig.points[::-1])
+        assert np.allclose(s.outward_tangent("start"), orig.outward_tangent("end"))
+        assert out.elongation_px.get((s.id, "end")) == 2.0
+        assert (s.id, "start") not in out.elongation_px
+
+
+def test_best_reduces_pen_up_travel_and_preorder_is_a_traversal() -> None:
+    _, plan = _grid_plan()
+    best = order_strokes(plan, "best")
+    pre = order_strokes(plan, "preorder")
+    assert best.pen_up_px() <= pre.pen_up_px() + 1e-9
+    assert best.pen_up_px() < plan.pen_up_px()
+    o, f = solve_preorder(plan)
+    assert sorted(o.tolist()) == list(range(len(plan.strokes)))
+    # the root is the top-left-most stroke end
+    first = plan.strokes[o[0]]
+    p = first.end if f[0] else first.start
+    ends = np.array([q for s in plan.strokes for q in (s.start, s.end)])
+    assert p[1] <= ends[:, 1].min() + 1e-9
+
+
+def test_order_is_deterministic_for_a_seed_and_rejects_unknown_methods() -> None:
+    _, plan = _grid_plan()
+    a = order_strokes(plan, "best", rng=np.random.default_rng(4))
+    b = order_strokes(plan, "best", rng=np.random.default_rng(4))
+    assert [s.id for s in a.strokes] == [s.id for s in b.strokes]
+    with pytest.raises(ConfigError, match="preorder"):
+        order_strokes(plan, "tsp")
+
+
+def test_single_and_empty_plans() -> None:
+    s = np.array([[0.0, 0.0]])
+    o, f = solve_best(s, s + 1, True)
+    assert o.tolist() == [0] and f.tolist() == [False]
+    o, f = solve_best(np.zeros((0, 2)), np.zeros((0, 2)), True)
+    assert len(o) == 0

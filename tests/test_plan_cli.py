@@ -1,0 +1,127 @@
+"""``robodraw plan`` and the interim ``robodraw demo`` from the command line."""
+
+from __future__ import annotations
+
+import json
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from planners.synthetic import shape
+from planners.types import DrawingPlan
+from robodraw.cli import main
+
+
+@pytest.fixture()
+def images(tmp_path: Path) -> list[Path]:
+    out = []
+    for name in ("cross", "tee"):
+        p = tmp_path / f"{name}.png"
+        Image.fromarray(shape(name).gray).save(p)
+        out.append(p)
+    return out
+
+
+def test_json_lines_one_per_image_with_the_documented_keys(images, capsys) -> None:
+    assert main(["plan", *map(str, images), "--json"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 2
+    for line, path in zip(lines, images):
+        rec = json.loads(line)
+        assert set(rec) == {"image", "strokes", "junctions", "pen_up_px", "seconds"}
+        assert rec["image"] == str(path)
+        assert len(rec["strokes"]) == 2 and len(rec["junctions"]) == 1
+        for s in rec["strokes"]:
+            pts = np.array(s["points"])
+            assert pts.ndim == 2 and pts.shape[1] == 2
+            assert (pts >= 0).all() and (pts < 160).all()  # input-image pixels
+        assert set(rec["junctions"][0]) == {"xy", "radius"}
+        # pen-up is the plain distance between consecutive strokes, in order
+        st = [np.array(s["points"]) for s in rec["strokes"]]
+        d = sum(np.linalg.norm(b[0] - a[-1]) for a, b in zip(st[:-1], st[1:]))
+        assert rec["pen_up_px"] == pytest.approx(d, abs=0.05)
+        assert 0 < rec["seconds"] < 30
+
+
+def test_outputs_are_written_and_named_per_input(images, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "out"
+    out.mkdir()
+    rc = main(["plan", *map(str, images), "--out", str(out / "plan.json"),
+               "--svg", str(out / "{stem}.svg"), "--gcode", str(out / "prog.nc"),
+               "--order", "preorder", "--no-reverse"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "cross.png: 2 strokes, 1 junctions" in text
+    for stem in ("cross", "tee"):
+        plan = DrawingPlan.load(out / f"plan-{stem}.json")
+        assert plan.meta["order"]["method"] == "preorder"
+        assert plan.meta["order"]["allow_reverse"] is False
+        ET.parse(out / f"{stem}.svg")
+        assert "G1 Z" in (out / f"prog-{stem}.nc").read_text()
+
+
+@pytest.mark.parametrize("content, message", [
+    (None, "no such file"),
+    (b"GIF89a-not-really", "not an image"),
+    (b"hello", "not an image"),
+])
+def test_bad_inputs_give_one_line_errors_and_exit_2(tmp_path: Path, capsys, content, message) -> None:
+    p = tmp_path / "bad.png"
+    if content is not None:
+        p.write_bytes(content)
+    assert main(["plan", str(p)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert err.startswith("robodraw plan: error: ") and str(p) in err and message in err
+    assert "Traceback" not in err
+
+
+def test_blank_and_inverted_images(tmp_path: Path, capsys) -> None:
+    blank = tmp_path / "blank.png"
+    Image.fromarray(np.full((64, 64), 255, np.uint8)).save(blank)
+    inv = tmp_path / "inv.png"
+    Image.fromarray(255 - shape("cross").gray).save(inv)
+    assert main(["plan", str(blank), str(inv), "--json"]) == 2  # one failed, one planned
+    cap = capsys.readouterr()
+    assert len(cap.out.strip().splitlines()) == 1
+    assert json.loads(cap.out)["image"] == str(inv)
+    assert "blank" in cap.err and "note:" in cap.err and "inverted" in cap.err
+
+
+def test_inkml_input_is_dispatched_to_the_tablet_reader(tmp_path: Path, capsys, monkeypatch) -> None:
+    p = tmp_path / "pen.inkml"
+    p.write_text("<ink/>")
+    monkeypatch.setitem(sys.modules, "planners.inkml", None)  # simulate the module missing
+    assert main(["plan", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert "InkML" in err and "not available" in err and str(p) in err
+
+
+def test_bad_options_are_config_errors(images, capsys) -> None:
+    assert main(["plan", str(images[0]), "--theta", "400"]) == 2
+    assert "--theta" in capsys.readouterr().err
+
+
+def test_theta_option_changes_the_reconnection(tmp_path: Path, capsys) -> None:
+    p = tmp_path / "star.png"
+    Image.fromarray(shape("star").gray).save(p)
+    main(["plan", str(p), "--json", "--theta", "0"])
+    assert len(json.loads(capsys.readouterr().out)["strokes"]) == 6  # no arm is reconnected
+    main(["plan", str(p), "--json"])
+    assert len(json.loads(capsys.readouterr().out)["strokes"]) == 3
+
+
+def test_demo_plans_the_bundled_drawing(tmp_path: Path, capsys) -> None:
+    assert main(["demo", "--out", str(tmp_path / "demo"), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["drawing"].endswith("pavilion.png")
+    assert info["strokes"] >= 10 and info["junctions"] >= 10
+    plan = DrawingPlan.load(info["files"]["plan"])
+    assert plan.image_shape == (580, 580) and len(plan.strokes) == info["strokes"]
+    assert plan.pen_up_px() == pytest.approx(info["pen_up_px"], abs=1e-2)
+    ET.parse(info["files"]["svg"])
+    assert Path(info["files"]["gcode"]).read_text().count("G1 Z") == info["strokes"]

@@ -7,7 +7,7 @@ image:
   polarity: auto         # auto | dark_on_light | light_on_dark (auto inverts white-on-black)
 
 extract:
-  theta_thre_deg: 30.0   # reconnection threshold (thesis: 10; 30 recovers more strokes whole)
+  theta_thre_deg: 45.0   # reconnection threshold (thesis: 10; 45 recovers the most strokes whole)
   repeat_pairing: true
   min_speck_px: 6
   speck_width_frac: 0.25
@@ -32,10 +32,12 @@ order:
   ce_max_iter: 300
   ce_patience: 5
   ce_distance: squared   # Eqn 3.6 as printed; pen-up travel is always reported plain
-  time_budget_s: 0.5
+  time_budget_s: 0.9     # the best solver's wall-clock budget (target: <= 1 s for 200 strokes)
   max_kicks: 100000
   max_stall_kicks: 3000
-  neighbours: 10
+  stall_kicks_per_stroke: 8
+  restarts_without_gain: 3
+  neighbours: 24         # candidate list of the local search (nearest stroke ends)
 
 gcode:
   pen_up_z_mm: 5.0

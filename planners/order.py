@@ -40,12 +40,16 @@ class OrderConfig:
     """CE stops when the elite threshold γ has not improved for this many iterations."""
     ce_distance: Literal["squared", "plain"] = "squared"
     """Eqn 3.6 as printed (squared) or the plain distance the pen travels."""
-    time_budget_s: float = field(default=0.5, metadata={"range": (0.0, 3600.0)})
+    time_budget_s: float = field(default=0.9, metadata={"range": (0.0, 3600.0)})
     """Wall-clock budget of the iterated local search of the ``best`` solver."""
     max_kicks: int = field(default=100_000, metadata={"range": (0, 10_000_000)})
     max_stall_kicks: int = field(default=3000, metadata={"range": (1, 10_000_000)})
-    """Stop after this many kicks in a row that found nothing better (at most 25 per stroke)."""
-    neighbours: int = field(default=10, metadata={"range": (1, 1000)})
+    stall_kicks_per_stroke: int = field(default=8, metadata={"range": (1, 100_000)})
+    """After min(max_stall_kicks, this × strokes) kicks without improvement, restart from the
+    best tour shaken by a few global double bridges (until the time budget ends)."""
+    restarts_without_gain: int = field(default=3, metadata={"range": (0, 1_000_000)})
+    """Stop early after this many restarts in a row that did not improve the best tour."""
+    neighbours: int = field(default=24, metadata={"range": (1, 1000)})
     """Candidate list size of the local search (nearest stroke ends)."""
 
 
@@ -164,17 +168,36 @@ class _Tour:
         self.tour: list[int] = []
         self.pos: list[int] = []
         self.flip: list[bool] = [False] * (n + 1)
+        self.dirty = (0, n + 1)
 
     def set(self, order: np.ndarray, flip: np.ndarray) -> None:
         self.tour = [0] + [int(x) + 1 for x in order]
         self.flip = [False] + [bool(x) for x in flip]
         self._index()
 
-    def _index(self) -> None:
-        pos = [0] * self.m
-        for i, x in enumerate(self.tour):
-            pos[x] = i
-        self.pos = pos
+    def _index(self, lo: int = 0, hi: int | None = None) -> None:
+        """Refresh positions of tour[lo:hi] (all by default) and widen the dirty range."""
+        hi = self.m if hi is None else hi
+        if lo == 0 and hi == self.m:
+            pos = [0] * self.m
+            for i, x in enumerate(self.tour):
+                pos[x] = i
+            self.pos = pos
+        else:
+            pos, tour = self.pos, self.tour
+            for i in range(lo, hi):
+                pos[tour[i]] = i
+        self.dirty = (min(self.dirty[0], lo), max(self.dirty[1], hi))
+
+    def restore(self, tour: list[int], flip: list[bool]) -> None:
+        """Go back to a saved tour that differs from the current one only in the dirty range."""
+        lo, hi = self.dirty
+        self.tour = list(tour)
+        self.flip = list(flip)
+        pos = self.pos
+        for i in range(lo, hi):
+            pos[tour[i]] = i
+        self.dirty = (self.m, 0)
 
     def d(self, a: int, b: int) -> float:
         return self.M[self.flip[a]][self.flip[b]][a][b]
@@ -257,9 +280,14 @@ class _Tour:
     def _apply_or3(self, a: int, a1: int, b: int, b1: int, c: int, c1: int,
                    rb1: int, rc1: int) -> list[int]:
         i = self.pos[a]
-        t = self.tour[i:] + self.tour[:i]
-        self.tour = [a] + t[rb1:rc1] + t[1:rb1] + t[rc1:]
-        self._index()
+        if i + rc1 <= self.m:  # both segments lie inside the array: swap them in place
+            t = self.tour
+            t[i + 1:i + rc1] = t[i + rb1:i + rc1] + t[i + 1:i + rb1]
+            self._index(i + 1, i + rc1)
+        else:
+            t = self.tour[i:] + self.tour[:i]
+            self.tour = [a] + t[rb1:rc1] + t[1:rb1] + t[rc1:]
+            self._index()
         return [a, a1, b, b1, c, c1]
 
     def _try_2opt(self, a: int) -> list[int] | None:
@@ -331,9 +359,9 @@ class _Tour:
             p3 = min(m - 1, p2 + int(rng.integers(1, span + 1)))
             if not p1 < p2 < p3:
                 p1, p2, p3 = m - 3, m - 2, m - 1
-        t = self.tour
-        self.tour = t[:p1] + t[p2:p3] + t[p1:p2] + t[p3:]
-        self._index()
+        t = list(self.tour)
+        self.tour[p1:p3] = t[p2:p3] + t[p1:p2]
+        self._index(p1, p3)
         return [t[p1 - 1], t[p1], t[p2 - 1], t[p2], t[p3 - 1], t[p3 % m], t[0], t[-1]]
 
 
@@ -372,19 +400,49 @@ def solve_best(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool = True,
     best_c = tour.cost()
     best_t, best_fl = list(tour.tour), list(tour.flip)
     stall = 0
+    glob_c, glob_t, glob_f = best_c, list(best_t), list(best_fl)
+    stall_limit = min(cfg.max_stall_kicks, cfg.stall_kicks_per_stroke * n)
+    fruitless = 0
     if n >= 8:
         for _ in range(cfg.max_kicks):
-            if stall >= min(cfg.max_stall_kicks, 25 * n) or time.perf_counter() - t0 > cfg.time_budget_s:
+            if time.perf_counter() - t0 > cfg.time_budget_s:
                 break
+            if stall >= stall_limit:
+                # this basin is exhausted: restart from the best tour, shaken by global kicks
+                if fruitless >= cfg.restarts_without_gain:
+                    break
+                fruitless += 1
+                tour.restore(glob_t, glob_f)
+                tour._index()
+                for _k in range(max(3, n // 20)):
+                    tour.double_bridge(rng, span=tour.m)
+                tour.local_search(list(range(tour.m)))
+                best_c, best_t, best_fl, stall = tour.cost(), list(tour.tour), list(tour.flip), 0
+                continue
+            tour.dirty = (tour.m, 0)
             touched = tour.double_bridge(rng)
             tour.local_search(touched)
-            c = tour.cost()
-            if c < best_c - 1e-9:
-                best_c, best_t, best_fl, stall = c, list(tour.tour), list(tour.flip), 0
+            lo, hi = tour.dirty
+            if lo > 0 and hi < tour.m:  # only the dirty range changed: compare its edges
+                t, tb = tour.tour, best_t
+                a0, a1 = lo - 1, hi
+                c_new = sum(tour.d(t[i], t[i + 1]) for i in range(a0, a1))
+                fl = tour.flip
+                tour.flip = best_fl
+                c_old = sum(tour.d(tb[i], tb[i + 1]) for i in range(a0, a1))
+                tour.flip = fl
+                c = best_c + c_new - c_old
             else:
-                tour.tour, tour.flip = list(best_t), list(best_fl)
-                tour._index()
+                c = tour.cost()
+            if c < best_c - 1e-9:
+                best_c, best_t, best_fl, stall = tour.cost(), list(tour.tour), list(tour.flip), 0
+                if best_c < glob_c - 1e-9:
+                    glob_c, glob_t, glob_f = best_c, list(best_t), list(best_fl)
+                    fruitless = 0
+            else:
+                tour.restore(best_t, best_fl)
                 stall += 1
+        best_c, best_t, best_fl = glob_c, glob_t, glob_f
     else:  # tiny: exhaustive over orders (and orientations by DP)
         import itertools
         for perm in itertools.permutations(range(n)):

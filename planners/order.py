@@ -40,12 +40,16 @@ class OrderConfig:
     """CE stops when the elite threshold γ has not improved for this many iterations."""
     ce_distance: Literal["squared", "plain"] = "squared"
     """Eqn 3.6 as printed (squared) or the plain distance the pen travels."""
-    time_budget_s: float = field(default=0.5, metadata={"range": (0.0, 3600.0)})
+    time_budget_s: float = field(default=0.9, metadata={"range": (0.0, 3600.0)})
     """Wall-clock budget of the iterated local search of the ``best`` solver."""
     max_kicks: int = field(default=100_000, metadata={"range": (0, 10_000_000)})
     max_stall_kicks: int = field(default=3000, metadata={"range": (1, 10_000_000)})
-    """Stop after this many kicks in a row that found nothing better (at most 25 per stroke)."""
-    neighbours: int = field(default=10, metadata={"range": (1, 1000)})
+    stall_kicks_per_stroke: int = field(default=8, metadata={"range": (1, 100_000)})
+    """After min(max_stall_kicks, this × strokes) kicks without improvement, restart from the
+    best tour shaken by a few global double bridges (until the time budget ends)."""
+    restarts_without_gain: int = field(default=3, metadata={"range": (0, 1_000_000)})
+    """Stop early after this many restarts in a row that did not improve the best tour."""
+    neighbours: int = field(default=24, metadata={"range": (1, 1000)})
     """Candidate list size of the local search (nearest stroke ends)."""
 
 
@@ -164,17 +168,36 @@ class _Tour:
         self.tour: list[int] = []
         self.pos: list[int] = []
         self.flip: list[bool] = [False] * (n + 1)
+        self.dirty = (0, n + 1)
 
     def set(self, order: np.ndarray, flip: np.ndarray) -> None:
         self.tour = [0] + [int(x) + 1 for x in order]
         self.flip = [False] + [bool(x) for x in flip]
         self._index()
 
-    def _index(self) -> None:
-        pos = [0] * self.m
-        for i, x in enumerate(self.tour):
-            pos[x] = i
-        self.pos = pos
+    def _index(self, lo: int = 0, hi: int | None = None) -> None:
+        """Refresh positions of tour[lo:hi] (all by default) and widen the dirty range."""
+        hi = self.m if hi is None else hi
+        if lo == 0 and hi == self.m:
+            pos = [0] * self.m
+            for i, x in enumerate(self.tour):
+                pos[x] = i
+            self.pos = pos
+        else:
+            pos, tour = self.pos, self.tour
+            for i in range(lo, hi):
+                pos[tour[i]] = i
+        self.dirty = (min(self.dirty[0], lo), max(self.dirty[1], hi))
+
+    def restore(self, tour: list[int], flip: list[bool]) -> None:
+        """Go back to a saved tour that differs from the current one only in the dirty range."""
+        lo, hi = self.dirty
+        self.tour = list(tour)
+        self.flip = list(flip)
+        pos = self.pos
+        for i in range(lo, hi):
+            pos[tour[i]] = i
+        self.dirty = (self.m, 0)
 
     def d(self, a: int, b: int) -> float:
         return self.M[self.flip[a]][self.flip[b]][a][b]
@@ -199,14 +222,15 @@ class _Tour:
 
     # --- moves --------------------------------------------------------------------------
     def _try_or3(self, a: int) -> list[int] | None:
+        """Reversal-free 3-opt: a→a1 … b→b1 … c→c1 becomes a→b1 … c→a1 … b→c1."""
+        if not self.allow_reverse:
+            return self._try_or3_fixed(a)
         d, m = self.d, self.m
         a1 = self.succ(a)
         daa = d(a, a1)
         for b1 in self.N[a]:
             g1 = daa - d(a, b1)
-            if g1 <= 1e-9:
-                continue
-            if b1 in (a1, a):
+            if g1 <= 1e-9 or b1 in (a1, a):
                 continue
             b = self.pred(b1)
             rb1 = self.rel(a, b1)
@@ -219,15 +243,52 @@ class _Tour:
                 if rc1 <= rb1:
                     continue
                 c = self.pred(c1)
-                gain = g2 + d(c, c1) - d(c, a1)
-                if gain > 1e-7:
-                    i = self.pos[a]
-                    t = self.tour[i:] + self.tour[:i]
-                    ra1, rb, rc = 1, rb1 - 1, rc1 - 1
-                    self.tour = [a] + t[rb1:rc + 1] + t[ra1:rb + 1] + t[rc1:]
-                    self._index()
-                    return [a, a1, b, b1, c, c1]
+                if g2 + d(c, c1) - d(c, a1) > 1e-7:
+                    return self._apply_or3(a, a1, b, b1, c, c1, rb1, rc1)
         return None
+
+    def _try_or3_fixed(self, a: int) -> list[int] | None:
+        """The same move with fixed directions: one distance matrix, sorted candidate lists."""
+        D, m, pos, tour, N = self.M[0][0], self.m, self.pos, self.tour, self.N
+        pa = pos[a]
+        a1 = tour[(pa + 1) % m]
+        Da = D[a]
+        daa = Da[a1]
+        for b1 in N[a]:
+            g1 = daa - Da[b1]
+            if g1 <= 1e-9:
+                break
+            if b1 in (a1, a):
+                continue
+            pb1 = pos[b1]
+            b = tour[pb1 - 1]
+            rb1 = (pb1 - pa) % m
+            Db = D[b]
+            g1b = g1 + Db[b1]
+            for c1 in N[b]:
+                g2 = g1b - Db[c1]
+                if g2 <= 1e-9:
+                    break
+                rc1 = m if c1 == a else (pos[c1] - pa) % m
+                if rc1 <= rb1:
+                    continue
+                c = tour[pos[c1] - 1]
+                if g2 + D[c][c1] - D[c][a1] > 1e-7:
+                    return self._apply_or3(a, a1, b, b1, c, c1, rb1, rc1)
+        return None
+
+    def _apply_or3(self, a: int, a1: int, b: int, b1: int, c: int, c1: int,
+                   rb1: int, rc1: int) -> list[int]:
+        i = self.pos[a]
+        if i + rc1 <= self.m:  # both segments lie inside the array: swap them in place
+            t = self.tour
+            t[i + 1:i + rc1] = t[i + rb1:i + rc1] + t[i + 1:i + rb1]
+            self._index(i + 1, i + rc1)
+        else:
+            t = self.tour[i:] + self.tour[:i]
+            self.tour = [a] + t[rb1:rc1] + t[1:rb1] + t[rc1:]
+            self._index()
+        return [a, a1, b, b1, c, c1]
 
     def _try_2opt(self, a: int) -> list[int] | None:
         a1 = self.succ(a)
@@ -287,12 +348,20 @@ class _Tour:
                     active[a] = True
                     q.append(a)
 
-    def double_bridge(self, rng: np.random.Generator) -> list[int]:
+    def double_bridge(self, rng: np.random.Generator, span: int = 30) -> list[int]:
+        """Segment-swap kick A B C D → A C B D, local: B and C at most ``span`` long each."""
         m = self.m
-        p1, p2, p3 = (int(x) for x in np.sort(rng.choice(np.arange(1, m), size=3, replace=False)))
-        t = self.tour
-        self.tour = t[:p1] + t[p2:p3] + t[p1:p2] + t[p3:]
-        self._index()
+        if m - 1 <= 3 * span:
+            p1, p2, p3 = (int(x) for x in np.sort(rng.choice(np.arange(1, m), size=3, replace=False)))
+        else:
+            p1 = int(rng.integers(1, m - 2))
+            p2 = min(m - 2, p1 + int(rng.integers(1, span + 1)))
+            p3 = min(m - 1, p2 + int(rng.integers(1, span + 1)))
+            if not p1 < p2 < p3:
+                p1, p2, p3 = m - 3, m - 2, m - 1
+        t = list(self.tour)
+        self.tour[p1:p3] = t[p2:p3] + t[p1:p2]
+        self._index(p1, p3)
         return [t[p1 - 1], t[p1], t[p2 - 1], t[p2], t[p3 - 1], t[p3 % m], t[0], t[-1]]
 
 
@@ -331,19 +400,49 @@ def solve_best(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool = True,
     best_c = tour.cost()
     best_t, best_fl = list(tour.tour), list(tour.flip)
     stall = 0
+    glob_c, glob_t, glob_f = best_c, list(best_t), list(best_fl)
+    stall_limit = min(cfg.max_stall_kicks, cfg.stall_kicks_per_stroke * n)
+    fruitless = 0
     if n >= 8:
         for _ in range(cfg.max_kicks):
-            if stall >= min(cfg.max_stall_kicks, 25 * n) or time.perf_counter() - t0 > cfg.time_budget_s:
+            if time.perf_counter() - t0 > cfg.time_budget_s:
                 break
+            if stall >= stall_limit:
+                # this basin is exhausted: restart from the best tour, shaken by global kicks
+                if fruitless >= cfg.restarts_without_gain:
+                    break
+                fruitless += 1
+                tour.restore(glob_t, glob_f)
+                tour._index()
+                for _k in range(max(3, n // 20)):
+                    tour.double_bridge(rng, span=tour.m)
+                tour.local_search(list(range(tour.m)))
+                best_c, best_t, best_fl, stall = tour.cost(), list(tour.tour), list(tour.flip), 0
+                continue
+            tour.dirty = (tour.m, 0)
             touched = tour.double_bridge(rng)
             tour.local_search(touched)
-            c = tour.cost()
-            if c < best_c - 1e-9:
-                best_c, best_t, best_fl, stall = c, list(tour.tour), list(tour.flip), 0
+            lo, hi = tour.dirty
+            if lo > 0 and hi < tour.m:  # only the dirty range changed: compare its edges
+                t, tb = tour.tour, best_t
+                a0, a1 = lo - 1, hi
+                c_new = sum(tour.d(t[i], t[i + 1]) for i in range(a0, a1))
+                fl = tour.flip
+                tour.flip = best_fl
+                c_old = sum(tour.d(tb[i], tb[i + 1]) for i in range(a0, a1))
+                tour.flip = fl
+                c = best_c + c_new - c_old
             else:
-                tour.tour, tour.flip = list(best_t), list(best_fl)
-                tour._index()
+                c = tour.cost()
+            if c < best_c - 1e-9:
+                best_c, best_t, best_fl, stall = tour.cost(), list(tour.tour), list(tour.flip), 0
+                if best_c < glob_c - 1e-9:
+                    glob_c, glob_t, glob_f = best_c, list(best_t), list(best_fl)
+                    fruitless = 0
+            else:
+                tour.restore(best_t, best_fl)
                 stall += 1
+        best_c, best_t, best_fl = glob_c, glob_t, glob_f
     else:  # tiny: exhaustive over orders (and orientations by DP)
         import itertools
         for perm in itertools.permutations(range(n)):

@@ -147,6 +147,7 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
         base.append(iou(disc_baseline(m), m))
     return {
         "stroke_seconds": round(float(np.median(secs)), 3),
+        "stroke_seconds_max": round(float(np.max(secs)), 3),
         "stroke_iou": round(float(np.median(ious)), 4),
         "stroke_iou_min": round(float(np.min(ious)), 4),
         "stroke_disc_baseline_iou": round(float(np.median(base)), 4),

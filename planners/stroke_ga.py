@@ -12,10 +12,26 @@ Objective (minimised, §6.3): ``w1·p1 + w2·p2`` unpainted inner / outer pixels
 Operators as the thesis (Chipperfield's GA toolbox): linear ranking fitness, stochastic
 universal sampling of ``N_ind·p_s`` parents, multi-point crossover with ``p_c``, bit mutation
 ``p_m = 0.7 / l_bit``, fitness-based reinsertion (the best parents survive, so the best objective
-never worsens). Differences, for speed and autonomy: the control-point groups come from the
-stroke's skeleton and width (``planners.stroke_groups``), part of the initial population is
-seeded from that skeleton and the distance transform, and populations are rendered at a
-reduced resolution (``ga_max_side_px``) with one ``cv2.fillConvexPoly`` per stamp.
+never worsens).
+
+Departures from the thesis, each measured on 16 hanzi-writer Kai strokes (see
+``benchmarks/stroke_eval.py``; thesis-faithful settings give a median IoU of 0.85):
+
+- control-point groups come from the stroke's skeleton and width (``planners.stroke_groups``),
+  including out-and-back visits of skeleton side branches (a turn's pressed shoulder,
+  ``excursion_min``); candidate points every 2 px (thesis 3);
+- part of the initial population is seeded from the skeleton and the distance transform;
+- populations are rendered at a reduced size (``ga_max_side_px``) with about one stamp per
+  pixel of curve there, one ``cv2.fillConvexPoly`` per stamp; the result uses all 200 points;
+- the 50 templates span the widths the stroke needs (``fit_library``) instead of 2–100 px;
+- a greedy local search in gene space follows the GA at up to ``refine_max_side_px`` (the
+  heuristic step the thesis's §6.5 proposes); ``refine_rounds: 0`` is the plain GA;
+- strokes narrower than ``min_work_width_px`` are generated on an upsampled copy;
+- circular templates by default: on Kai strokes they beat the water drop (0.95 vs 0.91).
+
+Depth: the footprint width (mm) the pressure selects is turned into z with a linear brush
+model, ``z = -(width - tip_width_mm) / width_per_mm_depth``; set both from the brush's
+width-vs-z calibration (``robodraw calibrate``, thesis Fig 4.14) before executing.
 """
 
 from __future__ import annotations

@@ -130,3 +130,28 @@ def test_missing_channel_and_malformed_files(tmp_path: Path) -> None:
     noy.write_text("x,pressure\n1,0.5\n", encoding="utf-8")
     with pytest.raises(InputError, match=r"missing column 'y'"):
         plan_from_file(noy)
+
+
+def test_device_units_trace_groups_and_time_offsets(tmp_path: Path) -> None:
+    p = tmp_path / "dev.inkml"
+    p.write_text("""<ink xmlns="http://www.w3.org/2003/InkML">
+ <definitions>
+  <traceFormat xml:id="tf"><channel name="X" units="dev"/><channel name="Y" units="dev"/>
+   <channel name="F" max="255"/></traceFormat>
+  <context xml:id="c" traceFormatRef="#tf">
+   <inkSource><channelProperties>
+    <channelProperty channel="X" name="resolution" value="1000" units="1/cm"/>
+    <channelProperty channel="Y" name="resolution" value="1000" units="1/cm"/>
+   </channelProperties></inkSource>
+  </context>
+ </definitions>
+ <traceGroup contextRef="#c">
+  <trace timeOffset="100">0 0 255, 500 0 255, 1000 0 51</trace>
+ </traceGroup>
+</ink>""", encoding="utf-8")
+    tr = read_inkml(p)[0]
+    assert np.allclose(tr.xy_mm, [[0, 0], [5, 0], [10, 0]])  # 1000 per cm: 0.01 mm per unit
+    assert np.allclose(tr.t_ms, [100, 105, 110])  # no T channel: the tablet's 5 ms period
+    plan = plan_from_file(p, InkConfig(resample_ms=0))
+    assert np.allclose(plan.strokes[0].z_per_point(), [-1.0, -1.0, -0.2])
+    assert plan.meta["traces"][0]["t0_ms"] == 100

@@ -138,16 +138,18 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
 
     strokes, source = bench_strokes(5 if quick else 16)
     cfg = StrokeGAConfig()
-    ious, secs, base = [], [], []
+    ious, secs, cpu, base = [], [], [], []
     for k, (m, start) in enumerate(strokes):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         r = generate_stroke(m, cfg, np.random.default_rng(k), start_hint=start)
         secs.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)  # CPU time: what one free core would take
         ious.append(r.iou)
         base.append(iou(disc_baseline(m), m))
     return {
         "stroke_seconds": round(float(np.median(secs)), 3),
         "stroke_seconds_max": round(float(np.max(secs)), 3),
+        "stroke_cpu_seconds": round(float(np.median(cpu)), 3),
         "stroke_iou": round(float(np.median(ious)), 4),
         "stroke_iou_min": round(float(np.min(ious)), 4),
         "stroke_disc_baseline_iou": round(float(np.median(base)), 4),

@@ -145,6 +145,9 @@ class StrokeResult:
     n_groups: int
     template: str
     refine_rounds: int = 0
+    # objective (full-resolution px units) before and after each refinement round, measured at
+    # the refinement's resolution: it continues ``history`` though not on exactly the same grid
+    refine_history: np.ndarray = field(default_factory=lambda: np.zeros(0))
     library: BrushLibrary | None = None  # the templates it was rendered with (input-image px)
 
     def summary(self) -> dict[str, Any]:
@@ -372,7 +375,8 @@ def _raster(crop: np.ndarray, cfg: StrokeGAConfig, max_side: int, width_px: floa
     return scale, small_shape, regions, cost, const
 
 
-def _refine(prob: _Problem, idx: np.ndarray, lev: np.ndarray, rounds: int) -> tuple[np.ndarray, np.ndarray, float, int]:
+def _refine(prob: _Problem, idx: np.ndarray, lev: np.ndarray,
+            rounds: int) -> tuple[np.ndarray, np.ndarray, float, list[float]]:
     """Greedy local search in gene space (the heuristic step §6.5 asks for): every round
     evaluates all ±1 control-point and ±1/±2 pressure-level moves as one batch and takes the
     best single move, or all improving moves at once when that is better still."""
@@ -381,7 +385,7 @@ def _refine(prob: _Problem, idx: np.ndarray, lev: np.ndarray, rounds: int) -> tu
     m, n = len(idx), len(lev)
     sizes = prob.coding.sizes
     n_lev = prob.coding.n_levels
-    done = 0
+    trace = [cur]
     for _ in range(rounds):
         moves: list[tuple[int, int]] = []  # (gene, delta); genes >= m are pressure genes
         for g in range(m):
@@ -421,8 +425,8 @@ def _refine(prob: _Problem, idx: np.ndarray, lev: np.ndarray, rounds: int) -> tu
             idx, lev, cur = comb_i, comb_l, comb
         else:
             idx, lev, cur = ci[k_best], cl[k_best], float(obj[k_best])
-        done += 1
-    return idx, lev, cur, done
+        trace.append(cur)
+    return idx, lev, cur, trace
 
 
 def _seed_levels(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray) -> np.ndarray:
@@ -504,7 +508,7 @@ def _downscale(r: StrokeResult, k: int, mask: np.ndarray, cfg: StrokeGAConfig, t
     return dataclasses.replace(
         r, points=pts, width_px=r.width_px / k, control_points=(r.control_points - (k - 1) / 2) / k,
         ink=ink, image=render_gray(mask.shape, small, pts, ang, r.pressure), iou=iou(ink, mask),
-        objective=r.objective / k**2, history=r.history / k**2,
+        objective=r.objective / k**2, history=r.history / k**2, refine_history=r.refine_history / k**2,
         terms={n: (v / k**2 if n.startswith("p") and n != "pressure_variation" else v) for n, v in r.terms.items()},
         library=small, seconds=time.perf_counter() - t0)
 
@@ -540,17 +544,17 @@ def _generate(m: np.ndarray, cfg: StrokeGAConfig, rng: np.random.Generator, star
     best = pop[int(np.argmin(obj))]
     idx, lev = prob.coding.decode(best[None])
     idx, lev = idx[0], lev[0]
-    refine_rounds = 0
+    refine_trace: list[float] = []
     if cfg.refine_rounds > 0:
         fine = _at_resolution(prob, crop, cfg, cfg.refine_max_side_px, prob.full_library.n_vertices)
-        idx, lev, _, refine_rounds = _refine(fine, idx, lev, cfg.refine_rounds)
+        idx, lev, _, refine_trace = _refine(fine, idx, lev, cfg.refine_rounds)
     best_obj = float(prob.evaluate_genes(idx[None], lev[None])[0])
-    return _finish(prob, cfg, idx, lev, best_obj, np.array(history), m.shape, (x0, y0), t0, m, refine_rounds)
+    return _finish(prob, cfg, idx, lev, best_obj, np.array(history), m.shape, (x0, y0), t0, m, np.array(refine_trace))
 
 
 def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarray, best_obj: float,
             history: np.ndarray, shape: tuple[int, int], origin: tuple[int, int], t0: float,
-            mask: np.ndarray, refine_rounds: int) -> StrokeResult:
+            mask: np.ndarray, refine_history: np.ndarray) -> StrokeResult:
     idx, lev = idx[None], lev[None]
     pts, ang, pres = prob.trajectory(idx, lev, prob.full_basis, prob.full_pbasis)
     pts, ang, pres = pts[0] + np.array(origin, float), ang[0], pres[0]
@@ -573,7 +577,8 @@ def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarra
                         history=history, objective=best_obj,
                         terms={k: round(float(v), 2) for k, v in terms.items()},
                         l_bit=prob.coding.l_bit, n_groups=prob.groups.m, template=lib.kind,
-                        refine_rounds=refine_rounds, library=lib)
+                        refine_rounds=max(0, len(refine_history) - 1), library=lib,
+                        refine_history=refine_history)
 
 
 def _render_small(prob: _Problem, idx: np.ndarray, lev: np.ndarray) -> np.ndarray:

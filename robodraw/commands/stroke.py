@@ -37,23 +37,28 @@ def _stroke_dict(r: object) -> dict:
     return {**info, "points": np.round(r.points, 2).tolist(), "pressure": np.round(r.pressure, 3).tolist(),
             "width_px": np.round(r.width_px, 2).tolist(), "z_mm": np.round(r.z_mm, 4).tolist(),
             "rotation_deg": np.round(r.angle_deg, 2).tolist(),
-            "objective": [round(float(v), 2) for v in r.history]}
+            "objective": [round(float(v), 2) for v in r.history],
+            "refine_objective": [round(float(v), 2) for v in r.refine_history]}
 
 
-def _plot(histories: list, path: str) -> None:
+def _plot(results: list, path: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import numpy as np
 
     fig, ax = plt.subplots(figsize=(6, 4), dpi=100)
-    for k, h in enumerate(histories):
-        ax.plot(range(len(h)), h, label=f"stroke {k}")
+    for k, r in enumerate(results):
+        h, f = r.history, r.refine_history
+        (line,) = ax.plot(range(len(h)), h, label=f"stroke {k}")
+        if len(f):  # the local search after the GA, one point per round, dashed
+            ax.plot(len(h) - 1 + np.arange(len(f)), f, "--", color=line.get_color())
     ax.set_yscale("log")
-    ax.set_xlabel("generation")
+    ax.set_xlabel("generation (dashed: refinement rounds)")
     ax.set_ylabel("best objective")
     ax.set_title("GA stroke generation (thesis Fig 6.13b)")
-    if len(histories) <= 12:
+    if len(results) <= 12:
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path)
@@ -109,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         plan.save(out / "plan.json")
         (out / "strokes.json").write_text(json.dumps({"strokes": [_stroke_dict(r) for r in strokes]}),
                                           encoding="utf-8")
-        _plot([r.history for r in strokes], str(out / "objective.png"))
+        _plot(strokes, str(out / "objective.png"))
     summary = {"image": str(args.image), "mode": mode, "template": cfg.template,
                "n_strokes": len(strokes), "iou": round(total_iou, 4), "seconds": round(seconds, 3),
                "strokes": [_stroke_dict(r) for r in strokes]}

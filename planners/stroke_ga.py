@@ -106,6 +106,14 @@ class StrokeGAConfig:
     width_per_mm_depth: float = field(default=2.5, metadata={"range": (1e-3, 1e3)})
     max_depth_mm: float = field(default=15.0, metadata={"range": (0.0, 150.0)})
 
+    def __post_init__(self) -> None:
+        r1, r2, _ = self.regions
+        if abs(r1 + r2 - 1.0) > 1e-6:
+            raise ConfigError(f"regions: inner + outer must cover the stroke (R1 + R2 = 1), got "
+                              f"{r1} + {r2}")
+        if self.pres_max <= self.pres_min:
+            raise ConfigError(f"pres_max must exceed pres_min, got [{self.pres_min}, {self.pres_max}]")
+
     def library(self, max_width_px: float = 0.0) -> BrushLibrary:
         """The template library; grown (same count, larger top size) if the stroke is wider."""
         if self.pres_max <= self.pres_min:

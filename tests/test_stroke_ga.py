@@ -154,3 +154,15 @@ def test_excursion_presses_into_the_shoulder_of_a_turn() -> None:
     r0 = generate_stroke(m, dataclasses.replace(cfg, excursion_min=0.0), np.random.default_rng(0), (20, 35))
     r1 = generate_stroke(m, dataclasses.replace(cfg, excursion_min=0.6), np.random.default_rng(0), (20, 35))
     assert r1.iou > r0.iou
+
+
+def test_config_checks() -> None:
+    from planners.errors import ConfigError
+    from planners.stroke_ga import load_stroke_config
+
+    with pytest.raises(ConfigError, match="R1 \\+ R2 = 1"):
+        StrokeGAConfig(regions=(0.35, 0.5, 0.85))
+    with pytest.raises(ConfigError, match="n_gen"):
+        load_stroke_config(None, {"n_gen": -3})
+    with pytest.raises(ConfigError, match="template"):
+        load_stroke_config(None, {"template": "sponge"})

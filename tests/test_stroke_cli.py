@@ -41,3 +41,16 @@ def test_stroke_command_errors_in_one_line(tmp_path: Path, capsys: pytest.Captur
     assert main(["stroke", str(tmp_path / "missing.png")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("robodraw stroke: error:") and "\n" not in err
+
+
+def test_stroke_command_splits_a_character(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    img = np.full((140, 140), 255, np.uint8)
+    cv2.line(img, (20, 60), (120, 60), 0, 13)
+    cv2.line(img, (70, 15), (70, 125), 0, 13)
+    cv2.imwrite(str(tmp_path / "cross.png"), img)
+    rc = main(["stroke", str(tmp_path / "cross.png"), "--generations", "4", "--population", "16",
+               "--template", "water_drop", "--json"])
+    assert rc == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["mode"] == "character" and res["n_strokes"] == 2 and res["template"] == "water_drop"
+    assert res["iou"] > 0.7

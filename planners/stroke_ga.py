@@ -15,7 +15,8 @@ universal sampling of ``N_ind·p_s`` parents, multi-point crossover with ``p_c``
 never worsens).
 
 Departures from the thesis, each measured on 16 hanzi-writer Kai strokes (see
-``benchmarks/stroke_eval.py``; thesis-faithful settings give a median IoU of 0.85):
+``benchmarks/stroke_eval.py``; thesis-faithful settings give a median IoU of 0.85, the GA
+without the refinement 0.91, everything 0.954):
 
 - control-point groups come from the stroke's skeleton and width (``planners.stroke_groups``),
   including out-and-back visits of skeleton side branches (a turn's pressed shoulder,
@@ -27,7 +28,7 @@ Departures from the thesis, each measured on 16 hanzi-writer Kai strokes (see
 - a greedy local search in gene space follows the GA at up to ``refine_max_side_px`` (the
   heuristic step the thesis's §6.5 proposes); ``refine_rounds: 0`` is the plain GA;
 - strokes narrower than ``min_work_width_px`` are generated on an upsampled copy;
-- circular templates by default: on Kai strokes they beat the water drop (0.95 vs 0.91).
+- circular templates by default: on Kai strokes they beat the water drop (0.954 vs 0.929).
 
 Depth: the footprint width (mm) the pressure selects is turned into z with a linear brush
 model, ``z = -(width - tip_width_mm) / width_per_mm_depth``; set both from the brush's

@@ -7,7 +7,7 @@ image:
   polarity: auto         # auto | dark_on_light | light_on_dark (auto inverts white-on-black)
 
 extract:
-  theta_thre_deg: 30.0   # reconnection threshold (thesis: 10; 30 recovers more strokes whole)
+  theta_thre_deg: 45.0   # reconnection threshold (thesis: 10; 45 recovers the most strokes whole)
   repeat_pairing: true
   min_speck_px: 6
   speck_width_frac: 0.25
@@ -15,10 +15,12 @@ extract:
   hole_width_frac: 0.5
   spur_factor: 1.0       # prune end branches shorter than this × the local line width
   mic_scale: 1.2         # erase skeleton inside mic_scale × MIC radius at junctions
-  tangent_window_factor: 2.0
-  tangent_window_min_px: 8.0
-  tangent_window_max_px: 30.0
-  bezier_degree: 3
+  tangent_window_factor: 3.5   # Bezier tangent window: 3.5 line widths, clipped to [20, 40] px
+  tangent_window_min_px: 20.0
+  tangent_window_max_px: 40.0
+  tangent_skip_factor: 0.0
+  bezier_degree: 2             # least-squares quadratic Bezier (thesis §3.4)
+  bezier_pin_ends: false
   join_unpaired_to_centre: true
   smooth_window: 5
   reconnect: true
@@ -30,10 +32,12 @@ order:
   ce_max_iter: 300
   ce_patience: 5
   ce_distance: squared   # Eqn 3.6 as printed; pen-up travel is always reported plain
-  time_budget_s: 0.5
+  time_budget_s: 0.9     # the best solver's wall-clock budget (target: <= 1 s for 200 strokes)
   max_kicks: 100000
   max_stall_kicks: 3000
-  neighbours: 10
+  stall_kicks_per_stroke: 8
+  restarts_without_gain: 3
+  neighbours: 24         # candidate list of the local search (nearest stroke ends)
 
 gcode:
   pen_up_z_mm: 5.0

@@ -31,8 +31,8 @@ stroke:
   refine_rounds: 30             # greedy local search after the GA (0: plain GA)
   refine_max_side_px: 512
   px_per_mm: 3.3333333333       # 0.3 mm per px (thesis case 1)
-  tip_width_mm: 0.6             # footprint width when the brush just touches
-  width_per_mm_depth: 2.5       # width gained per mm pressed: z = -(width - tip) / gain
+  tip_width_mm: 0.2             # footprint width when the brush just touches (sim brush: configs/calibration/sim_default.json)
+  width_per_mm_depth: 1.15      # width gained per mm pressed: z = -(width - tip) / gain (sim brush, linear fit of z = -0.3 … -1.8 mm)
   max_depth_mm: 15.0
 
 ink:

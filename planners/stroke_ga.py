@@ -103,8 +103,8 @@ class StrokeGAConfig:
     refine_max_side_px: int = field(default=512, metadata={"range": (16, 8192)})
     # pressure → depth: the footprint's width (mm) grows by width_per_mm_depth per mm pressed
     px_per_mm: float = field(default=1.0 / 0.3, metadata={"range": (1e-3, 1e4)})
-    tip_width_mm: float = field(default=0.6, metadata={"range": (0.0, 100.0)})
-    width_per_mm_depth: float = field(default=2.5, metadata={"range": (1e-3, 1e3)})
+    tip_width_mm: float = field(default=0.2, metadata={"range": (0.0, 100.0)})
+    width_per_mm_depth: float = field(default=1.15, metadata={"range": (1e-3, 1e3)})
     max_depth_mm: float = field(default=15.0, metadata={"range": (0.0, 150.0)})
 
     def __post_init__(self) -> None:

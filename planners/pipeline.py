@@ -38,9 +38,15 @@ def plan_from_tablet(path: str | Path) -> DrawingPlan:
     return plan_from_file(path)
 
 
-def plan_file(path: str | Path, config: PlannerConfig | None = None, order: str = "best",
-              allow_reverse: bool = True, rng: np.random.Generator | None = None) -> PlanResult:
-    """Load, extract and order one image (or tablet recording); time it; collect notes."""
+def plan_file(path: str | Path, config: PlannerConfig | None = None, order: str | None = "best",
+              allow_reverse: bool | None = True,
+              rng: np.random.Generator | None = None) -> PlanResult:
+    """Load, extract and order one image (or tablet recording); time it; collect notes.
+
+    ``order=None`` / ``allow_reverse=None`` pick the default for the input: an image is
+    ordered by the ``best`` solver with reversal allowed; a tablet recording keeps the
+    writer's stroke order and directions (they carry meaning in calligraphy).
+    """
     from planners.extract import extract_plan
     from planners.imageio import PolarityWarning, load_drawing
 
@@ -49,7 +55,12 @@ def plan_file(path: str | Path, config: PlannerConfig | None = None, order: str 
     notes: list[str] = []
     t0 = time.perf_counter()
     drawing: Drawing | None = None
-    if p.suffix.lower() in TABLET_SUFFIXES:
+    tablet = p.suffix.lower() in TABLET_SUFFIXES
+    if order is None:
+        order = None if tablet else "best"
+    if allow_reverse is None:
+        allow_reverse = not tablet
+    if tablet:
         plan = plan_from_tablet(p)
     else:
         with warnings.catch_warnings(record=True) as caught:
@@ -58,8 +69,9 @@ def plan_file(path: str | Path, config: PlannerConfig | None = None, order: str 
                                    polarity=cfg.image.polarity)
         notes += [str(w.message) for w in caught if issubclass(w.category, PolarityWarning)]
         plan = extract_plan(drawing, cfg.extract)
-    plan = order_strokes(plan, method=order, allow_reverse=allow_reverse, rng=rng,
-                         config=cfg.order)
+    if order is not None:
+        plan = order_strokes(plan, method=order, allow_reverse=allow_reverse, rng=rng,
+                             config=cfg.order)
     return PlanResult(str(path), plan, drawing, time.perf_counter() - t0, notes)
 
 

@@ -125,3 +125,31 @@ def test_demo_plans_the_bundled_drawing(tmp_path: Path, capsys) -> None:
     assert plan.pen_up_px() == pytest.approx(info["pen_up_px"], abs=1e-2)
     ET.parse(info["files"]["svg"])
     assert Path(info["files"]["gcode"]).read_text().count("G1 Z") == info["strokes"]
+
+
+def test_tablet_recordings_keep_the_writers_order_unless_asked(tmp_path: Path, capsys, monkeypatch) -> None:
+    import types as _types
+
+    from planners.types import Stroke
+
+    def fake_plan_from_file(path):
+        # three strokes written right to left, the middle one bottom-up
+        strokes = [Stroke(0, [[90, 10], [90, 50]]), Stroke(1, [[50, 50], [50, 10]]),
+                   Stroke(2, [[10, 10], [10, 50]])]
+        return DrawingPlan((64, 100), 1.0, strokes, source=str(path))
+
+    mod = _types.ModuleType("planners.inkml")
+    mod.plan_from_file = fake_plan_from_file
+    monkeypatch.setitem(sys.modules, "planners.inkml", mod)
+    p = tmp_path / "pen.csv"
+    p.write_text("x,y\n")
+    assert main(["plan", str(p), "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    firsts = [s["points"][0] for s in rec["strokes"]]
+    assert firsts == [[90, 10], [50, 50], [10, 10]]  # untouched
+    assert main(["plan", str(p), "--json", "--order", "best"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    # reordered for travel, but no stroke reversed: directions carry meaning
+    got = {tuple(s["points"][0]) for s in rec["strokes"]}
+    assert got == {(90, 10), (50, 50), (10, 10)}
+    assert rec["pen_up_px"] < 40 + 40 + 1e-6

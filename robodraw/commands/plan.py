@@ -15,10 +15,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="write the plan as JSON (robodraw.plan/1)")
     p.add_argument("--svg", help="write an SVG preview")
     p.add_argument("--gcode", help="write 5-axis (X Y Z A B) G-code")
-    p.add_argument("--order", choices=("preorder", "ce", "best"), default="best",
-                   help="stroke order method (default: best)")
+    p.add_argument("--order", choices=("preorder", "ce", "best"), default=None,
+                   help="stroke order method (default: best for images; a tablet recording "
+                        "keeps the writer's order)")
     p.add_argument("--reverse", dest="reverse", action=argparse.BooleanOptionalAction,
-                   default=True, help="allow drawing a stroke reversed (off for calligraphy)")
+                   default=None, help="allow drawing a stroke reversed (default: on for images, "
+                                      "off for tablet recordings; turn off for calligraphy)")
     p.add_argument("--config", help="planner YAML (default: the bundled configs/planner.yaml)")
     p.add_argument("--theta", type=float, help="override extract.theta_thre_deg (degrees)")
     p.add_argument("--px-per-mm", type=float, help="override image.px_per_mm")
@@ -100,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
             nj = sum(j.kind == "junction" for j in plan.junctions)
             print(f"{path}: {len(plan.strokes)} strokes, {nj} junctions, pen-up "
                   f"{plan.pen_up_px():.0f} px = {plan.pen_up_px() / plan.px_per_mm:.1f} mm "
-                  f"({args.order}), {res.seconds * 1000:.0f} ms"
+                  f"({plan.meta.get('order', {}).get('method', 'recorded order')}), "
+                  f"{res.seconds * 1000:.0f} ms"
                   + (f"; wrote {', '.join(written)}" if written else ""))
     return 2 if failed else 0

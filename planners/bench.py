@@ -83,7 +83,9 @@ def _order_figures(quick: bool) -> dict:
     out["order_vs_optimum"] = round(float(max(ratios)), 4)
     out["order_vs_optimum_mean"] = round(float(np.mean(ratios)), 4)
     out["order_instances"] = [len(s) for s, _ in inst]
+    out["order_vs_optimum_per_instance"] = [round(float(r), 4) for r in ratios]
     out["order_ce_vs_optimum"] = round(float(np.mean(ce_ratios)), 4)
+    out["order_ce_vs_optimum_per_instance"] = [round(float(r), 4) for r in ce_ratios]
     out["order_greedy_vs_optimum"] = round(float(np.mean(greedy_ratios)), 4)
     out["order_best_seconds_max"] = round(float(max(times)), 3)
     # timing on 200 strokes, median of repeats

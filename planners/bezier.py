@@ -12,15 +12,23 @@ median error of ~1° (95th percentile < 5°); a cubic pinned to the end pixel, 3
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.special import comb
+
+
+@lru_cache(maxsize=64)
+def _binomials(degree: int) -> tuple[np.ndarray, np.ndarray]:
+    k = np.arange(degree + 1)
+    return comb(degree, k), k
 
 
 def bernstein_matrix(u: np.ndarray, degree: int) -> np.ndarray:
     """``M[i, k] = C(N, k) u_i^k (1 - u_i)^(N - k)`` for N = ``degree``."""
     u = np.asarray(u, dtype=np.float64).reshape(-1, 1)
-    k = np.arange(degree + 1)
-    return comb(degree, k) * u ** k * (1.0 - u) ** (degree - k)
+    c, k = _binomials(degree)
+    return c * u ** k * (1.0 - u) ** (degree - k)
 
 
 def bezier_points(control: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -58,6 +66,11 @@ def fit_bezier(points: np.ndarray, degree: int = 2, pin_ends: bool = False) -> n
     u = chord_parameters(pts)
     m = bernstein_matrix(u, degree)
     if not pin_ends:
+        if len(pts) > 2 * (degree + 1):  # well determined: normal equations are enough
+            try:
+                return np.linalg.solve(m.T @ m, m.T @ pts)
+            except np.linalg.LinAlgError:
+                pass
         ctrl, *_ = np.linalg.lstsq(m, pts, rcond=None)
         return ctrl
     ctrl = np.empty((degree + 1, 2))
@@ -77,7 +90,7 @@ def end_tangent(points: np.ndarray, degree: int = 2, pin_ends: bool = False) -> 
     is used. ``None`` for fewer than two distinct points.
     """
     pts = np.asarray(points, dtype=np.float64)
-    if len(pts) < 2 or np.allclose(pts, pts[0]):
+    if len(pts) < 2 or float(np.abs(pts - pts[0]).max()) < 1e-9:
         return None
     ctrl = fit_bezier(pts, degree, pin_ends)
     d = -bezier_derivative(ctrl, np.array([0.0]))[0]

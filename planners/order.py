@@ -597,6 +597,38 @@ def solve_preorder(plan: DrawingPlan, allow_reverse: bool = True) -> tuple[np.nd
     return np.array(order, np.int64), np.array(flip, bool)
 
 
+def _rotate_closed(strokes: list[Stroke]) -> list[Stroke]:
+    """Start each closed stroke where it is nearest to the previous and next pen positions.
+
+    A closed loop can be drawn from any of its points; the solvers saw its first point only.
+    """
+    out = list(strokes)
+    for k, s in enumerate(out):
+        if not s.closed or len(s.points) < 4 or not np.allclose(s.points[0], s.points[-1]):
+            continue
+        core = s.points[:-1]
+        cost = np.zeros(len(core))
+        if k > 0:
+            cost += np.linalg.norm(core - out[k - 1].end, axis=1)
+        if k + 1 < len(out):
+            cost += np.linalg.norm(core - out[k + 1].start, axis=1)
+        i = int(np.argmin(cost))
+        if i == 0:
+            continue
+
+        def roll(a: np.ndarray | None, i: int = i) -> np.ndarray | None:
+            if a is None:
+                return None
+            a = np.asarray(a)
+            return np.concatenate([a[i:-1], a[:i + 1]])
+
+        z = s.z_mm if np.isscalar(s.z_mm) else roll(np.asarray(s.z_mm))
+        out[k] = Stroke(id=s.id, points=roll(s.points), z_mm=z, rotation_deg=roll(s.rotation_deg),
+                        pitch_deg=roll(s.pitch_deg), start_node=s.start_node, end_node=s.end_node,
+                        closed=True, width_px=s.width_px)
+    return out
+
+
 # ---------------------------------------------------------------------------------------
 # public entry point
 # ---------------------------------------------------------------------------------------
@@ -626,6 +658,7 @@ def order_strokes(plan: DrawingPlan, method: str = "best", allow_reverse: bool =
     else:
         order, flip = solve_best(starts, ends, allow_reverse, rng, cfg)
     new_strokes = [strokes[k].reversed() if f else strokes[k] for k, f in zip(order, flip)]
+    new_strokes = _rotate_closed(new_strokes)
     flipped = {strokes[k].id for k, f in zip(order, flip) if f}
     out = plan.copy()
     out.strokes = [s for s in new_strokes]

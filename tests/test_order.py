@@ -189,3 +189,23 @@ def test_single_and_empty_plans() -> None:
     assert o.tolist() == [0] and f.tolist() == [False]
     o, f = solve_best(np.zeros((0, 2)), np.zeros((0, 2)), True)
     assert len(o) == 0
+
+
+def test_closed_loops_start_where_the_pen_arrives() -> None:
+    from planners.synthetic import _arc
+
+    ring = _arc(100, 100, 40, 0, 2 * np.pi, 120)
+    lines = [np.array([[10, 100], [40, 100]], float), ring, np.array([[160, 100], [190, 100]], float)]
+    d = Drawing(ink=render(lines, (200, 200), 6.0) < 128)
+    plan = extract_plan(d)
+    out = order_strokes(plan, "best", allow_reverse=True)
+    loop = next(s for s in out.strokes if s.closed)
+    assert np.allclose(loop.start, loop.end)
+    # the loop is entered next to a line end, not at its first extracted pixel
+    k = [s.id for s in out.strokes].index(loop.id)
+    near = [out.strokes[k - 1].end] if k > 0 else []
+    near += [out.strokes[k + 1].start] if k + 1 < len(out.strokes) else []
+    assert min(np.linalg.norm(loop.start - p) for p in near) < 30
+    assert out.pen_up_px() <= order_strokes(plan, "best").pen_up_px() + 1e-9
+    ring_len = plan.stroke_by_id(loop.id).length_px
+    assert loop.length_px == pytest.approx(ring_len, rel=1e-6)

@@ -21,6 +21,7 @@ extract:
   tangent_skip_factor: 0.0
   bezier_degree: 2             # least-squares quadratic Bezier (thesis §3.4)
   bezier_pin_ends: false
+  centre_from_tangents: true
   join_unpaired_to_centre: true
   smooth_window: 5
   reconnect: true

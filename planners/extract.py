@@ -56,6 +56,9 @@ class ExtractConfig:
     bezier_degree: int = field(default=2, metadata={"range": (1, 10)})
     bezier_pin_ends: bool = False
     """Pin the fitted Bezier to the end pixel (thesis style); off: least squares throughout."""
+    centre_from_tangents: bool = True
+    """Place a junction where its arms' tangent lines meet (least squares) rather than at the
+    skeleton's branch pixels, which lie behind the tip of an acute junction."""
     join_unpaired_to_centre: bool = True
     """Extend a stroke end left unpaired at a junction straight to the junction centre."""
     smooth_window: int = field(default=5, metadata={"range": (1, 51)})
@@ -317,6 +320,12 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
                 window = np.vstack([centre[root][None], seq])
             tangents[(eid, side)] = end_tangent(window, cfg.bezier_degree, cfg.bezier_pin_ends)
 
+    # --- junction centre: where the arms' tangent lines meet (least squares). The skeleton's
+    # branch point sits inside the ink blob, well behind the tip of an acute junction.
+    if cfg.centre_from_tangents:
+        for root, ends in ends_at.items():
+            _refine_centre(root, ends, chains, tangents, centre, radius)
+
     # --- reconnection across each junction (Eqn 3.3–3.5)
     link: dict[tuple[int, int], tuple[int, int]] = {}
     for ends in ends_at.values():
@@ -464,6 +473,32 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
         meta={"line_width_px": round(width_all, 3), "theta_thre_deg": cfg.theta_thre_deg,
               "junction_through": {str(k): v for k, v in sorted(through_map.items())}},
     )
+
+
+def _refine_centre(root: int, ends: list[_End], chains: dict[int, np.ndarray],
+                   tangents: dict[tuple[int, int], np.ndarray | None],
+                   centre: dict[int, np.ndarray], radius: dict[int, float]) -> None:
+    a = np.zeros((2, 2))
+    b = np.zeros(2)
+    k = 0
+    for x in ends:
+        t = tangents.get((x.edge, x.side))
+        if t is None:
+            continue
+        p = chains[x.edge][0] if x.side == 0 else chains[x.edge][-1]
+        proj = np.eye(2) - np.outer(t, t)
+        a += proj
+        b += proj @ p
+        k += 1
+    if k < 2 or np.linalg.eigvalsh(a)[0] < 0.1 * k:
+        return  # (nearly) parallel arms: keep the skeleton's centre
+    c = np.linalg.solve(a, b)
+    c0, r0 = centre[root], radius[root]
+    shift = float(np.linalg.norm(c - c0))
+    if shift > 1.5 * r0 + 2.0:
+        return
+    centre[root] = c
+    radius[root] = r0 + shift
 
 
 def _cut_mask(pix: np.ndarray, disc: tuple[np.ndarray, np.ndarray], from_start: bool) -> np.ndarray:

@@ -157,3 +157,18 @@ def test_kanji_corpus_item_recovers_its_strokes() -> None:
     assert len(plan.strokes) == 2
     assert strokes_recovered(sd.strokes, [s.points for s in plan.strokes], sd.width).all()
     assert junction_recall(sd.junctions, _junctions(plan), sd.width)[0] == 1.0
+
+
+def test_arrow_head_keeps_the_shaft_whole_and_no_sharp_turn_is_joined() -> None:
+    shaft = np.array([[20, 100], [170, 100]], float)
+    barb1 = np.array([[170, 100], [130, 75]], float)
+    barb2 = np.array([[170, 100], [130, 125]], float)
+    d = Drawing(ink=render([shaft, barb1, barb2], (200, 200), 6.0) < 128)
+    plan = extract_plan(d)
+    assert len(plan.strokes) == 3
+    (j,) = [j for j in plan.junctions if j.kind == "junction"]
+    assert len(j.ends) == 3 and np.linalg.norm(j.xy - (170, 100)) < 6
+    assert strokes_recovered([shaft, barb1, barb2], [s.points for s in plan.strokes], 6.0).all()
+    # the thesis's undirected slopes would call the two barbs (±32°) 64° apart; directed
+    # tangents see the 116° turn between them, so even a wide threshold keeps them apart
+    assert len(extract_plan(d, ExtractConfig(theta_thre_deg=100)).strokes) == 3

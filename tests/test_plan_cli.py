@@ -115,16 +115,15 @@ def test_theta_option_changes_the_reconnection(tmp_path: Path, capsys) -> None:
     assert len(json.loads(capsys.readouterr().out)["strokes"]) == 3
 
 
-def test_demo_plans_the_bundled_drawing(tmp_path: Path, capsys) -> None:
+def test_demo_runs_the_loop_on_the_bundled_drawing(tmp_path: Path, capsys) -> None:
     assert main(["demo", "--out", str(tmp_path / "demo"), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
-    assert info["drawing"].endswith("pavilion.png")
-    assert info["strokes"] >= 10 and info["junctions"] >= 10
-    plan = DrawingPlan.load(info["files"]["plan"])
-    assert plan.image_shape == (580, 580) and len(plan.strokes) == info["strokes"]
-    assert plan.pen_up_px() == pytest.approx(info["pen_up_px"], abs=1e-2)
-    ET.parse(info["files"]["svg"])
-    assert Path(info["files"]["gcode"]).read_text().count("G1 Z") == info["strokes"]
+    assert info["terminated"] and 3 <= info["iterations"] <= 10  # the thesis needed 7
+    assert info["final"]["junctions_connected"] == info["final"]["junctions_total"] >= 10
+    plan = DrawingPlan.load(Path(info["run_dir"]) / "iter_01" / "plan.json")
+    assert plan.image_shape == (580, 580) and len(plan.strokes) >= 10
+    ET.parse(info["preview"])
+    assert Path(info["montage"]).is_file()
 
 
 def test_tablet_recordings_keep_the_writers_order_unless_asked(tmp_path: Path, capsys, monkeypatch) -> None:

@@ -29,6 +29,19 @@ def _fresh_dir(base: str) -> str:
     return str(p)
 
 
+def _write_preview(run_dir: str, drawing: object) -> str:
+    """The preliminary scheme as an SVG (strokes by order, junction circles; thesis Fig 5.6)."""
+    from pathlib import Path
+
+    from planners.export_svg import plan_to_svg
+    from planners.types import DrawingPlan
+
+    plan = DrawingPlan.load(Path(run_dir) / "iter_01" / "plan.json")
+    out = Path(run_dir) / "preview.svg"
+    out.write_text(plan_to_svg(plan, drawing), encoding="utf-8")  # type: ignore[arg-type]
+    return str(out)
+
+
 def run(args: argparse.Namespace) -> int:
     import json
     import sys
@@ -54,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
                              progress=None if args.json else print_progress)
     finally:
         env.close()
+    summary["preview"] = _write_preview(summary["run_dir"], drawing)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -62,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
               f"{summary['final']['iou']:.3f}, junctions {summary['final']['junctions_connected']}/"
               f"{summary['final']['junctions_total']})")
         print(f"montage: {summary.get('montage')}")
+        print(f"plan preview (stroke order, junctions): {summary['preview']}")
         print(f"progress plot: {summary.get('progress')}")
         print(f"run directory: {summary['run_dir']}")
     return 0

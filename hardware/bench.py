@@ -13,21 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from planners.types import DrawingPlan, Stroke
-
-
-def _plan(rng: np.random.Generator, n: int = 30, size: int = 580) -> DrawingPlan:
-    strokes = []
-    for i in range(n):
-        p0 = rng.uniform(60, size - 60, 2)
-        ang = rng.uniform(0, 2 * np.pi)
-        length = rng.uniform(40, 200)
-        t = np.linspace(0, 1, int(length))[:, None]
-        d = np.array([np.cos(ang), np.sin(ang)])
-        bend = np.array([-d[1], d[0]]) * rng.uniform(-20, 20)
-        pts = p0 + t * d * length + (4 * t * (1 - t)) * bend
-        strokes.append(Stroke(i, np.clip(pts, 1, size - 2), z_mm=-1.2))
-    return DrawingPlan((size, size), 1 / 0.3, strokes)
+from robodraw_env.sim.bench import synthetic_plan
 
 
 def run_benchmarks(quick: bool = False) -> dict[str, Any]:
@@ -40,7 +26,7 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     reps = 3 if quick else 7
     prof = HardwareProfile()
     env = SafetyEnvelope.from_profile(prof)
-    plan = _plan(np.random.default_rng(0))
+    plan = synthetic_plan(np.random.default_rng(0))
     start = (0.0, 0.0, 10.0, 0.0, 0.0)
     check_s = []
     for _ in range(reps):

@@ -20,6 +20,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from skimage.morphology import skeletonize
 
 from planners.errors import InputError
+from planners.synthetic import densify
 
 
 @dataclass
@@ -128,17 +129,6 @@ def _longest_skeleton_path(mask: np.ndarray, dist: np.ndarray | None = None,
     return np.stack([xs[path], ys[path]], axis=1).astype(float), tips
 
 
-def _resample(poly: np.ndarray, step: float = 1.0) -> np.ndarray:
-    if len(poly) < 2:
-        return poly.copy()
-    seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    if s[-1] <= 0:
-        return poly[:1].copy()
-    t = np.linspace(0.0, s[-1], max(2, int(np.ceil(s[-1] / step)) + 1))
-    return np.stack([np.interp(t, s, poly[:, 0]), np.interp(t, s, poly[:, 1])], axis=1)
-
-
 def _inside(mask: np.ndarray, p: np.ndarray) -> bool:
     x, y = int(round(p[0])), int(round(p[1]))
     return 0 <= y < mask.shape[0] and 0 <= x < mask.shape[1] and bool(mask[y, x])
@@ -185,7 +175,7 @@ def stroke_spine(mask: np.ndarray, start_hint: np.ndarray | None = None,
         _, _, vt = np.linalg.svd(pts - c, full_matrices=False)
         proj = (pts - c) @ vt[0]
         path = np.array([c + proj.min() * vt[0], c + proj.max() * vt[0]])
-    spine = _resample(path, 1.0)
+    spine = densify(path, 1.0)
     if len(spine) >= 5:  # smooth the pixel staircase
         k = 5
         pad = np.vstack([np.repeat(spine[:1], k // 2, 0), spine, np.repeat(spine[-1:], k // 2, 0)])
@@ -201,7 +191,7 @@ def stroke_spine(mask: np.ndarray, start_hint: np.ndarray | None = None,
         spine = spine[cut0: len(spine) - cut1]
     spine = _extend_to_tip(m, spine[::-1], back=max(3.0, hw_ends[0]))[::-1]
     spine = _extend_to_tip(m, spine, back=max(3.0, hw_ends[1]))
-    spine = _resample(spine, 1.0)
+    spine = densify(spine, 1.0)
     a, b = spine[0], spine[-1]
     if start_hint is not None:
         flip = np.linalg.norm(b - np.asarray(start_hint)) < np.linalg.norm(a - np.asarray(start_hint))
@@ -279,7 +269,7 @@ def control_groups(mask: np.ndarray, m: int | None = None, inv: float = 3.0,
         idx = idx if end == 0 else s_len - idx
         idx = np.clip(idx, 0, s_len)
         seg = spine[idx]
-        pts = _resample(seg, inv) if len(seg) > 1 else seg
+        pts = densify(seg, inv) if len(seg) > 1 else seg
         want = min(tip_hw[end], r)
         d = np.linalg.norm(pts - spine[0 if end == 0 else -1], axis=1)
         points.append(pts)
@@ -310,7 +300,7 @@ def control_groups(mask: np.ndarray, m: int | None = None, inv: float = 3.0,
         a = max(lateral * hw[i], 0.5 * inv)
         if int(i) in tip_set:  # along the excursion: how deep into the corner
             back = spine[max(0, int(i) - int(np.ceil(a))): int(i) + 1]
-            pts = _resample(back, inv) if len(back) > 1 else back
+            pts = densify(back, inv) if len(back) > 1 else back
         else:
             pts = _points_on_segment(c - a * normal[i], c + a * normal[i], inv)
         interior.append(pts)

@@ -17,6 +17,7 @@ import cv2
 import numpy as np
 
 from planners.errors import InputError
+from planners.synthetic import densify
 from planners.types import Drawing
 
 DEFAULT_PX_PER_MM = 1.0 / 0.3
@@ -74,13 +75,6 @@ def _point_on(poly: np.ndarray, rng: np.random.Generator, lo: float = 0.25, hi: 
     return p, t
 
 
-def _resample(poly: np.ndarray, step: float = 1.0) -> np.ndarray:
-    seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    s = np.arange(0.0, cum[-1] + 1e-9, step)
-    return np.stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])], 1)
-
-
 class _Sheet:
     """Accepts a new stroke only if it meets the others in clean, well-separated junctions."""
 
@@ -91,7 +85,7 @@ class _Sheet:
         self.junctions: list[np.ndarray] = []
 
     def try_add(self, poly: np.ndarray, max_junctions: int = 1 << 30) -> bool:
-        pts = _resample(poly)
+        pts = densify(poly)
         if len(pts) < 10:
             return False
         if self.junctions or self.ink.any():

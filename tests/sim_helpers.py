@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from planners.types import DrawingPlan, Stroke
+from robodraw_env.sim.bench import synthetic_plan
 
 PPM = 1.0 / 0.3  # px per mm, the thesis's case 1
 
@@ -23,15 +24,5 @@ def plan_of(strokes: list[Stroke], shape: tuple[int, int] = (200, 200)) -> Drawi
 
 def random_plan(rng: np.random.Generator, n: int = 30, size: int = 580,
                 z: float = -1.2) -> DrawingPlan:
-    """``n`` gently curved strokes of 40-200 px inside a ``size``² image."""
-    strokes = []
-    for i in range(n):
-        p0 = rng.uniform(40, size - 40, 2)
-        ang = rng.uniform(0, 2 * np.pi)
-        length = rng.uniform(40, 200)
-        t = np.linspace(0, 1, int(length))[:, None]
-        d = np.array([np.cos(ang), np.sin(ang)])
-        nrm = np.array([-d[1], d[0]])
-        pts = p0 + t * length * d + t * (1 - t) * length * rng.uniform(-0.3, 0.3) * nrm
-        strokes.append(Stroke(i, np.clip(pts, 0, size - 1), z_mm=z))
-    return DrawingPlan((size, size), PPM, strokes)
+    """``n`` gently curved strokes of 40-200 px inside a ``size``² image (the bench's plan)."""
+    return synthetic_plan(rng, n=n, size=size, z_mm=z)

@@ -1,0 +1,65 @@
+"""Stroke order against vpype's ``linesort`` (greedy, and greedy + 2-opt), reversal allowed.
+
+vpype is not a dependency: run this in an environment that has it,
+
+    python -m venv /tmp/vp && . /tmp/vp/bin/activate && pip install vpype -e .
+    python benchmarks/order_vs_vpype.py
+
+The instances are planners.bench's (random strokes of 100/150/200, and 251 true strokes of 20
+KanjiVG characters). vpype keeps the first line first, robodraw picks its first stroke
+freely (as a robot starting from its park position would); pen-up travel is the plain distance
+in px. Times are wall-clock medians of 3 runs in this process.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+
+from planners.bench import kanji_sheet_instance, random_instance
+from planners.order import path_cost, solve_best
+
+
+def _vpype_travel(starts: np.ndarray, ends: np.ndarray, two_opt: bool) -> tuple[float, float]:
+    import vpype as vp
+    import vpype_cli
+
+    lc = vp.LineCollection()
+    for s, e in zip(starts, ends):
+        lc.append(np.array([complex(*s), complex(*e)]))
+    times = []
+    for _ in range(3):
+        doc = vp.Document(lc.clone(list(lc)))
+        t0 = time.perf_counter()
+        out = vpype_cli.execute("linesort" + (" --two-opt" if two_opt else ""), doc)
+        times.append(time.perf_counter() - t0)
+    (layer,) = out.layers.values()
+    travel = float(layer.pen_up_length()[0])
+    return travel, float(np.median(times))
+
+
+def main() -> None:
+    rng = np.random.default_rng(20240611)
+    inst = [random_instance(n, rng) for n in (100, 150, 200)]
+    inst.append(kanji_sheet_instance("森林様薬鳥馬魚電学校線飛風曜議織語話道書"))
+    rows = []
+    for s, e in inst:
+        times = []
+        for r in range(3):
+            t0 = time.perf_counter()
+            o, f = solve_best(s, e, allow_reverse=True, rng=np.random.default_rng(r))
+            times.append(time.perf_counter() - t0)
+        ours = path_cost(s, e, o, f)
+        greedy, tg = _vpype_travel(s, e, two_opt=False)
+        two, t2 = _vpype_travel(s, e, two_opt=True)
+        rows.append({"strokes": len(s), "robodraw_px": round(ours, 1), "robodraw_s": round(float(np.median(times)), 3),
+                     "vpype_greedy_px": round(greedy, 1), "vpype_greedy_s": round(tg, 3),
+                     "vpype_2opt_px": round(two, 1), "vpype_2opt_s": round(t2, 3),
+                     "robodraw_vs_vpype_2opt": round(ours / two, 4)})
+    print(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()

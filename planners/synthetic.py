@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
+from planners.errors import InputError
 from planners.types import Drawing
 
 _SHIFT = 4  # cv2 sub-pixel bits
@@ -217,11 +218,13 @@ def kanjivg_dir() -> Path:
     try:
         files = metadata.files("kanjivg") or []
     except metadata.PackageNotFoundError:
-        raise FileNotFoundError("the kanjivg package is not installed (pip install kanjivg)") from None
+        from planners.errors import MissingExtraError
+
+        raise MissingExtraError("kanjivg", "kanji") from None
     for f in files:
         if str(f).endswith(".svg"):
             return Path(f.locate()).parent
-    raise FileNotFoundError("kanjivg is installed but ships no SVG files")
+    raise InputError("kanjivg is installed but ships no SVG files; reinstall it (pip install --force-reinstall kanjivg)")
 
 
 def kanji_strokes(char: str, size: int = 580, margin: float = 0.06) -> list[np.ndarray]:

@@ -41,13 +41,30 @@ class SB3Policy:
         except Exception as exc:  # SB3 raises many kinds for a corrupt zip
             raise InputError(f"{p}: cannot load the model ({type(exc).__name__}: {exc})") from None
         self.path = p
+        self.obs_keys = _meta(p).get("obs_keys")
 
     def reset(self) -> None:
         return None
 
     def predict(self, obs: dict[str, np.ndarray], deterministic: bool = True) -> np.ndarray:
+        if self.obs_keys:
+            obs = {k: obs[k] for k in self.obs_keys}
         action, _ = self.model.predict(obs, deterministic=deterministic)
         return np.asarray(action, np.float32)
+
+
+def _meta(path: Path) -> dict[str, Any]:
+    """The ``model.json`` written beside a model by ``agents.train`` ({} if absent)."""
+    import json
+
+    meta = path.with_suffix(".json")
+    if not meta.is_file():
+        return {}
+    try:
+        out = json.loads(meta.read_text())
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{meta}: malformed JSON: {exc}") from None
+    return out if isinstance(out, dict) else {}
 
 
 def _algo_from_zip(path: Path) -> str:
@@ -61,12 +78,9 @@ def _algo_from_zip(path: Path) -> str:
     except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as exc:
         raise InputError(f"{path}: not a Stable-Baselines3 model zip ({exc})") from None
     policy_class = data.get("policy_class", {}).get(":serialized:", "")
-    meta = path.with_suffix(".json")
-    if meta.is_file():
-        try:
-            return str(json.loads(meta.read_text())["algo"]).upper()
-        except (json.JSONDecodeError, KeyError):
-            pass
+    algo = _meta(path).get("algo")
+    if algo:
+        return str(algo).upper()
     return "SAC" if "sac" in policy_class.lower() else "PPO"
 
 

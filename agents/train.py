@@ -11,7 +11,7 @@ from planners.configio import load_yaml
 from planners.errors import ConfigError, MissingExtraError
 
 ALGOS = ("PPO", "SAC", "TD3", "A2C")
-_ALLOWED = {"policy", "n_envs", "n_timesteps", "policy_kwargs", "learning_rate", "n_steps",
+_ALLOWED = {"policy", "n_envs", "obs_keys", "n_timesteps", "policy_kwargs", "learning_rate", "n_steps",
             "batch_size", "n_epochs", "gamma", "gae_lambda", "ent_coef", "clip_range", "vf_coef",
             "max_grad_norm", "buffer_size", "learning_starts", "tau", "train_freq", "gradient_steps"}
 
@@ -51,6 +51,13 @@ def _parse_kwargs(text: str, where: str) -> dict[str, Any]:
     return out
 
 
+def _keep_keys(env: Any, keys: list[str]) -> Any:
+    """Observation filter: a policy may see only some keys (e.g. without the image)."""
+    from gymnasium.wrappers import FilterObservation
+
+    return FilterObservation(env, keys)
+
+
 def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str = "PPO",
           timesteps: int | None = None, seed: int = 0, env_kwargs: dict[str, Any] | None = None,
           vec: str = "dummy") -> Path:
@@ -71,7 +78,10 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     n_timesteps = int(timesteps if timesteps is not None else hp.pop("n_timesteps", 10000))
     hp.pop("n_timesteps", None)
     policy = hp.pop("policy", "MultiInputPolicy")
+    obs_keys = list(hp.pop("obs_keys", [])) or None
     venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs or {},
+                        wrapper_class=_keep_keys if obs_keys else None,
+                        wrapper_kwargs={"keys": obs_keys} if obs_keys else None,
                         vec_env_cls=SubprocVecEnv if vec == "subproc" else DummyVecEnv)
     model = getattr(sb3, algo)(policy, venv, seed=seed, verbose=0, device="cpu", **hp)
     model.learn(total_timesteps=n_timesteps)
@@ -81,6 +91,7 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     model.save(str(path))
     (out / "model.json").write_text(json.dumps({"algo": algo, "env_id": env_id, "timesteps": n_timesteps,
                                                 "seed": seed, "hyperparams": str(hyperparams),
+                                                "obs_keys": obs_keys,
                                                 "env_kwargs": env_kwargs or {}}, indent=1))
     venv.close()
     return path

@@ -1,8 +1,9 @@
 # PPO hyper-parameters keyed by env id (rl-baselines3-zoo style).
 robodraw/DrawTrain-v0:
   n_envs: 4
-  n_timesteps: 20000
+  n_timesteps: 40000
   policy: MultiInputPolicy
+  obs_keys: [nodes, globals]   # the node table and globals, no image: an MLP, ~10x faster
   n_steps: 64
   batch_size: 64
   n_epochs: 5

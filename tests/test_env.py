@@ -14,12 +14,8 @@ import robodraw_env
 from planners.errors import ConfigError
 from robodraw_env import ENV_IDS
 
-# Warnings check_env may raise that are expected here: our observation includes an image
-# channel-first, and the checker cannot know that stepping after termination is harmless.
-ALLOWED_WARNINGS = (
-    "channel",  # channel-first uint8 image box in a Dict
-    "is not within the observation space",  # never expected: kept to surface as an error below
-)
+# Warnings check_env may raise that are expected here: the overlap image is channel-first.
+ALLOWED_WARNINGS = ("channel",)
 
 
 def _make(env_id: str = "robodraw/DrawTrain-v0", **kw):

@@ -11,7 +11,7 @@ from planners.configio import load_yaml
 from planners.errors import ConfigError, MissingExtraError
 
 ALGOS = ("PPO", "SAC", "TD3", "A2C")
-_ALLOWED = {"policy", "n_envs", "obs_keys", "n_timesteps", "policy_kwargs", "learning_rate", "n_steps",
+_ALLOWED = {"policy", "n_envs", "obs_keys", "env_kwargs", "n_timesteps", "policy_kwargs", "learning_rate", "n_steps",
             "batch_size", "n_epochs", "gamma", "gae_lambda", "ent_coef", "clip_range", "vf_coef",
             "max_grad_norm", "buffer_size", "learning_starts", "tau", "train_freq", "gradient_steps"}
 
@@ -79,7 +79,8 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     hp.pop("n_timesteps", None)
     policy = hp.pop("policy", "MultiInputPolicy")
     obs_keys = list(hp.pop("obs_keys", [])) or None
-    venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs or {},
+    env_kwargs = {**dict(hp.pop("env_kwargs", {}) or {}), **(env_kwargs or {})}
+    venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
                         wrapper_class=_keep_keys if obs_keys else None,
                         wrapper_kwargs={"keys": obs_keys} if obs_keys else None,
                         vec_env_cls=SubprocVecEnv if vec == "subproc" else DummyVecEnv)
@@ -92,6 +93,6 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     (out / "model.json").write_text(json.dumps({"algo": algo, "env_id": env_id, "timesteps": n_timesteps,
                                                 "seed": seed, "hyperparams": str(hyperparams),
                                                 "obs_keys": obs_keys,
-                                                "env_kwargs": env_kwargs or {}}, indent=1))
+                                                "env_kwargs": env_kwargs}, indent=1))
     venv.close()
     return path

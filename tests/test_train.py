@@ -31,6 +31,9 @@ def test_hyperparams_are_checked(tmp_path):
         load_hyperparams(p, "robodraw/DrawTrain-v0")
     with pytest.raises(ConfigError, match="no hyper-parameters"):
         load_hyperparams(p, "robodraw/Draw-v0")
+    p.write_text("robodraw/DrawTrain-v0:\n  env_kwargs: {max_iterations: 3}\n  obs_keys: [globals]\n")
+    hp = load_hyperparams(p, "robodraw/DrawTrain-v0")
+    assert hp["env_kwargs"] == {"max_iterations": 3} and hp["obs_keys"] == ["globals"]
 
 
 def test_corrupt_model_is_a_clear_error(tmp_path):

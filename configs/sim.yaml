@@ -10,16 +10,19 @@ canvas_px_per_mm: null     # ink canvas resolution; null = the plan's px_per_mm
 supersample: 2             # draw ink this many times finer, area-average (anti-aliasing)
 brush:
   feed_mm_s: 20.0          # holder speed along the path
+  accel_mm_s2: 100.0       # acceleration limit: ramps at stroke ends, slower in bends (0: constant feed)
   mass_g: 3.0              # effective moving mass of the bristle tip
-  stiffness_N_m: 24.0      # lateral bristle stiffness k (spring holder -> tip)
-  damping_Ns_m: 0.5        # internal bristle damping c (settling time c/k = 21 ms)
+  stiffness_N_m: 20.0      # lateral bristle stiffness k (spring holder -> tip)
+  damping_Ns_m: 0.05       # internal bristle damping c (settling time c/k = 21 ms)
   friction_coeff: 0.35     # paper friction mu on the tip
-  normal_stiffness_N_mm: 0.1   # normal force per mm of depth (k_n)
-  preload_N: 0.08          # hair tips' contact force at first touch (N0)
+  normal_stiffness_N_mm: 0.05  # normal force per mm of depth (k_n)
+  preload_N: 0.145         # hair tips' contact force at first touch (N0)
   # friction = mu (N0 + k_n p) while touching (p = depth below the local paper surface)
   drag_Ns_m_per_mm: 0.5    # viscous paper drag per mm of depth (c_v): lag grows with speed
   # end offset = mu (N0 + k_n p) / k = 1.17 mm + 1.46 mm per mm of depth; steady lag adds c_v p v / k
   touch_mm: 0.05           # hair tips reach this far below z = 0: a hairline on flat paper
+  approach_mm: 0.8         # pen-down ramp: the brush arrives this high above the surface ...
+  descent_mm: 4.0          # ... and reaches its z this far into the stroke (0: plunge)
   width_tip_mm: 0.3        # line width at first contact
   width_per_mm: 0.9        # width growth per mm of depth (Fig 4.14 slope)
   width_max_mm: 5.0        # the tuft's full belly
@@ -27,11 +30,19 @@ brush:
   tuft_aspect: 1.0         # >1: a flat tuft, its long axis along the brush z-rotation
   ink_density: 0.95        # darkness of a full-coverage footprint
   bleed_mm: 0.05           # ink spreading into the paper (added to the width)
-  engine: fast             # fast (vectorised implicit integrator) | pymunk (reference)
+  segments: 3              # tuft: bristle nodes (root = free bristle, then the belly, the tip)
+  root_compliance: 0.6     # share of the lateral compliance in the free bristle (a cantilever)
+  contact_span_mm: 1.2     # depth at which the belly node lays down on the paper
+  bend_max_mm: 3.7         # the free bristle cannot bend back further (0: no limit)
+  lean_mm_per_mm: 0.25     # pressed hairs splay this far off the ferrule axis per mm of depth
+  lean_dir_rad: 1.5708     # splay direction (drawn per episode when randomised)
+  engine: tuft             # tuft (pymunk chain, default) | fast (surrogate, training) | pymunk (one-body reference)
+  surrogate_friction_x: 1.0    # fast engine's constants, fitted to the tuft (robodraw_env/sim/surrogate.py)
+  surrogate_elongation: 0.13
   step_mm: 0.3             # integration spacing along the path (dt = step / feed)
   pymunk_dt_s: 0.0005      # pymunk engine's sub-step
 paper:
-  height_std_mm: 0.25      # RMS unevenness of board + sheet (z = 0 touches the mean)
+  height_std_mm: 0.3       # RMS unevenness of board + sheet (z = 0 touches the mean)
   sheet_std_mm: 0.08       # part of it that is new on every fresh sheet
   correlation_mm: 14.0     # lateral scale of the waviness
   tilt_mm_per_100mm: 0.1   # random planar tilt of the board
@@ -57,6 +68,8 @@ camera:
   color: false             # RGB instead of grey
 randomize:                 # per-episode domain randomisation (log-uniform +-rel)
   enabled: true
+  library: all             # brushes/papers drawn from: train | val | test | all | none (robodraw_env/sim/library.py)
+  lean_rel: 0.5
   stiffness_rel: 0.15
   damping_rel: 0.2
   friction_rel: 0.15

@@ -155,8 +155,10 @@ class RoboDrawEnv(gym.Env):
             self._plans.move_to_end(key)
         else:
             from planners import plan_drawing
+            from robodraw_env.corners import split_hairpins
 
             plan = plan_drawing(drawing, order="best", allow_reverse=True, rng=np.random.default_rng(0))
+            plan = split_hairpins(plan)
             self._plans[key] = plan
             if len(self._plans) > _PLAN_CACHE_SIZE:
                 self._plans.popitem(last=False)

@@ -110,7 +110,9 @@ def test_z0_breaks_the_trace_on_uneven_paper_and_pressing_fills_it() -> None:
     row_d = _execute(uneven, plan_d, seed=3).ink[95:106, 10:480].max(axis=0) > 0.3
     gaps_0 = int(ndimage.label(~row_0)[1])
     assert gaps_0 >= 1 and row_0.mean() < 0.9  # broken at z = 0
-    assert row_d.all()  # filled in when pressing deeper
+    # filled in when pressing deeper (past the pen-down ramp, where a stroke's ink begins)
+    ramp_px = int(np.ceil(uneven.brush.descent_mm * PPM))
+    assert row_d[ramp_px:].all()
     # and on flat paper z = 0 is just touching everywhere: a thin but unbroken trace
     row_flat = _execute(FLAT, plan_0).ink[95:106, 10:480].max(axis=0) > 0.3
     assert row_flat[30:-30].all()
@@ -134,8 +136,10 @@ def test_brush_rotation_and_pitch_change_the_footprint() -> None:
 def test_executor_with_the_pymunk_engine_draws_the_same_ink() -> None:
     plan = plan_of([line(0, (20, 60), (120, 60), -1.0), line(1, (70, 140), (70, 60), -1.0)],
                    shape=(160, 140))
-    fast = _execute(FLAT, plan)
-    ref = _execute(replace(FLAT, brush=replace(FLAT.brush, engine="pymunk")), plan)
+    # the one-body reference integrates the fast engine's equations (no hair splay)
+    one_body = replace(FLAT.brush, lean_mm_per_mm=0.0, surrogate_elongation=FLAT.brush.drag_elongation)
+    fast = _execute(replace(FLAT, brush=replace(one_body, engine="fast")), plan)
+    ref = _execute(replace(FLAT, brush=replace(one_body, engine="pymunk")), plan)
     a, b = fast.ink > 0.5, ref.ink > 0.5
     assert (a & b).sum() / (a | b).sum() > 0.9
     assert np.allclose(fast.info["end_offset_px"], ref.info["end_offset_px"], rtol=0.1)

@@ -15,7 +15,10 @@ from robodraw_env.sim.calibration import CalibrationLayout, calibrate, calibrati
 from robodraw_env.sim.fit import fit_calibration
 from tests.test_sim_brush import FLAT
 
-TRUE = BrushConfig(friction_coeff=0.45, preload_N=0.06, width_per_mm=1.1, width_tip_mm=0.2)
+# the one-body model the fit inverts: the fast engine without hair splay or pen-down ramp
+TRUE = BrushConfig(friction_coeff=0.45, preload_N=0.06, width_per_mm=1.1, width_tip_mm=0.2,
+                   engine="fast", lean_mm_per_mm=0.0, surrogate_elongation=0.35, descent_mm=0.0,
+                   accel_mm_s2=0.0)
 
 
 def test_calibration_through_the_camera_measures_width_and_offset_growing_with_depth() -> None:
@@ -24,7 +27,9 @@ def test_calibration_through_the_camera_measures_width_and_offset_growing_with_d
     assert r.rectification.startswith("vision")
     w, off = np.array(r.width_mm), np.array(r.end_offset_mm)
     deep = np.array(r.z_mm) <= -0.6
-    assert np.all(np.diff(w[deep]) > 0) and np.all(np.diff(off[deep]) > 0)
+    assert np.all(np.diff(w[deep]) > 0)
+    # the offset grows with depth (measured on a 1/8 mm grid: equal neighbours allowed)
+    assert np.all(np.diff(off[deep]) >= 0) and off[deep][-1] > off[deep][0] + 0.3
     # the camera measurement agrees with the sim's ground-truth ink to a camera pixel or so
     assert np.max(np.abs(w[deep] - np.array(r.extras["true_width_mm"])[deep])) < 0.3
     assert np.max(np.abs(off[deep] - np.array(r.extras["true_end_offset_mm"])[deep])) < 0.3

@@ -50,11 +50,21 @@ class BrushParams:
     tuft_aspect: float
     ink_density: float
     bleed_mm: float
+    segments: int = 4
+    accel_mm_s2: float = 100.0
+    lean_mm_per_mm: float = 0.25
+    lean_dir_rad: float = 1.5708
+    root_compliance: float = 0.6
+    contact_span_mm: float = 1.2
+    bend_max_mm: float = 3.7
+    surrogate_friction_x: float = 1.0
+    surrogate_elongation: float = 0.13
 
     @classmethod
     def from_config(cls, cfg: BrushConfig) -> BrushParams:
         names = cls.__dataclass_fields__
-        return cls(**{k: float(getattr(cfg, k)) for k in names})
+        return cls(**{k: (int(getattr(cfg, k)) if k == "segments" else float(getattr(cfg, k)))
+                      for k in names})
 
     # --- internal units -------------------------------------------------------------------
     @property
@@ -105,7 +115,7 @@ class BrushParams:
         return np.where(p > 0, w, 0.0)
 
     def as_dict(self) -> dict[str, float]:
-        return {k: round(v, 6) for k, v in asdict(self).items()}
+        return {k: (v if isinstance(v, int) else round(v, 6)) for k, v in asdict(self).items()}
 
 
 def resample(points: np.ndarray, step: float, *values: np.ndarray | None

@@ -145,7 +145,10 @@ def measure_strokes(mask: np.ndarray, plan: DrawingPlan, lay: CalibrationLayout
         inked = np.flatnonzero(cols[int(x0):stop] > 0)
         offsets.append(float(x1 - (int(x0) + inked[-1] + 0.5)) / ppm if len(inked)
                        else float("nan"))
-        cover.append(float(np.mean(cols[int(x0):int(x1)] > 0)))
+        # coverage past the pen-down ramp (a stroke's ink starts up to a few mm in, by design)
+        # and short of the end (the offset effect): the middle 15–80 % is what breaks
+        c0, c1 = int(x0 + 0.15 * (x1 - x0)), int(x0 + 0.8 * (x1 - x0))
+        cover.append(float(np.mean(cols[c0:c1] > 0)))
         skel.append(median_width_px(band[:, a:b]) / ppm)
     return widths, offsets, skel, cover
 

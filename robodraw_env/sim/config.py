@@ -32,14 +32,17 @@ class BrushConfig:
     """
 
     feed_mm_s: float = field(default=20.0, metadata=_r(0.5, 500.0))
+    accel_mm_s2: float = field(default=100.0, metadata=_r(0.0, 1e5))  # 0: constant feed
     mass_g: float = field(default=3.0, metadata=_r(1e-3, 100.0))
-    stiffness_N_m: float = field(default=24.0, metadata=_r(0.1, 1e4))
-    damping_Ns_m: float = field(default=0.5, metadata=_r(0.0, 1e3))
+    stiffness_N_m: float = field(default=20.0, metadata=_r(0.1, 1e4))
+    damping_Ns_m: float = field(default=0.05, metadata=_r(0.0, 1e3))
     friction_coeff: float = field(default=0.35, metadata=_r(0.0, 5.0))
-    normal_stiffness_N_mm: float = field(default=0.1, metadata=_r(0.0, 100.0))
-    preload_N: float = field(default=0.08, metadata=_r(0.0, 100.0))
+    normal_stiffness_N_mm: float = field(default=0.05, metadata=_r(0.0, 100.0))
+    preload_N: float = field(default=0.145, metadata=_r(0.0, 100.0))
     drag_Ns_m_per_mm: float = field(default=0.5, metadata=_r(0.0, 1e3))
     touch_mm: float = field(default=0.05, metadata=_r(0.0, 5.0))
+    approach_mm: float = field(default=0.8, metadata=_r(0.0, 20.0))  # pen-down ramp starts this high
+    descent_mm: float = field(default=4.0, metadata=_r(0.0, 50.0))  # ... and reaches z this far in (0: plunge)
     width_tip_mm: float = field(default=0.3, metadata=_r(0.0, 10.0))
     width_per_mm: float = field(default=0.9, metadata=_r(0.0, 20.0))
     width_max_mm: float = field(default=5.0, metadata=_r(0.05, 50.0))
@@ -47,7 +50,16 @@ class BrushConfig:
     tuft_aspect: float = field(default=1.0, metadata=_r(0.2, 5.0))
     ink_density: float = field(default=0.95, metadata=_r(0.0, 1.0))
     bleed_mm: float = field(default=0.05, metadata=_r(0.0, 2.0))
-    engine: Literal["fast", "pymunk"] = "fast"
+    segments: int = field(default=3, metadata=_r(1, 12))  # tuft: bristle nodes in the chain
+    root_compliance: float = field(default=0.6, metadata=_r(0.05, 1.0))  # share of the free bristle
+    contact_span_mm: float = field(default=1.2, metadata=_r(0.0, 20.0))  # depth at which the highest belly node lays down
+    bend_max_mm: float = field(default=3.7, metadata=_r(0.0, 50.0))  # the free bristle's bend limit (0: none)
+    lean_mm_per_mm: float = field(default=0.25, metadata=_r(0.0, 5.0))  # splay of the pressed hairs off the ferrule axis
+    lean_dir_rad: float = field(default=1.5708, metadata=_r(-7.0, 7.0))  # drawn per episode when randomised
+    engine: Literal["tuft", "fast", "pymunk"] = "tuft"
+    # the fast engine's constants, fitted to the tuft (robodraw_env.sim.surrogate)
+    surrogate_friction_x: float = field(default=1.0, metadata=_r(0.05, 20.0))
+    surrogate_elongation: float = field(default=0.13, metadata=_r(0.0, 5.0))
     step_mm: float = field(default=0.3, metadata=_r(0.01, 5.0))
     pymunk_dt_s: float = field(default=0.0005, metadata=_r(1e-5, 0.1))
 
@@ -60,7 +72,7 @@ class PaperConfig:
     every fresh sheet (the rest, the board, persists through an episode).
     """
 
-    height_std_mm: float = field(default=0.25, metadata=_r(0.0, 5.0))
+    height_std_mm: float = field(default=0.3, metadata=_r(0.0, 5.0))
     sheet_std_mm: float = field(default=0.08, metadata=_r(0.0, 5.0))
     correlation_mm: float = field(default=14.0, metadata=_r(0.5, 1000.0))
     tilt_mm_per_100mm: float = field(default=0.1, metadata=_r(0.0, 10.0))
@@ -102,6 +114,8 @@ class RandomizeConfig:
     """Per-episode domain randomisation: relative spreads (log-uniform ±) and absolute ones."""
 
     enabled: bool = True
+    library: Literal["train", "val", "test", "all", "none"] = "all"  # brushes and papers drawn from
+    lean_rel: float = field(default=0.5, metadata=_r(0.0, 2.0))
     stiffness_rel: float = field(default=0.15, metadata=_r(0.0, 2.0))
     damping_rel: float = field(default=0.2, metadata=_r(0.0, 2.0))
     friction_rel: float = field(default=0.15, metadata=_r(0.0, 2.0))
@@ -158,4 +172,5 @@ def training_config(base: SimConfig | None = None) -> SimConfig:
 
     base = base or SimConfig()
     return replace(base, render_camera=False, supersample=1,
-                   brush=replace(base.brush, step_mm=max(base.brush.step_mm, 0.6)))
+                   brush=replace(base.brush, engine="fast",
+                                 step_mm=max(base.brush.step_mm, 0.6)))

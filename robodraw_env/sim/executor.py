@@ -17,7 +17,8 @@ import numpy as np
 from planners.errors import InputError
 from planners.types import DrawingPlan
 from robodraw_env.executor import Execution
-from robodraw_env.sim.brush import BrushParams, resample, simulate_fast, simulate_pymunk
+from robodraw_env.sim import library
+from robodraw_env.sim.brush import BrushParams, simulate_fast, simulate_pymunk
 from robodraw_env.sim.camera import (
     CameraPose,
     distortion_maps,
@@ -28,7 +29,9 @@ from robodraw_env.sim.camera import (
 from robodraw_env.sim.canvas import CanvasGeometry, deposit, downsample
 from robodraw_env.sim.config import SimConfig
 from robodraw_env.sim.footprint import footprint_shapes, swept_halfwidth
+from robodraw_env.sim.motion import time_parametrize
 from robodraw_env.sim.paper import HeightField, smooth_field
+from robodraw_env.sim.tuft import TuftResult, contact_points, disc_shapes, simulate_tuft
 from robodraw_env.vision.layout import SheetLayout
 from robodraw_env.vision.marks import render_marks
 
@@ -50,9 +53,13 @@ class EpisodeParams:
     shift_frac: tuple[float, float]
     light_gradient: float
     light_direction_rad: float
+    sheet_std_mm: float | None = None  # None: the config's
+    brush_name: str = "default"
+    paper_name: str = "default"
 
     def as_dict(self) -> dict[str, Any]:
-        return {"brush": self.brush.as_dict(), "paper_height_std_mm": self.paper_height_std_mm,
+        return {"brush": self.brush.as_dict(), "brush_name": self.brush_name,
+                "paper_name": self.paper_name, "paper_height_std_mm": self.paper_height_std_mm,
                 "camera_tilt_deg": self.tilt_deg, "camera_yaw_deg": self.yaw_deg,
                 "camera_roll_deg": self.roll_deg, "camera_shift_frac": list(self.shift_frac),
                 "light_gradient": self.light_gradient,
@@ -75,11 +82,20 @@ class SimExecutor:
     def reset(self, rng: np.random.Generator) -> None:
         """Draw the episode's brush, board unevenness, camera pose and lighting from ``rng``."""
         cfg, rz = self.config, self.config.randomize
-        b = BrushParams.from_config(cfg.brush)
         cam = cfg.camera
         if rz.enabled:
+            spec, pspec = library.sample(rng, rz.library)
+            bcfg = spec.apply(cfg.brush) if spec is not None else cfg.brush
+            pcfg = pspec.apply_paper(cfg.paper) if pspec is not None else cfg.paper
+            b = BrushParams.from_config(bcfg)
+            if pspec is not None:
+                b = replace(b, friction_coeff=b.friction_coeff * pspec.friction_x,
+                            bleed_mm=pspec.bleed_mm)
             b = replace(
                 b,
+                lean_dir_rad=float(rng.uniform(-np.pi, np.pi)),
+                lean_mm_per_mm=_logu(rng, b.lean_mm_per_mm, rz.lean_rel),
+                preload_N=_logu(rng, b.preload_N, rz.friction_rel),
                 stiffness_N_m=_logu(rng, b.stiffness_N_m, rz.stiffness_rel),
                 damping_Ns_m=_logu(rng, b.damping_Ns_m, rz.damping_rel),
                 drag_Ns_m_per_mm=_logu(rng, b.drag_Ns_m_per_mm, rz.damping_rel),
@@ -91,7 +107,7 @@ class SimExecutor:
             u = lambda s: float(rng.uniform(-s, s))  # noqa: E731
             ep = EpisodeParams(
                 brush=b,
-                paper_height_std_mm=_logu(rng, cfg.paper.height_std_mm, rz.paper_height_rel),
+                paper_height_std_mm=_logu(rng, pcfg.height_std_mm, rz.paper_height_rel),
                 board_seed=int(rng.integers(2**63)), texture_seed=int(rng.integers(2**63)),
                 tilt_deg=float(np.clip(cam.tilt_deg + u(rz.camera_tilt_deg), 0.0, 75.0)),
                 yaw_deg=cam.yaw_deg + u(rz.camera_yaw_deg),
@@ -100,8 +116,12 @@ class SimExecutor:
                 light_gradient=float(np.clip(_logu(rng, max(cam.light_gradient, 1e-6),
                                                    rz.light_rel), 0.0, 0.9)),
                 light_direction_rad=float(rng.uniform(0, 2 * np.pi)),
+                sheet_std_mm=pcfg.sheet_std_mm,
+                brush_name=spec.name if spec is not None else "default",
+                paper_name=pspec.name if pspec is not None else "default",
             )
         else:
+            b = BrushParams.from_config(cfg.brush)
             ep = EpisodeParams(b, cfg.paper.height_std_mm, int(rng.integers(2**63)),
                                int(rng.integers(2**63)), cam.tilt_deg, cam.yaw_deg, cam.roll_deg,
                                (0.0, 0.0), cam.light_gradient, float(rng.uniform(0, 2 * np.pi)))
@@ -129,14 +149,16 @@ class SimExecutor:
         key = ("board", size, origin)
         if key not in self._cache:
             std = self.episode.paper_height_std_mm
-            board_std = float(np.sqrt(max(std ** 2 - pc.sheet_std_mm ** 2, 0.0)))
+            sstd = pc.sheet_std_mm if self.episode.sheet_std_mm is None else self.episode.sheet_std_mm
+            board_std = float(np.sqrt(max(std ** 2 - sstd ** 2, 0.0)))
             self._cache[key] = smooth_field(np.random.default_rng(self.episode.board_seed), size,
                                             origin, pc.grid_mm, pc.correlation_mm, board_std,
                                             pc.tilt_mm_per_100mm)
         board: HeightField = self._cache[key]
-        if pc.sheet_std_mm <= 0:
+        sheet_std = pc.sheet_std_mm if self.episode.sheet_std_mm is None else self.episode.sheet_std_mm
+        if sheet_std <= 0:
             return board
-        sheet = smooth_field(rng, size, origin, pc.grid_mm, pc.correlation_mm, pc.sheet_std_mm)
+        sheet = smooth_field(rng, size, origin, pc.grid_mm, pc.correlation_mm, sheet_std)
         return board + sheet
 
     # --- execution -------------------------------------------------------------------------
@@ -163,8 +185,9 @@ class SimExecutor:
         for tr in plan.trajectories():
             if not (np.all(np.isfinite(tr.points)) and np.all(np.isfinite(tr.z_mm))):
                 raise InputError(f"plan: stroke {tr.stroke_id} has non-finite points or z")
-            pts, (z, rot, pitch) = resample(tr.points / ppm, step, tr.z_mm, tr.rotation_deg,
-                                            tr.pitch_deg)
+            pts, (z, rot, pitch) = time_parametrize(tr.points / ppm, bp.feed_mm_s,
+                                                    bp.accel_mm_s2, dt, tr.z_mm,
+                                                    tr.rotation_deg, tr.pitch_deg)
             holders.append(pts)
             zs.append(z)
             rots.append(rot)
@@ -173,11 +196,28 @@ class SimExecutor:
         if holders:
             cut = np.cumsum([len(hd) for hd in holders])[:-1]
             surface = paper.sample(np.vstack(holders)) + cfg.brush.touch_mm
+            zs = [_descend(hd, z, cfg.brush.approach_mm, cfg.brush.descent_mm)
+                  for hd, z in zip(holders, zs)]
             depths = [hs - z for hs, z in zip(np.split(surface, cut), zs)]
-        if cfg.brush.engine == "pymunk":
+        engine = cfg.brush.engine
+        tuft = None
+        lean = None
+        if bp.lean_mm_per_mm > 0 and engine != "pymunk":
+            # pressed down, the hairs splay towards their natural curve: the contact
+            # rests off the ferrule axis, more so the deeper the brush goes
+            u = np.array([np.cos(bp.lean_dir_rad), np.sin(bp.lean_dir_rad)])
+            lean = [bp.lean_mm_per_mm * np.maximum(d, 0.0)[:, None] * u for d in depths]
+        ink_params = bp
+        if engine == "tuft":
+            tuft = simulate_tuft(holders, depths, bp, dt, settle, lean)
+            tips = tuft.tips
+        elif engine == "pymunk":
             tips = simulate_pymunk(holders, depths, bp, dt, settle, cfg.brush.pymunk_dt_s)
         else:
-            tips = simulate_fast(holders, depths, bp, dt, settle)
+            ink_params = replace(bp, friction_coeff=bp.friction_coeff * bp.surrogate_friction_x,
+                                 drag_elongation=bp.surrogate_elongation)
+            rest = holders if lean is None else [h + v for h, v in zip(holders, lean)]
+            tips = simulate_fast(rest, depths, ink_params, dt, settle)
         t_dyn = time.perf_counter()
 
         # ink canvas over the image (ink beyond it is clipped), supersampled
@@ -187,8 +227,10 @@ class SimExecutor:
         hh, ww = max(1, int(round(h * cppm / ppm))), max(1, int(round(w * cppm / ppm)))
         geom = CanvasGeometry((hh * ss, ww * ss), (0.0, 0.0), cppm / ppm * ss)
         canvas = np.zeros(geom.shape, np.float32)
-        if tips:
-            self._deposit_all(canvas, geom, ppm, holders, depths, tips, rots, pitches)
+        if tips and tuft is not None:
+            self._deposit_tuft(canvas, geom, ppm, holders, depths, tuft, rots, pitches)
+        elif tips:
+            self._deposit_all(canvas, geom, ppm, holders, depths, tips, rots, pitches, ink_params)
         ink = downsample(canvas, ss)  # coverage in [0, 1]
         if ink.shape != (h, w):
             ink = np.clip(cv2.resize(ink, (w, h), interpolation=cv2.INTER_LINEAR), 0.0, 1.0)
@@ -221,10 +263,8 @@ class SimExecutor:
     def _deposit_all(self, canvas: np.ndarray, geom: CanvasGeometry, ppm: float,
                      holders: list[np.ndarray], depths: list[np.ndarray],
                      tips: list[np.ndarray], rots: list[np.ndarray | None],
-                     pitches: list[np.ndarray | None]) -> None:
+                     pitches: list[np.ndarray | None], bp: BrushParams) -> None:
         """Footprints of every stroke, laid end to end and computed in one vectorised pass."""
-        assert self.episode is not None
-        bp = self.episode.brush
         lens = np.array([len(t) for t in tips])
         breaks = np.zeros(int(lens.sum()), bool)
         breaks[np.concatenate([[0], np.cumsum(lens)[:-1]])] = True
@@ -242,6 +282,47 @@ class SimExecutor:
         dirn = _unit_or(move, hold_move, lag)
         hw = np.where(dep_all > 0, swept_halfwidth(S, dirn), 0.0)
         deposit(canvas, geom, tip * ppm, hw * ppm, dirn, S * ppm ** 2, breaks)
+
+    def _deposit_tuft(self, canvas: np.ndarray, geom: CanvasGeometry, ppm: float,
+                      holders: list[np.ndarray], depths: list[np.ndarray], tuft: TuftResult,
+                      rots: list[np.ndarray | None], pitches: list[np.ndarray | None]) -> None:
+        """Ink of the tuft: every contact point along the touching part of the chain swept as
+        its own path (the footprint's length along the drag is the chain's spread)."""
+        assert self.episode is not None
+        bp = self.episode.brush
+        extra = [len(n) - len(hd) for n, hd in zip(tuft.nodes, holders)]
+        dep = [_extend(d, x) for d, x in zip(depths, extra)]
+        # enough contact points that neighbours' discs overlap along the longest contact
+        xs, rs = [], []
+        for nodes, d in zip(tuft.nodes, dep):
+            span = np.linalg.norm(nodes[:, 0] - nodes[:, -1], axis=1).max(initial=0.0)
+            k = int(np.clip(np.ceil(span / max(0.5 * bp.width_tip_mm, 0.1)) + 2, 3, 16))
+            xy, r = contact_points(bp, nodes, d, k)
+            xs.append(xy)
+            rs.append(r)
+        paths, radii, lens = [], [], []
+        for xy, r in zip(xs, rs):
+            for c in range(xy.shape[1]):
+                paths.append(xy[:, c])
+                radii.append(r[:, c])
+                lens.append(len(xy))
+        lens_a = np.array(lens)
+        breaks = np.zeros(int(lens_a.sum()), bool)
+        breaks[np.concatenate([[0], np.cumsum(lens_a)[:-1]])] = True
+        P = np.vstack(paths)
+        R = np.concatenate(radii)
+        # 5 DOF: a flat tuft turned by the rotation, leaned contact stretched by the pitch
+        rot_all = _concat_optional([r for r, xy in zip(rots, xs) for _ in range(xy.shape[1])],
+                                   [x for x, xy in zip(extra, xs) for _ in range(xy.shape[1])],
+                                   lens_a)
+        pitch_all = _concat_optional([p for p, xy in zip(pitches, xs) for _ in range(xy.shape[1])],
+                                     [x for x, xy in zip(extra, xs) for _ in range(xy.shape[1])],
+                                     lens_a)
+        S = disc_shapes(bp, R, rot_all, pitch_all)
+        move = _diff_within(P, breaks)
+        dirn = _unit_or(move, np.tile([1.0, 0.0], (len(P), 1)))
+        hw = np.where(R > 0, swept_halfwidth(S, dirn), 0.0)
+        deposit(canvas, geom, P * ppm, hw * ppm, dirn, S * ppm ** 2, breaks)
 
     # --- camera ----------------------------------------------------------------------------
     def camera_pose(self, layout: SheetLayout) -> CameraPose:
@@ -293,6 +374,19 @@ class SimExecutor:
                          self._cache[("maps", pose.size)])
         H_true = np.linalg.inv(M)
         return img, H_true / H_true[2, 2], pose
+
+
+def _descend(holder: np.ndarray, z: np.ndarray, approach_mm: float, descent_mm: float
+             ) -> np.ndarray:
+    """z along a stroke whose pen-down is a ramp: the brush arrives ``approach_mm`` above the
+    nominal surface and reaches the planned z only ``descent_mm`` into the stroke, so a
+    light stroke's ink starts late (more so on paper that sags) and a start elongated
+    backwards starts its ramp earlier."""
+    if descent_mm <= 0 or len(holder) < 2:
+        return z
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(holder, axis=0), axis=1))])
+    w = np.clip(1.0 - s / descent_mm, 0.0, 1.0)
+    return z + w * (approach_mm - z)
 
 
 def _concat_optional(arrays: list[np.ndarray | None], extra: list[int], lens: np.ndarray

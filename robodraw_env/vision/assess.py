@@ -161,7 +161,8 @@ def _arm_points(pts: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarra
 
 
 def _junction_connected(executed: np.ndarray, skel: np.ndarray, dense: dict[int, np.ndarray],
-                        j, cfg: AssessConfig, half_width: float) -> bool:
+                        j, cfg: AssessConfig, half_width: float,
+                        target: np.ndarray | None = None) -> bool:
     h, w = executed.shape
     R = max(j.radius * cfg.junction_disc_scale, cfg.junction_disc_min_px)
     # arms are sampled beyond the other strokes' ink: a missing arm must not be "found" on the
@@ -174,7 +175,33 @@ def _junction_connected(executed: np.ndarray, skel: np.ndarray, dense: dict[int,
         return False
     yy, xx = np.mgrid[y0:y1, x0:x1]
     r2 = (xx - cx) ** 2 + (yy - cy) ** 2
-    degree = len(j.ends)
+    # every stroke near the junction is an arm, the ones passing through as well as the ones
+    # ending here: a T whose stem stops short is open even though the bar crosses the disc
+    arms = {sid: _arm_points(pts, j.xy, R2) for sid, pts in dense.items()
+            if len(pts) and np.min(np.abs(pts - j.xy).max(axis=1)) <= R2 + 1.0}
+    # a stub that ends just past the junction (a free end, or another junction's end) is
+    # judged at its own end, not here: its arm is left out
+    ends_here = set(j.ends)
+    for sid in list(arms):
+        st = dense[sid]
+        for which, e in (("start", st[0]), ("end", st[-1])):
+            de = float(np.linalg.norm(e - j.xy))
+            if (sid, which) not in ends_here and de < 2.0 * R2 and len(arms[sid]):
+                keep = np.linalg.norm(arms[sid] - e, axis=1) >= de
+                arms[sid] = arms[sid][keep]
+    if target is not None:  # only arms that the original joins here (not a stroke nearby)
+        tin = (target[y0:y1, x0:x1] & (r2 <= (R2 + 1.0) ** 2)).astype(np.uint8)
+        _, tlab = cv2.connectedComponents(tin, connectivity=8)
+        tc = set(np.unique(tlab[(r2 <= R * R) & (tin > 0)]).tolist()) - {0}
+
+        def joined(p: np.ndarray) -> bool:
+            px, py = int(round(p[0])) - x0, int(round(p[1])) - y0
+            win = tlab[max(py - 1, 0):py + 2, max(px - 1, 0):px + 2]
+            return bool(set(np.unique(win).tolist()) & tc)
+
+        arms = {sid: np.array([p for p in a if joined(p)]).reshape(-1, 2)
+                for sid, a in arms.items()}
+    degree = max(len(j.ends), sum(len(a) for a in arms.values()))
     sk = skel[max(y0 - 1, 0):y1 + 1, max(x0 - 1, 0):x1 + 1]
     branch = branch_points(sk)[y0 - max(y0 - 1, 0):, x0 - max(x0 - 1, 0):][:y1 - y0, :x1 - x0]
     if degree >= 3 and not (branch & (r2 <= R * R)).any():
@@ -188,10 +215,8 @@ def _junction_connected(executed: np.ndarray, skel: np.ndarray, dense: dict[int,
     centre_labels = set(np.unique(labels[(r2 <= R * R) & (inside > 0)]).tolist()) - {0}
     if not centre_labels:
         return False
-    for sid in dict.fromkeys(sid for sid, _ in j.ends):
-        if sid not in dense:
-            continue
-        for p in _arm_points(dense[sid], j.xy, R2):  # none: a stroke shorter than the disc
+    for pts in arms.values():
+        for p in pts:  # none: a stroke shorter than the disc
             px, py = int(round(p[0])) - x0, int(round(p[1])) - y0
             win = labels[max(py - 1, 0):py + 2, max(px - 1, 0):px + 2]
             if not (set(np.unique(win).tolist()) & centre_labels):
@@ -221,6 +246,27 @@ def _resample(poly: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
     x = np.interp(s, cum, poly[:, 0])
     y = np.interp(s, cum, poly[:, 1])
     return np.stack([x, y], 1), s
+
+
+def _junction_end_gap(executed: np.ndarray, stroke: Stroke, which: str, reach: float) -> float:
+    """How far (px, along the stroke) this end's own ink stops short of the ink it should
+    join: walking inward from the junction, the length of the first run without executed ink
+    (0 when the ink is continuous, or when the end never leaves the other strokes' ink)."""
+    inward = stroke.points if which == "start" else stroke.points[::-1]
+    path, s = _resample(inward, 0.5)
+    keep = s <= reach
+    path, s = path[keep], s[keep]
+    if len(path) < 2:
+        return 0.0
+    on = _sample(executed, path)
+    off = np.flatnonzero(~on)
+    if len(off) == 0:
+        return 0.0
+    a = off[0]
+    back = np.flatnonzero(on[a:])
+    if len(back) == 0:
+        return float(s[-1] - s[a])  # no ink of its own within reach
+    return float(s[a + back[0]] - s[a])
 
 
 def _end_gap(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: str,
@@ -274,7 +320,7 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
     width_px = _widths(ex, skel)
     half = 0.5 * max(width_px, info.width_px)
     dense = {s.id: _resample(s.points, 0.5)[0] for s in plan.strokes}
-    connected = {j.id: _junction_connected(ex, skel, dense, j, cfg, half)
+    connected = {j.id: _junction_connected(ex, skel, dense, j, cfg, half, tg)
                  for j in plan.junctions if j.kind == "junction"}
 
     reach = max(3.0 * info.width_px, 6.0)
@@ -291,6 +337,16 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
             g = _end_gap(tg, ex, s, which, reach)
             gaps[key] = g if g > cfg.end_tolerance_px else 0.0
             covered[key] = g <= cfg.end_tolerance_px
+
+    jreach = max(6.0 * info.width_px, 20.0)
+    for j in plan.junctions:
+        if j.kind != "junction":
+            continue
+        for sid, which in j.ends:
+            st = plan.stroke_by_id(sid) if hasattr(plan, "stroke_by_id") else next(
+                x for x in plan.strokes if x.id == sid)
+            gaps[(sid, which)] = (0.0 if connected.get(j.id, True)
+                                  else _junction_end_gap(ex, st, which, jreach))
 
     reasons = []
     if too_thin:

@@ -1,0 +1,284 @@
+"""The brush as a pymunk tuft: a kinematic ferrule and a chain of bristle sections (thesis §5.1).
+
+Seen from above (the paper plane), an upright round brush is a point; dragged across the paper
+its bristles bend back and their contact with the paper trails the ferrule. The tuft here is
+that picture in bodies:
+
+- the **ferrule** is a kinematic body driven by the plan (plus the rest lean of the hairs, a
+  small offset set by the holder's pitch and rotation and by the brush's own curvature);
+- ``segments`` **bristle nodes** hang from it in a chain of zero-rest-length ``DampedSpring`` s:
+  the lateral bending stiffness of each section, stiffest at the root (a tapered cantilever),
+  with internal damping; node 1 is next to the ferrule, node n is the tip;
+- a node touches the paper once the depth exceeds its height above the tip (the tip first; the
+  belly lays down as the brush is pressed, ``contact_span_mm`` deep for the root-most node);
+  each touching node has Coulomb friction with stick — a ``PivotJoint`` to the paper with
+  ``max_bias = 0`` and ``max_force = μ (N₀ + k_n q)``, q its own depth — and viscous paper
+  drag ``c_v q``.
+
+Nothing is added per stroke: the offset effect (ink stops short of a stroke end, more so when
+pressed harder, because friction grows and the compliant sections load in series), corner
+cutting (the trailing chain lies inside a bend), the lag behind the holder and the footprint's
+length along the drag (the touching nodes spread behind the ferrule) come out of the chain.
+
+Speed: every stroke of a plan lives in one space and is stepped together (strokes do not
+interact); the ferrules are driven and the drag applied through pymunk's batch API (two C calls
+per sub-step for all bodies), and a friction joint's ``max_force`` is touched only when its
+depth changes by more than a few percent — no Python callback per body per step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from robodraw_env.sim.brush import BrushParams, _pad
+
+_FORCE_RTOL = 0.04  # re-set a friction joint's max_force when it moves by more than this
+
+
+@dataclass(frozen=True)
+class TuftResult:
+    """Per stroke: node paths (T, n, 2) mm, node contact depths (T, n) mm (≤ 0: in the air)."""
+
+    nodes: list[np.ndarray]
+    contact: list[np.ndarray]
+
+    @property
+    def tips(self) -> list[np.ndarray]:
+        return [n[:, -1] for n in self.nodes]
+
+
+def section_stiffness(params: BrushParams) -> np.ndarray:
+    """Lateral stiffness (internal units) of each section, root first.
+
+    The root section is the free bristle between the ferrule and the belly: a cantilever's
+    deflection grows with the cube of its length, so it holds ``root_compliance`` of the
+    brush's compliance; the short sections below it share the rest. In series they give
+    the brush's overall lateral stiffness ``stiffness_N_m``.
+    """
+    n = params.segments
+    if n == 1:
+        return np.array([params.k])
+    share = np.full(n, (1.0 - params.root_compliance) / (n - 1))
+    share[0] = params.root_compliance
+    return params.k / share
+
+
+def contact_depths(params: BrushParams) -> np.ndarray:
+    """Depth (mm) at which each node (root first) reaches the paper: 0 for the tip,
+    ``contact_span_mm`` for the second node; the root node is the upper bristle next to the
+    ferrule and never lays down (inf)."""
+    n = params.segments
+    if n == 1:
+        return np.zeros(1)
+    if n == 2:
+        return np.array([np.inf, 0.0])
+    d = params.contact_span_mm * (n - 1 - np.arange(n)) / (n - 2)
+    d[0] = np.inf
+    return d
+
+
+def node_contact(params: BrushParams, depth: np.ndarray) -> np.ndarray:
+    """(…, n) depth of each node below the paper for brush depth ``depth`` (…)."""
+    return np.asarray(depth, float)[..., None] - contact_depths(params)
+
+
+def tuft_friction(params: BrushParams, q: np.ndarray) -> np.ndarray:
+    """Friction limit (internal units) of each node at node depths ``q`` (…, n).
+
+    The brush presses on the paper with N₀ + k_n p (p the tip's depth, the brush's own):
+    the hair tips' preload N₀ on the tip node, k_n p shared by the touching nodes in
+    proportion to how deep each is, times the paper friction coefficient μ.
+    """
+    q = np.maximum(np.asarray(q, float), 0.0)
+    p = q[..., -1:]
+    share = q / np.maximum(q.sum(axis=-1, keepdims=True), 1e-12)
+    f = params.friction_per_mm * p * share
+    f[..., -1] += np.where(q[..., -1] > 0, params.friction_preload, 0.0)
+    return np.where(q > 0, f, 0.0)
+
+
+def contact_points(params: BrushParams, nodes: np.ndarray, depth: np.ndarray, k: int
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """``k`` points along the part of the chain that touches the paper, tip first, and the
+    ink radius (mm) at each: (…, k, 2), (…, k).
+
+    The contact runs from the tip up the chain to where the local depth reaches 0 (linear in
+    depth between the nodes' laying-down depths), so it grows continuously as the brush is
+    pressed; the ink radius follows the local depth (the calibration curve, Fig 4.14), widest
+    at the tip and tapering to nothing where the hairs just touch.
+    """
+    n = params.segments
+    d = contact_depths(params)[::-1]  # tip first: 0, …, span, inf
+    pts = nodes[..., ::-1, :]  # tip first
+    p = np.asarray(depth, float)
+    finite = d[np.isfinite(d)]
+    # contact front in node-index units from the tip
+    u_front = np.interp(np.maximum(p, 0.0), finite, np.arange(len(finite)), right=len(finite) - 1)
+    u = u_front[..., None] * np.linspace(0.0, 1.0, k)  # (…, k)
+    i0 = np.clip(np.floor(u).astype(int), 0, n - 2) if n > 1 else np.zeros_like(u, int)
+    f = (u - i0)[..., None]
+    a = np.take_along_axis(pts, i0[..., None].repeat(2, -1), axis=-2)
+    b = np.take_along_axis(pts, np.minimum(i0 + 1, n - 1)[..., None].repeat(2, -1), axis=-2)
+    xy = a + f * (b - a)
+    q = p[..., None] - np.interp(u, np.arange(len(finite)), finite)
+    r = np.where(q > 0, 0.5 * params.width_mm(np.maximum(q, 1e-9)), 0.0)
+    r = np.where(p[..., None] > 0, r, 0.0)
+    return xy, r
+
+
+def disc_shapes(params: BrushParams, radius_mm: np.ndarray, rotation_deg: np.ndarray | None,
+                pitch_deg: np.ndarray | None) -> np.ndarray:
+    """Shape matrices (N, 2, 2) mm² of the contact points' ink: discs of ``radius_mm``, made
+    elliptic along the holder's heading by a flat tuft (``tuft_aspect``) and by the pitch
+    (a leaned brush lays its hairs 1/cos(pitch) longer)."""
+    n = len(radius_mm)
+    S = (np.asarray(radius_mm, float) ** 2)[:, None, None] * np.eye(2)[None]
+    s_rot = np.full(n, params.tuft_aspect)
+    if pitch_deg is not None:
+        s_rot = s_rot / np.maximum(np.cos(np.radians(np.clip(pitch_deg, -80, 80))), 0.17)
+    if np.all(s_rot == 1.0):
+        return S
+    rot = np.zeros(n) if rotation_deg is None else np.radians(rotation_deg)
+    u = np.stack([np.cos(rot), np.sin(rot)], axis=1)
+    A = np.eye(2)[None] + (s_rot - 1.0)[:, None, None] * (u[:, :, None] * u[:, None, :])
+    return A @ S @ np.transpose(A, (0, 2, 1))
+
+
+def simulate_tuft(holders: list[np.ndarray], depths: list[np.ndarray], params: BrushParams,
+                  dt: float, settle_steps: int, lean_mm: list[np.ndarray] | None = None,
+                  substeps: int | None = None) -> TuftResult:
+    """Step every stroke's tuft together in one pymunk space.
+
+    ``holders[i]`` (Ni, 2) mm sampled every ``dt`` s, ``depths[i]`` (Ni,) the brush depth
+    below the local paper surface; ``lean_mm[i]`` (Ni, 2) the rest offset of the hairs from the
+    ferrule axis (pitch and rotation of the holder; ``None``: upright). After the last sample
+    the ferrule dwells ``settle_steps`` samples, still pressed. Each stroke starts with the
+    tuft at rest under the ferrule.
+    """
+    import pymunk
+    import pymunk.batch as batch
+
+    if not holders:
+        return TuftResult([], [])
+    n_nodes = params.segments
+    lens = np.array([len(h) for h in holders])
+    T = int(lens.max()) + settle_steps
+    S = len(holders)
+    Hm = _pad(holders, T)  # (T, S, 2)
+    if lean_mm is not None:
+        Hm = Hm + _pad(lean_mm, T)
+    P = np.maximum(_pad([d[:, None] for d in depths], T)[..., 0], -1.0)  # (T, S)
+    # after a stroke's end (+ dwell) its brush is lifted
+    t_idx = np.arange(T)[:, None]
+    P = np.where(t_idx < (lens + settle_steps)[None, :], P, -1.0)
+    Q = node_contact(params, P)  # (T, S, n)
+    F = tuft_friction(params, Q)  # (T, S, n), 0 where not touching
+    D = params.cv * np.maximum(Q, 0.0)  # paper drag coefficient per node
+
+    k_sec = section_stiffness(params)
+    c_sec = params.c * k_sec / params.k  # the same settling time for every section
+    m_node = params.mass_g / n_nodes
+    if substeps is None:
+        # explicit springs: keep well inside the stability limit of the stiffest node
+        # and the springs' damping resolved (pymunk applies it per spring, not jointly)
+        w = np.sqrt((k_sec[0] + (k_sec[1] if n_nodes > 1 else 0.0)) / m_node)
+        rate = 2.0 * float(c_sec.max()) / m_node
+        substeps = max(1, int(np.ceil(dt * max(w, rate))))
+    h_dt = dt / substeps
+
+    space = pymunk.Space()
+    space.iterations = 8
+    ferrules, nodes, fricts = [], [], []
+    parts: list[list] = []  # each stroke's bodies and constraints (removed when it ends)
+    for j in range(S):
+        fb = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        fb.position = (float(Hm[0, j, 0]), float(Hm[0, j, 1]))
+        space.add(fb)
+        ferrules.append(fb)
+        prev = fb
+        row, frow = [], []
+        extra = []
+        for i in range(n_nodes):
+            nb = pymunk.Body(m_node, float("inf"))
+            nb.position = fb.position
+            spring = pymunk.DampedSpring(prev, nb, (0, 0), (0, 0), 0.0, float(k_sec[i]),
+                                         float(c_sec[i]))
+            fr = pymunk.PivotJoint(space.static_body, nb, (0, 0), (0, 0))
+            fr.max_bias = 0.0
+            fr.max_force = 0.0
+            space.add(nb, spring, fr)
+            if i == 0 and params.bend_max_mm > 0:
+                # the free bristle cannot bend back further than its length allows
+                lim = pymunk.SlideJoint(fb, nb, (0, 0), (0, 0), 0.0, params.bend_max_mm)
+                space.add(lim)
+                extra.append(lim)
+            extra += [spring, fr]
+            row.append(nb)
+            frow.append(fr)
+            prev = nb
+        nodes.append(row)
+        fricts.append(frow)
+        parts.append([fb, *row, *extra])
+
+    ends = lens + settle_steps
+    active = np.ones(S, bool)
+    cur_force = np.zeros((S, n_nodes))
+    out = np.empty((T, S, n_nodes, 2))
+    out[0] = Hm[0][:, None, :]
+    vbuf = batch.Buffer()  # read buffers, reused
+    pbuf = batch.Buffer()
+    vel_field = batch.BodyFields.VELOCITY
+
+    def mapping() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, batch.Buffer, int]:
+        """pymunk's native body order → rows of the active strokes' ferrules and nodes."""
+        buf = batch.Buffer()
+        batch.get_space_bodies(space, batch.BodyFields.BODY_ID, buf)
+        ids = np.frombuffer(buf.int_buf(), dtype=np.int64)
+        pos_of = {int(b): k for k, b in enumerate(ids)}
+        act = np.flatnonzero(active)
+        f_idx = np.array([pos_of[int(ferrules[j].id)] for j in act], dtype=np.intp)
+        n_idx = np.array([[pos_of[int(nb.id)] for nb in nodes[j]] for j in act],
+                         dtype=np.intp).reshape(len(act), n_nodes)
+        vset = np.zeros(2 * len(ids))  # write buffer, bound once per mapping
+        sbuf = batch.Buffer()
+        sbuf.set_float_buf(vset)
+        return act, f_idx, n_idx, vset, sbuf, len(ids)
+
+    act, f_idx, n_idx, vset, sbuf, nb_total = mapping()
+    for t in range(1, T):
+        done = active & (ends <= t)
+        if done.any():  # a finished stroke's tuft leaves the space: the rest step faster
+            for j in np.flatnonzero(done):
+                out[t:, j] = out[t - 1, j]
+                space.remove(*parts[j])
+            active &= ~done
+            if not active.any():
+                break
+            act, f_idx, n_idx, vset, sbuf, nb_total = mapping()
+        # friction limits: only joints whose force moved noticeably are touched
+        Ft = F[t]
+        changed = (np.abs(Ft - cur_force) > _FORCE_RTOL * np.maximum(cur_force, Ft) + 1e-9)
+        changed &= active[:, None]
+        if changed.any():
+            for j, i in zip(*np.nonzero(changed)):
+                fricts[j][i].max_force = float(Ft[j, i])
+            cur_force[changed] = Ft[changed]
+        vf = (Hm[t, act] - Hm[t - 1, act]) / dt  # ferrule velocity over this sample
+        drag = 1.0 / (1.0 + h_dt * D[t, act] / m_node)  # implicit viscous drag per sub-step
+        v = vset.reshape(nb_total, 2)
+        for _ in range(substeps):
+            vbuf.clear()
+            batch.get_space_bodies(space, vel_field, vbuf)
+            vset[:] = np.frombuffer(vbuf.float_buf(), dtype=np.float64)
+            v[f_idx] = vf
+            v[n_idx] *= drag[..., None]
+            batch.set_space_bodies(space, vel_field, sbuf)
+            space.step(h_dt)
+        pbuf.clear()
+        batch.get_space_bodies(space, batch.BodyFields.POSITION, pbuf)
+        pos = np.frombuffer(pbuf.float_buf(), dtype=np.float64).reshape(nb_total, 2)
+        out[t, act] = pos[n_idx]
+    return TuftResult([out[: ends[j], j].copy() for j in range(S)],
+                      [Q[: ends[j], j].copy() for j in range(S)])

@@ -1,0 +1,57 @@
+"""``robodraw report``: an HTML page for a run directory, or for a comparison of policies."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("report", help="write an HTML report of a run directory or a compare/evaluate JSON")
+    p.add_argument("path", help="a run directory (robodraw run / demo --out) or a JSON from "
+                   "robodraw compare / evaluate --json")
+    p.add_argument("--out", default=None,
+                   help="HTML file (default: RUN_DIR/report.html, or the JSON's name with .html)")
+    p.add_argument("--link-images", action="store_true",
+                   help="refer to the images beside the page instead of embedding them (a smaller "
+                        "file that must stay where it can reach them)")
+    p.add_argument("--screenshot", default=None, metavar="PNG",
+                   help="also render the page with headless Chromium into this PNG")
+    p.add_argument("--execution", type=int, default=None,
+                   help="with --screenshot: the execution the page shows (default: the last)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from planners.errors import InputError
+
+    src = Path(args.path)
+    if src.is_dir():
+        from agents.report_run import load_run, write_run_report
+
+        path = write_run_report(src, args.out, embed=not args.link_images)
+        kind, n = "run", len(load_run(src).executions)
+    elif src.is_file():
+        from agents.report_compare import load_compare, write_compare_report
+
+        path = write_compare_report(src, args.out, embed=not args.link_images)
+        kind, n = "compare", len(load_compare(src))
+    else:
+        raise InputError(f"{src}: no such run directory or JSON file")
+    result: dict[str, object] = {"report": str(path), "kind": kind,
+                                 ("executions" if kind == "run" else "policies"): n}
+    if args.screenshot:
+        from agents.report_browser import screenshot
+
+        frag = f"exec={args.execution}" if args.execution is not None else ""
+        result["screenshot"] = str(screenshot(path, args.screenshot, fragment=frag))
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"report: {path}")
+        if "screenshot" in result:
+            print(f"screenshot: {result['screenshot']}")
+    return 0

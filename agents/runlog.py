@@ -5,9 +5,11 @@ Layout of ``RUN_DIR``::
     run.json            what was run (drawing, seed, policy, env config), written first
     target.png          the target drawing
     iter_01/ …          per execution: plan.json, captured.png, rectified.png, overlap.png,
-                        assessment.json, state.json (env state to resume from)
+                        assessment.json, state.json (env state to resume from), nodes.json
+                        (action slots → node ids, and each node's status; runs before it lack it)
     log.jsonl           one line per finished execution (flushed and fsynced)
     montage.png, progress.png, summary.json   at the end (like thesis Fig 5.7–5.13)
+    report.html         written by ``robodraw run`` / ``demo`` at the end, or ``robodraw report``
 
 Each ``iter_NN`` is written to a temporary folder and renamed when complete; ``resume``
 continues from the last complete one without re-executing it.
@@ -71,6 +73,10 @@ class RunLog:
         _write_png(tmp / "overlap.png", u.overlap_picture())
         (tmp / "assessment.json").write_text(json.dumps(info, default=_json_default))
         (tmp / "state.json").write_text(json.dumps(u.get_state(), default=_json_default))
+        if hasattr(u, "node_status"):  # what the report's node table shows, as the env saw it
+            nodes = {"slots": u.slots, "status": {str(k): [bool(ok), float(gap)]
+                                                  for k, (ok, gap) in u.node_status().items()}}
+            (tmp / "nodes.json").write_text(json.dumps(nodes, default=_json_default))
         if final.exists():
             shutil.rmtree(final)
         os.replace(tmp, final)

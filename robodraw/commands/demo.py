@@ -62,12 +62,19 @@ def run(args: argparse.Namespace) -> int:
             print(f"robodraw demo: {args.policy} policy on {drawing.source} "
                   f"({drawing.shape[1]}x{drawing.shape[0]} px, {drawing.size_mm[0]:.0f}x"
                   f"{drawing.size_mm[1]:.0f} mm), simulated brush", file=sys.stderr)
+        command = ["robodraw", "demo", "--seed", str(args.seed), "--policy", args.policy,
+                   *(["--drawing", args.drawing] if args.drawing else []),
+                   *(["--full-vision"] if args.full_vision else []), "--out", args.out]
         summary = run_logged(env, policy, drawing, out, args.seed,
-                             meta={"policy": args.policy, "env_id": ns.env_id, "backend": "sim"},
+                             meta={"policy": args.policy, "env_id": ns.env_id, "backend": "sim",
+                                   "command": command},
                              progress=None if args.json else print_progress)
     finally:
         env.close()
     summary["preview"] = _write_preview(summary["run_dir"], drawing)
+    from robodraw.commands.run import _report
+
+    summary["report"] = _report(summary["run_dir"])
     if args.json:
         print(json.dumps(summary))
     else:
@@ -76,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
               f"{summary['final']['iou']:.3f}, junctions {summary['final']['junctions_connected']}/"
               f"{summary['final']['junctions_total']})")
         print(f"montage: {summary.get('montage')}")
+        print(f"report (open in a browser): {summary['report']}")
         print(f"plan preview (stroke order, junctions): {summary['preview']}")
         print(f"progress plot: {summary.get('progress')}")
         print(f"run directory: {summary['run_dir']}")

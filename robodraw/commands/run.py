@@ -35,17 +35,39 @@ def run(args: argparse.Namespace) -> int:
     if not args.resume and (out / "log.jsonl").exists():
         raise InputError(f"{out}: already holds a run; use --resume to continue it or another --out")
     env = make_env(args)
+    command = ["robodraw", "run", *([args.image] if args.image else []), "--policy", args.policy,
+               "--env-id", args.env_id, "--backend", args.backend, "--seed", str(args.seed), "--out", str(out)]
+    for flag, value in (("--config", args.config), ("--max-iterations", args.max_iterations),
+                        ("--hardware-profile", getattr(args, "hardware_profile", None))):
+        command += [flag, str(value)] if value is not None else []
     try:
         policy = make_policy(args.policy, env)
         summary = run_logged(env, policy, drawing, out, args.seed,
-                             meta={"policy": args.policy, "env_id": args.env_id, "backend": args.backend},
+                             meta={"policy": args.policy, "env_id": args.env_id, "backend": args.backend,
+                                   "command": command},
                              resume=args.resume, progress=None if args.json else print_progress)
     finally:
         env.close()
+    summary["report"] = _report(out)
     if args.json:
         print(json.dumps(summary))
     else:
         verdict = "accepted" if summary["terminated"] else f"not accepted ({summary['reason']})"
         print(f"{verdict} after {summary['iterations']} executions; montage: {summary.get('montage')}",
               file=sys.stdout)
+        print(f"report: {summary['report']}")
     return 0
+
+
+def _report(run_dir: object) -> str | None:
+    """Write the run's HTML report; a failure to write it is said, and does not undo the run."""
+    import sys
+
+    from agents.report_run import write_run_report
+    from planners.errors import RobodrawError
+
+    try:
+        return str(write_run_report(run_dir))  # type: ignore[arg-type]
+    except (RobodrawError, OSError) as exc:
+        print(f"robodraw: the report was not written: {exc}", file=sys.stderr)
+        return None

@@ -18,6 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="also render the page with headless Chromium into this PNG")
     p.add_argument("--execution", type=int, default=None,
                    help="with --screenshot: the execution the page shows (default: the last)")
+    p.add_argument("--window", default="1280x1400", help="with --screenshot: the viewport, WIDTHxHEIGHT "
+                   "(the PNG is re-encoded with fewer colours to stay under 200 kB)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
@@ -26,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
 
-    from planners.errors import InputError
+    from planners.errors import ConfigError, InputError
 
     src = Path(args.path)
     if src.is_dir():
@@ -47,7 +49,11 @@ def run(args: argparse.Namespace) -> int:
         from agents.report_browser import screenshot
 
         frag = f"exec={args.execution}" if args.execution is not None else ""
-        result["screenshot"] = str(screenshot(path, args.screenshot, fragment=frag))
+        w, _, h = args.window.partition("x")
+        if not (w.isdigit() and h.isdigit() and int(w) >= 200 and int(h) >= 200):
+            raise ConfigError(f"--window: expected WIDTHxHEIGHT in px (each >= 200), got {args.window!r}")
+        result["screenshot"] = str(screenshot(path, args.screenshot, fragment=frag, width=int(w),
+                                              height=int(h), max_bytes=200_000))
     if args.json:
         print(json.dumps(result))
     else:

@@ -170,7 +170,9 @@ def load_compare(path: str | Path) -> list[Policy]:
         name = d.get("name", d.get("policy"))
         if not name:
             raise InputError(f"{where}: missing 'name' (or 'policy')")
-        eps = d.get("episodes", d.get("per_episode"))
+        eps = d.get("episodes")
+        if not isinstance(eps, list):  # evaluate's output: "episodes" is the count
+            eps = d.get("per_episode")
         if not isinstance(eps, list):
             raise InputError(f"{where}: missing 'episodes' (or 'per_episode'): a list of episode records")
         for i, e in enumerate(eps):
@@ -291,7 +293,7 @@ def _grid(pols: list[Policy], img: Images) -> str:
                 key = f"{key} (seed {e.get('seed', '?')})"
             rows.setdefault(key, {})[p.name] = e
     cols = len(pols) + 1
-    out = [f'<div class="grid" style="grid-template-columns:minmax(90px,auto) repeat({len(pols)},minmax(140px,1fr))">',
+    out = [f'<div class="grid" style="grid-template-columns:minmax(90px,auto) repeat({len(pols)},minmax(140px,260px))">',
            "<div></div>", *(f"<div><b>{esc(p.name)}</b></div>" for p in pols)]
     for key, by in rows.items():
         out.append(f'<div class="cell"><b>{esc(Path(key).name if "/" in key else key)}</b></div>')

@@ -31,14 +31,16 @@ Accepted input (JSON). The general form, ``robodraw.compare/1``::
 
 Relative paths are relative to the JSON file. Also accepted: the output of
 ``robodraw evaluate --json`` (one policy: ``policy``, ``per_episode`` and its flat summary
-figures), or a list of such outputs. Summary figures given without a CI get a 95 %
-percentile-bootstrap CI over the episodes (2000 resamples, seeded), marked † in the table.
+figures), or a list of such outputs. Summary figures given without a CI get a 95 % CI
+computed here, marked † in the table: Wilson's score interval for the success rate, else a
+percentile bootstrap over the episodes (2000 resamples, seeded).
 A missing per-iteration record or image is shown as missing, never invented.
 """
 
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -100,6 +102,15 @@ def bootstrap_ci(rows: list[dict[str, Any]], spec: str, level: float = 0.95, n: 
     return float(lo), float(hi)
 
 
+def wilson_ci(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """Wilson score interval of a proportion k/n: sensible at 0/n and n/n, unlike a bootstrap."""
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return float(max(0.0, c - h)), float(min(1.0, c + h))
+
+
 def _figure(given: Any, rows: list[dict[str, Any]], metric: str, where: str) -> Figure:
     spec = METRICS[metric][1] if metric in METRICS else None
     if isinstance(given, dict):
@@ -113,7 +124,10 @@ def _figure(given: Any, rows: list[dict[str, Any]], metric: str, where: str) -> 
         value = given
     if value is None and spec:
         value = _stat(rows, spec)
-    ci_c = bootstrap_ci(rows, spec) if spec and rows else None
+    if spec == "terminated:mean" and rows:
+        ci_c: tuple[float, float] | None = wilson_ci(sum(bool(r.get("terminated")) for r in rows), len(rows))
+    else:
+        ci_c = bootstrap_ci(rows, spec) if spec and rows else None
     return Figure(None if value is None else float(value), ci_c, ci_c is not None)
 
 
@@ -221,11 +235,18 @@ def quality_curve(eps: list[dict[str, Any]], metric: str = "iou", level: float =
     An episode that stopped before k (accepted, or aborted) keeps its last value: the drawing
     it handed over does not change.
     """
+    def value(r: dict[str, Any]) -> float | None:
+        if metric == "junction_fraction":  # comparable across drawings, unlike a count
+            t = r.get("junctions_total")
+            c = r.get("junctions_connected")
+            return None if c is None or t is None else (float(c) / t if t else 1.0)
+        return None if r.get(metric) is None else float(r[metric])
+
     curves = []
     for e in eps:
         pi = e.get("per_iteration")
         if pi:
-            curves.append([float(r[metric]) for r in pi if r.get(metric) is not None])
+            curves.append([v for v in map(value, pi) if v is not None])
     curves = [c for c in curves if c]
     if not curves:
         return None
@@ -260,13 +281,13 @@ def _table(pols: list[Policy]) -> str:
         rows.append(f'<tr><th class="l">{esc(p.name)}</th><td>{len(p.episodes)}</td>{"".join(cells)}</tr>')
     return (f'<table class="policies"><tr><th class="l">policy</th><th>episodes</th>{head}</tr>'
             f'{"".join(rows)}</table><p class="sub">[low, high]: 95 % confidence interval; † computed '
-            "by this report (percentile bootstrap over episodes, 2000 resamples, seed 0) because the "
-            "input gave none.</p>")
+            "by this report because the input gave none: Wilson score interval for the success rate, "
+            "else a percentile bootstrap over episodes (2000 resamples, seed 0).</p>")
 
 
 def _curves(pols: list[Policy]) -> str:
     charts = []
-    for metric, label in (("iou", "IoU"), ("f1", "F1"), ("junctions_connected", "junctions connected")):
+    for metric, label in (("iou", "IoU"), ("f1", "F1"), ("junction_fraction", "junctions connected (fraction)")):
         ser = []
         for k, p in enumerate(pols):
             q = quality_curve(p.episodes, metric)
@@ -275,8 +296,7 @@ def _curves(pols: list[Policy]) -> str:
                 ser.append(Series(p.name, xs, mean, PALETTE[k % len(PALETTE)], band=(lo, hi)))
         if ser:
             charts.append(svg_chart(Chart(f"{label} vs executions (mean, 95 % CI)", ser,
-                                          y_range=(0.0, 1.0) if metric != "junctions_connected" else None,
-                                          width=380, height=250)))
+                                          y_range=(0.0, 1.0), width=380, height=250)))
     if not charts:
         return ("<p class='sub'>This file holds no per-execution records (<code>per_iteration</code>), "
                 "so there is no quality-vs-executions plot.</p>")
@@ -292,8 +312,7 @@ def _grid(pols: list[Policy], img: Images) -> str:
             if key in rows and p.name in rows[key]:
                 key = f"{key} (seed {e.get('seed', '?')})"
             rows.setdefault(key, {})[p.name] = e
-    cols = len(pols) + 1
-    out = [f'<div class="grid" style="grid-template-columns:minmax(90px,auto) repeat({len(pols)},minmax(140px,260px))">',
+    out = [f'<div class="grid" style="grid-template-columns:110px repeat({len(pols)},minmax(140px,240px))">',
            "<div></div>", *(f"<div><b>{esc(p.name)}</b></div>" for p in pols)]
     for key, by in rows.items():
         out.append(f'<div class="cell"><b>{esc(Path(key).name if "/" in key else key)}</b></div>')
@@ -309,9 +328,12 @@ def _grid(pols: list[Policy], img: Images) -> str:
             im = final_image(e)
             pic = (f'<img src="{img.src(im)}" alt="{esc(p.name)} {esc(key)}" loading="lazy">' if im is not None
                    else '<div class="missing">no image recorded</div>')
+            page_of_run = Path(e["run_dir"]) / "report.html" if e.get("run_dir") else None
+            if page_of_run is not None and page_of_run.is_file():
+                rel = Path(os.path.relpath(page_of_run.resolve(), img.out_dir)).as_posix()
+                pic = f'<a href="{esc(rel)}" title="this run\'s report">{pic}</a>'
             out.append(f'<div class="cell {"pass" if ok else "fail"}">{pic}{cap}</div>')
     out.append("</div>")
-    del cols
     return "".join(out)
 
 

@@ -102,7 +102,7 @@ def _ticks(lo: float, hi: float, n: int = 5) -> list[float]:
     mag = 10 ** np.floor(np.log10(raw))
     step = min((s * mag for s in (1, 2, 2.5, 5, 10) if s * mag >= raw), default=raw)
     start = np.ceil(lo / step - 1e-9) * step
-    return [float(v) for v in np.arange(start, hi + step * 1e-6, step)]
+    return [round(float(v), 10) + 0.0 for v in np.arange(start, hi + step * 1e-6, step)]  # no "-0"
 
 
 def svg_chart(c: Chart) -> str:
@@ -216,7 +216,7 @@ section.execution{border-top:2px solid #ddd;padding-top:6px;margin-top:10px}
 tr.open td{background:#fde8e8}tr.hl td{background:#fff3b0}
 pre{background:#f6f6f6;padding:8px;overflow:auto;max-height:420px;font-size:12px}
 code.cmd{display:block;background:#f1f4f8;padding:6px 8px;white-space:pre-wrap;word-break:break-all}
-.grid{display:grid;gap:8px}.cell{font-size:.85em}.cell img{width:100%;border:3px solid #ccc}
+.grid{display:grid;gap:8px;justify-content:start}.cell{font-size:.85em}.cell img{width:100%;border:3px solid #ccc}
 .cell.fail img{border-color:#d62728}.cell.pass img{border-color:#2ca02c}
 .missing{display:flex;align-items:center;justify-content:center;aspect-ratio:1;background:#f3f3f3;
 color:#888;border:1px dashed #bbb}

@@ -12,12 +12,18 @@ import pytest
 import robodraw_env  # noqa: F401
 from agents.evaluate import evaluate
 from agents.policy import make_policy
-from agents.report_compare import bootstrap_ci, load_compare, quality_curve, write_compare_report
+from agents.report_compare import (
+    bootstrap_ci,
+    load_compare,
+    quality_curve,
+    wilson_ci,
+    write_compare_report,
+)
 from agents.run import run_logged
 from planners.errors import InputError
 from robodraw.cli import main
 from robodraw_env.corpus import SyntheticSpec, synthetic_drawing
-from tests.test_report import parse
+from tests.report_helpers import parse
 
 
 def _env():
@@ -92,6 +98,12 @@ def test_bootstrap_ci_is_seeded_and_sensible():
     assert bootstrap_ci(rows[:1], "terminated:mean") is None  # one episode: no interval
 
 
+def test_wilson_interval_for_success_rates():
+    assert wilson_ci(0, 3)[0] == 0.0 and 0.5 < wilson_ci(0, 3)[1] < 0.6  # 0/3 is not "certainly 0"
+    lo, hi = wilson_ci(8, 10)
+    assert lo == pytest.approx(0.4902, abs=1e-3) and hi == pytest.approx(0.9433, abs=1e-3)  # textbook
+
+
 def test_evaluate_output_is_accepted(tmp_path, capsys):
     env = _env()
     res = evaluate(env, make_policy("rule", env), 3, seed=0, policy_name="rule")
@@ -103,6 +115,9 @@ def test_evaluate_output_is_accepted(tmp_path, capsys):
     html = (tmp_path / "eval.html").read_text()
     parse(tmp_path / "eval.html")
     assert f"{res['mean_final_iou']:.3f}<span" in html
+    k, n = sum(e["terminated"] for e in res["per_episode"]), len(res["per_episode"])
+    lo, hi = wilson_ci(k, n)
+    assert f"{k / n:.2f}<span class=\"sub\"> [{lo:.2f}, {hi:.2f}]†" in html
     assert html.count("no image recorded") == 3  # evaluate keeps no pictures: said, not invented
     assert "no per-execution records" in html
     # a list of evaluate outputs is several policies

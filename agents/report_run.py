@@ -48,6 +48,7 @@ class Execution:
     dz_requested_mm: float | None
     dz_applied_mm: float | None
     images: dict[str, Path] = field(default_factory=dict)
+    rectification: dict[str, Any] | None = None  # how the camera picture was registered (vision)
 
 
 def _read_json(p: Path) -> Any:
@@ -133,6 +134,7 @@ def load_run(run_dir: str | Path) -> Run:
             dz_applied_mm=(z - prev_z) if act is not None and prev_z is not None else None,
             images={k: d / f"{k}.png" for k in ("captured", "rectified", "overlap")
                     if (d / f"{k}.png").is_file()},
+            rectification=info.get("rectification"),
         ))
         prev_z = z
     summary = _read_json(log.dir / "summary.json") if (log.dir / "summary.json").is_file() else None
@@ -219,6 +221,12 @@ def _metrics_table(ex: Execution) -> str:
     ]
     if e.get("nodes_merged"):
         rows.append(("nodes_merged", "nodes merged into shared slots", fmt(e["nodes_merged"])))
+    r = ex.rectification
+    if r:
+        rows.append(("rectification", "rectification",
+                     f"{esc(r.get('method', '?'))}: {fmt(r.get('n_correspondences'))} correspondences, "
+                     f"cost {fmt(r.get('initial_cost'), 2)} → {fmt(r.get('cost'), 2)}"
+                     + ("" if r.get("converged", True) else " (not converged)")))
     if e.get("aborted"):
         rows.append(("aborted", "executor aborted", esc(e["aborted"])))
     body = "".join(f'<tr><th class="l">{esc(label)}</th><td data-metric="{k}">{v}</td></tr>'

@@ -151,3 +151,32 @@ def test_cli_report_and_run_prints_it(tmp_path, capsys, small_drawing, run3):
     assert meta["command"][:3] == ["robodraw", "run", str(img)] and "--max-iterations" in meta["command"]
     page = parse(out / "report.html")
     assert 1 <= len(page.sections) <= 2
+
+
+def test_a_hardware_run_over_the_emulator(tmp_path):
+    """A real hardware episode (grbl emulator on a pty, a folder camera, vision rectification)."""
+    from hardware.camera import FolderCamera
+    from hardware.emulator import ProtocolEmulator
+    from hardware.executor import HardwareExecutor
+    from hardware.sheet import render_sheet
+    from robodraw_env.corpus import SyntheticSpec, synthetic_drawing
+    from tests.hardware_helpers import profile_for
+
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    with ProtocolEmulator() as emu:
+        ex = HardwareExecutor(profile_for(emu.port), camera=FolderCamera(frames, loop=True))
+        env = gym.make("robodraw/Draw-v0", executor=ex, rectification="vision", canvas_px=128,
+                       max_iterations=3, min_iou=1.0)
+        d = synthetic_drawing(np.random.default_rng(1), SyntheticSpec(size=128, min_strokes=3, max_strokes=4))
+        u = env.unwrapped
+        cv2.imwrite(str(frames / "f01.png"), render_sheet(u.executor.layout_for(u.plan_for(d)), ink=d.ink))
+        run_logged(env, RulePolicy(), d, tmp_path / "run", seed=1, meta={"backend": "hardware", "policy": "rule"})
+        env.close()
+    page = parse(write_run_report(tmp_path / "run", embed=False))
+    entries = _entries(tmp_path / "run")
+    assert [s["metrics"]["iou"] for s in page.sections] == [f"{e['iou']:.4f}" for e in entries]
+    assert page.sections[0]["metrics"]["rectification"].startswith("markers")  # the camera frame was registered
+    cam = cv2.imread(str(tmp_path / "run" / "iter_01" / "captured.png"))
+    assert cam.shape[:2] != (128, 128)  # the page shows the camera's picture, not the rectified one
+    assert "iter_01/captured.png" in page.srcs

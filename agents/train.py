@@ -84,15 +84,22 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
                         wrapper_class=_keep_keys if obs_keys else None,
                         wrapper_kwargs={"keys": obs_keys} if obs_keys else None,
                         vec_env_cls=SubprocVecEnv if vec == "subproc" else DummyVecEnv)
-    model = getattr(sb3, algo)(policy, venv, seed=seed, verbose=0, device="cpu", **hp)
-    model.learn(total_timesteps=n_timesteps)
     out = Path(out_dir)
+    try:  # SB3's convention: TensorBoard event files, here OUT/tb/<ALGO>_1 (robodraw report links them)
+        import tensorboard  # noqa: F401
+
+        tb_log: str | None = str(out / "tb")
+    except ModuleNotFoundError:
+        tb_log = None
+    model = getattr(sb3, algo)(policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=tb_log, **hp)
+    model.learn(total_timesteps=n_timesteps)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "model.zip"
     model.save(str(path))
     (out / "model.json").write_text(json.dumps({"algo": algo, "env_id": env_id, "timesteps": n_timesteps,
                                                 "seed": seed, "hyperparams": str(hyperparams),
                                                 "obs_keys": obs_keys,
-                                                "env_kwargs": env_kwargs}, indent=1))
+                                                "env_kwargs": env_kwargs,
+                                                "tensorboard_log": "tb" if tb_log else None}, indent=1))
     venv.close()
     return path

@@ -48,3 +48,27 @@ def test_report_links_and_plots_the_training_curve(tmp_path):
     assert "<h2>Training</h2>" in html
     assert f"tensorboard --logdir {model.parent / 'tb'}" in html
     assert "rollout/ep_rew_mean at 200: 0.4" in html  # the curve's points, from the event file
+
+
+def test_training_writes_tensorboard_logs_that_the_evaluation_report_plots(tmp_path):
+    """The real path: robodraw train → model.json names its log → the evaluate JSON's report."""
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+
+    from agents.evaluate import evaluate
+    from agents.policy import make_policy
+    from agents.train import train
+
+    hp = tmp_path / "hp.yaml"
+    hp.write_text("robodraw/DrawTrain-v0:\n  n_envs: 1\n  policy: MultiInputPolicy\n  obs_keys: [nodes, globals]\n"
+                  "  n_steps: 16\n  batch_size: 16\n  n_epochs: 1\n")
+    model = train("robodraw/DrawTrain-v0", tmp_path / "ppo", hp, timesteps=48, seed=0)
+    assert json.loads((model.parent / "model.json").read_text())["tensorboard_log"] == "tb"
+    curve = read_scalars(model.parent / "tb")["rollout/ep_rew_mean"]
+    assert [s for s, _ in curve] == sorted(s for s, _ in curve) and len(curve) >= 2
+    env = gym.make("robodraw/DrawTrain-v0", max_iterations=2)
+    res = evaluate(env, make_policy(str(model), env), 1, policy_name=str(model))
+    (tmp_path / "eval.json").write_text(json.dumps(res))
+    html = write_compare_report(tmp_path / "eval.json").read_text()
+    step, value = curve[-1]
+    assert f"rollout/ep_rew_mean at {step:g}: {value:.4g}" in html

@@ -90,7 +90,7 @@ class Chart:
     y_range: tuple[float, float] | None = None
     hlines: list[tuple[float, str]] = field(default_factory=list)  # (y, label), e.g. thresholds
     x_marks: Sequence[int] = ()  # x values that get a hidden marker the page's JS can switch on
-    width: int = 300
+    width: int = 282
     height: int = 210
 
 
@@ -108,8 +108,19 @@ def _ticks(lo: float, hi: float, n: int = 5) -> list[float]:
 def svg_chart(c: Chart) -> str:
     """A small line chart as inline SVG; points carry hover titles."""
     ml, mr, mt, mb = 42, 10, 22, 34
-    w, h = c.width, c.height
-    pw, ph = w - ml - mr, h - mt - mb
+    w = c.width
+    # the legend goes under the plot, in rows, so it never hides a line
+    legend: list[tuple[float, int, Series]] = []
+    lx, row = float(ml), 0
+    for s in c.series:
+        wid = 22 + 5.6 * len(s.name) + 10
+        if lx + wid > w - mr and lx > ml:
+            lx, row = float(ml), row + 1
+        legend.append((lx, row, s))
+        lx += wid
+    extra = 13 * (row + 1) if c.series else 0
+    h = c.height + extra
+    pw, ph = w - ml - mr, c.height - mt - mb
     xs = [float(x) for s in c.series for x in s.x]
     ys = [float(y) for s in c.series for y in s.y if y is not None and np.isfinite(y)]
     for s in c.series:
@@ -142,7 +153,7 @@ def svg_chart(c: Chart) -> str:
     xt = sorted(set(int(round(x)) for x in xs)) if xs and x1 - x0 <= 24 else _ticks(x0, x1, 6)
     for t in xt:
         out.append(f'<text x="{px(t):.1f}" y="{mt + ph + 13}" class="tk" text-anchor="middle">{t:g}</text>')
-    out.append(f'<text x="{ml + pw / 2}" y="{h - 4}" class="tk" text-anchor="middle">{esc(c.x_label)}</text>')
+    out.append(f'<text x="{ml + pw / 2}" y="{c.height - 4}" class="tk" text-anchor="middle">{esc(c.x_label)}</text>')
     if c.y_label:
         out.append(f'<text transform="translate(10,{mt + ph / 2}) rotate(-90)" class="tk" '
                    f'text-anchor="middle">{esc(c.y_label)}</text>')
@@ -175,9 +186,8 @@ def svg_chart(c: Chart) -> str:
         for x, y in pts:
             out.append(f'<circle cx="{px(x):.1f}" cy="{py(y):.1f}" r="2.6" fill="{s.colour}">'
                        f'<title>{esc(s.name)} at {x:g}: {y:.4g}</title></circle>')
-    lx = ml + 6
-    for k, s in enumerate(c.series):
-        ly = mt + 12 + 12 * k
+    for lx, row, s in legend:
+        ly = c.height + 9 + 13 * row
         dash = f' stroke-dasharray="{s.dash}"' if s.dash else ""
         out.append(f'<line x1="{lx}" x2="{lx + 14}" y1="{ly - 3}" y2="{ly - 3}" stroke="{s.colour}" '
                    f'stroke-width="2"{dash}/><text x="{lx + 18}" y="{ly}" class="tk">{esc(s.name)}</text>')
@@ -198,9 +208,9 @@ td.l,th.l{text-align:left}
 figure{margin:0;display:inline-block;vertical-align:top}figcaption{font-size:.85em;color:#555}
 .imgs{display:flex;gap:10px;flex-wrap:wrap}.imgs figure{width:32%;min-width:240px}
 .imgs img,.pimg img{width:100%;display:block;border:1px solid #ccc;image-rendering:auto}
-.ov{position:relative}.ov svg{position:absolute;inset:0;width:100%;height:100%}
-.ov circle.node{fill:transparent;stroke-width:2}.ov circle.node:hover,.ov circle.node.hl{fill:rgba(255,230,0,.45)}
-.ov text{font:bold 11px sans-serif;paint-order:stroke;stroke:#fff;stroke-width:3px;pointer-events:none}
+.ov{position:relative}.ov svg.nodes{position:absolute;inset:0;width:100%;height:100%}
+.ov circle.node{fill:transparent}.ov circle.node:hover,.ov circle.node.hl{fill:rgba(255,230,0,.45)}
+.ov text{font-weight:bold;font-family:sans-serif;paint-order:stroke;stroke:#fff;pointer-events:none}
 .nolabels .ov text{display:none}
 .cols{display:flex;gap:18px;flex-wrap:wrap;align-items:flex-start}
 .charts{display:flex;flex-wrap:wrap;gap:6px}

@@ -179,7 +179,9 @@ def _node_overlay(nodes: list[Node], shape: tuple[int, int], labels: bool = True
     ``neutral`` draws the plan's labels without an execution's status colours (thesis Fig 5.6).
     """
     h, w = shape
-    out = [f'<svg viewBox="0 0 {w} {h}" preserveAspectRatio="none" xmlns="http://www.w3.org/2000/svg">']
+    fs, sw = max(9.0, w / 34), max(1.5, w / 290)  # readable when the picture is shown ~1/3 page wide
+    out = [f'<svg class="nodes" viewBox="0 0 {w} {h}" preserveAspectRatio="none" xmlns="http://www.w3.org/2000/svg" '
+           f'font-size="{fs:.1f}" stroke-width="{sw:.1f}">']
     for n in nodes:
         colour = ("#00a000" if n.ok else "#e00000") if n.kind == "junction" else ("#3070d0" if n.ok else "#ff8c00")
         if neutral:
@@ -199,7 +201,8 @@ def _node_overlay(nodes: list[Node], shape: tuple[int, int], labels: bool = True
         out.append(f'<circle class="node" data-node="{n.id}" cx="{n.xy[0]:.1f}" cy="{n.xy[1]:.1f}" '
                    f'r="{r:.1f}" stroke="{colour}"><title>{esc(tip)}</title></circle>')
         if labels:
-            out.append(f'<text x="{n.xy[0] + r + 1:.1f}" y="{n.xy[1] - r + 4:.1f}" fill="{colour}">{n.id}</text>')
+            out.append(f'<text x="{n.xy[0] + 0.7 * r + 1:.1f}" y="{n.xy[1] - 0.7 * r:.1f}" fill="{colour}" '
+                       f'stroke-width="{fs / 4:.1f}">{n.id}</text>')
     out.append("</svg>")
     return "".join(out)
 
@@ -345,6 +348,11 @@ def _preview(run: Run, img: Images) -> str:
                      f"{_node_overlay(nodes, tuple(plan.image_shape), neutral=True)}</div><figcaption>plan: {len(plan.strokes)} "
                      "strokes coloured by order (blue first, red last), numbered at their start; node labels "
                      "as the tables use them</figcaption></figure>")
+    last = run.executions[-1] if run.executions else None
+    if last is not None and "overlap" in last.images:
+        parts.append(f'<figure style="width:32%;min-width:240px"><img src="{img.src(last.images["overlap"])}" '
+                     f'alt="last execution"><figcaption>the last execution ({last.index}) over the target'
+                     "</figcaption></figure>")
     return '<div class="imgs">' + "".join(parts) + "</div>" if parts else "<p class='sub'>no target yet</p>"
 
 

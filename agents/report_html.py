@@ -233,10 +233,14 @@ color:#888;border:1px dashed #bbb}
 """
 
 
-def page(title: str, body: str, script: str = "") -> str:
-    """The whole document: one file, inline CSS and JS, no network references."""
+def page(title: str, body: str, script: str = "", refresh_s: float | None = None) -> str:
+    """The whole document: one file, inline CSS and JS, no network references.
+
+    ``refresh_s``: the browser reloads the page that often (a run still being drawn).
+    """
     js = f"<script>\n{script}\n</script>" if script else ""
-    return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+    refresh = f'<meta http-equiv="refresh" content="{max(1, round(refresh_s))}">' if refresh_s else ""
+    return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">{refresh}'
             f'<meta name="viewport" content="width=device-width, initial-scale=1">'
             f"<title>{esc(title)}</title><style>{CSS}</style></head>\n"
             f"<body>\n{body}\n{js}\n</body></html>\n")

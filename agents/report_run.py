@@ -413,7 +413,7 @@ SCRIPT = r"""
 """
 
 
-def render_run(run: Run, out: Path, embed: bool = True) -> str:
+def render_run(run: Run, out: Path, embed: bool = True, refresh_s: float | None = None) -> str:
     img = Images(out, embed=embed)
     m = run.meta
     shape = (580, 580)
@@ -449,15 +449,42 @@ def render_run(run: Run, out: Path, embed: bool = True) -> str:
     if run.summary is not None:
         body += (f"<details><summary>summary.json</summary><pre>{esc(json.dumps(run.summary, indent=1))}"
                  "</pre></details>")
-    return page(title, body, SCRIPT)
+    return page(title, body, SCRIPT, refresh_s=refresh_s if run.summary is None else None)
 
 
-def write_run_report(run_dir: str | Path, out: str | Path | None = None, embed: bool = True) -> Path:
-    """Write the run's report (default ``RUN_DIR/report.html``); return its path."""
-    run = load_run(run_dir)
+def write_run_report(run_dir: str | Path, out: str | Path | None = None, embed: bool = True,
+                     refresh_s: float | None = None) -> Path:
+    """Write the run's report (default ``RUN_DIR/report.html``); return its path.
+
+    ``refresh_s``: while the run has no summary, the page reloads itself that often.
+    """
+    return _write(load_run(run_dir), out, embed, refresh_s)
+
+
+def _write(run: Run, out: str | Path | None, embed: bool, refresh_s: float | None) -> Path:
     path = Path(out) if out is not None else run.dir / "report.html"
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(render_run(run, path, embed=embed), encoding="utf-8")
+    tmp.write_text(render_run(run, path, embed=embed, refresh_s=refresh_s), encoding="utf-8")
     tmp.replace(path)  # a browser refreshing the page never reads half a file
     return path
+
+
+def watch_run_report(run_dir: str | Path, out: str | Path | None = None, embed: bool = True,
+                     every_s: float = 10.0, on_write: Any = None) -> Path:
+    """Rewrite the report every ``every_s`` until the run has its summary (e.g. beside a
+    hardware run); the page reloads itself meanwhile and stops once the run is done."""
+    import time
+
+    seen = None
+    while True:
+        run = load_run(run_dir)
+        state = (len(run.executions), run.summary is not None)
+        if state != seen:  # only when something changed: a reader's page is not reset for nothing
+            path = _write(run, out, embed, every_s)
+            seen = state
+            if on_write:
+                on_write(path, run)
+        if run.summary is not None:
+            return path
+        time.sleep(every_s)

@@ -180,3 +180,32 @@ def test_a_hardware_run_over_the_emulator(tmp_path):
     cam = cv2.imread(str(tmp_path / "run" / "iter_01" / "captured.png"))
     assert cam.shape[:2] != (128, 128)  # the page shows the camera's picture, not the rectified one
     assert "iter_01/captured.png" in page.srcs
+
+
+def test_watch_rewrites_a_live_page_until_the_run_ends(run3, tmp_path):
+    import threading
+
+    from agents.report_run import watch_run_report
+
+    live = tmp_path / "live"
+    shutil.copytree(run3, live)
+    (live / "summary.json").unlink()  # as during the run
+    lines = (live / "log.jsonl").read_text().splitlines(keepends=True)
+    (live / "log.jsonl").write_text("".join(lines[:2]))
+    writes: list[tuple[int, bool]] = []
+
+    def on_write(path, run):
+        html = path.read_text()
+        writes.append((len(run.executions), 'http-equiv="refresh"' in html))
+        if len(writes) == 1:  # the run goes on: its third execution, then its summary
+            (live / "log.jsonl").write_text("".join(lines))
+        elif len(writes) == 2:
+            shutil.copy(run3 / "summary.json", live / "summary.json")
+
+    t = threading.Thread(target=watch_run_report, args=(live,), kwargs={"every_s": 0.05, "on_write": on_write})
+    t.start()
+    t.join(timeout=30)
+    assert not t.is_alive()
+    # the page reloads itself while the run goes on, and stops once it has ended
+    assert writes == [(2, True), (3, True), (3, False)]
+    assert len(parse(live / "report.html").sections) == 3

@@ -20,6 +20,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="with --screenshot: the execution the page shows (default: the last)")
     p.add_argument("--window", default="1280x1400", help="with --screenshot: the viewport, WIDTHxHEIGHT "
                    "(the PNG is re-encoded with fewer colours to stay under 200 kB)")
+    p.add_argument("--watch", type=float, default=None, metavar="SECONDS",
+                   help="for a run in progress: rewrite the page every SECONDS until the run ends "
+                        "(the open page reloads itself meanwhile)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
@@ -31,7 +34,21 @@ def run(args: argparse.Namespace) -> int:
     from planners.errors import ConfigError, InputError
 
     src = Path(args.path)
-    if src.is_dir():
+    if args.watch is not None and not (args.watch > 0):
+        raise ConfigError(f"--watch: expected seconds > 0, got {args.watch}")
+    if src.is_dir() and args.watch:
+        import sys
+
+        from agents.report_run import load_run, watch_run_report
+
+        def said(path: Path, r: object) -> None:
+            if not args.json:
+                print(f"report: {path} ({len(r.executions)} executions"  # type: ignore[attr-defined]
+                      f"{'' if r.summary is not None else ', run in progress'})", file=sys.stderr)  # type: ignore[attr-defined]
+
+        path = watch_run_report(src, args.out, embed=not args.link_images, every_s=args.watch, on_write=said)
+        kind, n = "run", len(load_run(src).executions)
+    elif src.is_dir():
         from agents.report_run import load_run, write_run_report
 
         path = write_run_report(src, args.out, embed=not args.link_images)

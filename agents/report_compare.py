@@ -135,7 +135,10 @@ def _find_training_log(source: str, base: Path) -> Path | None:
     """A TensorBoard log beside a trained model (``model.zip``), if there is one."""
     if not source.endswith(".zip"):
         return None
-    model = Path(source) if Path(source).is_absolute() else base / source
+    # evaluate records the path as given on its command line: relative to where it ran, which
+    # is most often where the JSON is written, or the current directory
+    cands = [Path(source)] if Path(source).is_absolute() else [base / source, Path.cwd() / source]
+    model = next((c for c in cands if c.is_file()), cands[0])
     d = model.parent
     meta = d / "model.json"
     if meta.is_file():

@@ -328,6 +328,22 @@ def _progress_charts(run: Run) -> str:
     return '<div class="charts">' + "".join(svg_chart(c) for c in charts) + "</div>"
 
 
+def _order_labels(plan: DrawingPlan) -> str:
+    from planners.export_svg import _colour
+
+    h, w = plan.image_shape
+    fs = max(9.0, w / 38)
+    n = len(plan.strokes)
+    out = [f'<g font-family="sans-serif" font-size="{fs:.1f}" font-style="italic" stroke="white" '
+           f'stroke-width="{fs / 4:.1f}" paint-order="stroke">']
+    for k, st in enumerate(plan.strokes):
+        x, y = st.points[len(st.points) // 2]
+        out.append(f'<text x="{x + 2:.1f}" y="{y - 3:.1f}" fill="{_colour(k, n)}">#{k + 1}'
+                   f"<title>stroke {st.id}, drawn {k + 1} of {n}</title></text>")
+    out.append("</g>")
+    return "".join(out)
+
+
 def _preview(run: Run, img: Images) -> str:
     """Target and the preliminary plan: stroke order and labelled junctions (thesis Fig 5.6)."""
     target = run.dir / "target.png"
@@ -340,14 +356,17 @@ def _preview(run: Run, img: Images) -> str:
         from planners.export_svg import plan_to_svg
 
         plan = DrawingPlan.load(first)
-        svg = plan_to_svg(plan, None, show_junctions=True)
+        # order numbers go mid-stroke (#k, in the stroke's colour), so that the node labels at the
+        # stroke ends stay readable
+        svg = plan_to_svg(plan, None, show_numbers=False, show_junctions=True)
+        svg = svg.replace("</svg>", _order_labels(plan) + "</svg>")
         svg = svg.replace("<svg ", '<svg preserveAspectRatio="none" style="width:100%;height:auto;display:block;'
                           'border:1px solid #ccc" ', 1)
         nodes = run.executions[0].nodes
         parts.append(f'<figure style="width:32%;min-width:240px"><div class="ov">{svg}'
                      f"{_node_overlay(nodes, tuple(plan.image_shape), neutral=True)}</div><figcaption>plan: {len(plan.strokes)} "
-                     "strokes coloured by order (blue first, red last), numbered at their start; node labels "
-                     "as the tables use them</figcaption></figure>")
+                     "strokes coloured by order (blue first, red last), #k mid-stroke; ○ start, × end; "
+                     "node labels as the tables use them</figcaption></figure>")
     last = run.executions[-1] if run.executions else None
     if last is not None and "overlap" in last.images:
         parts.append(f'<figure style="width:32%;min-width:240px"><img src="{img.src(last.images["overlap"])}" '
@@ -450,6 +469,20 @@ def render_run(run: Run, out: Path, embed: bool = True, refresh_s: float | None 
         body += (f"<details><summary>summary.json</summary><pre>{esc(json.dumps(run.summary, indent=1))}"
                  "</pre></details>")
     return page(title, body, SCRIPT, refresh_s=refresh_s if run.summary is None else None)
+
+
+def report_or_warning(run_dir: str | Path) -> str | None:
+    """For ``robodraw run`` / ``demo``: write the report; a failure is said on stderr and does not
+    undo the run that was just drawn."""
+    import sys
+
+    from planners.errors import RobodrawError
+
+    try:
+        return str(write_run_report(run_dir))
+    except (RobodrawError, OSError) as exc:
+        print(f"robodraw: the report was not written: {exc}", file=sys.stderr)
+        return None
 
 
 def write_run_report(run_dir: str | Path, out: str | Path | None = None, embed: bool = True,

@@ -72,9 +72,9 @@ def run(args: argparse.Namespace) -> int:
     finally:
         env.close()
     summary["preview"] = _write_preview(summary["run_dir"], drawing)
-    from robodraw.commands.run import _report
+    from agents.report_run import report_or_warning
 
-    summary["report"] = _report(summary["run_dir"])
+    summary["report"] = report_or_warning(summary["run_dir"])
     if args.json:
         print(json.dumps(summary))
     else:

@@ -25,6 +25,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from agents.policy import make_policy
+    from agents.report_run import report_or_warning
     from agents.run import run_logged
     from planners.errors import InputError
     from robodraw.commands._env import make_env, print_progress
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
                              resume=args.resume, progress=None if args.json else print_progress)
     finally:
         env.close()
-    summary["report"] = _report(out)
+    summary["report"] = report_or_warning(out)
     if args.json:
         print(json.dumps(summary))
     else:
@@ -57,17 +58,3 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stdout)
         print(f"report: {summary['report']}")
     return 0
-
-
-def _report(run_dir: object) -> str | None:
-    """Write the run's HTML report; a failure to write it is said, and does not undo the run."""
-    import sys
-
-    from agents.report_run import write_run_report
-    from planners.errors import RobodrawError
-
-    try:
-        return str(write_run_report(run_dir))  # type: ignore[arg-type]
-    except (RobodrawError, OSError) as exc:
-        print(f"robodraw: the report was not written: {exc}", file=sys.stderr)
-        return None

@@ -11,7 +11,7 @@ Accepted input (JSON). The general form, ``robodraw.compare/1``::
           "source": "runs/train/model.zip",        # optional: the policy argument
           "training_log": "runs/train/tb",         # optional: TensorBoard log dir of its training
           "summary": {                             # optional; any metric, either form:
-            "success_rate": {"value": 0.8, "ci": [0.6, 0.95]},
+            "success_rate": {"value": 0.8, "ci": [0.6, 0.95]},   # or "ci_low" / "ci_high"
             "mean_final_iou": 0.71                 # a bare number: the report adds a CI
           },
           "episodes": [                            # required (or "per_episode")
@@ -116,6 +116,8 @@ def _figure(given: Any, rows: list[dict[str, Any]], metric: str, where: str) -> 
     if isinstance(given, dict):
         value = given.get("value", given.get("mean", given.get("median")))
         ci = given.get("ci")
+        if ci is None and given.get("ci_low") is not None and given.get("ci_high") is not None:
+            ci = [given["ci_low"], given["ci_high"]]
         if ci is not None:
             if not (isinstance(ci, (list, tuple)) and len(ci) == 2):
                 raise InputError(f"{where}.{metric}.ci: expected [low, high], got {ci!r}")

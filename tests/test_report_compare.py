@@ -80,6 +80,18 @@ def test_table_curves_and_grid(compare_json, tmp_path):
     assert all((compare_json.parent / s).is_file() for s in linked.srcs)
 
 
+def test_given_cis_in_either_spelling_are_shown_as_given(tmp_path):
+    eps = [{"seed": k, "iterations": 3, "terminated": True, "final_iou": 0.5 + 0.1 * k} for k in range(3)]
+    doc = {"policies": [{"name": "a", "episodes": eps,
+                         "summary": {"mean_final_iou": {"mean": 0.6, "ci_low": 0.55, "ci_high": 0.65}}},
+                        {"name": "b", "episodes": eps, "mean_final_iou": {"value": 0.61, "ci": [0.5, 0.7]}}]}
+    (tmp_path / "c.json").write_text(json.dumps(doc))
+    a, b = load_compare(tmp_path / "c.json")
+    assert (a.summary["mean_final_iou"].value, a.summary["mean_final_iou"].ci) == (0.6, (0.55, 0.65))
+    assert (b.summary["mean_final_iou"].value, b.summary["mean_final_iou"].ci) == (0.61, (0.5, 0.7))
+    assert not a.summary["mean_final_iou"].computed and a.summary["success_rate"].computed
+
+
 def test_quality_curve_carries_the_last_value_of_episodes_that_stopped():
     eps = [{"per_iteration": [{"iou": 0.2}, {"iou": 0.6}]},
            {"per_iteration": [{"iou": 0.4}, {"iou": 0.5}, {"iou": 0.7}]}]

@@ -16,4 +16,5 @@ COMMANDS: tuple[str, ...] = (
     "footprint",
     "bench",
     "replicate",
+    "report",
 )

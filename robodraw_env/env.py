@@ -456,6 +456,9 @@ class RoboDrawEnv(gym.Env):
             "junctions_total": len(a.junction_connected),
             "ends_covered": int(sum(a.end_covered.values())),
             "ends_total": len(a.end_covered),
+            # executed ink outside the original, as a fraction of the original's ink: what
+            # elongating too far (or pressing too deep) costs
+            "ink_outside": float(a.O_r) / max(float(np.count_nonzero(ep["drawing"].ink)), 1.0),
             "nodes": n_nodes,
             "nodes_merged": n_nodes - len(ep["slots"]),
             "assessment": a.to_dict(),

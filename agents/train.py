@@ -12,6 +12,7 @@ from planners.errors import ConfigError, MissingExtraError
 
 ALGOS = ("PPO", "SAC", "TD3", "A2C")
 _ALLOWED = {"policy", "n_envs", "obs_keys", "env_kwargs", "n_timesteps", "policy_kwargs", "learning_rate", "n_steps",
+            "bc_episodes", "bc_epochs", "eval_env_kwargs", "eval_freq", "eval_episodes", "checkpoint_freq",
             "batch_size", "n_epochs", "gamma", "gae_lambda", "ent_coef", "clip_range", "vf_coef",
             "max_grad_norm", "buffer_size", "learning_starts", "tau", "train_freq", "gradient_steps"}
 
@@ -58,10 +59,79 @@ def _keep_keys(env: Any, keys: list[str]) -> Any:
     return FilterObservation(env, keys)
 
 
+POLICIES = {"SlotPolicy": "agents.policy_net:SlotActorCriticPolicy"}
+
+
+def _policy_class(name: str) -> Any:
+    """SB3's policy names pass through; ``SlotPolicy`` is the project's slot-equivariant net."""
+    if name in POLICIES:
+        import importlib
+
+        mod, cls = POLICIES[name].split(":")
+        return getattr(importlib.import_module(mod), cls)
+    return name
+
+
+def behaviour_clone(model: Any, env_id: str, env_kwargs: dict[str, Any], episodes: int,
+                    epochs: int, seed: int, obs_keys: list[str] | None = None) -> dict[str, float]:
+    """Pre-train the policy's mean action on the proportional corrector's actions.
+
+    The hand-made corrector already knows how far to elongate (the measured gap) and how the
+    width answers depth; starting RL from it spends the training budget on doing better than
+    it rather than on rediscovering it.
+    """
+    import gymnasium as gym
+    import numpy as np
+    import torch
+
+    from agents.proportional import ProportionalPolicy
+
+    env = gym.make(env_id, **env_kwargs)
+    teacher = ProportionalPolicy.for_env(env)
+    obs_buf: dict[str, list[np.ndarray]] = {}
+    act_buf: list[np.ndarray] = []
+    for ep in range(episodes):
+        teacher.reset()
+        obs, _ = env.reset(seed=seed + 100_000 + ep)
+        done = False
+        while not done:
+            a = teacher.predict(obs)
+            for k, v in obs.items():
+                if obs_keys is None or k in obs_keys:
+                    obs_buf.setdefault(k, []).append(v)
+            act_buf.append(a)
+            obs, _, term, trunc, _ = env.step(a)
+            done = term or trunc
+    env.close()
+    X = {k: torch.as_tensor(np.stack(v)) for k, v in obs_buf.items()}
+    Y = torch.as_tensor(np.stack(act_buf), dtype=torch.float32)
+    pol = model.policy
+    opt = torch.optim.Adam(pol.parameters(), lr=1e-3)
+    n = len(Y)
+    gen = torch.Generator().manual_seed(seed)
+    loss_v = float("nan")
+    for _ in range(epochs):
+        perm = torch.randperm(n, generator=gen)
+        for i in range(0, n, 64):
+            idx = perm[i:i + 64]
+            mean = pol.get_distribution({k: v[idx] for k, v in X.items()}).distribution.mean
+            loss = torch.mean((mean - Y[idx]) ** 2)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            loss_v = float(loss)
+    return {"bc_samples": n, "bc_final_mse": loss_v}
+
+
 def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str = "PPO",
           timesteps: int | None = None, seed: int = 0, env_kwargs: dict[str, Any] | None = None,
-          vec: str = "dummy") -> Path:
-    """Train ``algo`` on ``env_id``; writes ``model.zip`` and ``model.json`` into ``out_dir``."""
+          vec: str = "dummy", resume: str | Path | None = None, progress: bool = False) -> Path:
+    """Train ``algo`` on ``env_id``; writes ``model.zip`` and ``model.json`` into ``out_dir``.
+
+    With ``eval_freq`` in the hyper-parameters an ``EvalCallback`` scores the policy on the
+    validation split (``eval_env_kwargs``) and keeps ``best_model.zip``; ``checkpoint_freq``
+    writes ``checkpoints/``; ``resume`` continues from a checkpoint's weights and step count.
+    """
     try:
         import stable_baselines3 as sb3
         from stable_baselines3.common.env_util import make_vec_env
@@ -77,9 +147,15 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     n_envs = int(hp.pop("n_envs", 1))
     n_timesteps = int(timesteps if timesteps is not None else hp.pop("n_timesteps", 10000))
     hp.pop("n_timesteps", None)
-    policy = hp.pop("policy", "MultiInputPolicy")
+    policy = _policy_class(hp.pop("policy", "MultiInputPolicy"))
     obs_keys = list(hp.pop("obs_keys", [])) or None
     env_kwargs = {**dict(hp.pop("env_kwargs", {}) or {}), **(env_kwargs or {})}
+    bc_episodes = int(hp.pop("bc_episodes", 0))
+    bc_epochs = int(hp.pop("bc_epochs", 20))
+    eval_env_kwargs = dict(hp.pop("eval_env_kwargs", {}) or {})
+    eval_freq = int(hp.pop("eval_freq", 0))
+    eval_episodes = int(hp.pop("eval_episodes", 20))
+    checkpoint_freq = int(hp.pop("checkpoint_freq", 0))
     venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
                         wrapper_class=_keep_keys if obs_keys else None,
                         wrapper_kwargs={"keys": obs_keys} if obs_keys else None,
@@ -91,15 +167,50 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
         tb_log: str | None = str(out / "tb")
     except ModuleNotFoundError:
         tb_log = None
-    model = getattr(sb3, algo)(policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=tb_log, **hp)
-    model.learn(total_timesteps=n_timesteps)
     out.mkdir(parents=True, exist_ok=True)
+    import time
+
+    t0 = time.perf_counter()
+    bc_info: dict[str, Any] = {}
+    if resume is not None:
+        model = getattr(sb3, algo).load(str(resume), env=venv, device="cpu",
+                                        tensorboard_log=tb_log)
+    else:
+        model = getattr(sb3, algo)(policy, venv, seed=seed, verbose=0, device="cpu",
+                                   tensorboard_log=tb_log, **hp)
+        if bc_episodes:
+            bc_info = behaviour_clone(model, env_id, env_kwargs, bc_episodes, bc_epochs, seed,
+                                      obs_keys)
+    callbacks = []
+    if checkpoint_freq:
+        from stable_baselines3.common.callbacks import CheckpointCallback
+
+        callbacks.append(CheckpointCallback(max(1, checkpoint_freq // n_envs),
+                                            str(out / "checkpoints"), name_prefix="model"))
+    if eval_freq:
+        from stable_baselines3.common.callbacks import EvalCallback
+
+        eval_env = make_vec_env(env_id, n_envs=1, seed=seed + 10_000,
+                                env_kwargs={**env_kwargs, **eval_env_kwargs},
+                                wrapper_class=_keep_keys if obs_keys else None,
+                                wrapper_kwargs={"keys": obs_keys} if obs_keys else None)
+        callbacks.append(EvalCallback(eval_env, n_eval_episodes=eval_episodes,
+                                      eval_freq=max(1, eval_freq // n_envs),
+                                      best_model_save_path=str(out), log_path=str(out / "eval"),
+                                      deterministic=True, verbose=0))
+    remaining = n_timesteps - (model.num_timesteps if resume is not None else 0)
+    model.learn(total_timesteps=max(remaining, 0), callback=callbacks or None,
+                reset_num_timesteps=resume is None, progress_bar=progress)
     path = out / "model.zip"
     model.save(str(path))
+    wall = time.perf_counter() - t0
     (out / "model.json").write_text(json.dumps({"algo": algo, "env_id": env_id, "timesteps": n_timesteps,
                                                 "seed": seed, "hyperparams": str(hyperparams),
                                                 "obs_keys": obs_keys,
                                                 "env_kwargs": env_kwargs,
-                                                "tensorboard_log": "tb" if tb_log else None}, indent=1))
+                                                "tensorboard_log": "tb" if tb_log else None,
+                                                "wall_s": round(wall, 1),
+                                                "resumed_from": None if resume is None else str(resume),
+                                                **bc_info}, indent=1))
     venv.close()
     return path

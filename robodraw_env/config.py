@@ -8,6 +8,8 @@ from typing import Literal
 Rectification = Literal["oracle", "oracle_h", "vision"]
 QualityMetric = Literal["f1", "iou"]
 OverflowPolicy = Literal["merge", "error"]
+Split = Literal["all", "train", "val", "test"]
+ZStart = Literal["fixed", "calibrated"]
 
 
 @dataclass(frozen=True)
@@ -41,14 +43,17 @@ class EnvConfig:
 
     corpus: str = "synthetic"
     canvas_px: int = field(default=580, metadata={"range": (64, 4096)})
-    line_width_px: int = field(default=5, metadata={"range": (1, 50)})
+    line_width_px: int = field(default=3, metadata={"range": (1, 50)})  # generated drawings' width ...
+    line_width_px_max: int = field(default=12, metadata={"range": (0, 50)})  # ... up to this (0: fixed)
+    split: Split = "all"  # drawings, brushes and papers drawn from this split (robodraw_env.splits)
     j_max: int = field(default=48, metadata={"range": (1, 1024)})
     node_overflow: OverflowPolicy = "merge"
     max_iterations: int = field(default=10, metadata={"range": (1, 1000)})
-    dz_max_mm: float = field(default=0.6, metadata={"range": (0.01, 5.0)})
-    dl_max_px: float = field(default=6.0, metadata={"range": (0.1, 100.0)})
+    dz_max_mm: float = field(default=4.5, metadata={"range": (0.01, 20.0)})  # reach [z_min, z_max] in one step
+    dl_max_px: float = field(default=16.0, metadata={"range": (0.1, 100.0)})  # the largest gap the sim makes
     z_initial_mm: float = field(default=0.0, metadata={"range": (-10.0, 5.0)})
-    z_min_mm: float = field(default=-3.0, metadata={"range": (-20.0, 0.0)})
+    z_start: ZStart = "fixed"  # fixed: z_initial_mm (thesis); calibrated: from the brush's width curve
+    z_min_mm: float = field(default=-4.0, metadata={"range": (-20.0, 0.0)})
     z_max_mm: float = field(default=0.5, metadata={"range": (-5.0, 10.0)})
     max_elongation_px: float = field(default=30.0, metadata={"range": (0.0, 500.0)})
     obs_size: int = field(default=128, metadata={"range": (64, 1024)})

@@ -56,6 +56,8 @@ class SyntheticSpec:
     min_strokes: int = 6
     max_strokes: int = 14
     px_per_mm: float = DEFAULT_PX_PER_MM
+    line_width_px_max: int = 0  # > line_width_px: each drawing's width drawn in between
+    hard_cases: bool = True  # loops with junctions, close parallels, hooks, close junctions
 
 
 def _bezier(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray, n: int = 40) -> np.ndarray:
@@ -84,7 +86,11 @@ class _Sheet:
         self.ink = np.zeros((size, size), np.uint8)
         self.junctions: list[np.ndarray] = []
 
-    def try_add(self, poly: np.ndarray, max_junctions: int = 1 << 30) -> bool:
+    def try_add(self, poly: np.ndarray, max_junctions: int = 1 << 30, near_ok: bool = False,
+                min_sep: float | None = None) -> bool:
+        """Add ``poly`` if it meets the others in separate junctions; ``near_ok`` accepts
+        a stroke that runs close alongside another without touching (parallel strokes)."""
+        min_sep = self.min_sep if min_sep is None else min_sep
         pts = densify(poly)
         if len(pts) < 10:
             return False
@@ -104,10 +110,13 @@ class _Sheet:
             k = i
             while k < len(pts) and close[k]:
                 k += 1
-            if k - i > 26:  # runs alongside another stroke: no clean junction
-                return False
             run_min = i + int(np.argmin(d[i:k]))
             if d[run_min] > 1.5:  # passes near another stroke without meeting it
+                if near_ok and d[run_min] > 3.0:
+                    i = k
+                    continue
+                return False
+            if k - i > 26:  # runs alongside another stroke: no clean junction
                 return False
             new_j.append(pts[run_min])
             i = k
@@ -115,7 +124,7 @@ class _Sheet:
             return False
         for a_idx, a in enumerate(new_j):
             for b in self.junctions + new_j[:a_idx]:
-                if np.linalg.norm(a - b) < self.min_sep:
+                if np.linalg.norm(a - b) < min_sep:
                     return False
         p = np.round(pts * 16).astype(np.int32).reshape(-1, 1, 2)
         cv2.polylines(self.ink, [p], False, 1, 1, cv2.LINE_8, shift=4)
@@ -132,6 +141,7 @@ def generate_polylines(spec: SyntheticSpec, rng: np.random.Generator) -> list[np
     s = float(spec.size)
     m = 0.08 * s
     n = int(rng.integers(spec.min_strokes, spec.max_strokes + 1))
+    spec_w = float(spec.line_width_px)
     sheet = _Sheet(spec.size, min_sep=max(18.0, 6.0 * spec.line_width_px))
     lines: list[np.ndarray] = []
 
@@ -141,9 +151,9 @@ def generate_polylines(spec: SyntheticSpec, rng: np.random.Generator) -> list[np
     def clip(poly: np.ndarray) -> np.ndarray:
         return np.clip(poly, m * 0.5, s - m * 0.5)
 
-    def add(poly: np.ndarray, max_junctions: int = 1 << 30) -> bool:
+    def add(poly: np.ndarray, max_junctions: int = 1 << 30, **kw: object) -> bool:
         poly = clip(poly)
-        if sheet.try_add(poly, max_junctions):
+        if sheet.try_add(poly, max_junctions, **kw):  # type: ignore[arg-type]
             lines.append(poly)
             return True
         return False
@@ -159,7 +169,13 @@ def generate_polylines(spec: SyntheticSpec, rng: np.random.Generator) -> list[np
     attempts = 0
     while len(lines) < n and attempts < 400:
         attempts += 1
-        kind = rng.choice(["cross", "T", "Y", "L", "loop", "curve"], p=[0.25, 0.3, 0.15, 0.1, 0.08, 0.12])
+        if spec.hard_cases:
+            kind = rng.choice(["cross", "T", "Y", "L", "loop", "curve", "loopx", "parallel", "hook",
+                               "closeT"],
+                              p=[0.18, 0.22, 0.1, 0.08, 0.06, 0.1, 0.08, 0.07, 0.06, 0.05])
+        else:
+            kind = rng.choice(["cross", "T", "Y", "L", "loop", "curve"],
+                              p=[0.25, 0.3, 0.15, 0.1, 0.08, 0.12])
         base = lines[int(rng.integers(len(lines)))]
         p, t = _point_on(base, rng)
         normal = np.array([-t[1], t[0]])
@@ -192,6 +208,34 @@ def generate_polylines(spec: SyntheticSpec, rng: np.random.Generator) -> list[np
             # a free-standing closed stroke, like a window: the brush cuts its corners, and a
             # line crossing a small loop cannot be reconnected by elongating any end
             add(np.stack([c[0] + r * np.cos(th), c[1] + 0.7 * r * np.sin(th)], 1), max_junctions=0)
+        elif kind == "loopx":
+            # a loop that a base stroke runs into or across: junctions on a closed stroke
+            r = rng.uniform(0.05, 0.09) * s
+            c = p + normal * r * rng.uniform(0.2, 0.8) * (1 if rng.random() < 0.5 else -1)
+            th = np.linspace(0, 2 * np.pi, 60)
+            add(np.stack([c[0] + r * np.cos(th), c[1] + r * np.sin(th)], 1), max_junctions=2)
+        elif kind == "parallel":
+            # a stroke close alongside the base (2.5-4 line widths apart), not touching it
+            off = normal * spec_w * rng.uniform(2.5, 4.0) * (1 if rng.random() < 0.5 else -1)
+            seg = base + off
+            k0, k1 = sorted(rng.integers(0, len(seg), 2))
+            if k1 - k0 >= 3:
+                add(seg[k0:k1 + 1], near_ok=True)
+        elif kind == "hook":
+            # a T stem whose free end turns back sharply (a corner inside one stroke)
+            sign = 1.0 if rng.random() < 0.5 else -1.0
+            tip = p + sign * d * length
+            back = np.deg2rad(rng.uniform(120, 160)) * (1 if rng.random() < 0.5 else -1)
+            c, sn = np.cos(back), np.sin(back)
+            dd = sign * np.array([c * d[0] - sn * d[1], sn * d[0] + c * d[1]])
+            add(np.array([p, tip, tip + dd * length * 0.25]))
+        elif kind == "closeT":
+            # two stems meeting the base closer than a few line widths apart
+            sign = 1.0 if rng.random() < 0.5 else -1.0
+            gap = spec_w * rng.uniform(2.0, 3.5)
+            if add(np.array([p, p + sign * d * length]), min_sep=gap * 0.8):
+                q = p + t * gap
+                add(np.array([q, q + sign * d * length * 0.8]), min_sep=gap * 0.8)
         else:
             a, b = p, p + d * length
             add(_bezier(a, (a + b) / 2 + normal * rng.normal(0, 0.08 * s), b))
@@ -208,11 +252,23 @@ def render_polylines(polylines: Sequence[np.ndarray], size: int, width: int) -> 
     return img
 
 
-def synthetic_drawing(rng: np.random.Generator, spec: SyntheticSpec | None = None) -> Drawing:
-    """One generated line drawing."""
+def synthetic_drawing(rng: np.random.Generator, spec: SyntheticSpec | None = None,
+                      source: str = "synthetic") -> Drawing:
+    """One generated line drawing (its line width drawn from the spec's range)."""
     spec = spec or SyntheticSpec()
+    if spec.line_width_px_max > spec.line_width_px:
+        from dataclasses import replace
+
+        spec = replace(spec, line_width_px=int(rng.integers(spec.line_width_px,
+                                                            spec.line_width_px_max + 1)))
     gray = render_polylines(generate_polylines(spec, rng), spec.size, spec.line_width_px)
-    return Drawing(ink=gray < 128, px_per_mm=spec.px_per_mm, source="synthetic", gray=gray)
+    return Drawing(ink=gray < 128, px_per_mm=spec.px_per_mm, source=source, gray=gray)
+
+
+def drawing_by_id(drawing_id: int, spec: SyntheticSpec | None = None) -> Drawing:
+    """The generated drawing with this id (its split is ``splits.bucket(id)``)."""
+    return synthetic_drawing(np.random.default_rng(int(drawing_id)), spec,
+                             source=f"synthetic:{int(drawing_id)}")
 
 
 class Corpus(abc.ABC):
@@ -224,18 +280,23 @@ class Corpus(abc.ABC):
 
 
 class SyntheticCorpus(Corpus):
-    def __init__(self, spec: SyntheticSpec | None = None) -> None:
+    """Generated drawings; each has an id whose last digit puts it in one split."""
+
+    def __init__(self, spec: SyntheticSpec | None = None, split: str = "all") -> None:
         self.spec = spec or SyntheticSpec()
+        self.split = split
 
     def sample(self, rng: np.random.Generator) -> Drawing:
-        return synthetic_drawing(rng, self.spec)
+        from robodraw_env.splits import split_id
+
+        return drawing_by_id(split_id(rng, self.split), self.spec)
 
 
 class FileCorpus(Corpus):
     """Images from a list of files or a directory (sorted, so sampling is reproducible)."""
 
     def __init__(self, paths: Sequence[str | Path] | str | Path, px_per_mm: float = DEFAULT_PX_PER_MM,
-                 size: int | None = None) -> None:
+                 size: int | None = None, split: str = "all") -> None:
         if isinstance(paths, (str, Path)):
             p = Path(paths)
             if p.is_dir():
@@ -248,6 +309,13 @@ class FileCorpus(Corpus):
                 raise InputError(f"{p}: no such file or directory")
         else:
             files = [Path(x) for x in paths]
+        if split != "all":
+            from robodraw_env.splits import filter_split
+
+            try:
+                files = filter_split(files, split)
+            except ValueError as exc:
+                raise InputError(f"{paths}: {exc}") from None
         self.files = files
         self.px_per_mm = px_per_mm
         self.size = size
@@ -270,10 +338,12 @@ class KanjiCorpus(Corpus):
     80-character evaluation set.
     """
 
-    def __init__(self, chars: str | None = None, size: int = 580, line_width_px: int = 5) -> None:
+    def __init__(self, chars: str | None = None, size: int = 580, line_width_px: int = 5,
+                 split: str = "all") -> None:
         from planners.corpus import CORPUS
+        from robodraw_env.splits import filter_split
 
-        self.chars = list(dict.fromkeys(chars or CORPUS))
+        self.chars = filter_split(list(dict.fromkeys(chars or CORPUS)), split)
         self.size = size
         self.width = float(line_width_px)
         self._cache: dict[str, Drawing] = {}
@@ -298,16 +368,19 @@ def resize_drawing(d: Drawing, size: int) -> Drawing:
     return Drawing(ink=new < 128, px_per_mm=d.px_per_mm * k, source=d.source, gray=new)
 
 
-def make_corpus(name: str, size: int = 580, line_width_px: int = 5) -> Corpus:
-    """``"synthetic"``, ``"kanji"``, ``"bundled"``, or a path to an image or a directory."""
+def make_corpus(name: str, size: int = 580, line_width_px: int = 5, line_width_px_max: int = 0,
+                split: str = "all") -> Corpus:
+    """``"synthetic"``, ``"kanji"``, ``"bundled"``, or a path to an image or a directory;
+    ``split`` keeps only the drawings of that split (``robodraw_env.splits``)."""
     if name == "synthetic":
         # same physical scale (0.3 mm/px) at every size: a smaller canvas is a smaller drawing
         k = size / 580
         return SyntheticCorpus(SyntheticSpec(size=size, line_width_px=line_width_px,
+                                             line_width_px_max=line_width_px_max,
                                              min_strokes=max(3, round(6 * k)),
-                                             max_strokes=max(5, round(14 * k))))
+                                             max_strokes=max(5, round(14 * k))), split)
     if name == "kanji":
-        return KanjiCorpus(size=size, line_width_px=line_width_px)
+        return KanjiCorpus(size=size, line_width_px=line_width_px, split=split)
     if name == "bundled":
-        return FileCorpus(bundled_drawing_paths())
-    return FileCorpus(name, size=size if size != 580 else None)
+        return FileCorpus(bundled_drawing_paths(), split=split)
+    return FileCorpus(name, size=size if size != 580 else None, split=split)

@@ -23,7 +23,8 @@ from robodraw_env.nodes import node_slots
 
 NODE_FEATURES = ("present", "kind", "x", "y", "radius", "ok", "gap", "elongation", "merged")
 GLOBAL_FEATURES = ("thickness", "too_thin", "too_thick", "iou", "f1", "z", "iteration",
-                   "width_ratio", "connected", "covered", "threshold", "target_width")
+                   "width_ratio", "connected", "covered", "threshold", "target_width",
+                   "prev_z", "prev_width_ratio")
 TARGET_WIDTH_SCALE_MM = 5.0
 _PLAN_CACHE_SIZE = 64
 
@@ -55,10 +56,10 @@ class RoboDrawEnv(gym.Env):
     - ``nodes``: float32 ``(j_max, 9)``: present, kind (0 junction, 1 free end), x, y
       (fractions of the image), MIC radius / 20 px, ok (connected / covered), gap / (2 dl_max),
       elongation so far / max_elongation, merged-node count / 8 — all in [0, 1].
-    - ``globals``: float32 ``(12,)``: O_r/R_o squashed to [0, 1), too thin, too thick, IoU,
+    - ``globals``: float32 ``(14,)``: O_r/R_o squashed to [0, 1), too thin, too thick, IoU,
       F1, z in [z_min, z_max] → [0, 1], iteration fraction, executed/target width / 2,
       connected-junction fraction, covered-end fraction, the thickness threshold squashed,
-      the target's line width / 5 mm.
+      the target's line width / 5 mm, and z and the width ratio of the execution before.
 
     ## Rewards
     Quality gain of this execution over the previous one minus ``reward.execution_cost``
@@ -99,8 +100,9 @@ class RoboDrawEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.config = config
         self.render_mode = render_mode
-        self.corpus = drawings if drawings is not None else make_corpus(config.corpus, config.canvas_px,
-                                                                   config.line_width_px)
+        self.corpus = drawings if drawings is not None else make_corpus(
+            config.corpus, config.canvas_px, config.line_width_px, config.line_width_px_max,
+            config.split)
         self._executor = executor
         self._assess_config = self._make_assess_config()
         j, s = config.j_max, config.obs_size
@@ -126,6 +128,8 @@ class RoboDrawEnv(gym.Env):
                 sim_cfg = training_config(sim_cfg)
             if not c.randomize:
                 sim_cfg = replace(sim_cfg, randomize=replace(sim_cfg.randomize, enabled=False))
+            elif c.split != "all":  # brushes and papers of the same split as the drawings
+                sim_cfg = replace(sim_cfg, randomize=replace(sim_cfg.randomize, library=c.split))
             self._executor = SimExecutor(sim_cfg)
         return self._executor
 
@@ -175,9 +179,14 @@ class RoboDrawEnv(gym.Env):
         plan.z_offset_mm = float(self.config.z_initial_mm)
         slots = node_slots(plan, self.config.j_max, self.config.node_overflow)
         self.executor.reset(self.np_random)
+        calibration = None
+        if self.config.z_start == "calibrated":
+            calibration = self._calibrate_start(drawing)
+            plan.z_offset_mm = calibration["z_start_mm"]
         self._episode = {"drawing": drawing, "plan": plan, "slots": slots, "H": None,
                          "executions": 0, "quality": 0.0, "assessment": None, "rectified": None,
-                         "rectification": None, "last_execution": None}
+                         "rectification": None, "last_execution": None,
+                         "calibration": calibration}
         if options.get("resume") is not None:
             return self._resume(options["resume"])
         execution = self._execute()
@@ -185,6 +194,31 @@ class RoboDrawEnv(gym.Env):
         info = self._info(execution)
         self._episode["quality"] = self._quality(self._episode["assessment"])
         return obs, info
+
+    def _calibrate_start(self, drawing: Drawing) -> dict[str, Any]:
+        """The preliminary depth from the brush's calibration curve (thesis Fig 4.14): draw the
+        calibration sheet once with this episode's brush, measure width vs z, and start at the
+        z whose width matches the target's measured line width."""
+        from robodraw_env.sim.calibration import CalibrationLayout, calibrate
+        from robodraw_env.vision.assess import _target_info
+
+        c = self.config
+        lay = CalibrationLayout(z_mm=tuple(np.round(np.linspace(0.0, c.z_min_mm, 8), 3)),
+                                length_mm=30.0)
+        crng = np.random.default_rng(self.np_random.integers(2**63))
+        ex = self.executor
+        method = "oracle" if getattr(ex, "config", None) is not None and hasattr(ex, "episode") \
+            else "dlt"
+        cal = calibrate(ex, crng, lay, method=method, reset=False)
+        z = np.asarray(cal.z_mm, float)
+        w = np.nan_to_num(np.asarray(cal.width_mm, float))
+        target_mm = _target_info(drawing.ink).width_px / drawing.px_per_mm
+        order = np.argsort(w)
+        wz, zz = np.maximum.accumulate(w[order]), z[order]  # width grows as z goes down
+        z0 = float(np.interp(target_mm, wz, zz))
+        z0 = float(np.clip(z0, c.z_min_mm, c.z_max_mm))
+        return {"z_start_mm": z0, "target_width_mm": target_mm, "z_mm": z.tolist(),
+                "width_mm": w.tolist()}
 
     def get_state(self) -> dict[str, Any]:
         """JSON-ready episode state after the last finished execution (for run logs).
@@ -299,7 +333,10 @@ class RoboDrawEnv(gym.Env):
             return execution
         executed = self._rectified_ink(execution, target)
         ep["rectified"] = executed
-        ep["assessment"] = assess(target, executed, ep["plan"], self._assess_config)
+        a = assess(target, executed, ep["plan"], self._assess_config)
+        ep["assessment"] = a
+        ratio = a.width_px / a.target_width_px if a.target_width_px > 0 else 0.0
+        ep.setdefault("history", []).append((ep["plan"].z_offset_mm, ratio))
         return execution
 
     def _rectified_ink(self, execution: Execution, target: np.ndarray) -> np.ndarray:
@@ -381,6 +418,8 @@ class RoboDrawEnv(gym.Env):
         conn = a.junction_connected
         cov = a.end_covered
         width_ratio = a.width_px / a.target_width_px if a.target_width_px > 0 else 0.0
+        hist = ep.get("history") or []
+        prev = hist[-2] if len(hist) >= 2 else (plan.z_offset_mm, width_ratio)
         glob = np.array([
             _squash(a.thickness_ratio), float(a.too_thin), float(a.too_thick), a.iou, a.f1,
             (plan.z_offset_mm - c.z_min_mm) / (c.z_max_mm - c.z_min_mm),
@@ -390,6 +429,10 @@ class RoboDrawEnv(gym.Env):
             float(np.mean(list(cov.values()))) if cov else 1.0,
             _squash(c.thickness_threshold),
             a.target_width_px / plan.px_per_mm / TARGET_WIDTH_SCALE_MM,
+            # the execution before this one (this one's own values after the first): how
+            # the width answered the last change of depth — the brush's slope (Fig 4.14)
+            (prev[0] - c.z_min_mm) / (c.z_max_mm - c.z_min_mm),
+            min(1.0, prev[1] / 2.0),
         ], np.float32)
         return {"overlap": self._overlap_channels(), "nodes": nodes,
                 "globals": np.clip(glob, 0.0, 1.0).astype(np.float32)}
@@ -465,6 +508,14 @@ class RoboDrawEnv(gym.Env):
         }
         if ep["rectification"] is not None and ep["executions"] == 1:
             info["rectification"] = ep["rectification"].to_dict()
+        if ep.get("calibration") is not None and ep["executions"] == 1:
+            info["calibration"] = ep["calibration"]
+        # what elongation cannot fix: an open junction where no stroke ends (a crossing)
+        unfixable = [{"node": j.id, "why": "open junction with no stroke end to elongate"}
+                     for j in plan.junctions if j.kind == "junction" and not j.ends
+                     and not a.junction_connected.get(j.id, True)]
+        if unfixable:
+            info["unfixable"] = unfixable
         if execution.aborted:
             info["aborted"] = execution.reason
         return info

@@ -14,7 +14,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--timesteps", type=int, default=None)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="runs/train")
-    p.add_argument("--vec", choices=("dummy", "subproc"), default="dummy")
+    p.add_argument("--vec", choices=("dummy", "subproc"), default="dummy",
+                   help="subproc: one process per env (SubprocVecEnv, all cores)")
+    p.add_argument("--resume", default=None, help="continue from a checkpoint .zip")
+    p.add_argument("--progress", action="store_true", help="show a progress bar")
     p.set_defaults(func=run)
 
 
@@ -24,6 +27,6 @@ def run(args: argparse.Namespace) -> int:
 
     hp = args.config or CONFIG_DIR / "hyperparams" / f"{args.algo.lower()}.yaml"
     path = train(args.env_id, args.out, hp, algo=args.algo, timesteps=args.timesteps,
-                 seed=args.seed, vec=args.vec)
+                 seed=args.seed, vec=args.vec, resume=args.resume, progress=args.progress)
     print(f"saved {path}")
     return 0

@@ -156,7 +156,9 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     eval_freq = int(hp.pop("eval_freq", 0))
     eval_episodes = int(hp.pop("eval_episodes", 20))
     checkpoint_freq = int(hp.pop("checkpoint_freq", 0))
-    venv = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
+    # "module:id" makes a SubprocVecEnv's child import robodraw_env (which registers the ids)
+    make_id = env_id if ":" in env_id or not env_id.startswith("robodraw/") else f"robodraw_env:{env_id}"
+    venv = make_vec_env(make_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
                         wrapper_class=_keep_keys if obs_keys else None,
                         wrapper_kwargs={"keys": obs_keys} if obs_keys else None,
                         vec_env_cls=SubprocVecEnv if vec == "subproc" else DummyVecEnv)

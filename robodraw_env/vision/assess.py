@@ -156,7 +156,8 @@ def _arm_points(pts: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarra
     if len(pts) < 2:
         return np.zeros((0, 2))
     d = np.linalg.norm(pts - centre, axis=1) - radius
-    k = np.nonzero(np.sign(d[:-1]) != np.sign(d[1:]))[0]
+    out = d >= 0  # (a sample exactly on the circle is outside: one crossing, not two)
+    k = np.nonzero(out[:-1] != out[1:])[0]
     return pts[k + 1] if len(k) else np.zeros((0, 2))
 
 

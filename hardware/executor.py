@@ -1,10 +1,17 @@
 """The hardware executor: the env's Executor interface on a real robot and camera.
 
-One :meth:`HardwareExecutor.execute` = check the whole plan against the safety envelope
-(nothing is sent if any point is outside), stream it with ok-acknowledgement, lift the
-brush, park, photograph the sheet. A safety refusal, an e-stop, a controller alarm or a
-lost connection is returned as ``Execution(aborted=True, reason=...)`` — the env truncates
-the episode with that reason — and the brush is lifted whenever the controller still listens.
+One :meth:`HardwareExecutor.execute` = check the whole plan against the safety envelope and
+the controller's axes (nothing is sent if anything is outside), make sure the controller is
+Idle with its work offsets handled as the profile says, stream the program, wait until the
+controller reports Idle with an empty planner (``ok`` only means queued), and photograph the
+parked sheet. A safety refusal, an e-stop, a hold that lasts too long, a controller error or
+alarm, or a lost connection is returned as ``Execution(aborted=True, reason=...)`` naming the
+controller's state and what the operator must do; the env truncates the episode with it.
+
+Alarm policy (``hardware.protocol.ALARMS``): after an alarm that keeps the position (soft
+limit, probe) the executor resets if needed, unlocks (``$X``) and lifts the brush; after one
+that loses it (hard limit, reset in motion, e-stop, homing failures) it never unlocks by
+itself: it stops and tells the operator to re-home.
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from hardware.camera import Camera, make_camera
-from hardware.driver import GrblDriver
+from hardware.driver import ControllerHeld, GrblDriver, MotionTimeout
 from hardware.errors import (
     CameraError,
     ConnectionLost,
@@ -28,7 +35,8 @@ from hardware.errors import (
     SafetyError,
 )
 from hardware.profile import HardwareProfile
-from hardware.program import build_program, lift_line, park_line
+from hardware.program import MachineRates, build_program, emitted_axes, lift_line, park_line
+from hardware.protocol import ALARMS, AXES, CRITICAL_ALARMS, Status, describe_alarm
 from hardware.runlog import SerialLog
 from hardware.safety import SafetyEnvelope
 from hardware.sheet import render_sheet
@@ -41,26 +49,33 @@ class HardwareExecutor:
     """Executes plans on the robot described by ``profile``.
 
     ``camera`` and ``driver`` default to the profile's; ``on_new_sheet(n)`` is called before
-    execution ``n`` (1-based) streams, e.g. to wait for the operator to lay a fresh sheet.
+    execution ``n`` (1-based) streams, e.g. to wait for the operator to lay a fresh sheet;
+    ``on_hold(status)`` when the controller is found in a feed hold (default: a line on stderr).
     """
 
     def __init__(self, profile: HardwareProfile, *, camera: Camera | None = None,
                  driver: GrblDriver | None = None,
-                 on_new_sheet: Callable[[int], None] | None = None) -> None:
+                 on_new_sheet: Callable[[int], None] | None = None,
+                 on_hold: Callable[[Status], None] | None = None) -> None:
         self.profile = profile
         self.envelope = SafetyEnvelope.from_profile(profile)
         s = profile.serial
         self.driver = driver or GrblDriver(s.port, s.baud, reply_timeout_s=s.reply_timeout_s,
                                            connect_timeout_s=s.connect_timeout_s,
                                            envelope=self.envelope, mode=s.streaming,
-                                           rx_buffer_bytes=s.rx_buffer_bytes)
+                                           rx_buffer_bytes=s.rx_buffer_bytes,
+                                           hold_timeout_s=s.hold_timeout_s)
         if self.driver.envelope is None:
             self.driver.envelope = self.envelope
+        self.driver.on_hold = on_hold or self._announce_hold
         self._camera = camera
         self.on_new_sheet = on_new_sheet
         self.executions = 0
         self.serial_log = SerialLog(profile.log_dir) if profile.log_dir else None
         self._homed = False
+        self.rates = MachineRates()
+        self.holds: list[str] = []
+        """Every hold reported to the operator (state text), in order."""
 
     # --- Executor ------------------------------------------------------------------------------
     @property
@@ -69,17 +84,57 @@ class HardwareExecutor:
             self._camera = make_camera(self.profile.camera)
         return self._camera
 
-    def connect(self) -> None:
-        """Open the port (and home, if the profile says so); raises HardwareError."""
-        if not self.driver.is_open:
-            self.driver.open()
+    def _announce_hold(self, st: Status) -> None:
+        self.holds.append(st.text)
+        print(f"robodraw: controller on {self.driver.port} is in {st.text} (feed hold) at machine "
+              f"X{st.mpos[0]:g} Y{st.mpos[1]:g} Z{st.mpos[2]:g}: press cycle start (or send ~) to "
+              f"resume, Ctrl-C to abort; waiting up to {self.profile.serial.hold_timeout_s:g} s",
+              file=sys.stderr, flush=True)
+
+    def connect(self) -> Status:
+        """Open the port (and home, if the profile says so) and make sure the controller can
+        draw: Idle, with the profile's axes. Returns its status; raises HardwareError saying
+        what the operator must do."""
+        d = self.driver
+        if not d.is_open:
+            d.open()
+            have = d.info.build.axes
+            if d.axes is not None:
+                missing = [a for a in self.profile.serial.axes.upper() if a not in have]
+                if missing:
+                    d.close()
+                    raise HardwareError(
+                        f"serial port {d.port}: the controller reports axes {have} ([AXS:] of $I) but "
+                        f"the profile's serial.axes is {self.profile.serial.axes}: flash a build with "
+                        f"{', '.join(missing)} or set serial.axes: {have}")
+            with contextlib.suppress(HardwareError):
+                if d.last_status is None or d.last_status.state in ("Idle", "Alarm"):
+                    self.rates = MachineRates.from_settings(d.settings())
             if self.profile.serial.home_on_connect and not self._homed:
-                self.driver.home(self.profile.serial.home_timeout_s)
+                d.home(self.profile.serial.home_timeout_s)
                 self._homed = True
-        st = self.driver.status()
-        if st.state.startswith("Alarm"):
-            raise HardwareError(f"serial port {self.driver.port}: controller is in alarm; "
-                                "clear it (home with $H or unlock with $X) before drawing")
+        st = d.status()
+        if st.state in ("Run", "Jog", "Home"):
+            st = d.wait_idle(max(30.0, 6 * d.reply_timeout_s), "the controller to finish moving")
+        if not st.idle:
+            d_state = self._state_advice(st)
+            raise HardwareError(f"serial port {d.port}: controller is in {st.text}, not Idle: {d_state}")
+        return st
+
+    def _state_advice(self, st: Status) -> str:
+        if st.state == "Alarm":
+            code = self.driver.alarms[-1] if self.driver.alarms else 0
+            info = ALARMS.get(code)
+            what = describe_alarm(code) if code else "alarm (locked; the code was raised before this connection)"
+            todo = info.operator if info else "home ($H), or unlock ($X) if you know the position is right"
+            return f"{what}; {todo}, then start again"
+        if st.state in ("Hold", "Door"):
+            return "feed hold or door: press cycle start (~) to finish the held motion, or reset, then start again"
+        if st.state == "Check":
+            return "check mode ($C) is on: send $C to leave it"
+        if st.state == "Sleep":
+            return "the controller sleeps: reset it"
+        return "wait until it is Idle"
 
     def reset(self, rng: np.random.Generator) -> None:
         """Start an episode: connect, and open the camera now rather than find it broken
@@ -100,6 +155,33 @@ class HardwareExecutor:
         """Emergency stop from any thread: feed hold now, stop streaming, then lift."""
         self.driver.estop()
 
+    def resume(self) -> None:
+        """Cycle start (``~``) after a feed hold; safe to call from another thread."""
+        self.driver.resume()
+
+    def _offsets(self) -> None:
+        """Handle work offsets as ``serial.work_offsets`` says (raises HardwareError to refuse)."""
+        policy = self.profile.serial.work_offsets
+        d = self.driver
+        info = d.refresh_offsets()
+        off = info.work_offset()
+        active = {a: v for a, v in zip(AXES, off) if abs(v) > 1e-6}
+        if policy == "g53" or not active:
+            return
+        desc = " ".join(f"{a}{v:g}" for a, v in active.items())
+        if policy == "require_zero":
+            raise HardwareError(
+                f"serial port {d.port}: work offset active ({info.active_wcs}+G92+TLO: {desc}) but the "
+                "envelope is in machine coordinates and serial.work_offsets is require_zero: clear it "
+                f"(G10 L2 P{int(info.active_wcs[1:]) - 53} X0 Y0 Z0 and G92.1) or set serial.work_offsets: g53")
+        n = int(info.active_wcs[1:]) - 53
+        zeros = " ".join(f"{a}0" for a in info.build.axes if a in AXES)
+        d.send("G92.1")
+        d.send(f"G10 L2 P{n} {zeros}")
+        left = {a: v for a, v in zip(AXES, d.refresh_offsets().work_offset()) if abs(v) > 1e-6}
+        if left:
+            raise HardwareError(f"serial port {d.port}: work offsets still active after clearing: {left}")
+
     def execute(self, plan: DrawingPlan, rng: np.random.Generator) -> Execution:
         t0 = time.perf_counter()
         layout = self.layout_for(plan)
@@ -110,13 +192,22 @@ class HardwareExecutor:
         except SafetyError as exc:
             return self._refused(layout, f"safety refusal: {exc}", info)
         try:
-            self.connect()
-            start = self.driver.status().mpos
+            st = self.connect()
+            self._offsets()
+            start = st.mpos
         except HardwareError as exc:
             return self._refused(layout, f"not connected: {exc}", info)
-        program = build_program(plan, self.profile, start)
+        try:
+            axes = emitted_axes(plan, self.profile, self.driver.info.build.axes
+                                if self.driver.axes is not None else self.profile.serial.axes, start)
+        except SafetyError as exc:
+            return self._refused(layout, f"safety refusal: {exc}", info)
+        program = build_program(plan, self.profile, start, axes)
         info["lines_total"] = len(program.lines)
         info["motion_lines_total"] = len(program.motion_lines)
+        info["axes"] = axes
+        limit = program.time_limit_s(self.rates)
+        info["time_limit_s"] = round(limit, 1)
         try:
             self.envelope.check_program(program.lines)
         except SafetyError as exc:
@@ -134,12 +225,16 @@ class HardwareExecutor:
             info["lines_sent"] = n
 
         try:
-            self.driver.stream(program.lines, on_ack=acked)
+            deadline = time.monotonic() + limit
+            self.driver.stream(program.lines, on_ack=acked, deadline=deadline)
+            # the ok to M2 came after the queued motion; Idle with an empty planner confirms it
+            final = self.driver.wait_idle(max(1.0, deadline - time.monotonic()) + 5.0, "the drawing to finish")
+            info["final_state"] = final.text
         except KeyboardInterrupt:
             # Ctrl-C is the operator's stop: hold, lift, then stop the whole run (not just
             # this execution: an evaluation would otherwise start drawing the next episode)
             self.driver.estop()
-            clause = self._lift(recover=True) if self.profile.lift_after_estop else ""
+            clause = self._after_stop() if self.profile.lift_after_estop else ""
             print(f"robodraw: interrupted; feed hold sent to {self.driver.port}{clause}",
                   file=sys.stderr, flush=True)
             if self.serial_log is not None:
@@ -149,23 +244,23 @@ class HardwareExecutor:
         except EmergencyStop as exc:
             reason = f"e-stop: {exc}"
             if self.profile.lift_after_estop:
-                reason += self._lift(recover=True)
+                reason += self._after_stop()
             else:
                 reason += "; brush left where it stopped (lift_after_estop is false)"
         except ControllerError as exc:
             reason = f"controller: {exc}"
-            reason += self._lift(recover=exc.is_alarm or self.driver.needs_unlock)
+            reason += self._after_controller_error(exc)
+        except ControllerHeld as exc:
+            reason = f"hold: {exc}" + self._after_stop()
+        except MotionTimeout as exc:
+            reason = f"timeout: {exc} (time limit {limit:.0f} s from the program's length and feeds)"
+            reason += self._after_stop()
         except ConnectionLost as exc:
             reason = f"connection lost: {exc}"
-            reason += self._lift(recover=False)
+            reason += self._lift_clause_gone()
         except SafetyError as exc:  # the driver's own re-check: should never trigger
             reason = f"safety refusal by the driver: {exc}"
-            reason += self._lift(recover=False)
-        else:
-            try:
-                self.driver.status()
-            except HardwareError as exc:
-                reason = f"connection lost after the program: {exc}"
+            reason += self._after_stop()
         captured, source = self._photograph(layout)
         if source != "camera":
             reason = f"{reason}; {source}" if reason else source
@@ -182,7 +277,10 @@ class HardwareExecutor:
     def close(self) -> None:
         if self.driver.is_open:
             with contextlib.suppress(HardwareError):
-                self.driver.send(lift_line(self.profile))
+                st = self.driver.status()
+                if st.idle:
+                    self.driver.send(lift_line(self.profile))
+                    self.driver.wait_idle(30.0, "the brush to lift")
             self.driver.close()
         if self._camera is not None:
             self._camera.close()
@@ -198,20 +296,68 @@ class HardwareExecutor:
         info["captured_source"] = "camera" if source == "camera" else "placeholder"
         return Execution(captured=captured, layout=layout, aborted=True, reason=reason, info=info)
 
-    def _lift(self, recover: bool) -> str:
-        """Raise the brush if the controller still listens; a clause for the reason."""
+    def _lift_clause_gone(self) -> str:
+        return (f"; COULD NOT LIFT THE BRUSH: serial port {self.driver.port} is gone "
+                "(the brush may still be down: check the robot)")
+
+    def _after_stop(self) -> str:
+        """Stop the machine where it is (hold, then reset), then lift when the policy allows."""
         if not self.driver.is_open:
-            return (f"; COULD NOT LIFT THE BRUSH: serial port {self.driver.port} is gone "
-                    "(the brush may still be down: check the robot)")
+            return self._lift_clause_gone()
         try:
-            if recover:
-                self.driver.recover()
-            self.driver.send(lift_line(self.profile))
-            st = self.driver.status()
-            clause = f"; brush lifted to Z {st.mpos[2]:g}"
-            if park_line(self.profile) is not None:
-                self.driver.send(park_line(self.profile))  # type: ignore[arg-type]
-                clause += " and parked"
+            alarm = self.driver.stop_motion()
+        except HardwareError as exc:
+            return f"; COULD NOT STOP AND LIFT ({exc})"
+        if alarm:
+            return self._alarm_clause(alarm, critical_reset_done=True)
+        return self._lift()
+
+    def _after_controller_error(self, exc: ControllerError) -> str:
+        if not self.driver.is_open:
+            return self._lift_clause_gone()
+        if not exc.is_alarm:
+            return self._lift()  # the driver already stopped the machine (hold, reset)
+        try:
+            code = int(exc.reply.split(":", 1)[1])
+        except (IndexError, ValueError):
+            code = 0
+        return self._alarm_clause(code, critical_reset_done=False)
+
+    def _alarm_clause(self, code: int, critical_reset_done: bool) -> str:
+        """The alarm policy: unlock and lift only where the controller kept its position."""
+        d = self.driver
+        info = ALARMS.get(code)
+        try:
+            if code in CRITICAL_ALARMS and not critical_reset_done:
+                d.stop_motion()  # grblHAL accepts nothing but a reset after a critical alarm
+            st = d.status()
+        except HardwareError as exc:
+            return f"; COULD NOT LIFT THE BRUSH ({exc})"
+        if info is not None and info.position_kept:
+            try:
+                if st.state == "Alarm":
+                    d.unlock()
+            except HardwareError as exc:
+                return f"; could not unlock after {describe_alarm(code)} ({exc}); {info.operator}"
+            return f"; unlocked ($X: {describe_alarm(code)} keeps the position)" + self._lift()
+        todo = info.operator if info else "check the machine, then home ($H)"
+        return (f"; controller left in {st.text} after {describe_alarm(code)}, NOT unlocked: {todo}; "
+                f"the brush was not lifted (last reported Z {st.mpos[2]:g}, it may still be down)")
+
+    def _lift(self) -> str:
+        """Raise the brush (and park) and wait until the controller reports it done."""
+        d = self.driver
+        if not d.is_open:
+            return self._lift_clause_gone()
+        try:
+            d.send(lift_line(self.profile))
+            st = d.wait_idle(30.0, "the brush to lift")
+            clause = f"; brush lifted to Z {st.mpos[2]:g} ({st.text})"
+            park = park_line(self.profile)
+            if park is not None:
+                d.send(park)
+                st = d.wait_idle(60.0, "the park move")
+                clause += f" and parked at X{st.mpos[0]:g} Y{st.mpos[1]:g}"
             return clause
         except HardwareError as exc:
             return f"; COULD NOT LIFT THE BRUSH ({exc})"

@@ -26,7 +26,20 @@ class SerialConfig:
     connect_timeout_s: float = field(default=2.0, metadata={"range": (0.01, 120.0)})
     """How long to wait for the controller's banner after opening the port."""
     reply_timeout_s: float = field(default=10.0, metadata={"range": (0.01, 3600.0)})
-    """How long one line may wait for its ``ok``: the longest single move must fit in it."""
+    """How long the controller may answer neither a line nor a status query ``?`` before the
+    connection counts as lost. A busy controller (the ``ok`` to ``M2`` waits for all queued
+    motion) still answers ``?``; waits for motion have their own limit from the program's
+    length and feeds."""
+    hold_timeout_s: float = field(default=600.0, metadata={"range": (1.0, 86400.0)})
+    """How long a feed hold (``!``, the machine's hold button) may last before the run stops."""
+    axes: str = "XYZAB"
+    """The axes the robot has, as the controller's ``$I`` ``[AXS:]`` names them; connecting
+    to a controller that lacks one of them is refused."""
+    work_offsets: Literal["g53", "require_zero", "clear"] = "g53"
+    """How work offsets (G54–G59, G92) are handled, since the envelope is in machine
+    coordinates: ``g53``: every move carries G53 (machine coordinates, offsets ignored);
+    ``require_zero``: refuse to draw while any offset is active; ``clear``: zero the active
+    coordinate system (G10 L2, written to the controller's EEPROM) and G92 (G92.1) first."""
     home_timeout_s: float = field(default=120.0, metadata={"range": (0.01, 3600.0)})
     home_on_connect: bool = False
     streaming: Literal["ack", "buffered"] = "ack"
@@ -133,6 +146,10 @@ class HardwareProfile:
 
     def __post_init__(self) -> None:
         s, m = self.safety, self.motion
+        ax = self.serial.axes.upper()
+        if not ax or any(a not in "XYZABC" for a in ax) or not all(a in ax for a in "XYZ"):
+            raise ConfigError(f"serial.axes: expected the letters X Y Z and optionally A B (as in "
+                              f"[AXS:5:XYZAB]), got {self.serial.axes!r}")
         for axis in "xyzab":
             r: AxisRange = getattr(s, axis)
             if not r.min < r.max:

@@ -19,7 +19,7 @@ from planners.errors import ConfigError
 from planners.types import Drawing
 from robodraw.commands._env import make_env
 from robodraw_env.corpus import SyntheticSpec, synthetic_drawing
-from tests.hardware_helpers import profile_for
+from tests.hardware_helpers import emulator, profile_for
 
 
 def _env(emu: ProtocolEmulator, frames: Path) -> gym.Env:
@@ -41,7 +41,7 @@ def _drawing_and_frame(env: gym.Env, frames: Path, seed: int) -> Drawing:
 def test_env_step_on_hardware_uses_the_vision_pipeline(tmp_path: Path) -> None:
     frames = tmp_path / "frames"
     frames.mkdir()
-    with ProtocolEmulator() as emu:
+    with emulator() as emu:
         env = _env(emu, frames)
         _, info0 = env.reset(seed=1, options={"drawing": _drawing_and_frame(env, frames, 1)})
         assert info0["iou"] > 0.9  # markers found, H from the picture, the target ink recovered
@@ -58,7 +58,7 @@ def test_env_step_on_hardware_uses_the_vision_pipeline(tmp_path: Path) -> None:
 def test_port_vanishing_mid_episode_truncates_with_the_reason(tmp_path: Path) -> None:
     frames = tmp_path / "frames"
     frames.mkdir()
-    with ProtocolEmulator() as emu:
+    with emulator() as emu:
         env = _env(emu, frames)
         env.reset(seed=2, options={"drawing": _drawing_and_frame(env, frames, 2)})
         emu.vanish_after(3)
@@ -73,7 +73,7 @@ def test_port_vanishing_mid_episode_truncates_with_the_reason(tmp_path: Path) ->
 def test_cli_builds_the_hardware_executor_from_a_profile(tmp_path: Path) -> None:
     frames = tmp_path / "frames"
     frames.mkdir()
-    with ProtocolEmulator() as emu:
+    with emulator() as emu:
         prof = tmp_path / "robot.yaml"
         prof.write_text(f"serial: {{port: {emu.port}, reply_timeout_s: 1.0, connect_timeout_s: 0.5}}\n"
                         f"camera: {{kind: folder, source: {frames}}}\n")

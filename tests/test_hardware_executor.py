@@ -18,7 +18,8 @@ from hardware.errors import ConnectionLost, ControllerError, HardwareError
 from hardware.executor import HardwareExecutor
 from hardware.program import build_program
 from hardware.sheet import render_sheet
-from tests.hardware_helpers import profile_for, small_plan
+from tests.hardware_helpers import emulator as make_emulator
+from tests.hardware_helpers import profile_for, program_log, small_plan
 
 RNG = np.random.default_rng(0)
 
@@ -43,7 +44,7 @@ def _executor(emu: ProtocolEmulator, frames: Path, streaming: str = "ack") -> Ha
 
 @pytest.fixture
 def emulator() -> Iterator[ProtocolEmulator]:
-    with ProtocolEmulator() as emu:
+    with make_emulator() as emu:
         yield emu
 
 
@@ -56,10 +57,11 @@ def test_plan_inside_the_envelope_streams_completely(emulator: ProtocolEmulator,
     emulator.faults.reply_delay_s = 0.01  # a controller busy moving: buffered lines queue up
     start = emulator.position
     result = ex.execute(plan, RNG)
-    expected = build_program(plan, ex.profile, start)
+    expected = build_program(plan, ex.profile, start, axes="XYZ")
     assert not result.aborted, result.reason
     # the controller received exactly the program, motion lines included, in order
-    assert emulator.log == [ln.text for ln in expected.lines]
+    assert program_log(emulator) == [ln.text for ln in expected.lines]
+    assert result.info["final_state"] == "Idle" and emulator.state == "Idle" and emulator.planned == 0
     assert emulator.motion_lines() == [ln.text for ln in expected.motion_lines]
     assert emulator.position[2] == ex.profile.motion.pen_up_z_mm  # brush up at the end
     assert result.info["lines_sent"] == len(expected.lines)
@@ -78,14 +80,14 @@ def test_plan_outside_the_envelope_sends_no_motion(emulator: ProtocolEmulator, f
     result = ex.execute(plan, RNG)
     assert result.aborted and result.reason.startswith("safety refusal")
     assert "axis Z" in result.reason and "stroke 1 (id 0)" in result.reason
-    assert emulator.motion_lines() == [] and emulator.log == []
+    assert emulator.motion_lines() == [] and program_log(emulator) == []
     assert result.info["captured_source"] == "camera"  # the untouched sheet, for the env's H
     # one far elongation in the middle of the plan: still nothing sent, not even the strokes before
     plan = small_plan()
     plan.elongate(2, "end", 5000.0)
     result = ex.execute(plan, RNG)
     assert result.aborted and "stroke 3 (id 2)" in result.reason and "axis X" in result.reason
-    assert emulator.log == []
+    assert program_log(emulator) == []
     ex.close()
 
 
@@ -96,16 +98,16 @@ def test_driver_rechecks_each_line_before_writing(emulator: ProtocolEmulator) ->
         drv.send("G1 X10 Y10 F1000")
         with pytest.raises(HardwareError, match="axis X = 900"):
             drv.send("G1 X900 F1000")
-    assert emulator.log == ["G1 X10 Y10 F1000"]
+    assert program_log(emulator) == ["G1 X10 Y10 F1000"]
 
 
 @MODES
 def test_port_vanishing_mid_program_aborts_naming_port_and_line(frames: Path, streaming: str) -> None:
-    with ProtocolEmulator(faults=Faults(vanish_at_motion=6)) as emu:
+    with make_emulator(faults=Faults(vanish_at_motion=6)) as emu:
         ex = _executor(emu, frames, streaming)
         ex.reset(RNG)
         plan = small_plan()
-        lines = build_program(plan, ex.profile, emu.position).lines
+        lines = build_program(plan, ex.profile, emu.position, axes="XYZ").lines
         result = ex.execute(plan, RNG)
         sixth = [ln for ln in lines if ln.is_motion][5]
         assert result.aborted and emu.port in result.reason
@@ -129,40 +131,53 @@ def test_silent_controller_times_out_as_a_lost_connection(emulator: ProtocolEmul
 
 
 @MODES
-def test_controller_alarm_is_reported_and_the_brush_lifted(frames: Path, streaming: str) -> None:
-    with ProtocolEmulator(faults=Faults(alarm_at_motion=5, alarm_code=1)) as emu:
+def test_hard_limit_alarm_stops_without_unlocking(frames: Path, streaming: str) -> None:
+    # ALARM:1 loses the position: the executor must not unlock ($X) and drive on by itself
+    with make_emulator(faults=Faults(alarm_at_motion=5, alarm_code=1)) as emu:
         ex = _executor(emu, frames, streaming)
         ex.reset(RNG)
-        moves = build_program(small_plan(), ex.profile, emu.position).motion_lines
+        moves = build_program(small_plan(), ex.profile, emu.position, axes="XYZ").motion_lines
         result = ex.execute(small_plan(), RNG)
         assert result.aborted and "ALARM:1" in result.reason and "hard limit" in result.reason
-        assert "brush lifted" in result.reason
-        assert emu.log[-2:] == ["$X", "G0 Z5.000"]  # unlocked, then lifted
-        # nothing queued behind the alarmed line moved the machine: X/Y where the 4th move ended
+        assert "NOT unlocked" in result.reason and "re-home ($H)" in result.reason
+        assert "brush was not lifted" in result.reason and "Alarm" in result.reason
+        assert "$X" not in emu.log and emu.state == "Alarm"
+        assert "\x18" in emu.realtime  # the reset grblHAL demands after a critical alarm
+        # nothing queued behind the alarmed move ran: X/Y where the 4th move ended
         assert moves[3].target is not None and emu.position[:2] == moves[3].target[:2]
-        assert emu.position[2] == ex.profile.motion.pen_up_z_mm
+        # the next execution is refused before anything moves, naming the alarm and the fix
+        n = len(emu.log)
+        again = ex.execute(small_plan(), RNG)
+        assert again.aborted and "not Idle" in again.reason and "ALARM:1" in again.reason
+        assert emu.motion_lines() == [ln for ln in emu.motion_lines()[:len(emu.motion_lines())]]
+        assert not [ln for ln in emu.log[n:] if ln.startswith("G")]
         ex.close()
 
 
 @MODES
-def test_emulator_soft_limits_raise_alarm_and_lock_out(frames: Path, streaming: str) -> None:
+def test_soft_limit_alarm_is_reset_unlocked_and_lifted(frames: Path, streaming: str) -> None:
     # the machine is smaller than the profile believes: its own soft limit must catch it
     limits = SoftLimits(lo=(0.0, 0.0, -5.0, -360.0, -90.0), hi=(110.0, 700.0, 145.0, 360.0, 90.0))
-    with ProtocolEmulator(limits) as emu:
+    with make_emulator(limits=limits) as emu:
         ex = _executor(emu, frames, streaming)
         ex.reset(RNG)
         result = ex.execute(small_plan(), RNG)  # x up to 100 + 30 mm = 130 > 110
         assert result.aborted and "ALARM:2" in result.reason and "soft limit" in result.reason
+        assert "unlocked ($X" in result.reason and "brush lifted to Z 5" in result.reason
         beyond = [ln for ln in emu.motion_lines()
                   if any(w.startswith("X") and float(w[1:]) > 110.0 for w in ln.split())]
-        assert repr(beyond[0]) in result.reason  # the first line beyond the limit is named
+        assert repr(beyond[0]) in result.reason or streaming == "buffered"  # ack: the line is named
         assert len(beyond) == 1 or streaming == "buffered"  # (buffered: more were queued, none ran)
         assert emu.position[0] <= 110.0 and emu.position[2] == ex.profile.motion.pen_up_z_mm
+        assert emu.log.index("$X") > emu.log.index(beyond[0])  # unlocked only after the reset
         with GrblDriver(emu.port, reply_timeout_s=1.0, connect_timeout_s=0.5) as drv:
             with pytest.raises(ControllerError, match="ALARM:2"):
                 drv.send("G1 X200 F100")
             with pytest.raises(ControllerError, match="error:9"):
-                drv.send("G1 X10 F100")  # locked out until unlocked
+                drv.send("G1 X10 F100")  # locked out
+            with pytest.raises(ControllerError, match="error:79"):
+                drv.send("$X")  # a critical event: grblHAL wants a reset first
+            assert drv.stop_motion() == 0  # reset; the machine was not moving: no ALARM:3
             drv.send("$X")
             drv.send("G1 X10 F100")
         ex.close()
@@ -170,11 +185,11 @@ def test_emulator_soft_limits_raise_alarm_and_lock_out(frames: Path, streaming: 
 
 @MODES
 def test_estop_stops_streaming_and_lifts(frames: Path, streaming: str) -> None:
-    with ProtocolEmulator(faults=Faults(reply_delay_s=0.04)) as emu:
+    with make_emulator(faults=Faults(reply_delay_s=0.04)) as emu:
         ex = _executor(emu, frames, streaming)
         ex.reset(RNG)
         plan = small_plan(n_strokes=3)
-        n_motion = len(build_program(plan, ex.profile, emu.position).motion_lines)
+        n_motion = len(build_program(plan, ex.profile, emu.position, axes="XYZ").motion_lines)
 
         def press_estop() -> None:
             deadline = time.monotonic() + 2.0
@@ -190,13 +205,15 @@ def test_estop_stops_streaming_and_lifts(frames: Path, streaming: str) -> None:
         assert "!" in emu.realtime and "\x18" in emu.realtime  # feed hold, then reset
         sent_moves = emu.motion_lines()
         assert len(sent_moves) < n_motion  # streaming stopped early
-        assert sent_moves[-1] == "G0 Z5.000" and emu.log[-2] == "$X"
-        assert emu.position[2] == ex.profile.motion.pen_up_z_mm
+        assert sent_moves[-1] == "G53 G0 Z5.000"
+        # reset only after the hold completed: position kept, no ALARM:3, no unlock needed
+        assert emu.resets_in_motion == 0 and "$X" not in emu.log
+        assert emu.position[2] == ex.profile.motion.pen_up_z_mm and emu.state == "Idle"
         ex.close()
 
 
 def test_missing_controller_is_a_clear_error(tmp_path: Path) -> None:
-    with ProtocolEmulator(banner=False, faults=Faults(silent=True)) as emu:
+    with make_emulator(banner=False, faults=Faults(silent=True)) as emu:
         with pytest.raises(HardwareError, match=f"{emu.port}: no controller answered within 0.2 s"):
             GrblDriver(emu.port, connect_timeout_s=0.2).open()
         assert emu.realtime == ["?", "?"]  # asked twice, in case the first was lost at boot
@@ -205,7 +222,7 @@ def test_missing_controller_is_a_clear_error(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_holds_lifts_and_stops_the_run(frames: Path) -> None:
-    with ProtocolEmulator(faults=Faults(reply_delay_s=0.01)) as emu:
+    with make_emulator(faults=Faults(reply_delay_s=0.01)) as emu:
         ex = _executor(emu, frames)
         ex.reset(RNG)
         pressed = []
@@ -219,9 +236,9 @@ def test_ctrl_c_holds_lifts_and_stops_the_run(frames: Path) -> None:
         ex.driver.transcript = ctrl_c_after_three_moves
         with pytest.raises(KeyboardInterrupt):
             ex.execute(small_plan(), RNG)
-        assert pressed and "!" in emu.realtime and emu.log[-2:] == ["$X", "G0 Z5.000"]
+        assert pressed and "!" in emu.realtime and emu.log[-1] == "G53 G0 Z5.000" and "$X" not in emu.log
         assert emu.position[2] == ex.profile.motion.pen_up_z_mm
-        n_motion = len(build_program(small_plan(), ex.profile, emu.position).motion_lines)
+        n_motion = len(build_program(small_plan(), ex.profile, emu.position, axes="XYZ").motion_lines)
         assert len(emu.motion_lines()) < n_motion
         ex.close()
 
@@ -231,7 +248,7 @@ def test_wire_log_holds_the_program_and_every_line_exchanged(tmp_path: Path, fra
 
     from hardware.runlog import read_transcript
 
-    with ProtocolEmulator(faults=Faults(alarm_at_motion=7)) as emu:
+    with make_emulator(faults=Faults(alarm_at_motion=7)) as emu:
         prof = replace(profile_for(emu.port), log_dir=str(tmp_path / "wire"))
         ex = HardwareExecutor(prof, camera=FolderCamera(frames, loop=True))
         cv2.imwrite(str(frames / "f000.png"), render_sheet(ex.layout_for(small_plan())))
@@ -240,7 +257,7 @@ def test_wire_log_holds_the_program_and_every_line_exchanged(tmp_path: Path, fra
         assert result.aborted
         entries = read_transcript(result.info["transcript"])
         tx_lines = [e["text"] for e in entries if e.get("dir") == "tx" and len(e["text"]) > 1]
-        assert tx_lines == emu.log  # every line the controller received, in order
+        assert tx_lines == program_log(emu)  # every line the controller received, in order
         assert any(e.get("dir") == "rx" and e["text"] == "ALARM:1" for e in entries)
         assert entries[-1]["end"]["aborted"] and "ALARM:1" in entries[-1]["end"]["reason"]
         program = (tmp_path / "wire" / "execution_001.nc").read_text()

@@ -11,11 +11,11 @@ import pytest
 
 from hardware.camera import FolderCamera, make_camera
 from hardware.driver import GrblDriver
-from hardware.emulator import ProtocolEmulator
-from hardware.errors import CameraError, ControllerError
+from hardware.errors import CameraError, ControllerError, HardwareError
 from hardware.profile import CameraConfig
 from planners.errors import MissingExtraError
 from robodraw.cli import main
+from tests.hardware_helpers import emulator
 
 
 def test_folder_camera_serves_frames_in_name_order_then_says_it_is_empty(tmp_path: Path) -> None:
@@ -41,14 +41,18 @@ def test_missing_pyserial_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> No
 
 
 def test_emulator_rejects_what_a_controller_would() -> None:
-    with ProtocolEmulator() as emu, GrblDriver(emu.port, reply_timeout_s=1.0, connect_timeout_s=0.5) as drv:
+    with emulator() as emu, GrblDriver(emu.port, reply_timeout_s=1.0, connect_timeout_s=0.5) as drv:
+        with pytest.raises(HardwareError, match="not a line the driver can verify"):
+            drv.send("G1 X1..2")  # the driver itself refuses what it cannot parse
+        drv.axes = None  # ... so switch its axes check off to see the controller's own answers
         for line, code in (("G1 X10", "error:22"), ("G91", "error:20"), ("G1 X1 Q3 F100", "error:20"),
                            ("G1 X1..2", "error:2"), ("$Z", "error:3")):
             with pytest.raises(ControllerError, match=code):
                 drv.send(line)
+            drv.send("")  # grblHAL holds an error until an empty line (or $, or reset) clears it
         drv.send("G1 X12.5 Y3 F1000")
         drv.send("X20")  # modal G1 and feed
-        st = drv.status()
+        st = drv.wait_idle(5.0)
         assert st.idle and st.mpos[:2] == (20.0, 3.0)
 
 
@@ -61,15 +65,15 @@ def test_home_on_connect_homes_once_before_drawing(tmp_path: Path) -> None:
     from dataclasses import replace
 
     from hardware.executor import HardwareExecutor
-    from tests.hardware_helpers import profile_for, small_plan
+    from tests.hardware_helpers import profile_for, program_log, small_plan
 
-    with ProtocolEmulator() as emu:
+    with emulator() as emu:
         prof = profile_for(emu.port)
         prof = replace(prof, serial=replace(prof.serial, home_on_connect=True))
         cv2.imwrite(str(tmp_path / "f.png"), np.full((64, 64, 3), 240, np.uint8))
         ex = HardwareExecutor(prof, camera=FolderCamera(tmp_path, loop=True))
         ex.reset(np.random.default_rng(0))
-        assert emu.log == ["$H"] and emu.position == emu.limits.home
+        assert program_log(emu) == ["$H"] and emu.position == emu.limits.home
         ex.execute(small_plan(), np.random.default_rng(0))
-        assert emu.log.count("$H") == 1 and emu.log[1] == "G21"
+        assert emu.log.count("$H") == 1 and program_log(emu)[1] == "G21"
         ex.close()

@@ -1,0 +1,71 @@
+"""A whole episode on the emulator: the bundled drawing, the shipped profile, real timing.
+
+What ``robodraw bench --only hardware`` measures and ``tests/test_hardware_episode.py``
+asserts: a ``max_iterations``-execution episode of a drawing through the env, the
+:class:`~hardware.executor.HardwareExecutor` built from ``configs/hardware/example.yaml`` with
+only the port changed, against :class:`~hardware.emulator.ProtocolEmulator` over a real pty
+(grblHAL, 5 axes, a 100-block planner, motion timing scaled by ``time_scale``). The camera
+is a folder camera showing the target ink on the marked sheet (there is no camera here).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+EXAMPLE_PROFILE = Path(__file__).resolve().parents[1] / "configs" / "hardware" / "example.yaml"
+
+
+def run_episode(drawing: str = "tiger", time_scale: float = 1.0, max_iterations: int = 3,
+                planner_blocks: int = 100, seed: int = 0) -> dict[str, Any]:
+    """Run one episode; returns per-execution results and what the emulator saw."""
+    import cv2
+    import gymnasium as gym
+
+    import robodraw_env  # noqa: F401  (registers the env ids)
+    from hardware.camera import FolderCamera
+    from hardware.emulator import ProtocolEmulator
+    from hardware.executor import HardwareExecutor
+    from hardware.profile import load_profile
+    from hardware.sheet import render_sheet
+    from robodraw.inputs import resolve_drawing
+
+    d = resolve_drawing(drawing)
+    prof = load_profile(EXAMPLE_PROFILE)
+    results: list[dict[str, Any]] = []
+    with tempfile.TemporaryDirectory() as tmp, ProtocolEmulator(
+            time_scale=time_scale, planner_blocks=planner_blocks) as emu:
+        prof = replace(prof, serial=replace(prof.serial, port=emu.port))
+        frames = Path(tmp)
+        ex = HardwareExecutor(prof, camera=FolderCamera(frames, loop=True))
+        env = gym.make("robodraw/Draw-v0", executor=ex, rectification="vision",
+                       max_iterations=max_iterations)
+        u = env.unwrapped
+        layout = ex.layout_for(u.plan_for(d))
+        cv2.imwrite(str(frames / "f000.png"), render_sheet(layout, ink=d.ink))
+        t0 = time.perf_counter()
+        _, info = env.reset(seed=seed, options={"drawing": d})
+        results.append(_result(u.last_execution))
+        truncated = terminated = False
+        while not (truncated or terminated):
+            _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
+            results.append(_result(u.last_execution))
+        seconds = time.perf_counter() - t0
+        env.close()
+        return {"executions": results, "seconds": seconds, "reason": info.get("reason", ""),
+                "emulator_log": list(emu.log), "targets": list(emu.targets),
+                "max_planned": emu.max_planned, "overflows": emu.overflows,
+                "resets_in_motion": emu.resets_in_motion, "axes": emu.axes,
+                "profile": prof}
+
+
+def _result(execution: Any) -> dict[str, Any]:
+    return {"aborted": execution.aborted, "reason": execution.reason,
+            "lines_sent": execution.info.get("lines_sent"), "lines_total": execution.info.get("lines_total"),
+            "final_state": execution.info.get("final_state"), "seconds": execution.info.get("seconds"),
+            "time_limit_s": execution.info.get("time_limit_s")}

@@ -313,7 +313,10 @@ class GrblDriver:
     def _poll(self) -> None:
         """Ask ``?`` if the last ask was long enough ago (a few Hz; never piles up)."""
         now = time.monotonic()
-        if now - self._last_poll >= POLL_S and self._status_waiting < 2:
+        period = min(POLL_S, self.reply_timeout_s / 4)  # several asks inside the liveness limit
+        if self._status_waiting >= 2 and now - self._last_poll > 4 * period:
+            self._status_waiting = 0  # a report lost on the wire must not stop the polling
+        if now - self._last_poll >= period and self._status_waiting < 2:
             self._last_poll = now
             self._status_waiting += 1
             self._write_raw(REALTIME_STATUS)

@@ -85,6 +85,9 @@ class Faults:
     alarm_at_motion: int | None = None
     alarm_code: int = 1
     """Raise ``ALARM:<alarm_code>`` when that motion starts to execute (1: a limit switch hit)."""
+    error_at_motion: int | None = None
+    error_code: int = 33
+    """Answer ``error:<error_code>`` to that motion line (33: motion target invalid)."""
     reply_delay_s: float = 0.0
     """Seconds the parser spends on each line before answering (a slow controller)."""
     silent: bool = False
@@ -164,6 +167,9 @@ class ProtocolEmulator:
         """Every real-time byte received (``?``, ``!``, ``~``, ``\\x18``), in order."""
         self.sent: list[str] = []
         """Every line the emulator wrote back."""
+        self.sent_at: list[tuple[float, str]] = []
+        self.received_at: list[tuple[float, str]] = []
+        """(monotonic time, text) of every line written back / received."""
         self.targets: list[Pos] = []
         """Machine target of every motion the parser accepted into the planner."""
         self.vanished = False
@@ -270,6 +276,11 @@ class ProtocolEmulator:
         with self._lock:
             self._realtime(REALTIME_RESUME)
 
+    def press_reset(self) -> None:
+        """The operator's reset button (same as 0x18): ALARM:3 if the machine is moving."""
+        with self._lock:
+            self._realtime(REALTIME_RESET)
+
     def vanish_after(self, n_more: int) -> None:
         """Close the pty when the ``n_more``-th motion line from now arrives."""
         self.faults.vanish_at_motion = self._motion_count + n_more
@@ -293,6 +304,7 @@ class ProtocolEmulator:
         if self.faults.silent:
             return
         self.sent.append(text)
+        self.sent_at.append((time.monotonic(), text))
         try:
             os.write(self._master, (text + "\r\n").encode("ascii"))
         except OSError:
@@ -497,6 +509,7 @@ class ProtocolEmulator:
                     return
                 line = raw.strip()
                 self.log.append(line)
+                self.received_at.append((now, line))
                 cur = _Line(line, ready_at=now + self.faults.reply_delay_s)
                 if self._is_move(line):
                     self._motion_count += 1
@@ -540,6 +553,11 @@ class ProtocolEmulator:
             return True
         if self._last_error and self.flavour == "grblhal":
             self._reply(f"error:{self._last_error}")  # held until an empty line or $ or reset
+            return True
+        f = self.faults
+        if f.error_at_motion is not None and cur.motion_no == f.error_at_motion:
+            self._last_error = f.error_code if self.flavour == "grblhal" else 0
+            self._reply(f"error:{f.error_code}")
             return True
         result = self._gcode(text, cur, now)
         if result is None:

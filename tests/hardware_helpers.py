@@ -19,8 +19,8 @@ HANDSHAKE = ("", "$I", "$#", "$G", "$$")
 
 def profile_for(port: str, streaming: str = "ack", **serial: Any) -> HardwareProfile:
     """The default (thesis platform) profile on ``port`` with sub-second timeouts."""
-    s = SerialConfig(port=port, reply_timeout_s=1.0, connect_timeout_s=0.5,
-                     streaming=streaming, **serial)  # type: ignore[arg-type]
+    serial = {"reply_timeout_s": 1.0, "connect_timeout_s": 0.5, **serial}
+    s = SerialConfig(port=port, streaming=streaming, **serial)  # type: ignore[arg-type]
     return replace(HardwareProfile(), serial=s)
 
 

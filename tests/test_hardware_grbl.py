@@ -1,0 +1,256 @@
+"""Real grblHAL semantics, each through the real pty path: late M2 ok, planner fill (Bf:),
+Run/Hold/Idle, WCO and WPos, a 3-axis build, ALARM:3 after a reset in motion, held errors."""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from hardware.camera import FolderCamera
+from hardware.driver import GrblDriver
+from hardware.emulator import Faults, ProtocolEmulator
+from hardware.errors import ControllerError
+from hardware.executor import HardwareExecutor
+from hardware.profile import HardwareProfile
+from hardware.program import build_program
+from hardware.protocol import ALARMS, AXES, ERROR_CODES, parse_block, parse_status
+from hardware.safety import SafetyEnvelope
+from hardware.sheet import render_sheet
+from tests.hardware_helpers import emulator, profile_for, program_log, small_plan
+
+RNG = np.random.default_rng(0)
+
+
+def _executor(emu: ProtocolEmulator, tmp: Path, prof: HardwareProfile | None = None) -> HardwareExecutor:
+    frames = tmp / "frames"
+    frames.mkdir(exist_ok=True)
+    ex = HardwareExecutor(prof or profile_for(emu.port), camera=FolderCamera(frames, loop=True))
+    cv2.imwrite(str(frames / "f000.png"), render_sheet(ex.layout_for(small_plan())))
+    return ex
+
+
+def _until(cond: object, timeout: float = 5.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not cond() and time.monotonic() < deadline:  # type: ignore[operator]
+        time.sleep(0.005)
+
+
+def assert_inside(emu: ProtocolEmulator, prof: HardwareProfile) -> None:
+    """No byte outside the envelope or the controller's axes ever reached the emulator."""
+    env = SafetyEnvelope.from_profile(prof)
+    for t in emu.targets:
+        for a, v in zip(AXES, t):
+            assert env.axis_violation(a, v) is None, (a, v)
+    for line in emu.log:
+        if line and not line.startswith("$"):
+            words = parse_block(line).words
+            assert all(a in emu.axes for a in AXES if a in words), line
+
+
+def test_late_m2_ok_is_waited_for_while_the_machine_runs(tmp_path: Path) -> None:
+    # the ok to M2 comes only after all queued motion: much later than reply_timeout_s
+    with emulator(time_scale=0.06, planner_blocks=100) as emu:
+        prof = profile_for(emu.port, reply_timeout_s=0.3)
+        ex = _executor(emu, tmp_path, prof)
+        ex.reset(RNG)
+        result = ex.execute(small_plan(n_strokes=4), RNG)
+        assert not result.aborted, result.reason
+        got_m2 = next(t for t, ln in emu.received_at if ln.startswith("M2"))
+        ok_m2 = next(t for t, ln in emu.sent_at if t >= got_m2 and ln == "ok")
+        assert ok_m2 - got_m2 > 3 * prof.serial.reply_timeout_s  # far past the liveness limit
+        assert any(ln.startswith("<Run") for ln in emu.sent)  # it was polled while running
+        assert emu.state == "Idle" and emu.planned == 0 and result.info["final_state"] == "Idle"
+        assert emu.position[2] == prof.motion.pen_up_z_mm
+        ex.close()
+
+
+def test_planner_fills_and_bf_tells_when_it_is_empty() -> None:
+    lines = [f"G1 X{10 + (k % 20):d} Y{5 + k % 7:d} F3000" for k in range(60)]
+    with emulator(time_scale=0.05, planner_blocks=15, rx_buffer_bytes=128) as emu, \
+            GrblDriver(emu.port, reply_timeout_s=0.5, connect_timeout_s=0.5, mode="buffered") as drv:
+        assert drv.info.build.planner_blocks == 15 and drv.info.build.rx_buffer_bytes == 128
+        drv.stream(lines, deadline=time.monotonic() + 30)
+        assert emu.max_planned == 15 and emu.overflows == 0  # planner full, serial never overrun
+        st = drv.status()
+        assert st.state == "Run" and st.planner_free is not None and st.planner_free < 15
+        st = drv.wait_idle(30.0)
+        assert st.idle and st.planner_free == 15 and st.mpos[:2] == (10 + 59 % 20, 5 + 59 % 7)
+
+
+def test_feed_hold_is_reported_and_resumed(tmp_path: Path) -> None:
+    with emulator(time_scale=0.05) as emu:
+        ex = _executor(emu, tmp_path)
+        ex.reset(RNG)
+        seen: list[str] = []
+
+        def on_hold(st: object) -> None:
+            seen.append(st.text)  # type: ignore[attr-defined]
+            threading.Timer(0.3, emu.press_cycle_start).start()  # the operator resumes
+
+        ex.driver.on_hold = on_hold
+        threading.Thread(target=lambda: (_until(lambda: emu.motion_count >= 5), emu.press_hold())).start()
+        result = ex.execute(small_plan(), RNG)
+        assert not result.aborted, result.reason
+        assert seen and seen[0].startswith("Hold")
+        assert any(ln.startswith("<Hold:0") for ln in emu.sent)  # held to a stop, then resumed
+        assert emu.resets_in_motion == 0 and emu.position[2] == ex.profile.motion.pen_up_z_mm
+        assert program_log(emu)[-1].startswith("M2")
+        ex.close()
+
+
+def test_a_hold_nobody_resumes_aborts_naming_the_hold(tmp_path: Path) -> None:
+    with emulator(time_scale=0.05) as emu:
+        ex = _executor(emu, tmp_path, profile_for(emu.port, hold_timeout_s=1.0))
+        ex.reset(RNG)
+        threading.Thread(target=lambda: (_until(lambda: emu.motion_count >= 5), emu.press_hold())).start()
+        t0 = time.monotonic()
+        result = ex.execute(small_plan(), RNG)
+        assert result.aborted and result.reason.startswith("hold:") and "Hold:0" in result.reason
+        assert "resume it (cycle start, ~)" in result.reason and "brush lifted to Z 5" in result.reason
+        assert "connection lost" not in result.reason and ex.holds  # told the operator
+        assert emu.resets_in_motion == 0 and "$X" not in emu.log  # reset after a complete hold
+        assert time.monotonic() - t0 < 6.0
+        ex.close()
+
+
+@pytest.mark.parametrize("policy", ["g53", "require_zero", "clear"])
+def test_work_offsets_never_move_the_machine_outside_the_envelope(tmp_path: Path, policy: str) -> None:
+    with emulator() as emu:
+        emu.set_offset("G54", (300.0, -250.0, 7.0))  # would put the drawing off the bed
+        prof = profile_for(emu.port, work_offsets=policy)
+        ex = _executor(emu, tmp_path, prof)
+        ex.reset(RNG)
+        plan = small_plan()
+        result = ex.execute(plan, RNG)
+        assert_inside(emu, prof)
+        if policy == "require_zero":
+            assert result.aborted and "work offset active (G54+G92+TLO: X300 Y-250 Z7)" in result.reason
+            assert emu.motion_lines() == [] and "G10 L2 P1" in result.reason
+            return
+        assert not result.aborted, result.reason
+        expected = [t for t in (ln.target for ln in build_program(plan, prof, (0, 0, 10, 0, 0), "XYZ").motion_lines)]
+        # the machine went exactly where the program says, in machine coordinates
+        assert [t[:3] for t in emu.targets[-len(expected):]] == [t[:3] for t in expected]  # type: ignore[index]
+        if policy == "g53":
+            assert all(ln.startswith("G53 ") for ln in emu.motion_lines())
+            assert emu.wco[:3] == (300.0, -250.0, 7.0)  # left alone
+        else:
+            assert "G92.1" in emu.log and any(ln.startswith("G10 L2 P1 X0 Y0 Z0") for ln in emu.log)
+            assert emu.wco == (0.0,) * 5
+        ex.close()
+
+
+def test_wpos_reports_are_turned_into_machine_positions() -> None:
+    # $10=0: WPos and no Bf; WCO only every few reports: the driver carries it over
+    with emulator(status_mask=0) as emu:
+        emu.set_offset("G54", (100.0, 50.0, -2.0, 0.0, 0.0))
+        with GrblDriver(emu.port, reply_timeout_s=0.5, connect_timeout_s=0.5) as drv:
+            drv.send("G53 G0 X120 Y80 Z10")
+            for _ in range(12):  # most of these carry no WCO field
+                st = drv.wait_idle(5.0)
+                assert st.reported_wpos and st.mpos[:3] == (120.0, 80.0, 10.0)
+                assert st.wpos[:3] == (20.0, 30.0, 12.0)
+    assert parse_status("<Idle|WPos:1.000,2.000,3.000>") is not None  # no WCO yet: taken as 0
+
+
+def test_three_axis_build_gets_no_a_or_b_words(tmp_path: Path) -> None:
+    with emulator(axes="XYZ") as emu:
+        # the 5-axis profile on a 3-axis controller: refused on connect, saying what to change
+        ex5 = _executor(emu, tmp_path)
+        r = ex5.execute(small_plan(), RNG)
+        assert r.aborted and "reports axes XYZ" in r.reason and "serial.axes: XYZ" in r.reason
+        assert emu.motion_lines() == []
+        prof = profile_for(emu.port, axes="XYZ")
+        ex = _executor(emu, tmp_path, prof)
+        ex.reset(RNG)
+        # a plan that rotates the brush: refused before anything moves
+        r = ex.execute(small_plan(rotation=30.0), RNG)
+        assert r.aborted and "brush rotation (A)" in r.reason and "axes XYZ" in r.reason
+        assert emu.motion_lines() == []
+        r = ex.execute(small_plan(), RNG)
+        assert not r.aborted, r.reason
+        assert emu.motion_lines() and not any("A" in ln or "B" in ln for ln in emu.log if not ln.startswith("$"))
+        assert_inside(emu, prof)
+        ex.close()
+
+
+def test_a_words_on_a_three_axis_grblhal_are_error_36_until_cleared() -> None:
+    with emulator(axes="XYZ") as emu, GrblDriver(emu.port, reply_timeout_s=0.5, connect_timeout_s=0.5) as drv:
+        assert drv.axes == "XYZ"
+        with pytest.raises(Exception, match="axis A is not on this controller"):
+            drv.send("G1 X1 A0 F100")  # the driver never sends it...
+        assert "G1 X1 A0 F100" not in emu.log
+        drv.axes = None  # ... so bypass it to see what the firmware does
+        with pytest.raises(ControllerError, match=r"error:36 .*unused value words"):
+            drv.send("G1 X1 A0 F100")
+        with pytest.raises(ControllerError, match="error:36"):
+            drv.send("G0 Z5")  # grblHAL holds the error: a good line gets it too
+        drv.send("")  # an empty line clears it
+        drv.send("G0 Z5")
+
+
+def test_controller_error_mid_program_is_cleared_before_the_lift(tmp_path: Path) -> None:
+    # after error:N grblHAL refuses every line with the same error: the lift must still work
+    with emulator(faults=Faults(error_at_motion=6, error_code=33)) as emu:
+        ex = _executor(emu, tmp_path)
+        ex.reset(RNG)
+        result = ex.execute(small_plan(), RNG)
+        assert result.aborted and "error:33" in result.reason and "motion command target is invalid" in result.reason
+        assert "brush lifted to Z 5" in result.reason and emu.position[2] == 5.0
+        assert emu.state == "Idle" and "$X" not in emu.log
+        again = ex.execute(small_plan(), RNG)  # the next execution starts clean
+        assert not again.aborted, again.reason
+        ex.close()
+
+
+def test_reset_in_motion_raises_alarm_3_and_is_not_unlocked(tmp_path: Path) -> None:
+    with emulator(time_scale=0.05) as emu:
+        ex = _executor(emu, tmp_path)
+        ex.reset(RNG)
+        threading.Thread(target=lambda: (_until(lambda: emu.motion_count >= 6 and emu.state == "Run"),
+                                         emu.press_reset())).start()
+        result = ex.execute(small_plan(), RNG)
+        assert result.aborted and "ALARM:3" in result.reason and "reset while in motion" in result.reason
+        assert "NOT unlocked" in result.reason and "re-home the machine ($H)" in result.reason
+        assert emu.state == "Alarm" and "$X" not in emu.log and emu.resets_in_motion == 1
+        n_moves = len(emu.motion_lines())
+        again = ex.execute(small_plan(), RNG)  # refused: the operator must re-home first
+        assert again.aborted and "not Idle" in again.reason and "ALARM:3" in again.reason
+        assert len(emu.motion_lines()) == n_moves
+        ex.close()
+
+
+def test_reconnect_drains_a_late_ok_and_waits_for_idle(tmp_path: Path) -> None:
+    # a previous session left a program running: its late ok must not shift our replies
+    with emulator(time_scale=0.05) as emu:
+        with GrblDriver(emu.port, reply_timeout_s=0.5, connect_timeout_s=0.5) as old:
+            old._write_raw(b"G53 G0 X300 Y300\nM2\n")  # noqa: SLF001 - a sender that just leaves
+            _until(lambda: emu.state == "Run")
+        ex = _executor(emu, tmp_path)
+        st = ex.connect()
+        assert st.idle and emu.position[:2] == (300.0, 300.0)
+        assert "ok" in ex.driver.stale_replies  # the M2's ok, filed away rather than counted
+        result = ex.execute(small_plan(), RNG)
+        assert not result.aborted, result.reason
+        assert result.info["lines_sent"] == result.info["lines_total"]
+        ex.close()
+
+
+def test_tables_are_complete() -> None:
+    assert all(k in ERROR_CODES for k in range(1, 59)) and 79 in ERROR_CODES and 84 in ERROR_CODES
+    assert sorted(ALARMS) == list(range(1, 19))
+    kept = {k for k, v in ALARMS.items() if v.position_kept}
+    assert 2 in kept and not {1, 3, 10, 11} & kept
+
+
+def test_profile_rejects_bad_axes(tmp_path: Path) -> None:
+    from planners.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="serial.axes"):
+        replace(HardwareProfile(), serial=replace(HardwareProfile().serial, axes="XYQ"))

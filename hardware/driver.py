@@ -560,7 +560,7 @@ class GrblDriver:
                     else:
                         held_since = None
                     if st.state == "Alarm":
-                        code = self.alarms[-1] if self.alarms else 0
+                        code = int(st.substate) if st.substate.isdigit() else (self.alarms[-1] if self.alarms else 0)
                         raise ControllerError(self.port, None, f"ALARM:{code}" if code else "Alarm",
                                               Reply("alarm", code).meaning if code
                                               else "controller in alarm state")

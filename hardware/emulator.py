@@ -468,6 +468,8 @@ class ProtocolEmulator:
         if self._planner and self._planner[0].start is not None and self.state in ("Run", "Hold"):
             pos = self._interp(self._planner[0])
         state = f"{self.state}:{self.substate}" if self.substate else self.state
+        if self.state == "Alarm" and self.alarm_code and self.flavour == "grblhal":
+            state = f"Alarm:{self.alarm_code}"  # grblHAL reports the code as the substate
         mask = int(self.settings.get(10, 1))
         fields: dict[str, str] = {}
         if mask & 2:

@@ -5,7 +5,8 @@ asserts: a ``max_iterations``-execution episode of a drawing through the env, th
 :class:`~hardware.executor.HardwareExecutor` built from ``configs/hardware/example.yaml`` with
 only the port changed, against :class:`~hardware.emulator.ProtocolEmulator` over a real pty
 (grblHAL, 5 axes, a 100-block planner, motion timing scaled by ``time_scale``). The camera
-is a folder camera showing the target ink on the marked sheet (there is no camera here).
+is a folder camera showing the target ink, a little thinner, on the marked sheet (there is
+no camera here; thinner, so the loop is not accepted early and runs every execution).
 """
 
 from __future__ import annotations
@@ -47,7 +48,9 @@ def run_episode(drawing: str = "tiger", time_scale: float = 1.0, max_iterations:
                        max_iterations=max_iterations)
         u = env.unwrapped
         layout = ex.layout_for(u.plan_for(d))
-        cv2.imwrite(str(frames / "f000.png"), render_sheet(layout, ink=d.ink))
+        # a thinner line than the target: not accepted, so the loop runs all its executions
+        thin = cv2.erode(d.ink.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+        cv2.imwrite(str(frames / "f000.png"), render_sheet(layout, ink=thin))
         t0 = time.perf_counter()
         _, info = env.reset(seed=seed, options={"drawing": d})
         results.append(_result(u.last_execution))

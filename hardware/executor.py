@@ -123,7 +123,7 @@ class HardwareExecutor:
 
     def _state_advice(self, st: Status) -> str:
         if st.state == "Alarm":
-            code = self.driver.alarms[-1] if self.driver.alarms else 0
+            code = int(st.substate) if st.substate.isdigit() else (self.driver.alarms[-1] if self.driver.alarms else 0)
             info = ALARMS.get(code)
             what = describe_alarm(code) if code else "alarm (locked; the code was raised before this connection)"
             todo = info.operator if info else "home ($H), or unlock ($X) if you know the position is right"

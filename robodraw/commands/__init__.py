@@ -15,4 +15,5 @@ COMMANDS: tuple[str, ...] = (
     "stroke",
     "footprint",
     "bench",
+    "hardware",
 )

@@ -40,12 +40,19 @@ def run(args: argparse.Namespace) -> int:
         summary = run_logged(env, policy, drawing, out, args.seed,
                              meta={"policy": args.policy, "env_id": args.env_id, "backend": args.backend},
                              resume=args.resume, progress=None if args.json else print_progress)
+        last = env.unwrapped.last_execution
     finally:
         env.close()
+    reason = last.reason if last is not None and last.aborted else ""
+    if reason:  # e.g. the robot stopped: say why, and fail the command
+        summary["aborted"] = reason
     if args.json:
         print(json.dumps(summary))
     else:
         verdict = "accepted" if summary["terminated"] else f"not accepted ({summary['reason']})"
         print(f"{verdict} after {summary['iterations']} executions; montage: {summary.get('montage')}",
               file=sys.stdout)
+    if reason:
+        print(f"robodraw run: execution {summary['iterations']} aborted: {reason}", file=sys.stderr)
+        return 1
     return 0

@@ -1,0 +1,79 @@
+"""``robodraw hardware check`` and ``robodraw run``'s exit status on an abort, over the pty."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from robodraw.cli import main
+from tests.hardware_helpers import emulator, program_log
+
+
+def _profile(tmp: Path, port: str, extra: str = "") -> Path:
+    p = tmp / "robot.yaml"
+    p.write_text(f"serial: {{port: {port}, reply_timeout_s: 1.0, connect_timeout_s: 0.5{extra}}}\n")
+    return p
+
+
+def test_check_reports_a_ready_controller_and_moves_nothing(tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture[str]) -> None:
+    with emulator() as emu:
+        assert main(["hardware", "check", "--hardware-profile", str(_profile(tmp_path, emu.port)), "--json"]) == 0
+        rep = json.loads(capsys.readouterr().out)
+        assert rep["firmware"] == "grblHAL" and rep["axes"] == "XYZAB" and rep["state"] == "Idle"
+        assert rep["planner_blocks"] == 35 and rep["settings"]["$130"] == 800 and rep["ok"]
+        assert emu.motion_lines() == [] and program_log(emu) == []  # only "", $I, $#, $G, $$
+
+
+def test_check_lists_what_to_fix(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with emulator(axes="XYZ", settings={20: 0, 130: 500}) as emu:
+        emu.set_offset("G54", (5.0, 0.0, 0.0))
+        prof = _profile(tmp_path, emu.port, ", work_offsets: require_zero")
+        assert main(["hardware", "check", "--hardware-profile", str(prof)]) == 1
+        out = capsys.readouterr().out
+        assert "axes XYZ but serial.axes is XYZAB" in out and "set serial.axes: XYZ" in out
+        assert "soft limits are off ($20=0)" in out
+        assert "safety.x spans 800 but $130 (X max travel) is 500" in out
+        assert "work offset active (G54+G92: X5)" in out
+        assert emu.motion_lines() == []
+
+
+def test_check_names_the_alarm_and_its_remedy(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with emulator(time_scale=0.05) as emu:
+        from hardware.driver import GrblDriver
+
+        with GrblDriver(emu.port, reply_timeout_s=1.0, connect_timeout_s=0.5) as drv:
+            drv.send("G53 G0 X400 Y400")
+            emu.press_reset()  # reset in motion: ALARM:3
+        assert main(["hardware", "check", "--hardware-profile", str(_profile(tmp_path, emu.port))]) == 1
+        out = capsys.readouterr().out
+        assert "state Alarm" in out and "re-home the machine ($H)" in out
+
+
+def test_run_exits_non_zero_with_the_reason_when_the_episode_aborts(tmp_path: Path,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    from hardware.emulator import Faults
+
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    cv2.imwrite(str(frames / "f.png"), np.full((64, 64, 3), 240, np.uint8))
+    camera = f"camera: {{kind: folder, source: {frames}}}\n"
+    with emulator(faults=Faults(alarm_at_motion=3, alarm_code=1)) as emu:  # a limit switch, at reset
+        prof = tmp_path / "robot.yaml"
+        prof.write_text(f"serial: {{port: {emu.port}, reply_timeout_s: 1.0, connect_timeout_s: 0.5}}\n" + camera)
+        code = main(["run", "tiger", "--backend", "hardware", "--hardware-profile", str(prof),
+                     "--out", str(tmp_path / "run"), "--max-iterations", "1"])
+        err = capsys.readouterr().err
+        assert code == 1, err
+        assert "execution 1 aborted: controller:" in err and "ALARM:1" in err and "re-home ($H)" in err
+    with emulator(axes="XYZ") as emu:  # the 5-axis profile on a 3-axis build: refused, exit 2
+        prof.write_text(f"serial: {{port: {emu.port}, reply_timeout_s: 1.0, connect_timeout_s: 0.5}}\n" + camera)
+        code = main(["run", "tiger", "--backend", "hardware", "--hardware-profile", str(prof),
+                     "--out", str(tmp_path / "run2")])
+        err = capsys.readouterr().err
+        assert code == 2 and "reports axes XYZ" in err and "serial.axes: XYZ" in err
+        assert emu.motion_lines() == []

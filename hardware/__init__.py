@@ -1,9 +1,13 @@
 """Real-robot backend: motion-controller drivers, camera capture, safety envelope, run logs.
 
 ``profile`` (the robot's YAML), ``safety`` (the envelope every command is checked against),
-``protocol`` + ``program`` (the GRBL-like dialect and the plan → lines translation, through
-``planners.export_gcode``), ``driver`` (pyserial, the ``[hardware]`` extra), ``emulator`` (the
-controller on a real pty, for tests and dry runs), ``camera``, ``executor``
-(:class:`~hardware.executor.HardwareExecutor`, the env's Executor), ``runlog`` (wire logs).
+``protocol`` (grbl 1.1 / grblHAL: replies, status reports, the full error and alarm tables
+and the alarm policy) + ``program`` (the plan → lines translation through
+``planners.export_gcode``: only the controller's axes, G53, a time limit from lengths and
+feeds), ``driver`` (pyserial, the ``[hardware]`` extra: streaming, ``?`` polling, completion
+by state, holds, stops), ``emulator`` (grblHAL on a real pty, for tests and dry runs),
+``check`` (``robodraw hardware check``), ``episode`` (a whole episode on the emulator),
+``camera``, ``executor`` (:class:`~hardware.executor.HardwareExecutor`, the env's Executor),
+``runlog`` (wire logs).
 Nothing here is imported by the env; only the command line builds it.
 """

@@ -1,8 +1,11 @@
 """Benchmarks of the hardware path (``robodraw bench --only hardware``).
 
-Figures: ok-acknowledged streaming rate to the emulator over a real pty (the driver's own
-overhead: a real controller adds its planning and motion time), and the time to build and
-safety-check the program of a 30-stroke, 580 × 580 px plan. Medians over repeats.
+Figures: ok-acknowledged streaming rate to the emulator over a real pty with motion time
+switched off (the driver's own overhead: a real controller adds its planning and motion
+time), the time to build and safety-check the program of a 30-stroke, 580 × 580 px plan
+(medians over repeats), and one 3-execution episode of the bundled tiger with the shipped
+example profile on the emulator at real grblHAL timing (``quick``: 20x faster), with the
+number of executions completed, of timeouts, and how late the ``ok`` to ``M2`` came.
 """
 
 from __future__ import annotations
@@ -40,16 +43,26 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     rates: dict[str, list[float]] = {"ack": [], "buffered": []}
     for _ in range(reps):  # both modes interleaved in one process: same load for both
         for mode in ("ack", "buffered"):
-            with ProtocolEmulator() as emu, GrblDriver(emu.port, reply_timeout_s=2.0, connect_timeout_s=1.0,
+            with ProtocolEmulator(time_scale=0.0) as emu, GrblDriver(emu.port, reply_timeout_s=2.0, connect_timeout_s=1.0,
                                                         envelope=env, mode=mode) as drv:  # type: ignore[arg-type]
                 t0 = time.perf_counter()
                 drv.stream(lines)
                 rates[mode].append(n_lines / (time.perf_counter() - t0))
-                if len(emu.log) != n_lines or emu.overflows:
+                if len([ln for ln in emu.log if ln.startswith("G1")]) != n_lines or emu.overflows:
                     raise RuntimeError(f"{mode} streaming lost lines: {len(emu.log)}/{n_lines}, "
                                        f"{emu.overflows} buffer overflows")
     ack, buf = statistics.median(rates["ack"]), statistics.median(rates["buffered"])
+    from hardware.episode import run_episode
+
+    scale = 0.05 if quick else 1.0
+    ep = run_episode("tiger", time_scale=scale, max_iterations=3, planner_blocks=100)
+    done = sum(not e["aborted"] and e["lines_sent"] == e["lines_total"] for e in ep["executions"])
     return {
+        "hardware_tiger_episode_time_scale": scale,
+        "hardware_tiger_episode_s": round(ep["seconds"], 1),
+        "hardware_tiger_executions_complete": f"{done}/{len(ep['executions'])}",
+        "hardware_tiger_timeouts": ep["timeouts"],
+        "hardware_tiger_m2_ok_latency_s_median": round(statistics.median(ep["m2_ok_latency_s"]), 2),
         "hardware_program_lines_30_strokes": len(prog.lines),
         "hardware_build_and_check_ms_30_strokes": round(1000 * statistics.median(check_s), 2),
         "hardware_stream_lines_per_s_pty_ack": round(ack, 1),

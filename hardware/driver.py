@@ -376,7 +376,8 @@ class GrblDriver:
                                 "resume it (cycle start, ~) or stop the run")
                     else:
                         held_since = None
-                    if st.idle and (st.planner_free is None or self._planner_empty(st)):
+                    dwell = what.upper().startswith("G4")  # Idle during a dwell is normal
+                    if st.idle and not dwell and self._planner_empty(st):
                         idle_since = idle_since or now
                         if now - idle_since > self.reply_timeout_s:
                             raise self._lost(f"controller is Idle with an empty planner but never "

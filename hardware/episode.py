@@ -60,7 +60,15 @@ def run_episode(drawing: str = "tiger", time_scale: float = 1.0, max_iterations:
             results.append(_result(u.last_execution))
         seconds = time.perf_counter() - t0
         env.close()
+        m2_latency = []  # how long after receiving M2 its ok went out (the remaining motion)
+        for t_in, line in emu.received_at:
+            if line.startswith("M2"):
+                t_ok = next((t for t, txt in emu.sent_at if t >= t_in and txt == "ok"), None)
+                if t_ok is not None:
+                    m2_latency.append(t_ok - t_in)
         return {"executions": results, "seconds": seconds, "reason": info.get("reason", ""),
+                "m2_ok_latency_s": m2_latency,
+                "timeouts": sum(("timeout" in r["reason"]) or ("no reply" in r["reason"]) for r in results),
                 "emulator_log": list(emu.log), "targets": list(emu.targets),
                 "max_planned": emu.max_planned, "overflows": emu.overflows,
                 "resets_in_motion": emu.resets_in_motion, "axes": emu.axes,

@@ -30,7 +30,6 @@ REALTIME_HOLD = b"!"
 REALTIME_RESUME = b"~"
 REALTIME_RESET = b"\x18"
 REALTIME = (REALTIME_STATUS, REALTIME_HOLD, REALTIME_RESUME, REALTIME_RESET)
-BANNER = "Grbl 1.1h ['$' for help]"
 
 # grbl 1.1 / grblHAL status codes (grblHAL core errors.h; 1-38 are grbl 1.1's own numbering)
 ERROR_CODES: dict[int, str] = {

@@ -254,3 +254,37 @@ def test_profile_rejects_bad_axes(tmp_path: Path) -> None:
 
     with pytest.raises(ConfigError, match="serial.axes"):
         replace(HardwareProfile(), serial=replace(HardwareProfile().serial, axes="XYQ"))
+
+
+def test_the_picture_is_taken_with_the_machine_idle_and_parked(tmp_path: Path) -> None:
+    with emulator(time_scale=0.05, planner_blocks=100) as emu:
+        prof = profile_for(emu.port)
+        prof = replace(prof, motion=replace(prof.motion, park_x_mm=750.0, park_y_mm=680.0))
+        ex = _executor(emu, tmp_path, prof)
+        seen: list[tuple[str, tuple[float, ...]]] = []
+        cam = ex.camera
+        capture = cam.capture
+
+        def watching() -> np.ndarray:
+            seen.append((emu.state, emu.position))
+            return capture()
+
+        cam.capture = watching  # type: ignore[method-assign]
+        ex.reset(RNG)
+        result = ex.execute(small_plan(), RNG)
+        assert not result.aborted, result.reason
+        assert seen == [("Idle", (750.0, 680.0, 5.0, 0.0, 0.0))] and emu.planned == 0
+        ex.close()
+
+
+def test_a_held_controller_is_refused_on_connect_with_what_to_do(tmp_path: Path) -> None:
+    with emulator() as emu:
+        ex = _executor(emu, tmp_path)
+        ex.reset(RNG)
+        emu.press_hold()  # Idle + feed hold: Hold:0
+        result = ex.execute(small_plan(), RNG)
+        assert result.aborted and "Hold:0, not Idle" in result.reason and "cycle start (~)" in result.reason
+        assert emu.motion_lines() == []
+        emu.press_cycle_start()
+        assert not ex.execute(small_plan(), RNG).aborted
+        ex.close()

@@ -6,10 +6,19 @@
 name: thesis-5-axis
 
 serial:
-  port: /dev/ttyUSB0        # the controller's serial device (GRBL-like line protocol)
+  port: /dev/ttyUSB0        # the controller's serial device (grbl 1.1 / grblHAL)
   baud: 115200
+  axes: XYZAB               # the robot's axes as $I's [AXS:] names them; a controller lacking
+                            #   one is refused on connect (a 3-axis build: XYZ, and plans that
+                            #   rotate/pitch the brush are refused before anything moves)
+  work_offsets: g53         # g53: every move in machine coordinates (offsets ignored);
+                            # require_zero: refuse while G54-G59/G92 offsets are active;
+                            # clear: zero the active offset (G10 L2, EEPROM) and G92 first
   connect_timeout_s: 2.0    # wait for the banner / a status report after opening the port
-  reply_timeout_s: 10.0     # longest wait for one line's "ok" (the longest single move must fit)
+  reply_timeout_s: 10.0     # how long the controller may answer neither a line nor '?' before
+                            #   the port counts as lost (a busy controller still answers '?';
+                            #   waiting for motion has its own limit from the program's length)
+  hold_timeout_s: 600.0     # how long a feed hold may last before the execution is stopped
   home_timeout_s: 120.0     # how long $H may take
   home_on_connect: false    # run $H (home on the limit switches) when the port is first opened
   streaming: ack            # ack: one line in flight, stops exactly at a refused line;
@@ -53,6 +62,7 @@ camera:
   warmup_frames: 3          # frames dropped before the kept one (auto-exposure, stale buffer)
   settle_s: 0.5             # wait after parking before the picture
 
-lift_after_estop: true      # after an e-stop: reset, unlock ($X) and raise the brush to pen-up
+lift_after_estop: true      # after an e-stop: hold until stopped, reset (position kept) and raise
+                            #   the brush to pen-up; never unlocks an alarm that lost position
 log_dir: ""                 # set (e.g. runs/robot-wire) to keep each execution's program (.nc)
                             # and a timed serial transcript (.serial.jsonl); "" = off

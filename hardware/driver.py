@@ -206,17 +206,21 @@ class GrblDriver:
                                   self.reply_timeout_s * 6, "the controller to finish its motion")
             self.drain()
         self._command("")  # an empty line clears grblHAL's held error; its ok proves the 1:1 sync
-        build_lines: list[str] = []
         if st.state in ("Idle", "Alarm"):
-            build_lines = self.query("$I")
-            self.info.build = parse_build_info(build_lines)
-            self.info.offsets = parse_offsets(self.query("$#"))
-        self.info.modes = parse_modes(self.query("$G"))
+            self.read_build()
+        else:
+            self.info.modes = parse_modes(self.query("$G"))
+        self.info.status = self.status()
+
+    def read_build(self) -> ControllerInfo:
+        """``$I`` (firmware, axes, planner and receive buffer sizes), ``$#`` and ``$G``; the
+        controller must be Idle or in Alarm (grbl answers ``error:8`` otherwise)."""
+        self.info.build = parse_build_info(self.query("$I"))
+        self.axes = self.info.build.axes
+        self.refresh_offsets()
         if self._wco is None and self.info.offsets:
             self._wco = self.info.work_offset()  # until a report carries WCO: itself
-        if build_lines:
-            self.axes = self.info.build.axes
-        self.info.status = self.status()
+        return self.info
 
     def drain(self, quiet_s: float = 0.15, limit_s: float = 2.0) -> list[str]:
         """Read and file away everything the controller sends until it is quiet for ``quiet_s``."""

@@ -73,6 +73,7 @@ class HardwareExecutor:
         self.executions = 0
         self.serial_log = SerialLog(profile.log_dir) if profile.log_dir else None
         self._homed = False
+        self._rates_read = False
         self.rates = MachineRates()
         self.holds: list[str] = []
         """Every hold reported to the operator (state text), in order."""
@@ -98,27 +99,35 @@ class HardwareExecutor:
         d = self.driver
         if not d.is_open:
             d.open()
-            have = d.info.build.axes
-            if d.axes is not None:
-                missing = [a for a in self.profile.serial.axes.upper() if a not in have]
-                if missing:
-                    d.close()
-                    raise HardwareError(
-                        f"serial port {d.port}: the controller reports axes {have} ([AXS:] of $I) but "
-                        f"the profile's serial.axes is {self.profile.serial.axes}: flash a build with "
-                        f"{', '.join(missing)} or set serial.axes: {have}")
-            with contextlib.suppress(HardwareError):
-                if d.last_status is None or d.last_status.state in ("Idle", "Alarm"):
-                    self.rates = MachineRates.from_settings(d.settings())
-            if self.profile.serial.home_on_connect and not self._homed:
-                d.home(self.profile.serial.home_timeout_s)
-                self._homed = True
+            self._rates_read = False
         st = d.status()
         if st.state in ("Run", "Jog", "Home"):
             st = d.wait_idle(max(30.0, 6 * d.reply_timeout_s), "the controller to finish moving")
+        if d.axes is None and st.state in ("Idle", "Alarm"):
+            d.read_build()  # it was busy or held when the port was opened
+        if d.axes is not None:
+            have = d.info.build.axes
+            missing = [a for a in self.profile.serial.axes.upper() if a not in have]
+            if missing:
+                d.close()
+                raise HardwareError(
+                    f"serial port {d.port}: the controller reports axes {have} ([AXS:] of $I) but "
+                    f"the profile's serial.axes is {self.profile.serial.axes}: flash a build with "
+                    f"{', '.join(missing)} or set serial.axes: {have}")
+        if not self._rates_read and st.state in ("Idle", "Alarm"):
+            with contextlib.suppress(HardwareError):
+                self.rates = MachineRates.from_settings(d.settings())
+                self._rates_read = True
+        if self.profile.serial.home_on_connect and not self._homed and st.state in ("Idle", "Alarm"):
+            d.home(self.profile.serial.home_timeout_s)
+            self._homed = True
+            st = d.status()
         if not st.idle:
-            d_state = self._state_advice(st)
-            raise HardwareError(f"serial port {d.port}: controller is in {st.text}, not Idle: {d_state}")
+            raise HardwareError(f"serial port {d.port}: controller is in {st.text}, not Idle: "
+                                f"{self._state_advice(st)}")
+        if d.axes is None:
+            raise HardwareError(f"serial port {d.port}: the controller did not answer $I (build info "
+                                "and axes): check that it runs grbl 1.1 or grblHAL")
         return st
 
     def _state_advice(self, st: Status) -> str:
@@ -198,8 +207,7 @@ class HardwareExecutor:
         except HardwareError as exc:
             return self._refused(layout, f"not connected: {exc}", info)
         try:
-            axes = emitted_axes(plan, self.profile, self.driver.info.build.axes
-                                if self.driver.axes is not None else self.profile.serial.axes, start)
+            axes = emitted_axes(plan, self.profile, self.driver.info.build.axes, start)
         except SafetyError as exc:
             return self._refused(layout, f"safety refusal: {exc}", info)
         program = build_program(plan, self.profile, start, axes)

@@ -288,3 +288,16 @@ def test_a_held_controller_is_refused_on_connect_with_what_to_do(tmp_path: Path)
         emu.press_cycle_start()
         assert not ex.execute(small_plan(), RNG).aborted
         ex.close()
+
+
+def test_held_at_open_then_resumed_still_reads_the_axes(tmp_path: Path) -> None:
+    with emulator(axes="XYZ") as emu:
+        emu.press_hold()
+        ex = _executor(emu, tmp_path, profile_for(emu.port, axes="XYZ"))
+        r = ex.execute(small_plan(), RNG)
+        assert r.aborted and "Hold:0, not Idle" in r.reason and ex.driver.axes is None
+        emu.press_cycle_start()
+        r = ex.execute(small_plan(rotation=10.0), RNG)  # $I read now: the A plan is refused
+        assert r.aborted and "brush rotation (A)" in r.reason and ex.driver.axes == "XYZ"
+        assert emu.motion_lines() == []
+        ex.close()

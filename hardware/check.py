@@ -97,6 +97,8 @@ def _compare(rep: CheckReport, profile: HardwareProfile, state: str, alarm: int)
     if not st:
         notes.append("settings ($$) not read: the controller was not Idle")
         return
+    if st.get(13, 0):
+        fix.append("status reports are in inches ($13=1) but the profile is in mm: set $13=0")
     if not st.get(20, 0):
         fix.append("soft limits are off ($20=0): the controller will not refuse a move beyond its travel; "
                    "enable homing ($22=1) and soft limits ($20=1)")

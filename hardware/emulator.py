@@ -482,6 +482,8 @@ class ProtocolEmulator:
             fields["WCO"] = ",".join(f"{v:.3f}" for v in self.wco[:n])
             self._wco_dirty = False
         shown = pos if mask & 1 else tuple(p - o for p, o in zip(pos, self.wco))
+        if self.settings.get(13, 0):  # $13=1: report in inches (linear axes only)
+            shown = tuple(v / 25.4 if k < 3 else v for k, v in enumerate(shown))
         return format_status(state, shown, fields, wpos=not mask & 1, n_axes=n)
 
     # --- the line parser ---------------------------------------------------------------------

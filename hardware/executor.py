@@ -115,9 +115,15 @@ class HardwareExecutor:
                     f"the profile's serial.axes is {self.profile.serial.axes}: flash a build with "
                     f"{', '.join(missing)} or set serial.axes: {have}")
         if not self._rates_read and st.state in ("Idle", "Alarm"):
-            with contextlib.suppress(HardwareError):
-                self.rates = MachineRates.from_settings(d.settings())
+            settings: dict[int, float] = {}
+            with contextlib.suppress(ControllerError):
+                settings = d.settings()
+                self.rates = MachineRates.from_settings(settings)
                 self._rates_read = True
+            if settings.get(13, 0):
+                d.close()
+                raise HardwareError(f"serial port {d.port}: the controller reports positions in inches "
+                                    "($13=1) but the envelope is in mm: set $13=0")
         if self.profile.serial.home_on_connect and not self._homed and st.state in ("Idle", "Alarm"):
             d.home(self.profile.serial.home_timeout_s)
             self._homed = True

@@ -95,6 +95,8 @@ class SafetyEnvelope:
             block = parse_block(command)
         except InputError as exc:
             raise SafetyError(f"refused {command!r}: not a line the envelope can verify ({exc})") from None
+        if any(c in ("G10", "G92", "G92.1") for c in block.codes) and not block.is_motion:
+            return  # sets a coordinate offset: its axis words are not a place the machine goes
         for axis in AXES:
             if axis in block.words:
                 bad = self.axis_violation(axis, block.words[axis])

@@ -301,3 +301,10 @@ def test_held_at_open_then_resumed_still_reads_the_axes(tmp_path: Path) -> None:
         assert r.aborted and "brush rotation (A)" in r.reason and ex.driver.axes == "XYZ"
         assert emu.motion_lines() == []
         ex.close()
+
+
+def test_inch_reports_are_refused_before_drawing(tmp_path: Path) -> None:
+    with emulator(settings={13: 1}) as emu:
+        ex = _executor(emu, tmp_path)
+        r = ex.execute(small_plan(), RNG)
+        assert r.aborted and "inches ($13=1)" in r.reason and emu.motion_lines() == []

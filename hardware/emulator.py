@@ -143,12 +143,12 @@ class ProtocolEmulator:
 
     def __init__(self, limits: SoftLimits | None = None, *, start: Pos = (0.0, 0.0, 10.0, 0.0, 0.0),
                  faults: Faults | None = None, banner: bool = True, rx_buffer_bytes: int = 128,
-                 axes: str = "XYZAB", flavour: Flavour = "grblhal", planner_blocks: int = 35,
+                 axes: str | None = None, flavour: Flavour = "grblhal", planner_blocks: int = 35,
                  time_scale: float = 1.0, settings: dict[int, float] | None = None,
                  status_mask: int | None = None) -> None:
         self.limits = limits or SoftLimits()
         self.faults = faults or Faults()
-        self.axes = axes.upper()
+        self.axes = (axes or ("XYZAB" if flavour == "grblhal" else "XYZ")).upper()  # grbl 1.1: 3 axes
         self.flavour: Flavour = flavour
         self.planner_blocks = planner_blocks
         self.time_scale = float(time_scale)

@@ -308,3 +308,29 @@ def test_inch_reports_are_refused_before_drawing(tmp_path: Path) -> None:
         ex = _executor(emu, tmp_path)
         r = ex.execute(small_plan(), RNG)
         assert r.aborted and "inches ($13=1)" in r.reason and emu.motion_lines() == []
+
+
+def test_motion_past_its_time_limit_is_stopped_and_named(tmp_path: Path,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    import hardware.program as program
+
+    # a limit of 1 % of the motion time + 0.2 s: the machine (at 1/20 of real time) overruns it
+    monkeypatch.setattr(program, "TIME_MARGIN", 0.01)
+    monkeypatch.setattr(program, "TIME_SLACK_S", 0.2)
+    with emulator(time_scale=0.05) as emu:
+        ex = _executor(emu, tmp_path)
+        ex.reset(RNG)
+        result = ex.execute(small_plan(), RNG)
+        assert result.aborted and result.reason.startswith("timeout:") and "time limit" in result.reason
+        assert "controller still Run" in result.reason and "brush lifted to Z 5" in result.reason
+        assert emu.resets_in_motion == 0  # held to a stop before the reset: position kept
+        ex.close()
+
+
+def test_grbl_1_1_is_three_axes_and_does_not_hold_errors() -> None:
+    with emulator(flavour="grbl") as emu, GrblDriver(emu.port, reply_timeout_s=0.5, connect_timeout_s=0.5) as drv:
+        assert drv.axes == "XYZ" and drv.info.build.firmware == "grbl"
+        drv.axes = None
+        with pytest.raises(ControllerError, match="error:20"):
+            drv.send("G1 X1 A0 F100")  # grbl 1.1 has no A word at all
+        drv.send("G0 Z5")  # and answers the next line on its own merits

@@ -34,9 +34,9 @@ def run_episode(drawing: str = "tiger", time_scale: float = 1.0, max_iterations:
     from hardware.executor import HardwareExecutor
     from hardware.profile import load_profile
     from hardware.sheet import render_sheet
-    from robodraw.inputs import resolve_drawing
+    from robodraw_env.corpus import bundled_drawing_path, load_image_drawing
 
-    d = resolve_drawing(drawing)
+    d = load_image_drawing(bundled_drawing_path(drawing) if not Path(drawing).exists() else drawing)
     prof = load_profile(EXAMPLE_PROFILE)
     results: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory() as tmp, ProtocolEmulator(

@@ -47,9 +47,13 @@ def run(args: argparse.Namespace) -> int:
                              meta={"policy": args.policy, "env_id": args.env_id, "backend": args.backend,
                                    "command": command},
                              resume=args.resume, progress=None if args.json else print_progress)
+        last = env.unwrapped.last_execution
     finally:
         env.close()
     summary["report"] = report_or_warning(out)
+    reason = last.reason if last is not None and last.aborted else ""
+    if reason:  # e.g. the robot stopped: say why, and fail the command
+        summary["aborted"] = reason
     if args.json:
         print(json.dumps(summary))
     else:
@@ -57,4 +61,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"{verdict} after {summary['iterations']} executions; montage: {summary.get('montage')}",
               file=sys.stdout)
         print(f"report: {summary['report']}")
+    if reason:
+        print(f"robodraw run: execution {summary['iterations']} aborted: {reason}", file=sys.stderr)
+        return 1
     return 0

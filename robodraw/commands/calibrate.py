@@ -18,6 +18,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--plot", default="", help="write the width/offset plot here (PNG)")
     p.add_argument("--fit", action="store_true", help="also fit the brush model to the data")
+    p.add_argument("--fit-surrogate", action="store_true",
+                   help="sim: fit the fast engine's constants to the tuft (robodraw_env/sim/surrogate.py)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -75,8 +77,16 @@ def run(args: argparse.Namespace) -> int:
         from robodraw_env.sim.fit import fit_calibration
 
         out["fit"] = fit_calibration(result).to_dict()
+    brush = None
+    if args.backend == "sim":
+        brush = executor.config.brush  # type: ignore[attr-defined]
+        if args.fit_surrogate:
+            from robodraw_env.sim.surrogate import fit_surrogate
+
+            out["surrogate"] = fit_surrogate(brush).to_dict()
     if args.plot:
-        plot_calibration(result, args.plot)
+        plot_calibration(result, args.plot, brush=brush if brush is not None and
+                         brush.engine == "tuft" else None)
         out["plot"] = args.plot
     if args.json:
         print(json.dumps(out))
@@ -87,4 +97,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"{z:8.2f} {w:11.3f} {o:16.3f}")
         if "fit" in out:
             print("fit:", out["fit"])
+        if "surrogate" in out:
+            print("surrogate fitted to the tuft:", out["surrogate"])
     return 0

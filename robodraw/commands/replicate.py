@@ -8,7 +8,8 @@ import argparse
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("replicate", help="thesis case 1: junctions connected per execution vs the thesis")
     p.add_argument("drawing", nargs="?", default="pavilion",
-                   help="image path or bundled name (default: pavilion, the case-1 stand-in)")
+                   help="image path, bundled name (default: pavilion, the case-1 stand-in), or "
+                        "synthetic:ID[:WIDTH_PX] for a generated drawing")
     p.add_argument("--seeds", type=int, default=8, help="episodes (seeds 0..N-1)")
     p.add_argument("--env-id", default="robodraw/Draw-v0")
     p.add_argument("--json", action="store_true")
@@ -24,7 +25,18 @@ def run(args: argparse.Namespace) -> int:
 
     if args.seeds < 1:
         raise InputError(f"--seeds must be >= 1, got {args.seeds}")
-    drawing = resolve_drawing(args.drawing)
+    if str(args.drawing).startswith("synthetic:"):
+        from robodraw_env.corpus import SyntheticSpec, drawing_by_id
+
+        parts = str(args.drawing).split(":")
+        try:
+            did = int(parts[1])
+            width = int(parts[2]) if len(parts) > 2 else 5
+        except (IndexError, ValueError):
+            raise InputError(f"drawing: expected synthetic:ID[:WIDTH_PX], got {args.drawing!r}") from None
+        drawing = drawing_by_id(did, SyntheticSpec(line_width_px=width))
+    else:
+        drawing = resolve_drawing(args.drawing)
     traces = run_case(drawing, list(range(args.seeds)), env_id=args.env_id)
     summary = summarize(traces)
     met = targets_met(summary)

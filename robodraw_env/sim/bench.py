@@ -1,7 +1,9 @@
 """Benchmarks of the sim executor: one execution of a 30-stroke 580×580 drawing.
 
-``sim_execute_ms`` is brush + ink + camera (target ≤ 50 ms); ``sim_execute_train_ms`` the
-training configuration (no camera); medians over repeats, after a warm-up run (caches).
+``sim_execute_ms`` is the fast surrogate's brush + ink + camera (target ≤ 50 ms);
+``sim_execute_train_ms`` the training configuration (no camera); ``sim_pavilion_tuft_ms`` the
+pymunk tuft on the bundled pavilion with the camera (target ≤ 300 ms), with the surrogate on
+the same plan and their ratio; medians over repeats, after a warm-up run (caches).
 ``*_cpu_ms`` are the same in process CPU time, which other jobs on a shared machine inflate
 less than wall time.
 """
@@ -50,7 +52,10 @@ def run_benchmarks(quick: bool = False) -> dict[str, float]:
     reps = 3 if quick else 15
     plan = synthetic_plan(np.random.default_rng(0))
     out: dict[str, float] = {}
-    for name, cfg in (("sim_execute_ms", SimConfig()),
+    from dataclasses import replace
+
+    fast_cam = SimConfig(brush=replace(BrushConfig(), engine="fast"))
+    for name, cfg in (("sim_execute_ms", fast_cam),
                       ("sim_execute_train_ms", training_config())):
         ex = SimExecutor(cfg)
         ex.reset(np.random.default_rng(1))
@@ -67,7 +72,23 @@ def run_benchmarks(quick: bool = False) -> dict[str, float]:
         if name == "sim_execute_ms":
             for k in ("dynamics", "ink", "camera"):
                 out[f"sim_{k}_ms"] = round(float(np.median([p[k] for p in parts[1:]])) * 1e3, 2)
-    # the pymunk reference engine vs the vectorised one, same single stroke
+    # the bundled pavilion, camera included: the pymunk tuft (camera envs' default) against
+    # the fast surrogate, same plan, same process
+    from robodraw_env.env import RoboDrawEnv
+
+    env = RoboDrawEnv()
+    from robodraw_env.corpus import bundled_drawing_path, load_image_drawing
+
+    pav = env.plan_for(load_image_drawing(bundled_drawing_path("pavilion")))
+    pav.z_offset_mm = -1.2
+    for name, cfg in (("sim_pavilion_tuft_ms", SimConfig()), ("sim_pavilion_fast_ms", fast_cam)):
+        ex = SimExecutor(cfg)
+        ex.reset(np.random.default_rng(1))
+        rng = np.random.default_rng(2)
+        out[name] = round(_median_ms(lambda ex=ex, rng=rng: ex.execute(pav, rng), max(3, reps // 3)), 1)
+    out["sim_pavilion_tuft_over_fast"] = round(out["sim_pavilion_tuft_ms"]
+                                               / max(out["sim_pavilion_fast_ms"], 1e-9), 1)
+    # the one-body pymunk reference engine vs the vectorised one, same single stroke
     p = BrushParams.from_config(BrushConfig())
     hold = [np.stack([np.arange(0, 30, 0.3), np.zeros(100)], axis=1)]
     depth = [np.full(100, 1.0)]

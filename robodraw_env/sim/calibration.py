@@ -178,16 +178,54 @@ def calibrate(executor: Executor, rng: np.random.Generator, lay: CalibrationLayo
     return CalibrationResult(list(lay.z_mm), w, off, skel, used, extras)
 
 
-def plot_calibration(result: CalibrationResult, path: str) -> None:
-    """Fig 4.14 (width vs z) and the Fig 5.3 offset (end offset vs z), side by side."""
+# thesis Fig 4.14, read off the figure: width grows about linearly with depth, ~1.2 mm at
+# z = -0.9 mm to ~2.1 mm at -1.8 mm (the case-1 lines are reached there)
+THESIS_FIG_4_14 = ((-0.9, 1.2), (-1.8, 2.1))
+
+
+def footprint_picture(brush: Any, depth_mm: float, px_per_mm: float = 20.0) -> np.ndarray:
+    """The tuft's ink footprint (a bool picture) mid-way along a straight stroke at a depth,
+    moving right: the union of the touching contact points' discs."""
+    from robodraw_env.sim.brush import BrushParams
+    from robodraw_env.sim.tuft import contact_points, simulate_tuft
+
+    p = BrushParams.from_config(brush)
+    hold = np.stack([np.arange(0, 30, 0.3), np.zeros(100)], axis=1)
+    r = simulate_tuft([hold], [np.full(100, depth_mm)], p, 0.3 / p.feed_mm_s, 1)
+    xy, rad = contact_points(p, r.nodes[0], np.full(len(r.nodes[0]), depth_mm), 24)
+    t = 60
+    size = int(12 * px_per_mm)
+    img = np.zeros((size, size), np.uint8)
+    c = np.array([size * 0.75, size / 2])  # the ferrule, drawn near the right
+    for (x, y), rr in zip(xy[t] - hold[t], rad[t]):
+        if rr > 0:
+            cv2.circle(img, (int(round(c[0] + x * px_per_mm)), int(round(c[1] + y * px_per_mm))),
+                       max(1, int(round(rr * px_per_mm))), 1, -1)
+    cv2.drawMarker(img, (int(c[0]), int(c[1])), 2, cv2.MARKER_CROSS, 10, 1)
+    return img
+
+
+def plot_calibration(result: CalibrationResult, path: str, brush: Any = None,
+                     footprint_z: tuple[float, ...] = (-0.3, -0.9, -1.8)) -> None:
+    """Fig 4.14 (width vs z) and the Fig 5.3 offset (end offset vs z), side by side; with a
+    tuft ``brush`` (``BrushConfig``), its footprints at three depths below them."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
+    if brush is None:
+        fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
+        feet = []
+    else:
+        fig = plt.figure(figsize=(9, 6.4))
+        gs = fig.add_gridspec(2, 6, height_ratios=[1.0, 0.8])
+        a, b = fig.add_subplot(gs[0, :3]), fig.add_subplot(gs[0, 3:])
+        feet = [fig.add_subplot(gs[1, 2 * i:2 * i + 2]) for i in range(len(footprint_z))]
     a.plot(result.z_mm, result.width_mm, "o-", label="measured (area/length)")
     a.plot(result.z_mm, result.width_skeleton_mm, "s--", alpha=0.6, label="skeleton median")
+    tz, tw = zip(*THESIS_FIG_4_14)
+    a.plot(tz, tw, "k:", marker="^", label="thesis Fig 4.14 (read off)")
     a.set_xlabel("z (mm)")
     a.set_ylabel("stroke width (mm)")
     a.invert_xaxis()
@@ -198,6 +236,12 @@ def plot_calibration(result: CalibrationResult, path: str) -> None:
     b.set_ylabel("ink stops short of end (mm)")
     b.invert_xaxis()
     b.set_title("end offset vs z (Fig 5.3)")
+    touch = float(getattr(brush, "touch_mm", 0.05)) if brush is not None else 0.05
+    for ax, z in zip(feet, footprint_z):
+        ax.imshow(footprint_picture(brush, touch - z), cmap="Greys", vmin=0, vmax=2)
+        ax.set_title(f"footprint, z = {z} mm (moving →; + ferrule)", fontsize=8)
+        ax.set_xticks([])
+        ax.set_yticks([])
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -18,20 +18,19 @@ WINDOW_PX = 10.0  # the turn is measured between the directions this far before 
 
 
 def _turn_angles(pts: np.ndarray, window: float) -> np.ndarray:
-    """Turning angle (deg) at each point between the chords ``window`` px back and ahead."""
+    """Turning angle (deg) at each point between the chords ``window`` px back and ahead
+    (0 where either chord is shorter than half the window: near the ends)."""
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     s = np.concatenate([[0.0], np.cumsum(seg)])
-    out = np.zeros(len(pts))
-    for i in range(len(pts)):
-        a = np.searchsorted(s, s[i] - window)
-        b = np.searchsorted(s, s[i] + window)
-        b = min(b, len(pts) - 1)
-        if a >= i or b <= i or s[i] - s[a] < 0.5 * window or s[b] - s[i] < 0.5 * window:
-            continue
-        d1, d2 = pts[i] - pts[a], pts[b] - pts[i]
-        cosang = np.dot(d1, d2) / max(np.linalg.norm(d1) * np.linalg.norm(d2), 1e-9)
-        out[i] = np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)))
-    return out
+    n = len(pts)
+    idx = np.arange(n)
+    a = np.searchsorted(s, s - window)
+    b = np.minimum(np.searchsorted(s, s + window), n - 1)
+    d1, d2 = pts - pts[a], pts[b] - pts
+    n1, n2 = np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1)
+    ok = (a < idx) & (b > idx) & (s - s[a] >= 0.5 * window) & (s[b] - s >= 0.5 * window)
+    cosang = np.einsum("ij,ij->i", d1, d2) / np.maximum(n1 * n2, 1e-9)
+    return np.where(ok, np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0))), 0.0)
 
 
 def split_hairpins(plan: DrawingPlan, max_turn_deg: float = MAX_TURN_DEG,

@@ -511,9 +511,17 @@ class RoboDrawEnv(gym.Env):
         if ep.get("calibration") is not None and ep["executions"] == 1:
             info["calibration"] = ep["calibration"]
         # what elongation cannot fix: an open junction where no stroke ends (a crossing)
-        unfixable = [{"node": j.id, "why": "open junction with no stroke end to elongate"}
-                     for j in plan.junctions if j.kind == "junction" and not j.ends
-                     and not a.junction_connected.get(j.id, True)]
+        unfixable = []
+        for j in plan.junctions:
+            if j.kind != "junction" or a.junction_connected.get(j.id, True):
+                continue
+            if not j.ends:
+                unfixable.append({"node": j.id, "why": "open junction with no stroke end to elongate"})
+            elif all(plan.elongation_px.get(e, 0.0) >= self.config.max_elongation_px - 1e-6
+                     for e in j.ends):
+                unfixable.append({"node": j.id, "why": "still open at the elongation limit "
+                                  f"({self.config.max_elongation_px:g} px): elongating along "
+                                  "the end's tangent does not reach the other strokes"})
         if unfixable:
             info["unfixable"] = unfixable
         if execution.aborted:

@@ -205,8 +205,12 @@ def _junction_connected(executed: np.ndarray, skel: np.ndarray, dense: dict[int,
     degree = max(len(j.ends), sum(len(a) for a in arms.values()))
     sk = skel[max(y0 - 1, 0):y1 + 1, max(x0 - 1, 0):x1 + 1]
     branch = branch_points(sk)[y0 - max(y0 - 1, 0):, x0 - max(x0 - 1, 0):][:y1 - y0, :x1 - x0]
-    if degree >= 3 and not (branch & (r2 <= R * R)).any():
-        return False  # the thesis's test: no branch pixel of the execution inside the disc
+    # the thesis's test: no branch pixel of the execution inside the disc. A thick crossing's
+    # skeleton splits into two branch points a fraction of the line width apart, so the disc
+    # is at least the executed half-width
+    Rb = max(R, half_width)
+    if degree >= 3 and not (branch & (r2 <= Rb * Rb)).any():
+        return False
     if degree < 3 and not (skel[y0:y1, x0:x1] & (r2 <= R * R)).any():
         return False  # a corner (two ends) must at least be inked through the disc
     if not cfg.check_all_arms or degree < 2:

@@ -66,6 +66,16 @@ class SheetLayout:
             out[mid] = np.array([[ox, oy], [ox + s, oy], [ox + s, oy + s], [ox, oy + s]], float)
         return out
 
+    def sheet_corners_px(self) -> np.ndarray:
+        """(4, 2) corners of the sheet's physical edge: TL, TR, BR, BL, in reference px.
+
+        Pixel centres are integers, so the drawing image covers [-0.5, w - 0.5]; the sheet
+        extends ``margin_mm`` beyond that on every side.
+        """
+        w, h = self.image_size
+        m = self.margin_px + 0.5
+        return np.array([[-m, -m], [w - 1 + m, -m], [w - 1 + m, h - 1 + m], [-m, h - 1 + m]])
+
     def image_corners_px(self) -> np.ndarray:
         """(4, 2) corners of the drawing image: TL, TR, BR, BL (the ``--corners`` order)."""
         w, h = self.image_size

@@ -24,6 +24,8 @@ class SyntheticView:
     H_true: np.ndarray  # captured px -> reference px
     layout: SheetLayout
     corners_true: np.ndarray  # (4, 2) where the reference image's TL, TR, BR, BL appear in `image`
+    sheet_corners_true: np.ndarray | None = None  # (4, 2) where the sheet's corners appear
+    lens: tuple[np.ndarray, np.ndarray] | None = None  # (K, dist) when the view is distorted
 
 
 def random_line_drawing(rng: np.random.Generator, shape: tuple[int, int] = (580, 580),
@@ -131,12 +133,14 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
                    view_size: tuple[int, int] = (768, 576), tilt_deg: float = 30.0,
                    yaw_deg: float | None = None, fill: float = 0.85, blur_sigma: float = 0.8,
                    noise_sigma: float = 3.0, gradient: float = 0.4, supersample: int = 3,
-                   px_per_mm: float = 1 / 0.3) -> SyntheticView:
+                   px_per_mm: float = 1 / 0.3, k1: float = 0.0) -> SyntheticView:
     """Render ``ink`` (bool, reference frame) on a sheet, on a table, as a camera sees it.
 
     ``supersample`` 3 puts the default layout's marks (1/0.3 px/mm) on whole canvas pixels,
     where the shared renderer is exact. ``gradient``: fractional brightness drop across the view (0.4 = the dark side gets 60 % of
     the light of the bright side), in a random direction; ``noise_sigma`` in grey levels.
+    ``k1``: radial lens distortion (``sim.camera.lens_model``); ``H_true`` then holds for the
+    undistorted picture, ``cv2.undistort(image, *view.lens)``.
     """
     ink = np.asarray(ink).astype(bool)
     h, w = ink.shape
@@ -154,8 +158,13 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
     Hcb = U @ Hrv @ np.linalg.inv(A)  # canvas -> big view
     flags = cv2.INTER_LINEAR
     cov_v = cv2.warpPerspective(cov, Hcb, (vw * s, vh * s), flags=flags, borderValue=0.0)
-    inside = cv2.warpPerspective(np.ones(cov.shape, np.float32), Hcb, (vw * s, vh * s), flags=flags,
-                                 borderValue=0.0)
+    # the sheet's edge lies margin_px beyond the drawing's pixel edges: a fractional outer ring
+    # when margin_px · s is not a whole number of canvas pixels
+    ones = np.ones(cov.shape, np.float32)
+    off = (A[0, 2] - (s - 1) / 2.0)
+    ring = float(np.clip(layout.margin_px * s - (off - 1), 0.0, 1.0))
+    ones[0, :] = ones[-1, :] = ones[:, 0] = ones[:, -1] = ring
+    inside = cv2.warpPerspective(ones, Hcb, (vw * s, vh * s), flags=flags, borderValue=0.0)
     paper_rgb = np.array([0.93, 0.92, 0.88]) * rng.uniform(0.95, 1.0)
     ink_rgb = np.array([0.08, 0.08, 0.09]) * rng.uniform(0.8, 1.3)
     table_rgb = np.array([0.45, 0.33, 0.22]) * rng.uniform(0.7, 1.1)
@@ -176,9 +185,18 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
     out = small * light[..., None] * 255.0
     if blur_sigma > 0:
         out = cv2.GaussianBlur(out, (0, 0), blur_sigma)
+    lens = None
+    if k1:
+        from robodraw_env.sim.camera import distortion_maps, lens_model
+
+        mx, my = distortion_maps((vw, vh), np.eye(3), k1)
+        out = cv2.remap(out.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        lens = lens_model((vw, vh), k1)
     out = out + rng.normal(0.0, noise_sigma, out.shape)
     image = np.clip(np.round(out), 0, 255).astype(np.uint8)
     H_true = np.linalg.inv(Hrv)
     H_true /= H_true[2, 2]
     corners = apply_homography(Hrv, layout.image_corners_px())
-    return SyntheticView(image=image, H_true=H_true, layout=layout, corners_true=corners)
+    sheet = apply_homography(Hrv, layout.sheet_corners_px())
+    return SyntheticView(image=image, H_true=H_true, layout=layout, corners_true=corners,
+                         sheet_corners_true=sheet, lens=lens)

@@ -113,6 +113,24 @@ class CameraConfig:
     """Frames read and discarded before the one kept (auto-exposure settles)."""
     settle_s: float = field(default=0.0, metadata={"range": (0.0, 60.0)})
     """Wait after parking before the picture (vibration, ink sheen)."""
+    camera_matrix: tuple[float, ...] = ()
+    """Lens intrinsics, row-major 3×3 (``robodraw camera calibrate`` writes them); empty: an
+    uncalibrated lens, captures are used as they come."""
+    dist_coeffs: tuple[float, ...] = ()
+    """OpenCV distortion coefficients (k1, k2, p1, p2[, k3])."""
+    calibrated_size: tuple[int, int] = (0, 0)
+    """(width, height) px of the pictures the calibration holds for."""
+
+    def __post_init__(self) -> None:
+        if self.camera_matrix and len(self.camera_matrix) != 9:
+            raise ConfigError(f"camera.camera_matrix: expected 9 numbers (row-major 3x3), "
+                              f"got {len(self.camera_matrix)}")
+        if self.dist_coeffs and len(self.dist_coeffs) not in (4, 5, 8, 12, 14):
+            raise ConfigError(f"camera.dist_coeffs: expected 4, 5, 8, 12 or 14 numbers, "
+                              f"got {len(self.dist_coeffs)}")
+        if self.camera_matrix and not all(v > 0 for v in self.calibrated_size):
+            raise ConfigError(f"camera.calibrated_size: expected the calibration's (width, height), "
+                              f"got {list(self.calibrated_size)}")
 
 
 @dataclass(frozen=True)

@@ -54,7 +54,7 @@ def test_rough_corners_converge_to_subpixel(scene):
     rng = np.random.default_rng(5)
     for v in views:
         rough = v.corners_true + rng.uniform(-20, 20, (4, 2))
-        r = rectify(v.image, ink, NO_MARKS, rough, "auto")
+        r = rectify(v.image, ink, NO_MARKS, rough, "ecc")
         assert r.method == "corners+ecc" and r.converged
         assert err(r.H, v) < 0.15
         assert r.cost < 0.1 * r.initial_cost
@@ -205,7 +205,7 @@ def test_thinner_execution_from_rough_corners_is_width_matched():
     thin = cv2.erode(ink.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     v = synthetic_view(thin, np.random.default_rng(61), gradient=0.5, noise_sigma=4.0)
     rough = v.corners_true + np.random.default_rng(4).uniform(-20, 20, (4, 2))
-    plain = rectify(v.image, ink, NO_MARKS, rough, config=RectifyConfig(ecc_width_match_px=0.0))
-    matched = rectify(v.image, ink, NO_MARKS, rough)
+    plain = rectify(v.image, ink, NO_MARKS, rough, "ecc", config=RectifyConfig(ecc_width_match_px=0.0))
+    matched = rectify(v.image, ink, NO_MARKS, rough, "ecc")
     assert "matched to the execution" in matched.message
     assert err(matched.H, v) < 0.2 and err(matched.H, v) < err(plain.H, v)

@@ -8,6 +8,7 @@ COMMANDS: tuple[str, ...] = (
     "demo",
     "plan",
     "rectify",
+    "camera",
     "run",
     "train",
     "evaluate",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 
-def _parse_corners(text: str):
+def _parse_corners(text: str, flag: str = "--corners"):
     import numpy as np
 
     from planners.errors import InputError
@@ -13,9 +13,9 @@ def _parse_corners(text: str):
     try:
         vals = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
     except ValueError:
-        raise InputError(f"--corners: expected 8 numbers x1,y1,...,x4,y4, got {text!r}") from None
+        raise InputError(f"{flag}: expected 8 numbers x1,y1,...,x4,y4, got {text!r}") from None
     if len(vals) != 8:
-        raise InputError(f"--corners: expected 8 numbers x1,y1,...,x4,y4 (TL, TR, BR, BL), got {len(vals)}")
+        raise InputError(f"{flag}: expected 8 numbers x1,y1,...,x4,y4 (TL, TR, BR, BL), got {len(vals)}")
     return np.array(vals, float).reshape(4, 2)
 
 
@@ -37,15 +37,27 @@ def _read_image(path: str, what: str, color: bool):
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("rectify", help="rectify a camera picture of the sheet into the reference frame",
-                       description="Find H (captured px -> reference px) from the sheet's markers or "
-                                   "four rough corners, refined by ECC (default) or the thesis's GA.")
+                       description="Find H (captured px -> reference px) from the sheet's markers, "
+                                   "else the sheet's edges near four rough corners (then a bounded "
+                                   "ECC on the drawing), or the thesis's GA. Exits 1 with "
+                                   "converged: false when the result cannot be trusted.")
     p.add_argument("captured", help="camera image of the executed sheet")
     p.add_argument("--reference", required=True, help="the original (target) image")
     p.add_argument("--corners", default=None,
                    help="x1,y1,...,x4,y4: where the reference's TL, TR, BR, BL corners appear "
                         "in the captured image, roughly (±20 px)")
-    p.add_argument("--method", default=None, choices=["auto", "dlt", "ga", "ecc"],
-                   help="auto (default): markers when found, else corners, then ECC")
+    p.add_argument("--sheet-corners", default=None,
+                   help="x1,y1,...,x4,y4: where the sheet's own TL, TR, BR, BL corners appear, "
+                        "roughly (±20 px): what one clicks on a plain sheet")
+    p.add_argument("--margin-mm", type=float, default=None,
+                   help="paper around the drawing on every side (mm; default 25): where the "
+                        "sheet's edges lie relative to the reference")
+    p.add_argument("--profile", default=None,
+                   help="hardware profile YAML: undistort the picture with its calibrated lens")
+    p.add_argument("--method", default=None, choices=["auto", "dlt", "edges", "ecc", "ga"],
+                   help="auto (default): markers when found, else the sheet's edges + bounded ECC "
+                        "on the drawing; edges: edges alone; ecc: ECC on the content from the "
+                        "markers or corners (no geometric check); ga: the thesis's GA")
     p.add_argument("--objective", default=None, choices=["symmetric", "thesis"],
                    help="cost reported and minimised by the GA: O_r + R_o (default) or O_r (Eqn 4.3)")
     p.add_argument("--px-per-mm", type=float, default=None,
@@ -79,11 +91,27 @@ def run(args: argparse.Namespace) -> int:
     captured = _read_image(args.captured, "captured image", color=True)
     reference = _read_image(args.reference, "reference image", color=False)
     corners = _parse_corners(args.corners) if args.corners else None
+    sheet_corners = _parse_corners(args.sheet_corners, "--sheet-corners") if args.sheet_corners else None
     if args.px_per_mm is not None and not args.px_per_mm > 0:
         raise InputError(f"--px-per-mm: expected a positive number, got {args.px_per_mm}")
+    if args.margin_mm is not None and not args.margin_mm > 0:
+        raise InputError(f"--margin-mm: expected a positive number, got {args.margin_mm}")
+    undistorted = False
+    if args.profile:
+        from hardware.profile import load_profile
+        from robodraw_env.vision.lens import lens_from_fields
+
+        cam = load_profile(args.profile).camera
+        lens = lens_from_fields(cam.camera_matrix, cam.dist_coeffs, cam.calibrated_size)
+        if lens is None:
+            raise InputError(f"--profile {args.profile}: camera.camera_matrix is empty (run "
+                             f"'robodraw camera calibrate FRAMES/ --profile {args.profile}')")
+        captured, undistorted = lens.undistort(captured), True
     h, w = reference.shape
-    layout = SheetLayout((w, h), args.px_per_mm or 1 / 0.3)
-    res = rectify(captured, reference, layout, corners, method, cfg, np.random.default_rng(args.seed))
+    extra = {"margin_mm": args.margin_mm} if args.margin_mm is not None else {}
+    layout = SheetLayout((w, h), args.px_per_mm or 1 / 0.3, **extra)
+    res = rectify(captured, reference, layout, corners, method, cfg, np.random.default_rng(args.seed),
+                  sheet_corners=sheet_corners)
     rect = warp_to_reference(captured, res.H, (h, w))
     if args.out and not cv2.imwrite(args.out, cv2.cvtColor(rect, cv2.COLOR_RGB2BGR)):
         raise InputError(f"--out {args.out}: could not write the image")
@@ -97,14 +125,21 @@ def run(args: argparse.Namespace) -> int:
         if not cv2.imwrite(args.overlay, over):
             raise InputError(f"--overlay {args.overlay}: could not write the image")
     d = res.to_dict()
+    d["undistorted"] = undistorted
     if args.json:
         print(json.dumps(d))
     else:
-        print(f"method        {d['method']}")
+        print(f"method        {d['method']}{'  (undistorted first)' if undistorted else ''}")
         print(f"cost          {d['initial_cost']:.0f} -> {d['cost']:.0f} ({cfg.objective})")
         print(f"seconds       {d['seconds']:.3f}")
+        print(f"residual      {d['residual_px']} px   confidence {d['confidence']:.2f}")
         print(f"converged     {d['converged']}  {d['message']}")
         print("H (captured -> reference):")
         for row in d["H"]:
             print("  " + "  ".join(f"{v: .6g}" for v in row))
+    if not res.converged:
+        import sys
+
+        print(f"robodraw rectify: not trustworthy: {res.message}", file=sys.stderr)
+        return 1
     return 0

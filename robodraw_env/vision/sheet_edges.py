@@ -84,7 +84,7 @@ class EdgeFit:
 def _sample(gray: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """Bicubic samples of ``gray`` at float points of any leading shape (..., 2)."""
     shp = pts.shape[:-1]
-    m = pts.reshape(1, -1, 2).astype(np.float32)
+    m = pts.reshape(-1, shp[-1] if len(shp) > 1 else 1, 2).astype(np.float32)  # rows < 32767
     out = cv2.remap(gray, m[..., 0], m[..., 1], cv2.INTER_CUBIC, borderMode=cv2.BORDER_REPLICATE)
     return out.reshape(shp)
 
@@ -119,8 +119,8 @@ def _edge_points(gray: np.ndarray, p0: np.ndarray, p1: np.ndarray, half: float, 
     valid &= inside[rows, np.clip(k - 2, 0, len(s) - 1)] & inside[rows, np.clip(k + 2, 0, len(s) - 1)]
     kk = np.clip(k, 1, len(s) - 2)
     y0, y1, y2 = a[rows, kk - 1], a[rows, kk], a[rows, kk + 1]
-    den = y0 - 2 * y1 + y2
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):  # -inf outside the picture
+        den = y0 - 2 * y1 + y2
         frac = np.where(np.isfinite(den) & (den < 0), 0.5 * (y0 - y2) / den, 0.0)
     frac = np.clip(np.nan_to_num(frac), -0.5, 0.5)
     off = s[kk] + frac * ds

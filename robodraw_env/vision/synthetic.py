@@ -200,3 +200,41 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
     sheet = apply_homography(Hrv, layout.sheet_corners_px())
     return SyntheticView(image=image, H_true=H_true, layout=layout, corners_true=corners,
                          sheet_corners_true=sheet, lens=lens)
+
+
+def charuco_views(spec, K: np.ndarray, dist: np.ndarray, size: tuple[int, int],
+                  rng: np.random.Generator, n: int = 10, noise_sigma: float = 2.0,
+                  blur_sigma: float = 0.7) -> list[np.ndarray]:
+    """Pictures (uint8 grey) of a ChArUco board (``lens.CharucoSpec``) through a lens (K, dist):
+    ``n`` poses tilted up to ~40° at random, rendered exactly through the distortion model."""
+    ppm = 6.0
+    sx, sy = spec.squares
+    pad = int(2 * ppm * spec.square_mm / 10)
+    bw, bh = int(round(sx * spec.square_mm * ppm)), int(round(sy * spec.square_mm * ppm))
+    board_img = spec.board().generateImage((bw + 2 * pad, bh + 2 * pad), marginSize=pad).astype(np.float32)
+    w, h = size
+    uu, vv = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    pix = np.stack([uu.ravel(), vv.ravel()], axis=1).reshape(-1, 1, 2)
+    und = cv2.undistortPoints(pix, K, dist, P=K).reshape(-1, 2)  # where each pixel looks, pinhole
+    to_px = np.array([[ppm, 0, pad], [0, ppm, pad], [0, 0, 1.0]])  # board mm -> board image px
+    centre = np.array([sx * spec.square_mm / 2, sy * spec.square_mm / 2, 0.0])
+    out = []
+    for _ in range(n):
+        rvec = np.array([rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(-0.4, 0.4)])
+        R, _ = cv2.Rodrigues(rvec)
+        span = max(sx, sy) * spec.square_mm
+        Z = K[0, 0] * span / (rng.uniform(0.55, 0.95) * w)
+        c = np.array([rng.uniform(-0.2, 0.2) * w, rng.uniform(-0.2, 0.2) * h]) * Z / K[0, 0]
+        t = np.array([c[0], c[1], Z]) - R @ centre
+        Hb = K @ np.column_stack([R[:, 0], R[:, 1], t])  # board mm -> pinhole px
+        M = to_px @ np.linalg.inv(Hb)
+        q = np.c_[und, np.ones(len(und))] @ M.T
+        mx = (q[:, 0] / q[:, 2]).reshape(h, w).astype(np.float32)
+        my = (q[:, 1] / q[:, 2]).reshape(h, w).astype(np.float32)
+        img = cv2.remap(board_img, mx, my, cv2.INTER_LINEAR,
+                        borderMode=cv2.BORDER_CONSTANT, borderValue=150.0)
+        if blur_sigma > 0:
+            img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
+        img = img + rng.normal(0.0, noise_sigma, img.shape)
+        out.append(np.clip(np.round(img), 0, 255).astype(np.uint8))
+    return out

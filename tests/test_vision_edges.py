@@ -129,3 +129,14 @@ def test_lens_distortion_bends_the_edges_until_undistorted(character):
     und = Lens(*v.lens, (768, 576)).undistort(v.image)
     r = rectify(und, character, PLAIN, rough)
     assert r.converged and sheet_err(r.H, v) < 0.3
+
+
+def test_cluttered_desk_pen_across_an_edge_wavy_sheet(character):
+    """A light table, the sheet's shadow, a wavy edge and a pen across one side: the robust
+    line fits drop the pen; the corners' σ grows with the waviness, and H still holds."""
+    v = synthetic_view(character, np.random.default_rng(58), layout=PLAIN, clutter=True)
+    rough = v.corners_true + np.random.default_rng(8).uniform(-15, 15, (4, 2))
+    r = rectify(v.image, character, PLAIN, rough)
+    assert r.converged and r.method == "edges+ecc"
+    assert sheet_err(r.H, v) < 1.5 and ink_err(r.H, v, character) < 0.2
+    assert r.corner_sigma_px > 0.1  # the fit says it is less sure than on a clean sheet

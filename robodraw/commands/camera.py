@@ -119,8 +119,8 @@ def run(args: argparse.Namespace) -> int:
               f"no scaling: squares must measure {spec.square_mm:g} mm")
         return 0
 
-    from robodraw_env.vision.lens import calibrate_charuco
     from hardware.camera import IMAGE_SUFFIXES
+    from robodraw_env.vision.lens import calibrate_charuco
 
     folder = Path(args.frames)
     if not folder.is_dir():

@@ -92,11 +92,11 @@ class RectifyConfig:
     # drawing ECC: if the execution's strokes are wider/thinner than the original's by more
     # than this (px), align again to a template of the execution's width (0 = off)
     ecc_width_match_px: float = field(default=0.75, metadata={"range": (0.0, 100.0)})
-    # sheet edges (plain sheets): the edge search, then ECC on the drawing (this many pyramid
-    # levels; 0 = edges alone) whose move of each sheet corner is clipped to edge_trust_sigma
-    # times that corner's standard deviation (at least edge_trust_min_px)
+    # sheet edges (plain sheets): the edge search, then a translation ECC on the drawing
+    # (edge_ink_levels 0 = edges alone) whose move of each sheet corner is clipped to
+    # edge_trust_sigma times that corner's standard deviation (at least edge_trust_min_px)
     edges: EdgeConfig = EdgeConfig()
-    edge_ink_levels: int = field(default=2, metadata={"range": (0, 8)})
+    edge_ink_levels: int = field(default=1, metadata={"range": (0, 1)})
     edge_trust_sigma: float = field(default=1.0, metadata={"range": (0.0, 100.0)})
     edge_trust_min_px: float = field(default=0.02, metadata={"range": (0.0, 100.0)})
     # the ink "disagrees" with the geometry beyond this (px at a sheet corner): reported
@@ -232,11 +232,9 @@ def _refine_on_edges(cap: np.ndarray, ref: np.ndarray, layout: SheetLayout, H: n
     msg = (f"sheet edges: corners ±{float(sig.max()):.3f} px, RMS {fit.residual_px:.3f} px "
            f"about the lines")
     if with_ink and cfg.edge_ink_levels > 0:
-        tmpl = build_template(ref, layout, "drawing", cfg.ecc_template_blur)
-        res = ecc_refine(tmpl, reflectance(cap, cfg.ink_stroke_px), He, levels=cfg.edge_ink_levels,
-                         iterations=cfg.ecc_iterations, eps=cfg.ecc_eps, gauss_size=cfg.ecc_gauss_size)
-        if res.levels_done > 0 and np.all(np.isfinite(res.H)):
-            c_ink = apply_homography(np.linalg.inv(res.H), sheet_ref)
+        H_ink, why = _ink_translation(cap, ref, layout, He, cfg)
+        if H_ink is not None:
+            c_ink = apply_homography(np.linalg.inv(H_ink), sheet_ref)
             d = c_ink - fit.corners
             dist = np.linalg.norm(d, axis=1)
             trust = np.maximum(cfg.edge_trust_sigma * sig, cfg.edge_trust_min_px)
@@ -250,9 +248,38 @@ def _refine_on_edges(cap: np.ndarray, ref: np.ndarray, layout: SheetLayout, H: n
                         f"sheet's edges — an execution unlike its target, or a drawing placed "
                         f"elsewhere on the sheet; kept the edges' geometry)")
         else:
-            msg += f"; ECC on the drawing did not run ({res.message}), kept the edges' estimate"
+            msg += f"; ECC on the drawing did not converge ({why}), kept the edges' estimate"
     out["message"] = msg
     return out
+
+
+def _ink_translation(cap: np.ndarray, ref: np.ndarray, layout: SheetLayout, H: np.ndarray,
+                     cfg: RectifyConfig) -> tuple[np.ndarray | None, str]:
+    """ECC of the rectified drawing against the target, translation only (in the reference frame).
+
+    The edges fix perspective; a small drawing constrains only its position well, so a full
+    homography ECC on it drifts along the directions it cannot see (the far sheet corners
+    moved by pixels). A translation is what ink can measure and the sheet edges cannot: the
+    drawing sitting a little off its layout position.
+    """
+    tmpl = build_template(ref, layout, "drawing", cfg.ecc_template_blur)
+    off = tmpl.offset
+    T = np.array([[1, 0, off], [0, 1, off], [0, 0, 1.0]])
+    Hh, Ww = tmpl.image.shape
+    rect = cv2.warpPerspective(reflectance(cap, cfg.ink_stroke_px), T @ H, (Ww, Hh),
+                               flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    W = np.eye(2, 3, dtype=np.float32)
+    crit = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, cfg.ecc_iterations, cfg.ecc_eps)
+    try:
+        _, W = cv2.findTransformECCWithMask(tmpl.image, rect.astype(np.float32), tmpl.mask,
+                                            np.ones(rect.shape, np.uint8), W, cv2.MOTION_TRANSLATION,
+                                            crit, 5)
+    except cv2.error as exc:
+        return None, (str(exc).strip().splitlines() or ["cv2.error"])[-1]
+    t = W[:, 2].astype(float)
+    if not np.all(np.isfinite(t)):
+        return None, "diverged"
+    return np.array([[1, 0, -t[0]], [0, 1, -t[1]], [0, 0, 1.0]]) @ H, ""
 
 
 def rectify(captured: np.ndarray, reference: np.ndarray, layout: SheetLayout | None = None,

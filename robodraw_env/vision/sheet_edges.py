@@ -174,8 +174,12 @@ def _fit_side(gray: np.ndarray, p0: np.ndarray, p1: np.ndarray, half: float, cfg
     nn = np.array([dirn[1], -dirn[0]])
     X = np.column_stack([np.ones(len(tv)), tv])
     dof = max(len(tv) - 2, 1)
-    s2 = float(np.sum((ov - X @ np.array([a, b])) ** 2) / dof)
-    cov = s2 * np.linalg.inv(X.T @ X)
+    res = ov - X @ np.array([a, b])
+    s2 = float(np.sum(res ** 2) / dof)
+    # neighbouring residuals of a wavy or curled edge are alike: fewer independent points than
+    # profiles (AR(1) effective sample size), so the offset's variance is inflated accordingly
+    rho = float(np.clip(np.corrcoef(res[:-1], res[1:])[0, 1], 0.0, 0.98)) if len(res) > 8 else 0.0
+    cov = s2 * (1.0 + rho) / (1.0 - rho) * np.linalg.inv(X.T @ X)
     fit = SideFit(normal=nn, d=float(nn @ q0), points=pts, residual_px=float(rms),
                   inlier_fraction=float(len(tv) / n_prof), coverage=float((tv.max() - tv.min()) / L),
                   n_profiles=n_prof, origin=p0.copy(), direction=u.copy(), cov_ab=cov)

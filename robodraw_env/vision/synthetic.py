@@ -133,14 +133,16 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
                    view_size: tuple[int, int] = (768, 576), tilt_deg: float = 30.0,
                    yaw_deg: float | None = None, fill: float = 0.85, blur_sigma: float = 0.8,
                    noise_sigma: float = 3.0, gradient: float = 0.4, supersample: int = 3,
-                   px_per_mm: float = 1 / 0.3, k1: float = 0.0) -> SyntheticView:
+                   px_per_mm: float = 1 / 0.3, k1: float = 0.0, clutter: bool = False) -> SyntheticView:
     """Render ``ink`` (bool, reference frame) on a sheet, on a table, as a camera sees it.
 
     ``supersample`` 3 puts the default layout's marks (1/0.3 px/mm) on whole canvas pixels,
     where the shared renderer is exact. ``gradient``: fractional brightness drop across the view (0.4 = the dark side gets 60 % of
     the light of the bright side), in a random direction; ``noise_sigma`` in grey levels.
     ``k1``: radial lens distortion (``sim.camera.lens_model``); ``H_true`` then holds for the
-    undistorted picture, ``cv2.undistort(image, *view.lens)``.
+    undistorted picture, ``cv2.undistort(image, *view.lens)``. ``clutter``: a light table (low
+    edge contrast), the sheet's edges wavy by ±0.35 px (imperfect cut, slight curl), its drop
+    shadow, and a pen lying across one edge.
     """
     ink = np.asarray(ink).astype(bool)
     h, w = ink.shape
@@ -168,12 +170,34 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
     paper_rgb = np.array([0.93, 0.92, 0.88]) * rng.uniform(0.95, 1.0)
     ink_rgb = np.array([0.08, 0.08, 0.09]) * rng.uniform(0.8, 1.3)
     table_rgb = np.array([0.45, 0.33, 0.22]) * rng.uniform(0.7, 1.1)
+    if clutter:  # a real desk: a light table, a sheet that is not cut or lying quite straight,
+        # its shadow, and a pen lying across one edge
+        table_rgb = np.array([0.70, 0.68, 0.64]) * rng.uniform(0.9, 1.05)
+        yy0, xx0 = np.mgrid[0:vh * s, 0:vw * s].astype(np.float32)
+        lam, amp = rng.uniform(150.0, 400.0, 2) * s, 0.35 * s
+        ph = rng.uniform(0, 2 * np.pi, 2)
+        mx = xx0 + amp * np.sin(2 * np.pi * yy0 / lam[0] + ph[0])
+        my = yy0 + amp * np.sin(2 * np.pi * xx0 / lam[1] + ph[1])
+        inside = cv2.remap(inside, mx.astype(np.float32), my.astype(np.float32), cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+        d = rng.uniform(3.0, 6.0) * s * np.array([np.cos(a := rng.uniform(0, 2 * np.pi)), np.sin(a)])
+        sh = cv2.warpAffine(inside, np.float32([[1, 0, d[0]], [0, 1, d[1]]]), (vw * s, vh * s))
+        shadow = cv2.GaussianBlur(sh, (0, 0), 3.0 * s)
     yy, xx = np.mgrid[0:vh * s, 0:vw * s].astype(np.float32)
     # wood-like table texture: low-frequency stripes
     grain = 1.0 + 0.06 * np.sin(xx / (9.0 * s) + 2.0 * np.sin(yy / (40.0 * s)))
     sheet = paper_rgb[None, None] * (1 - cov_v[..., None]) + ink_rgb[None, None] * cov_v[..., None]
     table = table_rgb[None, None] * grain[..., None]
+    if clutter:
+        table = table * (1.0 - 0.45 * shadow[..., None])
     img = inside[..., None] * sheet + (1 - inside[..., None]) * table
+    if clutter:  # the pen: a dark bar across a random side, near its middle
+        q = apply_homography(U @ Hrv, layout.sheet_corners_px())
+        i = int(rng.integers(0, 4))
+        p = q[i] + rng.uniform(0.3, 0.7) * (q[(i + 1) % 4] - q[i])
+        ang = rng.uniform(0.3, 1.2) + np.arctan2(*(q[(i + 1) % 4] - q[i])[::-1])
+        half = np.array([np.cos(ang), np.sin(ang)]) * 70 * s
+        cv2.line(img, tuple(np.round((p - half) * 16).astype(int)), tuple(np.round((p + half) * 16).astype(int)),
+                 (0.12, 0.15, 0.35), int(8 * s), cv2.LINE_AA, shift=4)
     small = cv2.resize(img.astype(np.float32), (vw, vh), interpolation=cv2.INTER_AREA)
     # light: a linear gradient in a random direction plus mild vignetting
     ang = rng.uniform(0, 2 * np.pi)

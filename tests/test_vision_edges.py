@@ -140,3 +140,10 @@ def test_cluttered_desk_pen_across_an_edge_wavy_sheet(character):
     assert r.converged and r.method == "edges+ecc"
     assert sheet_err(r.H, v) < 1.5 and ink_err(r.H, v, character) < 0.2
     assert r.corner_sigma_px > 0.1  # the fit says it is less sure than on a clean sheet
+
+
+def test_no_clicks_on_a_plain_sheet_the_outline_gives_the_corners(character):
+    v = synthetic_view(character, np.random.default_rng(59), layout=PLAIN)
+    r = rectify(v.image, character, PLAIN)
+    assert r.method == "outline+edges+ecc" and r.converged
+    assert sheet_err(r.H, v) < 0.3 and ink_err(r.H, v, character) < 0.2

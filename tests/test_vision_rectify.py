@@ -111,8 +111,9 @@ def test_thick_broken_execution_does_not_pull_the_marks_estimate():
 
 def test_no_marks_and_no_corners_is_a_clear_error(scene):
     ink, views = scene
-    with pytest.raises(InputError, match="--corners"):
-        rectify(views[0].image, ink, NO_MARKS)
+    table = np.random.default_rng(0).normal(90, 4, (576, 768)).clip(0, 255).astype(np.uint8)
+    with pytest.raises(InputError, match="no sheet outline.*--corners"):
+        rectify(table, ink, NO_MARKS)  # nothing to start from: no marks, no sheet, no clicks
     with pytest.raises(InputError, match="4 .x, y. points"):
         rectify(views[0].image, ink, NO_MARKS, np.zeros((3, 2)))
     with pytest.raises(InputError, match="no ink"):

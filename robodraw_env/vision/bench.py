@@ -10,6 +10,8 @@ content-ECC baseline, as before). Cases:
   broken, their ends moved 2–5 px, the whole drawing offset 1–3 px — cycling through the kinds;
 - ``plain_distorted``: radial distortion (k1 = -0.05, ``sim.camera.lens_model``), undistorted
   with the lens before rectification (``_raw_refused`` counts the refusals without it);
+- ``plain_cluttered``: a real desk — a light table (low edge contrast), the sheet's drop
+  shadow, edges wavy by ±0.35 px (an imperfect cut, a slight curl), a pen across one edge;
 - ``rectify_markers_*``: the project's sheet with ArUco markers and crosses (a dense drawing;
   error at the drawing's corners, as before).
 
@@ -142,7 +144,7 @@ def plain_sheet_cases(n: int) -> dict:
 
     plain = SheetLayout((580, 580), 1 / 0.3, use_aruco=False, use_crosses=False)
     out: dict = {}
-    same, unlike, dist, ecc_same = [], [], [], []
+    same, unlike, dist, ecc_same, clut = [], [], [], [], []
     raw_refused = 0
     per_kind: dict[str, list[float]] = {k: [] for k in UNLIKE}
     for k in range(n):
@@ -173,6 +175,10 @@ def plain_sheet_cases(n: int) -> dict:
         t_und = time.perf_counter() - t0
         res = rectify(und, target, plain, rough)
         dist.append((*_errors(res.H, v, plain, pts), res.seconds + t_und, res.converged))
+        v = synthetic_view(target, r, layout=plain, clutter=True)
+        rough = v.corners_true + r.uniform(-ROUGH_PX, ROUGH_PX, (4, 2))
+        res = rectify(v.image, target, plain, rough)
+        clut.append((*_errors(res.H, v, plain, pts), res.seconds, res.converged))
     _summary(out, "plain_same", same)
     _summary(out, "plain_same_content_ecc", ecc_same)
     _summary(out, "plain_unlike", unlike)
@@ -181,6 +187,7 @@ def plain_sheet_cases(n: int) -> dict:
             out[f"plain_unlike_corner_err_px_worst[{kind}]"] = round(max(errs), 4)
     _summary(out, "plain_distorted", dist)
     out["plain_distorted_raw_refused"] = raw_refused
+    _summary(out, "plain_cluttered", clut)
     return out
 
 

@@ -201,6 +201,12 @@ def _edge_confidence(fit: EdgeFit, cfg: EdgeConfig) -> float:
     return float(np.clip(min(terms), 0.0, 1.0))
 
 
+def _signed_area_ok(q: np.ndarray) -> bool:
+    """Corners in TL, TR, BR, BL (clockwise in the image) order, enclosing some area."""
+    x, y = q[:, 0], q[:, 1]
+    return bool(0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) > 100.0)
+
+
 def _marks_residual(H: np.ndarray, corr) -> float:
     """RMS reprojection error (reference px) of the marks' correspondences under ``H``."""
     from robodraw_env.vision.dlt import apply_homography
@@ -338,11 +344,31 @@ def rectify(captured: np.ndarray, reference: np.ndarray, layout: SheetLayout | N
             H, start, n_corr = Hm, source, len(corr)
         else:
             corr = None
+    found_sheet = False
+    if H is None and H0_corners is None and method in ("auto", "edges"):
+        from robodraw_env.vision.sheet_edges import find_sheet_quads
+
+        quads = find_sheet_quads(cap)  # nobody clicked: the sheet's outline gives rough corners
+        good = None
+        for quad in quads:
+            for _ in range(2):  # an outline cut short at a dim corner: start again from the fit
+                f = fit_sheet_edges(cap, quad, cfg.edges)
+                if f.ok:
+                    good = quad
+                    break
+                if not np.all(np.isfinite(f.corners)) or not _signed_area_ok(f.corners):
+                    break
+                quad = f.corners
+            if good is not None:
+                break
+        if quads:  # the first whose edges fit, else the largest (refused below, with the reason)
+            sheet_corners, found_sheet = (good if good is not None else quads[0]), True
+            H0_corners = dlt_homography(sheet_corners, sheet_ref)
     if H is None:
         if H0_corners is None:
-            raise InputError("no registration marks found in the captured image; give the "
-                             "sheet's corners (--sheet-corners) or the reference image's corners "
-                             "(--corners), x1,y1,...,x4,y4 (TL, TR, BR, BL)")
+            raise InputError("no registration marks and no sheet outline found in the captured "
+                             "image; give the sheet's corners (--sheet-corners) or the reference "
+                             "image's corners (--corners), x1,y1,...,x4,y4 (TL, TR, BR, BL)")
         H, start, n_corr = H0_corners, "corners", 4
 
     initial = overlap_cost(cap, ref, H, cfg.objective, cfg.ink_stroke_px)
@@ -376,6 +402,8 @@ def rectify(captured: np.ndarray, reference: np.ndarray, layout: SheetLayout | N
         residual, confidence, sigma, shift = e["residual"], e["confidence"], e["sigma"], e["shift"]
         if how.startswith("edges"):
             n_corr = sum(len(sd.points) for sd in e["fit"].sides if sd is not None)
+        if found_sheet:
+            how, msg = f"outline+{how}", f"sheet outline found without corners; {msg}"
         content = "edges"
     else:  # ecc, auto with marks
         content = cfg.ecc_content

@@ -29,7 +29,7 @@ class EdgeConfig:
     refine_px: float = field(default=6.0, metadata={"range": (1.0, 50.0)})  # second pass, ± the fitted line
     step_px: float = field(default=3.0, metadata={"range": (0.5, 50.0)})  # profile spacing along a side
     end_margin: float = field(default=0.07, metadata={"range": (0.0, 0.4)})  # side fraction skipped at each end
-    min_contrast: float = field(default=12.0, metadata={"range": (0.0, 255.0)})  # grey levels per px at the step
+    min_contrast: float = field(default=5.0, metadata={"range": (0.0, 255.0)})  # grey levels per px at the step
     min_coverage: float = field(default=0.6, metadata={"range": (0.0, 1.0)})  # side length with inliers
     min_inlier_fraction: float = field(default=0.5, metadata={"range": (0.0, 1.0)})
     max_residual_px: float = field(default=0.6, metadata={"range": (0.01, 20.0)})  # RMS; more: bent or wrong edge
@@ -279,3 +279,62 @@ def _corners_from(sides: list[SideFit | None]) -> tuple[np.ndarray, np.ndarray]:
 def _signed_area(q: np.ndarray) -> float:
     x, y = q[:, 0], q[:, 1]
     return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def find_sheet_quads(image: np.ndarray, min_area_frac: float = 0.15) -> list[np.ndarray]:
+    """Candidate rough corners (TL, TR, BR, BL) of the sheet when nobody clicked them, the
+    largest first (the caller keeps the first whose edges fit).
+
+    The sheet is a bright region whose outline is a convex quadrilateral: grown from the
+    view's centre, or the grey image thresholded at a few levels; each region's convex hull is
+    simplified to four points and kept if the region fills it. Corners are named by position, so the
+    sheet must appear upright (turned less than 45° in the view) — a fixed camera in front of
+    the robot.
+    """
+    from robodraw_env.vision.binarize import to_gray
+
+    g = np.clip(to_gray(image), 0, 255).astype(np.uint8)
+    g = cv2.GaussianBlur(g, (0, 0), 2.0)
+    h, w = g.shape
+    found: list[tuple[float, np.ndarray]] = []
+    otsu, _ = cv2.threshold(g, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+    hi = float(np.percentile(g, 90))
+    masks = []
+    # 1. grow the sheet from the view's centre over the ink-free (median) image, neighbour to
+    # neighbour: slow lighting changes pass, the step at the sheet's edge stops it
+    med = cv2.medianBlur(g, 15)
+    cy, cx = h // 2, w // 2
+    win = med[cy - h // 8:cy + h // 8, cx - w // 8:cx + w // 8]
+    sy, sx = np.unravel_index(int(np.argmax(win)), win.shape)
+    for diff in (2, 3, 5):
+        ff = np.zeros((h + 2, w + 2), np.uint8)
+        cv2.floodFill(med.copy(), ff, (int(cx - w // 8 + sx), int(cy - h // 8 + sy)), 255, diff, diff,
+                      4 | cv2.FLOODFILL_MASK_ONLY | (255 << 8))
+        masks.append((ff[1:-1, 1:-1] > 0).astype(np.uint8))
+    # 2. global levels: Otsu's and brighter (a light table merges with the sheet at a low one)
+    masks += [(g > level).astype(np.uint8) for level in np.linspace(otsu, max(otsu, hi - 5), 6)]
+    for bw in masks:
+        bw = cv2.morphologyEx(bw, cv2.MORPH_OPEN, np.ones((7, 7), np.uint8))  # thin bridges
+        contours, _ = cv2.findContours(bw, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        if not contours:
+            continue
+        c = max(contours, key=cv2.contourArea)
+        area = cv2.contourArea(c)
+        if not min_area_frac * h * w <= area <= 0.9 * h * w:
+            continue  # too small, or the whole view (it leaked past the sheet's edge)
+        hull = cv2.convexHull(c)
+        peri = cv2.arcLength(hull, True)
+        for eps in (0.01, 0.02, 0.03, 0.05):
+            approx = cv2.approxPolyDP(hull, eps * peri, True)
+            if len(approx) == 4:
+                quad = approx.reshape(4, 2).astype(float)
+                fill = area / max(abs(_signed_area(quad)), 1.0)  # 1: the region is the quad
+                if fill >= 0.95:  # the region is (nearly) its quadrilateral
+                    sm, df = quad.sum(1), quad[:, 0] - quad[:, 1]
+                    q = np.array([quad[np.argmin(sm)], quad[np.argmax(df)], quad[np.argmax(sm)],
+                                  quad[np.argmin(df)]])
+                    if len({tuple(p) for p in q}) == 4 and _signed_area(q) > 0:
+                        found.append((area, q))
+                break
+    found.sort(key=lambda t: -t[0])
+    return [q for _, q in found]

@@ -1,7 +1,7 @@
 # Vision defaults: rectification (thesis ch. 4) and assessment (§4.4, §5.2).
 # Load with planners.configio.load_config(RectifyConfig, path, "rectify") / (AssessConfig, path, "assess").
 rectify:
-  method: auto            # auto | dlt | ga | ecc
+  method: auto            # auto (markers, else sheet edges) | dlt | edges | ecc | ga
   objective: symmetric    # symmetric (O_r + R_o) | thesis (Eqn 4.3, O_r alone)
   use_markers: true
   ink_stroke_px: 24.0     # larger than the widest stroke, for the paper-level estimate
@@ -17,6 +17,21 @@ rectify:
   ecc_gauss_size: 1
   ecc_template_blur: 1.2
   ecc_width_match_px: 0.75  # drawing ECC: re-align to a template of the execution's width
+  edges:                  # plain sheets: the sheet's edges near the rough corners
+    search_px: 45.0       # first pass: ± across each rough side
+    refine_px: 6.0        # second pass: ± across each fitted line
+    step_px: 3.0          # profile spacing along a side
+    end_margin: 0.07      # side fraction skipped at each end (the neighbouring edge)
+    min_contrast: 5.0     # grey levels per px at the step (a light table is weak)
+    min_coverage: 0.6     # refuse a side whose inliers span less of it (cut off, covered)
+    min_inlier_fraction: 0.5
+    max_residual_px: 0.6  # refuse bent edges (an uncorrected lens, a curled sheet)
+    max_corner_sigma_px: 0.5
+    polarity: auto        # auto | dark_table | light_table
+  edge_ink_levels: 1      # then a translation ECC on the drawing (0: edges alone)
+  edge_trust_sigma: 1.0   # ... that may move a sheet corner by at most this many sigma
+  edge_trust_min_px: 0.02 #     (and at least this far)
+  edge_disagree_px: 1.0   # report the drawing disagreeing with the edges beyond this
   ga:                     # thesis Result 1 (580x580)
     d_r: 0.5
     d_min: -20.0

@@ -12,6 +12,7 @@ content-ECC baseline, as before). Cases:
   with the lens before rectification (``_raw_refused`` counts the refusals without it);
 - ``plain_cluttered``: a real desk — a light table (low edge contrast), the sheet's drop
   shadow, edges wavy by ±0.35 px (an imperfect cut, a slight curl), a pen across one edge;
+- ``*_no_clicks``: the same views with no corners given at all (the sheet's outline found);
 - ``rectify_markers_*``: the project's sheet with ArUco markers and crosses (a dense drawing;
   error at the drawing's corners, as before).
 
@@ -144,7 +145,7 @@ def plain_sheet_cases(n: int) -> dict:
 
     plain = SheetLayout((580, 580), 1 / 0.3, use_aruco=False, use_crosses=False)
     out: dict = {}
-    same, unlike, dist, ecc_same, clut = [], [], [], [], []
+    same, unlike, dist, ecc_same, clut, noclick, clut_noclick = [], [], [], [], [], [], []
     raw_refused = 0
     per_kind: dict[str, list[float]] = {k: [] for k in UNLIKE}
     for k in range(n):
@@ -157,6 +158,7 @@ def plain_sheet_cases(n: int) -> dict:
         rough = v.corners_true + r.uniform(-ROUGH_PX, ROUGH_PX, (4, 2))
         res = rectify(v.image, target, plain, rough)
         same.append((*_errors(res.H, v, plain, pts), res.seconds, res.converged))
+        noclick.append(_no_clicks(v, target, plain, pts))
         res = rectify(v.image, target, plain, rough, "ecc")
         ecc_same.append((*_errors(res.H, v, plain, pts), res.seconds, True))
         kind = UNLIKE[k % len(UNLIKE)]
@@ -179,6 +181,7 @@ def plain_sheet_cases(n: int) -> dict:
         rough = v.corners_true + r.uniform(-ROUGH_PX, ROUGH_PX, (4, 2))
         res = rectify(v.image, target, plain, rough)
         clut.append((*_errors(res.H, v, plain, pts), res.seconds, res.converged))
+        clut_noclick.append(_no_clicks(v, target, plain, pts))
     _summary(out, "plain_same", same)
     _summary(out, "plain_same_content_ecc", ecc_same)
     _summary(out, "plain_unlike", unlike)
@@ -188,7 +191,20 @@ def plain_sheet_cases(n: int) -> dict:
     _summary(out, "plain_distorted", dist)
     out["plain_distorted_raw_refused"] = raw_refused
     _summary(out, "plain_cluttered", clut)
+    _summary(out, "plain_same_no_clicks", noclick)
+    _summary(out, "plain_cluttered_no_clicks", clut_noclick)
     return out
+
+
+def _no_clicks(v, target: np.ndarray, plain: SheetLayout, pts: np.ndarray) -> tuple[float, float, float, bool]:
+    """No corners given: the sheet's outline starts the edge fit (refused when not found)."""
+    from planners.errors import InputError
+
+    try:
+        res = rectify(v.image, target, plain)
+    except InputError:
+        return (float("nan"), float("nan"), 0.0, False)
+    return (*_errors(res.H, v, plain, pts), res.seconds, res.converged)
 
 
 def run_benchmarks(quick: bool = False) -> dict:

@@ -98,3 +98,15 @@ def test_sim_camera_k1_is_undone_by_its_lens_model():
     err_und = float(corner_error_px(und.H, e.H_true, corners).max())
     assert err_raw > 2.0 and raw.residual_px > 0.4  # the distortion shows in the marks' fit
     assert err_und < 0.7 and und.residual_px < 0.15 and err_und < err_raw / 4
+
+
+def test_cli_board_prints_a_detectable_board(tmp_path, capsys):
+    from robodraw.cli import main
+    from robodraw_env.vision.lens import detect_charuco
+
+    out = tmp_path / "board.png"
+    assert main(["camera", "board", "--out", str(out), "--dpi", "100", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["board_mm"] == [210.0, 150.0]
+    obj, img = detect_charuco(cv2.imread(str(out), cv2.IMREAD_GRAYSCALE), CharucoSpec())
+    assert len(obj) == (7 - 1) * (5 - 1)  # every inner chessboard corner

@@ -2,7 +2,8 @@
 
 ``env_steps_per_s_train``: robodraw/DrawTrain-v0 (192 px, no camera, oracle ink);
 ``env_steps_per_s_full``: robodraw/DrawFull-v0 (580 × 580, camera, markers + refinement once
-per episode, then warp + binarise + assess every step), counted over whole episodes: reset
+per episode, then warp + binarise + assess every step), counted over whole episodes run to
+their end (acceptance or the iteration budget): reset
 (the full vision pipeline) amortised over the episode's steps. ``*_steps_only`` leave the
 reset out; ``env_reset_s_*`` is the once-per-episode cost alone. Medians over episodes.
 """
@@ -44,8 +45,10 @@ def _steps_per_s(env_id: str, episodes: int, steps: int, seed: int = 0) -> tuple
 
 def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     eps = 2 if quick else 5
-    train, train_steps, train_reset = _steps_per_s("robodraw/DrawTrain-v0", eps, 9)
-    full, full_steps, full_reset = _steps_per_s("robodraw/DrawFull-v0", max(1, eps // 2), 5)
+    # every episode runs to its end (acceptance or the iteration budget, 10 by default), so
+    # the reset is amortised over as many steps as a real episode has
+    train, train_steps, train_reset = _steps_per_s("robodraw/DrawTrain-v0", eps, 1000)
+    full, full_steps, full_reset = _steps_per_s("robodraw/DrawFull-v0", max(1, eps // 2), 1000)
     return {
         "env_steps_per_s_train": round(train, 1),
         "env_steps_per_s_train_steps_only": round(train_steps, 1),

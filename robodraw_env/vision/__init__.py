@@ -2,8 +2,11 @@
 
 Knows nothing of the env, torch or Stable-Baselines3 (DESIGN.md dependency rule).
 
-- ``rectify.rectify`` / ``warp_to_reference``: camera image → reference frame
-  (markers or rough corners, then ECC or the thesis's GA); ``RectifyConfig``.
+- ``rectify.rectify`` / ``warp_to_reference``: camera image → reference frame (markers;
+  else the sheet's edges, then a bounded ink refinement; or ECC / the thesis's GA from rough
+  corners), with a residual, a confidence and a refusal when untrustworthy; ``RectifyConfig``.
+- ``sheet_edges``: the sheet's corners from its four edges (robust line fits), its outline.
+- ``lens``: ChArUco lens calibration, undistortion of captures.
 - ``binarize.ink_mask``: ink under uneven lighting.
 - ``assess.assess``: O_r, R_o, IoU/F1, thickness band, junction connectivity, stroke-end gaps,
   widths; ``AssessConfig``.

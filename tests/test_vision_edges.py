@@ -147,3 +147,19 @@ def test_no_clicks_on_a_plain_sheet_the_outline_gives_the_corners(character):
     r = rectify(v.image, character, PLAIN)
     assert r.method == "outline+edges+ecc" and r.converged
     assert sheet_err(r.H, v) < 0.3 and ink_err(r.H, v, character) < 0.2
+
+
+def test_off_centre_drawing_on_an_a4_sheet(character):
+    """An A4 sheet (210 × 297 mm) with the 174 mm drawing near its top: the sheet's margins
+    differ per side (``sheet_margins_mm``); the edges place the drawing exactly."""
+    from dataclasses import replace
+
+    a4 = replace(PLAIN, sheet_margins_mm=(18.0, 40.0, 18.0, 83.0))
+    v = synthetic_view(character, np.random.default_rng(60), layout=a4)
+    rough = v.corners_true + np.random.default_rng(9).uniform(-15, 15, (4, 2))
+    r = rectify(v.image, character, a4, rough)
+    assert r.converged and ink_err(r.H, v, character) < 0.2
+    assert float(corner_error_px(r.H, v.H_true, a4.sheet_corners_px()).max()) < 0.3
+    # assuming the default 25 mm all round puts the edges elsewhere: refused or pixels off
+    wrong = rectify(v.image, character, PLAIN, rough)
+    assert not wrong.converged or ink_err(wrong.H, v, character) > 5.0

@@ -52,6 +52,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--margin-mm", type=float, default=None,
                    help="paper around the drawing on every side (mm; default 25): where the "
                         "sheet's edges lie relative to the reference")
+    p.add_argument("--sheet-margins-mm", default=None,
+                   help="L,T,R,B: paper beyond the drawing on each side (mm), when the drawing is "
+                        "not centred on the sheet (overrides --margin-mm for the sheet's edges)")
     p.add_argument("--profile", default=None,
                    help="hardware profile YAML: undistort the picture with its calibrated lens")
     p.add_argument("--method", default=None, choices=["auto", "dlt", "edges", "ecc", "ga"],
@@ -108,7 +111,16 @@ def run(args: argparse.Namespace) -> int:
                              f"'robodraw camera calibrate FRAMES/ --profile {args.profile}')")
         captured, undistorted = lens.undistort(captured), True
     h, w = reference.shape
-    extra = {"margin_mm": args.margin_mm} if args.margin_mm is not None else {}
+    extra: dict = {"margin_mm": args.margin_mm} if args.margin_mm is not None else {}
+    if args.sheet_margins_mm:
+        try:
+            margins = tuple(float(v) for v in args.sheet_margins_mm.split(","))
+        except ValueError:
+            margins = ()
+        if len(margins) != 4 or not all(m > 0 for m in margins):
+            raise InputError(f"--sheet-margins-mm: expected 4 positive numbers L,T,R,B (mm), "
+                             f"got {args.sheet_margins_mm!r}")
+        extra["sheet_margins_mm"] = margins
     layout = SheetLayout((w, h), args.px_per_mm or 1 / 0.3, **extra)
     res = rectify(captured, reference, layout, corners, method, cfg, np.random.default_rng(args.seed),
                   sheet_corners=sheet_corners)

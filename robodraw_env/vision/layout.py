@@ -29,6 +29,9 @@ class SheetLayout:
     aruco_dictionary: str = "DICT_4X4_50"
     use_crosses: bool = True
     use_aruco: bool = True
+    # paper beyond the drawing (left, top, right, bottom, mm) when it differs from margin_mm on
+    # some side: a plain A4 sheet with the drawing placed off-centre (sheet edges only)
+    sheet_margins_mm: tuple[float, float, float, float] | None = None
 
     @property
     def margin_px(self) -> float:
@@ -70,11 +73,13 @@ class SheetLayout:
         """(4, 2) corners of the sheet's physical edge: TL, TR, BR, BL, in reference px.
 
         Pixel centres are integers, so the drawing image covers [-0.5, w - 0.5]; the sheet
-        extends ``margin_mm`` beyond that on every side.
+        extends ``margin_mm`` beyond that on every side, or ``sheet_margins_mm``.
         """
         w, h = self.image_size
-        m = self.margin_px + 0.5
-        return np.array([[-m, -m], [w - 1 + m, -m], [w - 1 + m, h - 1 + m], [-m, h - 1 + m]])
+        margins = self.sheet_margins_mm or (self.margin_mm,) * 4
+        lft, top, rgt, bot = (v * self.px_per_mm + 0.5 for v in margins)
+        return np.array([[-lft, -top], [w - 1 + rgt, -top], [w - 1 + rgt, h - 1 + bot],
+                         [-lft, h - 1 + bot]])
 
     def image_corners_px(self) -> np.ndarray:
         """(4, 2) corners of the drawing image: TL, TR, BR, BL (the ``--corners`` order)."""

@@ -93,7 +93,8 @@ def sheet_canvas(ink: np.ndarray, layout: SheetLayout, supersample: int = 2) -> 
     """
     h, w = ink.shape
     s = int(supersample)
-    off = int(np.ceil(layout.margin_px * s))
+    widest = max(layout.sheet_margins_mm or (layout.margin_mm,)) * layout.px_per_mm
+    off = int(np.ceil(max(layout.margin_px, widest) * s))
     cw, ch = w * s + 2 * off, h * s + 2 * off
     A = np.array([[s, 0.0, (s - 1) / 2.0 + off], [0.0, s, (s - 1) / 2.0 + off], [0.0, 0.0, 1.0]])
     cov = render_marks(layout, (ch, cw), A)
@@ -115,9 +116,7 @@ def camera_homography(layout: SheetLayout, rng: np.random.Generator, view_size: 
     to_mm = np.array([[1 / ppm, 0, -w / (2 * ppm)], [0, 1 / ppm, -h / (2 * ppm)], [0, 0, 1]])
     P = np.column_stack([R[:, 0], R[:, 1], np.array([0.0, 0.0, D])])
     Hu = P @ to_mm
-    x0, y0, x1, y1 = layout.sheet_bounds_px()
-    sheet = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
-    q = apply_homography(Hu, sheet)
+    q = apply_homography(Hu, layout.sheet_corners_px())
     vw, vh = view_size
     span = q.max(0) - q.min(0)
     f = fill * min(vw / span[0], vh / span[1])
@@ -160,12 +159,15 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
     Hcb = U @ Hrv @ np.linalg.inv(A)  # canvas -> big view
     flags = cv2.INTER_LINEAR
     cov_v = cv2.warpPerspective(cov, Hcb, (vw * s, vh * s), flags=flags, borderValue=0.0)
-    # the sheet's edge lies margin_px beyond the drawing's pixel edges: a fractional outer ring
-    # when margin_px · s is not a whole number of canvas pixels
-    ones = np.ones(cov.shape, np.float32)
-    off = (A[0, 2] - (s - 1) / 2.0)
-    ring = float(np.clip(layout.margin_px * s - (off - 1), 0.0, 1.0))
-    ones[0, :] = ones[-1, :] = ones[:, 0] = ones[:, -1] = ring
+    # the sheet: exact area coverage of its rectangle (layout.sheet_corners_px) per canvas pixel
+    sc = apply_homography(A, layout.sheet_corners_px())
+    (x0, y0), (x1, y1) = sc[0], sc[2]
+
+    def span(n: int, a: float, b: float) -> np.ndarray:
+        i = np.arange(n, dtype=np.float64)
+        return np.clip(np.minimum(i + 0.5, b) - np.maximum(i - 0.5, a), 0.0, 1.0)
+
+    ones = (span(cov.shape[0], y0, y1)[:, None] * span(cov.shape[1], x0, x1)[None]).astype(np.float32)
     inside = cv2.warpPerspective(ones, Hcb, (vw * s, vh * s), flags=flags, borderValue=0.0)
     paper_rgb = np.array([0.93, 0.92, 0.88]) * rng.uniform(0.95, 1.0)
     ink_rgb = np.array([0.08, 0.08, 0.09]) * rng.uniform(0.8, 1.3)

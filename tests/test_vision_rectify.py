@@ -54,7 +54,7 @@ def test_rough_corners_converge_to_subpixel(scene):
     rng = np.random.default_rng(5)
     for v in views:
         rough = v.corners_true + rng.uniform(-20, 20, (4, 2))
-        r = rectify(v.image, ink, NO_MARKS, rough, "auto")
+        r = rectify(v.image, ink, NO_MARKS, rough, "ecc")
         assert r.method == "corners+ecc" and r.converged
         assert err(r.H, v) < 0.15
         assert r.cost < 0.1 * r.initial_cost
@@ -111,8 +111,9 @@ def test_thick_broken_execution_does_not_pull_the_marks_estimate():
 
 def test_no_marks_and_no_corners_is_a_clear_error(scene):
     ink, views = scene
-    with pytest.raises(InputError, match="--corners"):
-        rectify(views[0].image, ink, NO_MARKS)
+    table = np.random.default_rng(0).normal(90, 4, (576, 768)).clip(0, 255).astype(np.uint8)
+    with pytest.raises(InputError, match="no sheet outline.*--corners"):
+        rectify(table, ink, NO_MARKS)  # nothing to start from: no marks, no sheet, no clicks
     with pytest.raises(InputError, match="4 .x, y. points"):
         rectify(views[0].image, ink, NO_MARKS, np.zeros((3, 2)))
     with pytest.raises(InputError, match="no ink"):
@@ -205,7 +206,7 @@ def test_thinner_execution_from_rough_corners_is_width_matched():
     thin = cv2.erode(ink.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     v = synthetic_view(thin, np.random.default_rng(61), gradient=0.5, noise_sigma=4.0)
     rough = v.corners_true + np.random.default_rng(4).uniform(-20, 20, (4, 2))
-    plain = rectify(v.image, ink, NO_MARKS, rough, config=RectifyConfig(ecc_width_match_px=0.0))
-    matched = rectify(v.image, ink, NO_MARKS, rough)
+    plain = rectify(v.image, ink, NO_MARKS, rough, "ecc", config=RectifyConfig(ecc_width_match_px=0.0))
+    matched = rectify(v.image, ink, NO_MARKS, rough, "ecc")
     assert "matched to the execution" in matched.message
     assert err(matched.H, v) < 0.2 and err(matched.H, v) < err(plain.H, v)

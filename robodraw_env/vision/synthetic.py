@@ -24,6 +24,8 @@ class SyntheticView:
     H_true: np.ndarray  # captured px -> reference px
     layout: SheetLayout
     corners_true: np.ndarray  # (4, 2) where the reference image's TL, TR, BR, BL appear in `image`
+    sheet_corners_true: np.ndarray | None = None  # (4, 2) where the sheet's corners appear
+    lens: tuple[np.ndarray, np.ndarray] | None = None  # (K, dist) when the view is distorted
 
 
 def random_line_drawing(rng: np.random.Generator, shape: tuple[int, int] = (580, 580),
@@ -91,7 +93,8 @@ def sheet_canvas(ink: np.ndarray, layout: SheetLayout, supersample: int = 2) -> 
     """
     h, w = ink.shape
     s = int(supersample)
-    off = int(np.ceil(layout.margin_px * s))
+    widest = max(layout.sheet_margins_mm or (layout.margin_mm,)) * layout.px_per_mm
+    off = int(np.ceil(max(layout.margin_px, widest) * s))
     cw, ch = w * s + 2 * off, h * s + 2 * off
     A = np.array([[s, 0.0, (s - 1) / 2.0 + off], [0.0, s, (s - 1) / 2.0 + off], [0.0, 0.0, 1.0]])
     cov = render_marks(layout, (ch, cw), A)
@@ -113,9 +116,7 @@ def camera_homography(layout: SheetLayout, rng: np.random.Generator, view_size: 
     to_mm = np.array([[1 / ppm, 0, -w / (2 * ppm)], [0, 1 / ppm, -h / (2 * ppm)], [0, 0, 1]])
     P = np.column_stack([R[:, 0], R[:, 1], np.array([0.0, 0.0, D])])
     Hu = P @ to_mm
-    x0, y0, x1, y1 = layout.sheet_bounds_px()
-    sheet = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
-    q = apply_homography(Hu, sheet)
+    q = apply_homography(Hu, layout.sheet_corners_px())
     vw, vh = view_size
     span = q.max(0) - q.min(0)
     f = fill * min(vw / span[0], vh / span[1])
@@ -131,12 +132,16 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
                    view_size: tuple[int, int] = (768, 576), tilt_deg: float = 30.0,
                    yaw_deg: float | None = None, fill: float = 0.85, blur_sigma: float = 0.8,
                    noise_sigma: float = 3.0, gradient: float = 0.4, supersample: int = 3,
-                   px_per_mm: float = 1 / 0.3) -> SyntheticView:
+                   px_per_mm: float = 1 / 0.3, k1: float = 0.0, clutter: bool = False) -> SyntheticView:
     """Render ``ink`` (bool, reference frame) on a sheet, on a table, as a camera sees it.
 
     ``supersample`` 3 puts the default layout's marks (1/0.3 px/mm) on whole canvas pixels,
     where the shared renderer is exact. ``gradient``: fractional brightness drop across the view (0.4 = the dark side gets 60 % of
     the light of the bright side), in a random direction; ``noise_sigma`` in grey levels.
+    ``k1``: radial lens distortion (``sim.camera.lens_model``); ``H_true`` then holds for the
+    undistorted picture, ``cv2.undistort(image, *view.lens)``. ``clutter``: a light table (low
+    edge contrast), the sheet's edges wavy by ±0.35 px (imperfect cut, slight curl), its drop
+    shadow, and a pen lying across one edge.
     """
     ink = np.asarray(ink).astype(bool)
     h, w = ink.shape
@@ -154,17 +159,47 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
     Hcb = U @ Hrv @ np.linalg.inv(A)  # canvas -> big view
     flags = cv2.INTER_LINEAR
     cov_v = cv2.warpPerspective(cov, Hcb, (vw * s, vh * s), flags=flags, borderValue=0.0)
-    inside = cv2.warpPerspective(np.ones(cov.shape, np.float32), Hcb, (vw * s, vh * s), flags=flags,
-                                 borderValue=0.0)
+    # the sheet: exact area coverage of its rectangle (layout.sheet_corners_px) per canvas pixel
+    sc = apply_homography(A, layout.sheet_corners_px())
+    (x0, y0), (x1, y1) = sc[0], sc[2]
+
+    def span(n: int, a: float, b: float) -> np.ndarray:
+        i = np.arange(n, dtype=np.float64)
+        return np.clip(np.minimum(i + 0.5, b) - np.maximum(i - 0.5, a), 0.0, 1.0)
+
+    ones = (span(cov.shape[0], y0, y1)[:, None] * span(cov.shape[1], x0, x1)[None]).astype(np.float32)
+    inside = cv2.warpPerspective(ones, Hcb, (vw * s, vh * s), flags=flags, borderValue=0.0)
     paper_rgb = np.array([0.93, 0.92, 0.88]) * rng.uniform(0.95, 1.0)
     ink_rgb = np.array([0.08, 0.08, 0.09]) * rng.uniform(0.8, 1.3)
     table_rgb = np.array([0.45, 0.33, 0.22]) * rng.uniform(0.7, 1.1)
+    if clutter:  # a real desk: a light table, a sheet that is not cut or lying quite straight,
+        # its shadow, and a pen lying across one edge
+        table_rgb = np.array([0.70, 0.68, 0.64]) * rng.uniform(0.9, 1.05)
+        yy0, xx0 = np.mgrid[0:vh * s, 0:vw * s].astype(np.float32)
+        lam, amp = rng.uniform(150.0, 400.0, 2) * s, 0.35 * s
+        ph = rng.uniform(0, 2 * np.pi, 2)
+        mx = xx0 + amp * np.sin(2 * np.pi * yy0 / lam[0] + ph[0])
+        my = yy0 + amp * np.sin(2 * np.pi * xx0 / lam[1] + ph[1])
+        inside = cv2.remap(inside, mx.astype(np.float32), my.astype(np.float32), cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+        d = rng.uniform(3.0, 6.0) * s * np.array([np.cos(a := rng.uniform(0, 2 * np.pi)), np.sin(a)])
+        sh = cv2.warpAffine(inside, np.float32([[1, 0, d[0]], [0, 1, d[1]]]), (vw * s, vh * s))
+        shadow = cv2.GaussianBlur(sh, (0, 0), 3.0 * s)
     yy, xx = np.mgrid[0:vh * s, 0:vw * s].astype(np.float32)
     # wood-like table texture: low-frequency stripes
     grain = 1.0 + 0.06 * np.sin(xx / (9.0 * s) + 2.0 * np.sin(yy / (40.0 * s)))
     sheet = paper_rgb[None, None] * (1 - cov_v[..., None]) + ink_rgb[None, None] * cov_v[..., None]
     table = table_rgb[None, None] * grain[..., None]
+    if clutter:
+        table = table * (1.0 - 0.45 * shadow[..., None])
     img = inside[..., None] * sheet + (1 - inside[..., None]) * table
+    if clutter:  # the pen: a dark bar across a random side, near its middle
+        q = apply_homography(U @ Hrv, layout.sheet_corners_px())
+        i = int(rng.integers(0, 4))
+        p = q[i] + rng.uniform(0.3, 0.7) * (q[(i + 1) % 4] - q[i])
+        ang = rng.uniform(0.3, 1.2) + np.arctan2(*(q[(i + 1) % 4] - q[i])[::-1])
+        half = np.array([np.cos(ang), np.sin(ang)]) * 70 * s
+        cv2.line(img, tuple(np.round((p - half) * 16).astype(int)), tuple(np.round((p + half) * 16).astype(int)),
+                 (0.12, 0.15, 0.35), int(8 * s), cv2.LINE_AA, shift=4)
     small = cv2.resize(img.astype(np.float32), (vw, vh), interpolation=cv2.INTER_AREA)
     # light: a linear gradient in a random direction plus mild vignetting
     ang = rng.uniform(0, 2 * np.pi)
@@ -176,9 +211,56 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
     out = small * light[..., None] * 255.0
     if blur_sigma > 0:
         out = cv2.GaussianBlur(out, (0, 0), blur_sigma)
+    lens = None
+    if k1:
+        from robodraw_env.sim.camera import distortion_maps, lens_model
+
+        mx, my = distortion_maps((vw, vh), np.eye(3), k1)
+        out = cv2.remap(out.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        lens = lens_model((vw, vh), k1)
     out = out + rng.normal(0.0, noise_sigma, out.shape)
     image = np.clip(np.round(out), 0, 255).astype(np.uint8)
     H_true = np.linalg.inv(Hrv)
     H_true /= H_true[2, 2]
     corners = apply_homography(Hrv, layout.image_corners_px())
-    return SyntheticView(image=image, H_true=H_true, layout=layout, corners_true=corners)
+    sheet = apply_homography(Hrv, layout.sheet_corners_px())
+    return SyntheticView(image=image, H_true=H_true, layout=layout, corners_true=corners,
+                         sheet_corners_true=sheet, lens=lens)
+
+
+def charuco_views(spec, K: np.ndarray, dist: np.ndarray, size: tuple[int, int],
+                  rng: np.random.Generator, n: int = 10, noise_sigma: float = 2.0,
+                  blur_sigma: float = 0.7) -> list[np.ndarray]:
+    """Pictures (uint8 grey) of a ChArUco board (``lens.CharucoSpec``) through a lens (K, dist):
+    ``n`` poses tilted up to ~40° at random, rendered exactly through the distortion model."""
+    ppm = 6.0
+    sx, sy = spec.squares
+    pad = int(2 * ppm * spec.square_mm / 10)
+    bw, bh = int(round(sx * spec.square_mm * ppm)), int(round(sy * spec.square_mm * ppm))
+    board_img = spec.board().generateImage((bw + 2 * pad, bh + 2 * pad), marginSize=pad).astype(np.float32)
+    w, h = size
+    uu, vv = np.meshgrid(np.arange(w, dtype=np.float64), np.arange(h, dtype=np.float64))
+    pix = np.stack([uu.ravel(), vv.ravel()], axis=1).reshape(-1, 1, 2)
+    und = cv2.undistortPoints(pix, K, dist, P=K).reshape(-1, 2)  # where each pixel looks, pinhole
+    to_px = np.array([[ppm, 0, pad], [0, ppm, pad], [0, 0, 1.0]])  # board mm -> board image px
+    centre = np.array([sx * spec.square_mm / 2, sy * spec.square_mm / 2, 0.0])
+    out = []
+    for _ in range(n):
+        rvec = np.array([rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(-0.4, 0.4)])
+        R, _ = cv2.Rodrigues(rvec)
+        span = max(sx, sy) * spec.square_mm
+        Z = K[0, 0] * span / (rng.uniform(0.55, 0.95) * w)
+        c = np.array([rng.uniform(-0.2, 0.2) * w, rng.uniform(-0.2, 0.2) * h]) * Z / K[0, 0]
+        t = np.array([c[0], c[1], Z]) - R @ centre
+        Hb = K @ np.column_stack([R[:, 0], R[:, 1], t])  # board mm -> pinhole px
+        M = to_px @ np.linalg.inv(Hb)
+        q = np.c_[und, np.ones(len(und))] @ M.T
+        mx = (q[:, 0] / q[:, 2]).reshape(h, w).astype(np.float32)
+        my = (q[:, 1] / q[:, 2]).reshape(h, w).astype(np.float32)
+        img = cv2.remap(board_img, mx, my, cv2.INTER_LINEAR,
+                        borderMode=cv2.BORDER_CONSTANT, borderValue=150.0)
+        if blur_sigma > 0:
+            img = cv2.GaussianBlur(img, (0, 0), blur_sigma)
+        img = img + rng.normal(0.0, noise_sigma, img.shape)
+        out.append(np.clip(np.round(img), 0, 255).astype(np.uint8))
+    return out

@@ -43,6 +43,21 @@ class SB3Policy:
         self.path = p
         self.obs_keys = _meta(p).get("obs_keys")
 
+    def check_spaces(self, env: Any) -> None:
+        """Refuse an env whose observation or action space differs from the model's: a model
+        trained with other node slots, image size or features would act on garbage."""
+        import gymnasium as gym
+
+        obs_space = env.observation_space
+        if self.obs_keys and isinstance(obs_space, gym.spaces.Dict):
+            obs_space = gym.spaces.Dict({k: obs_space[k] for k in self.obs_keys})
+        for what, mine, theirs in (("observation", self.model.observation_space, obs_space),
+                                   ("action", self.model.action_space, env.action_space)):
+            if not _same_space(mine, theirs):
+                raise InputError(f"{self.path}: the model was trained for a different {what} "
+                                 f"space: model {_describe(mine)}, env {_describe(theirs)} "
+                                 "(same env id and j_max / obs_size / canvas as in training?)")
+
     def reset(self) -> None:
         return None
 
@@ -51,6 +66,23 @@ class SB3Policy:
             obs = {k: obs[k] for k in self.obs_keys}
         action, _ = self.model.predict(obs, deterministic=deterministic)
         return np.asarray(action, np.float32)
+
+
+def _same_space(a: Any, b: Any) -> bool:
+    import gymnasium as gym
+
+    if isinstance(a, gym.spaces.Dict) and isinstance(b, gym.spaces.Dict):
+        return set(a.spaces) == set(b.spaces) and all(_same_space(a[k], b[k]) for k in a.spaces)
+    return (type(a) is type(b) and getattr(a, "shape", None) == getattr(b, "shape", None)
+            and getattr(a, "dtype", None) == getattr(b, "dtype", None))
+
+
+def _describe(space: Any) -> str:
+    import gymnasium as gym
+
+    if isinstance(space, gym.spaces.Dict):
+        return "{" + ", ".join(f"{k}: {tuple(v.shape)}" for k, v in space.spaces.items()) + "}"
+    return f"{type(space).__name__}{tuple(getattr(space, 'shape', ()) or ())}"
 
 
 def _meta(path: Path) -> dict[str, Any]:
@@ -94,5 +126,7 @@ def make_policy(spec: str, env: Any) -> Policy:
     if spec == "proportional":
         return ProportionalPolicy.for_env(env)
     if spec.endswith(".zip") or Path(spec).exists():
-        return SB3Policy(spec)
+        pol = SB3Policy(spec)
+        pol.check_spaces(env)
+        return pol
     raise InputError(f"--policy: expected 'rule', 'proportional' or a model .zip, got {spec!r}")

@@ -17,4 +17,5 @@ COMMANDS: tuple[str, ...] = (
     "bench",
     "replicate",
     "report",
+    "compare",
 )

@@ -1,0 +1,111 @@
+"""``robodraw compare``: several policies on the same seeded drawings and brushes, side by side."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("compare", help="run several policies on the same seeded episodes; "
+                       "write compare.json, a table and a quality-vs-executions plot")
+    p.add_argument("--policies", default="rule,proportional",
+                   help="comma-separated: rule | proportional | PATH.zip, each optionally NAME=… "
+                        "(default: rule,proportional)")
+    p.add_argument("--env-id", default="robodraw/Draw-v0", help="registered env id (variant)")
+    p.add_argument("--env-kwargs", default=None, metavar="JSON",
+                   help="keyword arguments for gymnasium.make, e.g. '{\"z_start\": \"calibrated\"}'")
+    p.add_argument("--episodes", type=int, default=20, help="episodes per policy (seeds SEED…)")
+    p.add_argument("--seed", type=int, default=0, help="seed of episode 0; episode k uses SEED+k")
+    p.add_argument("--drawings", default=None, metavar="DIR|CORPUS",
+                   help="a directory (or image) of drawings, cycled over the episodes, or a corpus "
+                        "spec for the env (synthetic, kanji, bundled, …; default: the env's corpus)")
+    p.add_argument("--max-iterations", type=int, default=None, help="executions per episode")
+    p.add_argument("--config", default=None, help="env YAML (default: configs/env.yaml)")
+    p.add_argument("--out", default="runs/compare",
+                   help="directory for compare.json, compare.png and the final images")
+    p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
+                   help="fan episodes out over Ray: a local cluster (no ADDRESS), or ADDRESS "
+                        "(e.g. ray://head:10001 or auto); needs robodraw[cluster]")
+    p.add_argument("--ray-cpus", type=int, default=2, help="CPUs of the local Ray cluster")
+    p.add_argument("--json", action="store_true", help="print the compare JSON")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import sys
+    import time
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from agents.compare import (
+        build_tasks,
+        compare_document,
+        load_drawings,
+        make_env,
+        parse_env_kwargs,
+        parse_policies,
+        plot,
+        run_local,
+        text_table,
+    )
+    from planners.errors import ConfigError
+
+    if args.episodes < 1:
+        raise ConfigError(f"--episodes: expected >= 1, got {args.episodes}")
+    policies = parse_policies(args.policies)
+    env_kwargs = parse_env_kwargs(args.env_kwargs)
+    if args.max_iterations is not None:
+        if args.max_iterations < 1:
+            raise ConfigError(f"--max-iterations: expected >= 1, got {args.max_iterations}")
+        env_kwargs.setdefault("max_iterations", args.max_iterations)
+    if args.config:
+        env_kwargs.setdefault("config_path", args.config)
+    # build the env and every policy here first: a bad option fails in one line, before any work
+    probe = make_env(args.env_id, env_kwargs)
+    try:
+        drawings, env_kwargs = load_drawings(args.drawings, probe, env_kwargs)
+        if "corpus" in env_kwargs and args.drawings:
+            probe.close()
+            probe = make_env(args.env_id, env_kwargs)
+        from agents.policy import make_policy
+
+        for spec in policies:
+            make_policy(spec.source, probe)
+    finally:
+        probe.close()
+    tasks = build_tasks(policies, args.env_id, env_kwargs, args.episodes, args.seed, drawings)
+    bar = tqdm(total=len(tasks), desc="compare", unit="episode", file=sys.stderr)
+    t0 = time.perf_counter()
+    try:
+        if args.ray is not None:
+            from agents.fanout import run_ray
+
+            rows = run_ray(tasks, args.ray, num_cpus=args.ray_cpus, progress=bar.update)
+        else:
+            rows = run_local(tasks, progress=bar.update)
+    finally:
+        bar.close()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    meta = {
+        "env_id": args.env_id,
+        "env_kwargs": env_kwargs,
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "drawings": args.drawings,
+        "run": {"runner": "ray" if args.ray is not None else "in-process",
+                **({"ray_address": args.ray} if args.ray is not None else {}),
+                "wall_s": round(time.perf_counter() - t0, 3)},
+    }
+    doc = compare_document(policies, rows, out, meta)
+    (out / "compare.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    plot(doc, out / "compare.png")
+    if args.json:
+        print(json.dumps(doc))
+    else:
+        print(text_table(doc))
+        print(f"compare: {out / 'compare.json'}, {out / 'compare.png'} "
+              f"(robodraw report {out / 'compare.json'} for the page)")
+    return 0

@@ -110,8 +110,9 @@ def parse_env_kwargs(text: str | None) -> dict[str, Any]:
     return out
 
 
-def make_env(env_id: str, env_kwargs: dict[str, Any]) -> Any:
-    """``gymnasium.make(env_id, render_mode="rgb_array", **env_kwargs)``, errors worded for the CLI."""
+def make_env(env_id: str, env_kwargs: dict[str, Any], label: str | None = None) -> Any:
+    """``gymnasium.make(env_id, render_mode="rgb_array", **env_kwargs)``, errors worded for the
+    CLI (prefixed by ``label``, default: the ``--env-kwargs`` given)."""
     import gymnasium as gym
 
     import robodraw_env
@@ -119,14 +120,15 @@ def make_env(env_id: str, env_kwargs: dict[str, Any]) -> Any:
 
     if env_id not in robodraw_env.ENV_IDS:
         raise ConfigError(f"--env-id: expected one of {list(robodraw_env.ENV_IDS)}, got {env_id!r}")
+    label = label or f"--env-kwargs {json.dumps(env_kwargs)}"
     try:
         return gym.make(env_id, render_mode="rgb_array", **env_kwargs)
     except RobodrawError as exc:
         if not env_kwargs:
             raise
-        raise ConfigError(f"--env-kwargs {json.dumps(env_kwargs)}: {exc}") from None
+        raise ConfigError(f"{label}: {exc}") from None
     except TypeError as exc:
-        raise ConfigError(f"--env-kwargs {json.dumps(env_kwargs)}: {exc}") from None
+        raise ConfigError(f"{label}: {exc}") from None
 
 
 def load_drawings(spec: str | None, env: Any, env_kwargs: dict[str, Any]

@@ -68,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
         drawings, env_kwargs = load_drawings(args.drawings, probe, env_kwargs)
         if "corpus" in env_kwargs and args.drawings:
             probe.close()
-            probe = make_env(args.env_id, env_kwargs)
+            probe = make_env(args.env_id, env_kwargs, label=f"--drawings {args.drawings!r} (not a "
+                             "directory or image, so a corpus spec for the env)")
         from agents.policy import make_policy
 
         for spec in policies:

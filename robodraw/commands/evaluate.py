@@ -14,6 +14,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="directory of drawings (default: the env's corpus, generated from the seed)")
     p.add_argument("--episodes", type=int, default=20)
     add_env_args(p)
+    p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
+                   help="fan episodes out over Ray: a local cluster (no ADDRESS), or ADDRESS "
+                        "(e.g. ray://head:10001 or auto); the same JSON as without; needs "
+                        "robodraw[cluster]")
+    p.add_argument("--ray-cpus", type=int, default=2, help="CPUs of the local Ray cluster")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
@@ -36,17 +41,55 @@ def run(args: argparse.Namespace) -> int:
         from robodraw_env.corpus import load_image_drawing
 
         drawings = [load_image_drawing(f) for f in fc.files]
+    if args.ray is not None and args.backend != "sim":
+        raise ConfigError("--ray: only the simulator's episodes fan out (one robot draws one "
+                          "episode at a time); drop --ray for --backend hardware")
     env = make_env(args)
     try:
         policy = make_policy(args.policy, env)
-        result = evaluate(env, policy, args.episodes, seed=args.seed, drawings=drawings,
-                          progress=True, policy_name=args.policy)
+        if args.ray is None:
+            result = evaluate(env, policy, args.episodes, seed=args.seed, drawings=drawings,
+                              progress=True, policy_name=args.policy)
     finally:
         env.close()
+    if args.ray is not None:
+        result = _evaluate_on_ray(args, drawings)
     if args.json:
         print(json.dumps(result))
     else:
-        print(f"policy {result['policy']}: success {result['success_rate']:.0%} of {result['episodes']}, "
-              f"median executions to acceptance {result['median_iterations']}, "
-              f"mean final IoU {result['mean_final_iou']:.3f}")
+        ci = result["ci"]
+
+        def band(name: str, d: int) -> str:
+            c = ci.get(name)
+            return f" [{c[0]:.{d}f}, {c[1]:.{d}f}]" if c else ""
+
+        print(f"policy {result['policy']}: success {result['success_rate']:.0%} of {result['episodes']}"
+              f"{band('success_rate', 2)}, median executions to acceptance "
+              f"{result['median_iterations']}{band('median_iterations', 1)}, mean final IoU "
+              f"{result['mean_final_iou']:.3f}{band('mean_final_iou', 3)}, F1 "
+              f"{result['mean_final_f1']:.3f}{band('mean_final_f1', 3)} (95 % CIs)")
     return 0
+
+
+def _evaluate_on_ray(args: argparse.Namespace, drawings: list | None) -> dict:
+    """The same episodes as :func:`agents.evaluate.evaluate`, one Ray task each."""
+    import sys
+
+    from tqdm import tqdm
+
+    from agents.compare import PolicySpec, build_tasks
+    from agents.evaluate import summarize
+    from agents.fanout import run_ray
+
+    env_kwargs: dict = {}
+    if args.config:
+        env_kwargs["config_path"] = args.config
+    if args.max_iterations is not None:
+        env_kwargs["max_iterations"] = args.max_iterations
+    named = [(f"drawing {k}", d) for k, d in enumerate(drawings)] if drawings else None
+    tasks = build_tasks([PolicySpec(args.policy, args.policy)], args.env_id, env_kwargs,
+                        args.episodes, args.seed, named, keep_image=False)
+    with tqdm(total=len(tasks), desc=f"evaluate {args.policy}", unit="episode", file=sys.stderr) as bar:
+        rows = run_ray(tasks, args.ray, num_cpus=args.ray_cpus, progress=bar.update)
+    extra = ("policy", "index", "drawing", "drawing_source", "wall_s")  # not in evaluate's records
+    return summarize([{k: v for k, v in r.items() if k not in extra} for r in rows], args.policy)

@@ -37,10 +37,10 @@ def init_ray(address: str | None, num_cpus: int = LOCAL_CPUS) -> tuple[Any, bool
         raise MissingExtraError("ray", "cluster") from None
     if ray.is_initialized():
         return ray, False
-    # workers import robodraw from where this process does (a checkout on PYTHONPATH too)
+    # workers import robodraw from where this process does when that path exists there (a
+    # checkout, a shared disk), else their own install; Ray expands ${PYTHONPATH} per worker
     here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    env = {"env_vars": {"PYTHONPATH": os.pathsep.join(
-        p for p in (here, os.environ.get("PYTHONPATH", "")) if p)}}
+    env = {"env_vars": {"PYTHONPATH": here + os.pathsep + "${PYTHONPATH}"}}
     try:
         if address in (None, "", LOCAL):
             if num_cpus < 1:
@@ -49,7 +49,7 @@ def init_ray(address: str | None, num_cpus: int = LOCAL_CPUS) -> tuple[Any, bool
                      object_store_memory=200 * 1024 * 1024, runtime_env=env,
                      configure_logging=True, logging_level="warning")
         else:
-            ray.init(address=address, log_to_driver=False, logging_level="warning")
+            ray.init(address=address, log_to_driver=False, logging_level="warning", runtime_env=env)
     except ConnectionError as exc:
         raise ConfigError(f"--ray {address}: cannot connect to a Ray cluster there ({exc})") from None
     return ray, True

@@ -77,17 +77,22 @@ def run(args: argparse.Namespace) -> int:
     finally:
         probe.close()
     tasks = build_tasks(policies, args.env_id, env_kwargs, args.episodes, args.seed, drawings)
+    ray, started = None, False
+    if args.ray is not None:  # connect first: a cluster that is not there fails before the bar
+        from agents.fanout import init_ray, run_ray
+
+        ray, started = init_ray(args.ray, args.ray_cpus)
     bar = tqdm(total=len(tasks), desc="compare", unit="episode", file=sys.stderr)
     t0 = time.perf_counter()
     try:
-        if args.ray is not None:
-            from agents.fanout import run_ray
-
+        if ray is not None:
             rows = run_ray(tasks, args.ray, num_cpus=args.ray_cpus, progress=bar.update)
         else:
             rows = run_local(tasks, progress=bar.update)
     finally:
         bar.close()
+        if started:
+            ray.shutdown()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {

@@ -79,7 +79,7 @@ def _evaluate_on_ray(args: argparse.Namespace, drawings: list | None) -> dict:
 
     from agents.compare import PolicySpec, build_tasks
     from agents.evaluate import summarize
-    from agents.fanout import run_ray
+    from agents.fanout import init_ray, run_ray
 
     env_kwargs: dict = {}
     if args.config:
@@ -89,7 +89,12 @@ def _evaluate_on_ray(args: argparse.Namespace, drawings: list | None) -> dict:
     named = [(f"drawing {k}", d) for k, d in enumerate(drawings)] if drawings else None
     tasks = build_tasks([PolicySpec(args.policy, args.policy)], args.env_id, env_kwargs,
                         args.episodes, args.seed, named, keep_image=False)
-    with tqdm(total=len(tasks), desc=f"evaluate {args.policy}", unit="episode", file=sys.stderr) as bar:
-        rows = run_ray(tasks, args.ray, num_cpus=args.ray_cpus, progress=bar.update)
+    ray, started = init_ray(args.ray, args.ray_cpus)
+    try:
+        with tqdm(total=len(tasks), desc=f"evaluate {args.policy}", unit="episode", file=sys.stderr) as bar:
+            rows = run_ray(tasks, args.ray, num_cpus=args.ray_cpus, progress=bar.update)
+    finally:
+        if started:
+            ray.shutdown()
     extra = ("policy", "index", "drawing", "drawing_source", "wall_s")  # not in evaluate's records
     return summarize([{k: v for k, v in r.items() if k not in extra} for r in rows], args.policy)

@@ -88,11 +88,15 @@ def test_compare_on_three_drawings_is_reproducible_and_renders(tmp_path, capsys,
 
 def test_text_table_has_every_policy_with_intervals(tmp_path, capsys):
     assert main(["compare", "--env-id", ENV, "--episodes", "2", "--out", str(tmp_path), "--policies",
-                 "rule,p=proportional"]) == 0
+                 "rule,p=proportional", "--drawings", "synthetic", "--seed", "4"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0].split()[:3] == ["policy", "episodes", "success"]
     assert out[1].startswith("rule ") and out[2].startswith("p ")
     assert "[" in out[1] and "95 % CI" in out[3]
+    doc = json.loads((tmp_path / "compare.json").read_text())
+    # a corpus spec goes to the env; a generated drawing is named by its seed
+    assert doc["env_kwargs"] == {"corpus": "synthetic"}
+    assert [e["drawing"] for e in doc["policies"][1]["episodes"]] == ["synthetic seed 4", "synthetic seed 5"]
 
 
 def _rows(seed: int = 0, n: int = 12) -> list[dict]:

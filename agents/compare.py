@@ -16,7 +16,7 @@ import json
 import re
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +39,8 @@ class PolicySpec:
     source: str
     #: a model's files as bytes (name → content), for workers that cannot see the path
     blobs: tuple[tuple[str, bytes], ...] = ()
+    #: the env's keyword arguments for this entry (None: the comparison's common ones)
+    env_kwargs: dict[str, Any] | None = None
 
     def shipped(self) -> PolicySpec:
         """This spec with the model's files inside it (for a cluster without shared disk)."""
@@ -46,7 +48,26 @@ class PolicySpec:
             return self
         p = Path(self.source)
         files = [p] + [q for q in (p.with_suffix(".json"),) if q.is_file()]
-        return PolicySpec(self.name, self.source, tuple((q.name, q.read_bytes()) for q in files))
+        return replace(self, blobs=tuple((q.name, q.read_bytes()) for q in files))
+
+
+def with_env_variants(policies: Sequence[PolicySpec], variants: Sequence[dict[str, Any]]
+                      ) -> list[PolicySpec]:
+    """Every policy under every env keyword set (several ``--env-kwargs``), variant-major.
+
+    With one set the policies are returned as they are; with several each name gets the
+    settings that tell the sets apart, e.g. ``rule [z_start=calibrated]``.
+    """
+    if len(variants) <= 1:
+        return [replace(p, env_kwargs=dict(variants[0]) if variants else {}) for p in policies]
+    keys = sorted({k for v in variants for k in v})
+    differ = [k for k in keys if len({json.dumps(v.get(k), sort_keys=True) for v in variants}) > 1]
+    out = []
+    for i, v in enumerate(variants):
+        label = ", ".join(f"{k}={json.dumps(v[k]) if not isinstance(v.get(k), str) else v[k]}"
+                          for k in differ if k in v) or f"#{i + 1}"
+        out += [replace(p, name=f"{p.name} [{label}]", env_kwargs=dict(v)) for p in policies]
+    return out
 
 
 @dataclass(frozen=True)
@@ -168,7 +189,8 @@ def build_tasks(policies: Sequence[PolicySpec], env_id: str, env_kwargs: dict[st
     for spec in policies:
         for k in range(episodes):
             name, d = drawings[k % len(drawings)] if drawings else (None, None)
-            tasks.append(EpisodeTask(spec, env_id, dict(env_kwargs), seed + k, k, d, name, keep_image))
+            kw = dict(env_kwargs if spec.env_kwargs is None else spec.env_kwargs)
+            tasks.append(EpisodeTask(spec, env_id, kw, seed + k, k, d, name, keep_image))
     return tasks
 
 
@@ -290,13 +312,13 @@ def compare_document(policies: Sequence[PolicySpec], rows: Sequence[dict[str, An
     from agents.evaluate import CI_LEVEL, CI_RESAMPLES, CI_SEED, SUMMARY_FIGURES, summarize
 
     pols = []
-    for spec in policies:
+    for k, spec in enumerate(policies):
         eps = []
         for r in (r for r in rows if r["policy"] == spec.name):
             r = dict(r)
             png = r.pop("_png", None)
             if png is not None and out_dir is not None:
-                rel = Path("images") / f"{_safe(spec.name)}-{r['seed']}.png"
+                rel = Path("images") / f"{k + 1:02d}-{_safe(spec.name)}-{r['seed']}.png"
                 (out_dir / rel).parent.mkdir(parents=True, exist_ok=True)
                 (out_dir / rel).write_bytes(png)
                 r["final_image"] = rel.as_posix()
@@ -306,6 +328,7 @@ def compare_document(policies: Sequence[PolicySpec], rows: Sequence[dict[str, An
         pols.append({
             "name": spec.name,
             "source": spec.source,
+            **({"env_kwargs": spec.env_kwargs} if spec.env_kwargs is not None else {}),
             "summary": summary,
             "reasons": s["reasons"],
             **({"episodes_with_unfixable": s["episodes_with_unfixable"]}

@@ -99,6 +99,23 @@ def test_text_table_has_every_policy_with_intervals(tmp_path, capsys):
     assert [e["drawing"] for e in doc["policies"][1]["episodes"]] == ["synthetic seed 4", "synthetic seed 5"]
 
 
+def test_several_env_kwargs_run_every_policy_under_each(tmp_path, capsys):
+    """Two budgets, same seeds: the longer episodes start exactly as the shorter ones."""
+    doc = _compare(capsys, tmp_path, "--episodes", "2", "--env-kwargs", '{"max_iterations": 2}',
+                   "--env-kwargs", '{"max_iterations": 4}')
+    assert [p["name"] for p in doc["policies"]] == [
+        "rule [max_iterations=2]", "proportional [max_iterations=2]",
+        "rule [max_iterations=4]", "proportional [max_iterations=4]"]
+    assert doc["env_kwargs"] == [{"max_iterations": 2}, {"max_iterations": 4}]
+    short, long = doc["policies"][0], doc["policies"][2]
+    assert short["env_kwargs"] == {"max_iterations": 2}
+    for a, b in zip(short["episodes"], long["episodes"]):
+        assert a["seed"] == b["seed"] and a["iterations"] <= 2 and b["iterations"] <= 4
+        assert b["per_iteration"][:a["iterations"]] == a["per_iteration"]
+    images = {e["final_image"] for p in doc["policies"] for e in p["episodes"]}
+    assert len(images) == 8  # one picture per (entry, seed), none overwritten
+
+
 def _rows(seed: int = 0, n: int = 12) -> list[dict]:
     rng = np.random.default_rng(seed)
     rows = []

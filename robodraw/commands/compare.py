@@ -12,8 +12,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="comma-separated: rule | proportional | PATH.zip, each optionally NAME=… "
                         "(default: rule,proportional)")
     p.add_argument("--env-id", default="robodraw/Draw-v0", help="registered env id (variant)")
-    p.add_argument("--env-kwargs", default=None, metavar="JSON",
-                   help="keyword arguments for gymnasium.make, e.g. '{\"z_start\": \"calibrated\"}'")
+    p.add_argument("--env-kwargs", action="append", default=None, metavar="JSON",
+                   help="keyword arguments for gymnasium.make, e.g. '{\"z_start\": \"calibrated\"}'; "
+                        "given twice or more, every policy runs under each set (one entry per pair)")
     p.add_argument("--episodes", type=int, default=20, help="episodes per policy (seeds SEED…)")
     p.add_argument("--seed", type=int, default=0, help="seed of episode 0; episode k uses SEED+k")
     p.add_argument("--drawings", default=None, metavar="DIR|CORPUS",
@@ -49,34 +50,42 @@ def run(args: argparse.Namespace) -> int:
         plot,
         run_local,
         text_table,
+        with_env_variants,
     )
     from planners.errors import ConfigError
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes: expected >= 1, got {args.episodes}")
     policies = parse_policies(args.policies)
-    env_kwargs = parse_env_kwargs(args.env_kwargs)
-    if args.max_iterations is not None:
-        if args.max_iterations < 1:
-            raise ConfigError(f"--max-iterations: expected >= 1, got {args.max_iterations}")
-        env_kwargs.setdefault("max_iterations", args.max_iterations)
-    if args.config:
-        env_kwargs.setdefault("config_path", args.config)
-    # build the env and every policy here first: a bad option fails in one line, before any work
-    probe = make_env(args.env_id, env_kwargs)
-    try:
-        drawings, env_kwargs = load_drawings(args.drawings, probe, env_kwargs)
-        if "corpus" in env_kwargs and args.drawings:
-            probe.close()
-            probe = make_env(args.env_id, env_kwargs, label=f"--drawings {args.drawings!r} (not a "
-                             "directory or image, so a corpus spec for the env)")
-        from agents.policy import make_policy
+    variants = [parse_env_kwargs(t) for t in (args.env_kwargs or [None])]
+    for kw in variants:
+        if args.max_iterations is not None:
+            if args.max_iterations < 1:
+                raise ConfigError(f"--max-iterations: expected >= 1, got {args.max_iterations}")
+            kw.setdefault("max_iterations", args.max_iterations)
+        if args.config:
+            kw.setdefault("config_path", args.config)
+    from agents.policy import make_policy
 
-        for spec in policies:
-            make_policy(spec.source, probe)
-    finally:
-        probe.close()
-    tasks = build_tasks(policies, args.env_id, env_kwargs, args.episodes, args.seed, drawings)
+    # build every env and policy here first: a bad option fails in one line, before any work
+    drawings = None
+    for i, kw in enumerate(variants):
+        probe = make_env(args.env_id, kw)
+        try:
+            if i == 0:
+                drawings, _ = load_drawings(args.drawings, probe, kw)
+            if drawings is None and args.drawings:  # a corpus spec: every variant draws from it
+                _, variants[i] = load_drawings(args.drawings, probe, kw)
+                probe.close()
+                probe = make_env(args.env_id, variants[i], label=(
+                    f"--drawings {args.drawings!r} (not a directory or image, so a corpus spec "
+                    f"for the env) with --env-kwargs {json.dumps(kw)}"))
+            for spec in policies:
+                make_policy(spec.source, probe)
+        finally:
+            probe.close()
+    entries = with_env_variants(policies, variants)
+    tasks = build_tasks(entries, args.env_id, variants[0], args.episodes, args.seed, drawings)
     ray, started = None, False
     if args.ray is not None:  # connect first: a cluster that is not there fails before the bar
         from agents.fanout import init_ray, run_ray
@@ -97,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     meta = {
         "env_id": args.env_id,
-        "env_kwargs": env_kwargs,
+        "env_kwargs": variants[0] if len(variants) == 1 else variants,
         "episodes": args.episodes,
         "seed": args.seed,
         "drawings": args.drawings,
@@ -105,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
                 **({"ray_address": args.ray} if args.ray is not None else {}),
                 "wall_s": round(time.perf_counter() - t0, 3)},
     }
-    doc = compare_document(policies, rows, out, meta)
+    doc = compare_document(entries, rows, out, meta)
     (out / "compare.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
     plot(doc, out / "compare.png")
     if args.json:

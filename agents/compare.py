@@ -51,6 +51,10 @@ class PolicySpec:
         return replace(self, blobs=tuple((q.name, q.read_bytes()) for q in files))
 
 
+def _show(x: Any) -> str:
+    return x if isinstance(x, str) else json.dumps(x, sort_keys=True)
+
+
 def with_env_variants(policies: Sequence[PolicySpec], variants: Sequence[dict[str, Any]]
                       ) -> list[PolicySpec]:
     """Every policy under every env keyword set (several ``--env-kwargs``), variant-major.
@@ -64,8 +68,7 @@ def with_env_variants(policies: Sequence[PolicySpec], variants: Sequence[dict[st
     differ = [k for k in keys if len({json.dumps(v.get(k), sort_keys=True) for v in variants}) > 1]
     out = []
     for i, v in enumerate(variants):
-        label = ", ".join(f"{k}={json.dumps(v[k]) if not isinstance(v.get(k), str) else v[k]}"
-                          for k in differ if k in v) or f"#{i + 1}"
+        label = ", ".join(f"{k}={_show(v[k]) if k in v else 'default'}" for k in differ) or f"#{i + 1}"
         out += [replace(p, name=f"{p.name} [{label}]", env_kwargs=dict(v)) for p in policies]
     return out
 

@@ -8,7 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.compare import FORMAT, PolicySpec, WorkerCache, parse_policies, strip_timing
+from agents.compare import (
+    FORMAT,
+    PolicySpec,
+    WorkerCache,
+    parse_policies,
+    strip_timing,
+    with_env_variants,
+)
 from agents.evaluate import SUMMARY_FIGURES, summarize
 from agents.report_compare import bootstrap_ci, load_compare, wilson_ci
 from robodraw.cli import main
@@ -112,6 +119,12 @@ def test_several_env_kwargs_run_every_policy_under_each(tmp_path, capsys):
     for a, b in zip(short["episodes"], long["episodes"]):
         assert a["seed"] == b["seed"] and a["iterations"] <= 2 and b["iterations"] <= 4
         assert b["per_iteration"][:a["iterations"]] == a["per_iteration"]
+    rule = [PolicySpec("rule", "rule")]
+    named = with_env_variants(rule, [{"max_iterations": 4}, {"max_iterations": 4, "z_start": "calibrated"}])
+    assert [p.name for p in named] == ["rule [z_start=default]", "rule [z_start=calibrated]"]
+    assert named[1].env_kwargs == {"max_iterations": 4, "z_start": "calibrated"}
+    assert [p.name for p in with_env_variants(rule, [{}, {}])] == ["rule [#1]", "rule [#2]"]
+    assert with_env_variants(rule, [{"a": 1}])[0].name == "rule"  # one set: names as given
     images = {e["final_image"] for p in doc["policies"] for e in p["episodes"]}
     assert len(images) == 8  # one picture per (entry, seed), none overwritten
 

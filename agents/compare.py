@@ -59,7 +59,7 @@ def with_env_variants(policies: Sequence[PolicySpec], variants: Sequence[dict[st
                       ) -> list[PolicySpec]:
     """Every policy under every env keyword set (several ``--env-kwargs``), variant-major.
 
-    With one set the policies are returned as they are; with several each name gets the
+    With one set the names stay as they are; with several each name gets the
     settings that tell the sets apart, e.g. ``rule [z_start=calibrated]``.
     """
     if len(variants) <= 1:

@@ -19,4 +19,5 @@ COMMANDS: tuple[str, ...] = (
     "replicate",
     "report",
     "hardware",
+    "compare",
 )

@@ -119,7 +119,7 @@ def behaviour_clone(model: Any, env_id: str, env_kwargs: dict[str, Any], episode
             opt.zero_grad()
             loss.backward()
             opt.step()
-            loss_v = float(loss)
+            loss_v = float(loss.detach())
     return {"bc_samples": n, "bc_final_mse": loss_v}
 
 

@@ -41,3 +41,26 @@ def test_corrupt_model_is_a_clear_error(tmp_path):
     bad.write_bytes(b"not a zip")
     with pytest.raises(InputError, match="m.zip"):
         SB3Policy(bad)
+
+
+def test_slot_policy_with_behaviour_cloning_trains_and_resumes(tmp_path):
+    hp = tmp_path / "slot.yaml"
+    hp.write_text(
+        "robodraw/DrawTrain-v0:\n  policy: SlotPolicy\n  n_envs: 1\n  n_timesteps: 64\n"
+        "  env_kwargs: {split: train}\n  bc_episodes: 3\n  bc_epochs: 2\n  n_steps: 32\n"
+        "  batch_size: 32\n  n_epochs: 1\n  checkpoint_freq: 32\n")
+    path = train("robodraw/DrawTrain-v0", tmp_path / "a", hp, seed=0)
+    meta = __import__("json").loads((tmp_path / "a" / "model.json").read_text())
+    assert meta["bc_samples"] >= 3 and meta["wall_s"] > 0
+    ckpt = sorted((tmp_path / "a" / "checkpoints").glob("*.zip"))
+    assert ckpt, "checkpoints are written"
+    # resume: continues from the checkpoint's step count up to the new total
+    path2 = train("robodraw/DrawTrain-v0", tmp_path / "b", hp, seed=0, timesteps=128,
+                  resume=ckpt[0])
+    from stable_baselines3 import PPO
+
+    assert PPO.load(str(path2)).num_timesteps >= 128
+    env = gym.make("robodraw/DrawTrain-v0")
+    policy = make_policy(str(path), env)
+    obs, _ = env.reset(seed=1)
+    assert policy.predict(obs).shape == env.action_space.shape

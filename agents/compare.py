@@ -26,7 +26,7 @@ from planners.errors import ConfigError, InputError
 from planners.types import Drawing
 
 FORMAT = "robodraw.compare/1"
-BUILTIN_POLICIES = ("rule", "proportional")
+BUILTIN_POLICIES = ("rule", "proportional", "rule-tuned", "proportional-tuned")
 #: fields that differ between two runs of the same comparison (everything else is identical)
 TIMING_KEYS = ("wall_s", "run")
 

@@ -125,8 +125,30 @@ def make_policy(spec: str, env: Any) -> Policy:
         return RulePolicy.for_env(env)
     if spec == "proportional":
         return ProportionalPolicy.for_env(env)
+    if spec in ("rule-tuned", "proportional-tuned"):
+        kw = tuned_settings(spec.split("-")[0], getattr(env.unwrapped.config, "z_start", "fixed"))
+        cls = RulePolicy if spec.startswith("rule") else ProportionalPolicy
+        return cls.for_env(env, **kw)
     if spec.endswith(".zip") or Path(spec).exists():
         pol = SB3Policy(spec)
         pol.check_spaces(env)
         return pol
-    raise InputError(f"--policy: expected 'rule', 'proportional' or a model .zip, got {spec!r}")
+    raise InputError(f"--policy: expected 'rule', 'proportional', 'rule-tuned', "
+                     f"'proportional-tuned' or a model .zip, got {spec!r}")
+
+
+def tuned_settings(name: str, z_start: str) -> dict[str, Any]:
+    """The corrector's settings chosen on the validation split (``configs/correctors.yaml``,
+    written by ``benchmarks/tune_correctors.py``) for this preliminary depth."""
+    from configs import CONFIG_DIR
+    from planners.configio import load_yaml
+
+    path = CONFIG_DIR / "correctors.yaml"
+    if not path.is_file():
+        raise InputError(f"{path}: no tuned settings (run benchmarks/tune_correctors.py)")
+    data = load_yaml(path)
+    try:
+        row = dict(data[name][z_start])
+    except (KeyError, TypeError):
+        raise InputError(f"{path}: no settings for {name!r} with z_start {z_start!r}") from None
+    return {k: v for k, v in row.items() if not k.startswith("val_")}

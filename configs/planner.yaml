@@ -33,8 +33,11 @@ order:
   ce_max_iter: 300
   ce_patience: 5
   ce_distance: squared   # Eqn 3.6 as printed; pen-up travel is always reported plain
-  time_budget_s: 0.9     # the best solver's wall-clock budget (target: <= 1 s for 200 strokes)
+  kicks_per_stroke: 16   # the best solver's budget: 16 x strokes kicks (a count, not a clock:
+                         # deterministic; chosen on the tune instances, <= 1 s for 200 strokes)
   max_kicks: 100000
+  time_budget_s: null    # optional wall-clock safety cap; null = none (results then never
+                         # depend on machine load)
   max_stall_kicks: 3000
   stall_kicks_per_stroke: 8
   restarts_without_gain: 3

@@ -8,7 +8,8 @@ Three methods:
   over the asymmetric end→start distance of Eqn 3.6 (squared, as printed, by default).
 - ``"best"`` (default): the order as an asymmetric TSP path over stroke ends — greedy start,
   then local search (Or-opt segment moves, and with reversal allowed 2-opt and optimal
-  orientation by dynamic programming), iterated with double-bridge kicks within a time budget.
+  orientation by dynamic programming), iterated with double-bridge kicks within a kick budget
+  (a count, not a clock: the same input and seed give the same order on any machine).
 
 Pen-up travel is always reported as the plain (not squared) distance, in px.
 The tour is an open path: the pen starts at the first stroke and stops after the last.
@@ -40,13 +41,18 @@ class OrderConfig:
     """CE stops when the elite threshold γ has not improved for this many iterations."""
     ce_distance: Literal["squared", "plain"] = "squared"
     """Eqn 3.6 as printed (squared) or the plain distance the pen travels."""
-    time_budget_s: float = field(default=0.9, metadata={"range": (0.0, 3600.0)})
-    """Wall-clock budget of the iterated local search of the ``best`` solver."""
+    kicks_per_stroke: float = field(default=16.0, metadata={"range": (0.0, 100_000.0)})
+    """Kick budget of the ``best`` solver's iterated local search: this × strokes double-bridge
+    kicks (at most ``max_kicks``). A count, not a clock, so that the same input and seed give
+    the same order on any machine under any load."""
     max_kicks: int = field(default=100_000, metadata={"range": (0, 10_000_000)})
+    time_budget_s: float | None = field(default=None, metadata={"range": (0.0, 3600.0)})
+    """Optional wall-clock safety cap (off by default). When it ends the search before the kick
+    budget, the result depends on the machine: ``meta["order"]["time_capped"]`` says so."""
     max_stall_kicks: int = field(default=3000, metadata={"range": (1, 10_000_000)})
     stall_kicks_per_stroke: int = field(default=8, metadata={"range": (1, 100_000)})
     """After min(max_stall_kicks, this × strokes) kicks without improvement, restart from the
-    best tour shaken by a few global double bridges (until the time budget ends)."""
+    best tour shaken by a few global double bridges (until the kick budget is spent)."""
     restarts_without_gain: int = field(default=3, metadata={"range": (0, 1_000_000)})
     """Stop early after this many restarts in a row that did not improve the best tour."""
     neighbours: int = field(default=24, metadata={"range": (1, 1000)})
@@ -367,12 +373,17 @@ class _Tour:
 
 def solve_best(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool = True,
                rng: np.random.Generator | None = None,
-               config: OrderConfig | None = None) -> tuple[np.ndarray, np.ndarray]:
+               config: OrderConfig | None = None,
+               stats: dict[str, float | int | bool] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Order and flips minimising plain pen-up travel (open ATSP path over stroke ends).
 
     Greedy nearest-neighbour start, local search, then iterated local search with
-    double-bridge kicks (accepting only improvements) until the time budget or
-    ``max_stall_kicks`` kicks in a row without improvement.
+    double-bridge kicks (accepting only improvements) until the kick budget
+    (``kicks_per_stroke`` × strokes, at most ``max_kicks``) is spent or
+    ``restarts_without_gain`` restarts in a row found nothing better. Everything it does is
+    counted, never timed, so the result depends only on the input, the settings and ``rng``
+    (unless the optional ``time_budget_s`` cap is set and hit). ``stats``, when given, receives
+    the kicks made and whether the time cap ended the search.
     """
     cfg = config or OrderConfig()
     rng = rng if rng is not None else np.random.default_rng(0)
@@ -403,10 +414,14 @@ def solve_best(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool = True,
     glob_c, glob_t, glob_f = best_c, list(best_t), list(best_fl)
     stall_limit = min(cfg.max_stall_kicks, cfg.stall_kicks_per_stroke * n)
     fruitless = 0
+    budget = min(cfg.max_kicks, int(round(cfg.kicks_per_stroke * n)))
+    kicks, capped = 0, False
     if n >= 8:
-        for _ in range(cfg.max_kicks):
-            if time.perf_counter() - t0 > cfg.time_budget_s:
+        while kicks < budget:
+            if cfg.time_budget_s is not None and time.perf_counter() - t0 > cfg.time_budget_s:
+                capped = True
                 break
+            kicks += 1
             if stall >= stall_limit:
                 # this basin is exhausted: restart from the best tour, shaken by global kicks
                 if fruitless >= cfg.restarts_without_gain:
@@ -453,6 +468,8 @@ def solve_best(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool = True,
                 best_c = c
                 tour.set(o, fl)
                 best_t, best_fl = list(tour.tour), list(tour.flip)
+    if stats is not None:
+        stats.update({"kicks": kicks, "kick_budget": budget, "time_capped": capped})
     tour.tour, tour.flip = best_t, best_fl
     tour._index()
     o, fl = tour.result()
@@ -656,7 +673,11 @@ def order_strokes(plan: DrawingPlan, method: str = "best", allow_reverse: bool =
         info.update({f"ce_{k}": v for k, v in ce_info.items()})
         flip = _orient_dp(starts, ends, order) if allow_reverse else np.zeros(len(order), bool)
     else:
-        order, flip = solve_best(starts, ends, allow_reverse, rng, cfg)
+        st: dict[str, float | int | bool] = {}
+        order, flip = solve_best(starts, ends, allow_reverse, rng, cfg, stats=st)
+        info.update({"kicks": int(st.get("kicks", 0)), "kick_budget": int(st.get("kick_budget", 0))})
+        if st.get("time_capped"):
+            info["time_capped"] = 1
     new_strokes = [strokes[k].reversed() if f else strokes[k] for k, f in zip(order, flip)]
     new_strokes = _rotate_closed(new_strokes)
     flipped = {strokes[k].id for k, f in zip(order, flip) if f}

@@ -107,7 +107,7 @@ def test_ce_with_the_squared_objective_minimises_eqn_3_6() -> None:
 
 def test_best_beats_ce_and_greedy_on_a_larger_instance() -> None:
     s, e = _instance(60, np.random.default_rng(5))
-    o, f = solve_best(s, e, False, np.random.default_rng(0), OrderConfig(time_budget_s=0.3))
+    o, f = solve_best(s, e, False, np.random.default_rng(0))
     oc, _ = solve_ce(s, e, np.random.default_rng(0),
                      OrderConfig(ce_distance="plain", ce_samples=200, ce_max_iter=30))
     assert path_cost(s, e, o, f) < path_cost(s, e, oc)
@@ -209,3 +209,31 @@ def test_closed_loops_start_where_the_pen_arrives() -> None:
     assert out.pen_up_px() <= order_strokes(plan, "best").pen_up_px() + 1e-9
     ring_len = plan.stroke_by_id(loop.id).length_px
     assert loop.length_px == pytest.approx(ring_len, rel=1e-6)
+
+
+def test_best_is_bounded_by_a_kick_count_not_a_clock() -> None:
+    s, e = _instance(60, np.random.default_rng(8))
+    runs = []
+    for budget in (None, 3600.0):  # no cap, and a cap far beyond what the search needs
+        st: dict = {}
+        o, f = solve_best(s, e, True, np.random.default_rng(3), OrderConfig(time_budget_s=budget), stats=st)
+        runs.append((o.tolist(), f.tolist()))
+        assert st["kick_budget"] == 16 * 60 and 0 < st["kicks"] <= st["kick_budget"]
+        assert st["time_capped"] is False
+    assert runs[0] == runs[1]
+    # fewer kicks is a different (no better) search, so the count is what decides the result
+    st = {}
+    solve_best(s, e, True, np.random.default_rng(3), OrderConfig(kicks_per_stroke=1.0), stats=st)
+    assert st["kick_budget"] == 60 and st["kicks"] <= 60
+
+
+def test_a_hit_time_cap_is_reported_in_the_plan_meta() -> None:
+    # twelve separate dashes: enough strokes for the iterated local search (n >= 8)
+    lines = [np.array([[20 + 40 * (k % 4), 20 + 50 * (k // 4)], [45 + 40 * (k % 4), 30 + 50 * (k // 4)]], float)
+             for k in range(12)]
+    plan = extract_plan(Drawing(ink=render(lines, (200, 200), 5.0) < 128))
+    assert len(plan.strokes) == 12
+    out = order_strokes(plan, "best", config=OrderConfig(time_budget_s=0.0))
+    assert out.meta["order"].get("time_capped") == 1
+    out = order_strokes(plan, "best")
+    assert "time_capped" not in out.meta["order"] and out.meta["order"]["kick_budget"] > 0

@@ -152,3 +152,47 @@ def test_tablet_recordings_keep_the_writers_order_unless_asked(tmp_path: Path, c
     got = {tuple(s["points"][0]) for s in rec["strokes"]}
     assert got == {(90, 10), (50, 50), (10, 10)}
     assert rec["pen_up_px"] < 40 + 40 + 1e-6
+
+
+def _strip_timing(obj):
+    """The plan with its timing fields (``seconds``) removed, recursively."""
+    if isinstance(obj, dict):
+        return {k: _strip_timing(v) for k, v in obj.items() if k != "seconds"}
+    if isinstance(obj, list):
+        return [_strip_timing(v) for v in obj]
+    return obj
+
+
+def test_plan_is_byte_identical_under_different_load_with_a_huge_time_budget(tmp_path: Path) -> None:
+    # forty dashes and ticks on a page: the best solver's iterated local search runs (n >= 8)
+    import subprocess
+
+    from planners.synthetic import render
+
+    rng = np.random.default_rng(11)
+    lines = []
+    for _ in range(40):
+        p = rng.uniform(30, 370, 2)
+        a = rng.uniform(0, np.pi)
+        lines.append(np.array([p, p + 18 * np.array([np.cos(a), np.sin(a)])]))
+    img = tmp_path / "page.png"
+    Image.fromarray(render(lines, (400, 400), 4.0)).save(img)
+    cfg = tmp_path / "planner.yaml"
+    cfg.write_text("order:\n  time_budget_s: 3600\n", encoding="utf-8")
+    outs = []
+    for loaded in (False, True):
+        burner = None
+        if loaded:  # a second process spinning on the CPU while the solver runs
+            burner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        try:
+            out = tmp_path / f"plan{int(loaded)}.json"
+            assert main(["plan", str(img), "--config", str(cfg), "--out", str(out), "--seed", "5"]) == 0
+        finally:
+            if burner is not None:
+                burner.kill()
+                burner.wait()
+        outs.append(json.loads(out.read_text(encoding="utf-8")))
+    assert outs[0]["meta"]["order"]["kicks"] > 0 and "time_capped" not in outs[0]["meta"]["order"]
+    assert len(outs[0]["strokes"]) >= 30
+    a, b = (json.dumps(_strip_timing(o), sort_keys=True).encode() for o in outs)
+    assert a == b

@@ -1,7 +1,7 @@
 """The thesis's rule-based corrector (§5.2), acting through the env's action space.
 
 - Stroke thickness: while strokes are too thin (O_r/R_o below the threshold — the physically
-  consistent form of the thesis's criterion, DESIGN errata) press deeper by a fixed Δz
+  consistent form of the thesis's criterion, docs/thesis-errata.md §1) press deeper by a fixed Δz
   (−0.3 mm in case 1). The thesis never over-presses; acceptance here has an upper bound,
   so a too-thick execution lifts the brush by the same step.
 - Junctions: elongate by a fixed Δl (3 px) the stroke ends at every disconnected junction.

@@ -13,7 +13,7 @@ z_max_mm: 0.5
 max_elongation_px: 30.0
 obs_size: 128
 rectification: oracle_h    # oracle | oracle_h | vision
-thickness_threshold: 0.3   # press more while O_r / R_o < 0.3 (DESIGN errata)
+thickness_threshold: 0.3   # press more while O_r / R_o < 0.3 (docs/thesis-errata.md §1)
 thickness_upper: 2.5       # ... and accept only while O_r / R_o <= 2.5
 min_iou: 0.45
 require_ends_covered: false  # thesis §5.2: thickness + junctions; ends are elongated but not required

@@ -34,7 +34,7 @@ rectify:
     extra_stages: 4       # finer GA runs around the best (0, first_runs 1, gray_code false = the thesis exactly)
     stage_shrink: 2.5
 assess:
-  thickness_threshold: 0.3   # press more while O_r/R_o < 0.3 (DESIGN errata)
+  thickness_threshold: 0.3   # press more while O_r/R_o < 0.3 (docs/thesis-errata.md §1)
   thickness_upper: 3.0       # accept only while O_r/R_o <= 3
   min_iou: 0.4
   thickness_deadband: 0.05   # too thin only when R_o > 5 % of the original's ink

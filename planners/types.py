@@ -278,7 +278,7 @@ class DrawingPlan:
 
     # --- geometry --------------------------------------------------------------------------
     def pen_up_px(self) -> float:
-        """Plain (not squared: DESIGN errata on Eqn 3.6) pen-up travel between strokes, px."""
+        """Plain (not squared: docs/thesis-errata.md §4 on Eqn 3.6) pen-up travel between strokes, px."""
         total = 0.0
         for a, b in zip(self.strokes[:-1], self.strokes[1:]):
             total += float(np.linalg.norm(b.start - a.end))

@@ -74,7 +74,7 @@ class RoboDrawEnv(gym.Env):
     ## Episode End
     Terminated when the execution is accepted: O_r/R_o inside [``thickness_threshold``,
     ``thickness_upper``], every junction connected, every end covered (if required) and
-    IoU ≥ ``min_iou`` (DESIGN errata: no winning by smearing ink). Truncated at
+    IoU ≥ ``min_iou`` (docs/thesis-errata.md §2: no winning by smearing ink). Truncated at
     ``max_iterations`` executions, or when the executor aborts (e-stop, safety refusal,
     lost connection); ``info["reason"]`` says which.
 

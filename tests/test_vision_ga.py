@@ -109,7 +109,7 @@ def test_thesis_objective_rewards_shrinking_and_symmetric_does_not():
     ref, cap, corners, true_cap = _scene(rng)
     H = dlt_homography(true_cap, corners)
     # shrink the rectified drawing 50x about the image centre: almost no executed ink is left
-    # outside the original (O_r -> 0) while the original is left uncovered (DESIGN errata)
+    # outside the original (O_r -> 0) while the original is left uncovered (docs/thesis-errata.md §3)
     s = 0.02
     shrink = np.array([[s, 0, 100 * (1 - s)], [0, s, 100 * (1 - s)], [0, 0, 1.0]])
     thesis = InkObjective(cap, ref, rng, objective="thesis")

@@ -2,7 +2,7 @@
 
 What every correction decision stands on: O_r (executed ink outside the original), R_o
 (original ink not covered), IoU/F1, the thickness check in its physically consistent form
-(DESIGN errata: press more while O_r/R_o < 0.3; accept only inside a band), junction
+(docs/thesis-errata.md §1–2: press more while O_r/R_o < 0.3; accept inside a band), junction
 connectivity by the skeleton's branch points inside each junction's MIC disc (Fig 4.10, 5.5a)
 plus a check that every stroke arm meeting there is linked, stroke-end coverage and the gap
 from an uncovered end to where the ink stops (§5.2B), and stroke widths (Fig 4.13–4.14).

@@ -7,13 +7,18 @@ image:
   polarity: auto         # auto | dark_on_light | light_on_dark (auto inverts white-on-black)
 
 extract:
-  theta_thre_deg: 45.0   # reconnection threshold (thesis: 10; 45 recovers the most strokes whole)
+  theta_thre_deg: 45.0   # reconnection threshold (thesis: 10; 45 recovers the most strokes whole
+                         # on the tune split; docs/thesis-errata.md §6)
   repeat_pairing: true
   min_speck_px: 6
   speck_width_frac: 0.25
   max_hole_px: 6
   hole_width_frac: 0.5
   spur_factor: 1.0       # prune end branches shorter than this × the local line width
+  spur_mic_factor: 2.5   # ... or whose ink ends within this × the branch's MIC radius
+  corner_stub_factor: 2.0      # corner inside one stroke: a stub shorter than this × width is a tick
+  hook_deflection_deg: 110.0   # a hook folds back by at least this much ...
+  hook_stub_factor: 3.5        # ... and its tip stub is shorter than this × width
   mic_scale: 1.2         # erase skeleton inside mic_scale × MIC radius at junctions
   tangent_window_factor: 3.5   # Bezier tangent window: 3.5 line widths, clipped to [20, 40] px
   tangent_window_min_px: 20.0

@@ -32,7 +32,8 @@ class ExtractConfig:
 
     theta_thre_deg: float = field(default=45.0, metadata={"range": (0.0, 180.0)})
     """Reconnection threshold θ_thre on the cross angle. The thesis uses 10°; 45° is the
-    smallest value with the best whole-stroke recovery on the KanjiVG corpus (0.941 vs 0.915)."""
+    smallest value with the best whole-stroke recovery on the *tune* split of the corpus
+    (``planners.corpus``: 0.985 vs 0.858 at 10°; docs/thesis-errata.md §6)."""
     repeat_pairing: bool = True
     """Apply Eqn 3.5 again to ends left unpaired (junctions of more than four arms)."""
     min_speck_px: int = field(default=6, metadata={"range": (0, 10_000)})
@@ -43,6 +44,24 @@ class ExtractConfig:
     hole_width_frac: float = field(default=0.5, metadata={"range": (0.0, 10.0)})
     spur_factor: float = field(default=1.0, metadata={"range": (0.0, 10.0)})
     """Prune end branches shorter than spur_factor × the local line width."""
+    spur_mic_factor: float = field(default=2.5, metadata={"range": (0.0, 10.0)})
+    """Also prune an end branch whose ink (its tip plus the tip's own radius) reaches less than
+    spur_mic_factor × the MIC radius of its branch point: the shoulder of a brush corner, a
+    blob at a stroke's start, a short overshoot tick all end inside the widened ink around
+    the branch (0 = off)."""
+    corner_stub_factor: float = field(default=2.0, metadata={"range": (0.0, 10.0)})
+    """A corner inside one stroke (an L, a brush's pressed shoulder): at a three-arm branch
+    whose two longer arms do *not* continue each other (deflection ≥ θ_thre), a free end arm
+    whose ink reaches less than corner_stub_factor × the local line width from the branch is
+    an overshoot tick or a shoulder, not a third stroke: the corner becomes one stroke that
+    runs out to the stub's tip and back (0 = off). Where the two longer arms continue each
+    other the stub is the stem of a T and stays."""
+    hook_deflection_deg: float = field(default=110.0, metadata={"range": (0.0, 180.0)})
+    hook_stub_factor: float = field(default=3.5, metadata={"range": (0.0, 20.0)})
+    """A hook (the pen folds back by ≥ hook_deflection_deg, e.g. the end of 亅): the thick
+    wedge where the two arms' inks merge leaves a branch with a stub to the hook's tip; a
+    stub reaching less than hook_stub_factor × the local line width is that tip, and the
+    stroke runs out to it and back (0 = off)."""
     mic_scale: float = field(default=1.2, metadata={"range": (0.5, 4.0)})
     """Erase skeleton inside discs of mic_scale × MIC radius at each branch pixel (§3.3)."""
     tangent_window_factor: float = field(default=3.5, metadata={"range": (0.5, 20.0)})
@@ -106,8 +125,21 @@ def denoise(ink: np.ndarray, config: ExtractConfig) -> np.ndarray:
     return ink
 
 
-def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig) -> None:
-    """Drop end branches shorter than the local line width; a node of degree 2 is no junction."""
+def _ink_reach(e: Edge, nid: int, centre_rc: np.ndarray, dt: np.ndarray) -> float:
+    """How far an end arm's ink reaches from its node: to the skeleton tip, plus the tip's
+    own radius (the cap beyond the skeleton)."""
+    tip = e.pixels[-1] if e.u == nid else e.pixels[0]
+    return float(np.linalg.norm(tip - centre_rc)) + float(dt[tip[0], tip[1]])
+
+
+def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig) -> dict[int, np.ndarray]:
+    """Drop end branches shorter than the local line width; a node of degree 2 is no junction.
+
+    Returns, per node left with two arms that fold back (a hook, ``hook_deflection_deg``)
+    after exactly one spur was cut there, the spur's pixels from the node outward: it ran to
+    the hook's tip, and the stroke must still reach it (``_dissolve_degree_two``).
+    """
+    cut: dict[int, list[np.ndarray]] = {}
     for _ in range(3):
         changed = False
         for node in g.nodes:
@@ -128,21 +160,94 @@ def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig) -> Non
             ref = others or inc
             vals = np.concatenate([dt[e.pixels[:, 0], e.pixels[:, 1]] for e in ref])
             local_w = max(1.0, 2.0 * float(np.median(vals)) - 1.0)
-            spurs = [e for e in spurs if e.length < config.spur_factor * local_w]
+            r_b = float(dt[node.pixels[:, 0], node.pixels[:, 1]].max())
+            b_xy = node.pixels.mean(axis=0)
+            spurs = [e for e in spurs if e.length < config.spur_factor * local_w
+                     or _ink_reach(e, node.id, b_xy, dt) < config.spur_mic_factor * r_b]
             spurs.sort(key=lambda e: e.length)
             deg = g.degree(node.id)
             for e in spurs:
                 if deg <= 2:
                     break
                 e.alive = False
+                cut.setdefault(node.id, []).append(e.pixels if e.u == node.id else e.pixels[::-1])
                 deg -= 1
                 changed = True
         if not changed:
             break
+    out: dict[int, np.ndarray] = {}
+    cos_hook = np.cos(np.radians(config.hook_deflection_deg))
+    for nid, px in cut.items():
+        inc = g.incident(nid)
+        if len(px) != 1 or len(inc) != 2 or any(e.u == e.v for e in inc):
+            continue
+        w = max(1.0, 2.0 * float(dt[px[0][0][0], px[0][0][1]]))
+        da, db = (_arm_direction(e, nid, min(e.length, 3 * w)) for e in inc)
+        if -float(da @ db) <= cos_hook:  # a hook: the pen folds back, the spur ran to its tip
+            out[nid] = px[0]
+    return out
 
 
-def _dissolve_degree_two(g: SkeletonGraph) -> None:
-    """Merge the two chains at a branch node left with degree 2 (an L corner is one stroke)."""
+def _arm_direction(e: Edge, nid: int, reach: float) -> np.ndarray:
+    """Unit direction (row, col) from node ``nid`` to the arm's point ``reach`` px along it."""
+    pix = e.pixels if e.u == nid else e.pixels[::-1]
+    pix = pix.astype(np.float64)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pix, axis=0), axis=1))])
+    k = min(len(pix) - 1, int(np.searchsorted(s, reach)))
+    d = pix[k] - pix[0]
+    n = float(np.linalg.norm(d))
+    return d / n if n > 0 else d
+
+
+def _prune_corner_stubs(g: SkeletonGraph, dt: np.ndarray,
+                        config: ExtractConfig) -> dict[int, np.ndarray]:
+    """Cut the tick, shoulder or hook-tip stub at corners inside one stroke.
+
+    Returns, per node whose stub was cut, the stub's pixels from the node outward: the merged
+    stroke runs out along them and back (``_dissolve_degree_two``).
+    """
+    out: dict[int, np.ndarray] = {}
+    if config.corner_stub_factor <= 0 and config.hook_stub_factor <= 0:
+        return out
+    cos_thre = np.cos(np.radians(config.theta_thre_deg))
+    cos_hook = np.cos(np.radians(config.hook_deflection_deg))
+    for node in g.nodes:
+        if node.kind != "branch":
+            continue
+        inc = g.incident(node.id)
+        if len(inc) != 3 or any(e.u == e.v for e in inc):
+            continue
+        vals = np.concatenate([dt[e.pixels[:, 0], e.pixels[:, 1]] for e in inc])
+        local_w = max(1.0, 2.0 * float(np.median(vals)) - 1.0)
+        centre = node.pixels.mean(axis=0)
+
+        # an arm to another branch is never a stub
+        r = [_ink_reach(e, node.id, centre, dt) if g.nodes[e.v if e.u == node.id else e.u].kind == "end"
+             else np.inf for e in inc]
+        k = int(np.argmin(r))
+        if not np.isfinite(r[k]):
+            continue
+        a, b = (inc[i] for i in range(3) if i != k)
+        if min(a.length, b.length) < r[k]:
+            continue  # the stub is not the shortest arm by length
+        ra, rb = min(a.length, 3 * local_w), min(b.length, 3 * local_w)
+        da, db = _arm_direction(a, node.id, ra), _arm_direction(b, node.id, rb)
+        # deflection of a pen going in along a and out along b: arccos(-da·db)
+        cos_defl = -float(da @ db)
+        if cos_defl >= cos_thre:
+            continue  # a and b continue each other: the stub is the stem of a T
+        limit = config.hook_stub_factor if cos_defl <= cos_hook else config.corner_stub_factor
+        if r[k] >= limit * local_w:
+            continue
+        stub = inc[k]
+        stub.alive = False
+        out[node.id] = stub.pixels if stub.u == node.id else stub.pixels[::-1]
+    return out
+
+
+def _dissolve_degree_two(g: SkeletonGraph, stubs: dict[int, np.ndarray] | None = None) -> None:
+    """Merge the two chains at a branch node left with degree 2 (an L corner is one stroke);
+    where a corner's stub was cut (``stubs``), the merged chain runs out along it and back."""
     for node in g.nodes:
         if node.kind != "branch":
             continue
@@ -163,7 +268,11 @@ def _dissolve_degree_two(g: SkeletonGraph) -> None:
         a.alive = b.alive = False
         eid = len(g.edges)
         loop = ua == vb and ua == node.id
-        new = Edge(eid, ua, vb, np.vstack([pa, pb[1:]]), loop=loop)
+        mid = [pa]
+        if stubs and node.id in stubs:
+            st = stubs[node.id]
+            mid += [st[1:], st[::-1][1:]]
+        new = Edge(eid, ua, vb, np.vstack([*mid, pb[1:]]), loop=loop)
         g.edges.append(new)
         g.nodes[ua].edges.append(eid)
         if vb != ua:
@@ -243,8 +352,9 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
     skel = skeletonize(ink)
     width_all = _line_width(dt, skel)
     g = build_graph(skel)
-    _prune_spurs(g, dt, cfg)
-    _dissolve_degree_two(g)
+    stubs = _prune_spurs(g, dt, cfg)
+    stubs.update(_prune_corner_stubs(g, dt, cfg))
+    _dissolve_degree_two(g, stubs)
 
     junction_nodes = [n for n in g.nodes if n.kind == "branch" and g.degree(n.id) >= 3] \
         if cfg.reconnect else []

@@ -31,6 +31,8 @@ class SyntheticDrawing:
     width: float
     name: str = ""
     expect: dict[str, int] = field(default_factory=dict)
+    stroke_widths: np.ndarray | None = None
+    """Per-stroke line widths where they differ (brush glyphs); ``width`` is their median."""
 
     def drawing(self, px_per_mm: float = 1 / 0.3) -> Drawing:
         return Drawing(ink=self.gray < 128, px_per_mm=px_per_mm, source=self.name, gray=self.gray)
@@ -331,15 +333,15 @@ def kanji_drawing(char: str, size: int = 580, width: float = 8.0) -> SyntheticDr
 # metrics
 # ---------------------------------------------------------------------------------------
 
-def strokes_recovered(truth: list[np.ndarray], extracted: list[np.ndarray], width: float,
+def strokes_recovered(truth: list[np.ndarray], extracted: list[np.ndarray], width: float | np.ndarray,
                       tol: float | None = None) -> np.ndarray:
     """For each true stroke: is it covered whole by one extracted stroke?
 
     Covered means every point of the true centreline, less one line width at each end (the
     skeleton stops short of a round cap), lies within ``tol`` (default 0.5·width + 2 px) of
-    that one extracted polyline. An extracted stroke may cover more than one true stroke.
+    that one extracted polyline. ``width`` may be one value per true stroke. An extracted stroke may cover more than one true stroke.
     """
-    tol = 0.5 * width + 2.0 if tol is None else tol
+    widths = np.broadcast_to(np.asarray(width, dtype=np.float64), (len(truth),))
     if not extracted:
         return np.zeros(len(truth), bool)
     dens = [densify(e, 0.5) for e in extracted]
@@ -348,6 +350,8 @@ def strokes_recovered(truth: list[np.ndarray], extracted: list[np.ndarray], widt
     tree = cKDTree(allp)
     out = np.zeros(len(truth), bool)
     for i, t in enumerate(truth):
+        width = float(widths[i])
+        tol_i = 0.5 * width + 2.0 if tol is None else tol
         t = densify(t, 1.0)
         if len(t) > 1:
             s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(t, axis=0), axis=1))])
@@ -356,7 +360,7 @@ def strokes_recovered(truth: list[np.ndarray], extracted: list[np.ndarray], widt
         else:
             core = t
         cand: set[int] | None = None
-        for hits in tree.query_ball_point(core, r=tol):
+        for hits in tree.query_ball_point(core, r=tol_i):
             labs = set(lab[hits].tolist())
             cand = labs if cand is None else cand & labs
             if not cand:
@@ -378,3 +382,91 @@ def junction_recall(truth: np.ndarray, found: np.ndarray, width: float,
     d_t = cKDTree(found).query(truth)[0]
     d_f = cKDTree(truth).query(found)[0]
     return float((d_t <= tol).mean()), float((d_f <= tol).mean())
+
+
+# ---------------------------------------------------------------------------------------
+# varied renderings: what a drawing from elsewhere looks like
+# ---------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class RenderVariation:
+    """Ranges of the rendering variations of :func:`varied_kanji_drawing` (each drawn per item)."""
+
+    width_px: tuple[float, float] = (3.0, 12.0)
+    end_shift_w: tuple[float, float] = (-0.35, 1.0)
+    """A stroke end meeting another stroke lands this many line widths past its centreline
+    (negative: stops short, still touching; positive: overshoots into a tick)."""
+    wobble_px: tuple[float, float] = (0.0, 1.5)
+    """Amplitude of a smooth sideways wobble of every centreline (wavelength 30–90 px)."""
+    blur_sigma_px: tuple[float, float] = (0.0, 1.2)
+
+
+def _wobble(poly: np.ndarray, amp: float, rng: np.random.Generator) -> np.ndarray:
+    if amp <= 0 or len(poly) < 3:
+        return poly
+    seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    tan = np.gradient(poly, axis=0)
+    tan /= np.maximum(np.linalg.norm(tan, axis=1, keepdims=True), 1e-9)
+    nrm = np.stack([-tan[:, 1], tan[:, 0]], axis=1)
+    off = np.zeros(len(poly))
+    for _ in range(2):
+        lam = rng.uniform(30.0, 90.0)
+        off += np.sin(2 * np.pi * s / lam + rng.uniform(0, 2 * np.pi))
+    return poly + nrm * (amp * off / 2)[:, None]
+
+
+def _shift_touching_ends(strokes: list[np.ndarray], width: float, rng: np.random.Generator,
+                         shift_w: tuple[float, float], reach: float = 2.5) -> list[np.ndarray]:
+    """Move each end that meets another stroke to its centreline plus a random shift along the
+    stroke's own end direction: overshoot ticks and ends stopping short, as drawn by hand.
+
+    Ends within ``reach`` line widths of another stroke are moved; ends further away are left,
+    so an arm beyond a meeting point is either a tick (≤ the largest shift) or longer than
+    ``reach`` widths. In between, an overshoot and an intended short arm cannot be told apart
+    even by eye, and the ground truth (arms of more than two widths) would be a coin toss.
+    """
+    out = [s.copy() for s in strokes]
+    for i in range(len(out)):
+        for which in (0, -1):
+            s = out[i]
+            if len(s) < 3:
+                continue
+            p = s[which]
+            best: tuple[float, np.ndarray | None] = (np.inf, None)
+            for j, o in enumerate(out):
+                if j != i and len(o) >= 2:
+                    d, q = _nearest_on(o, p)
+                    if d < best[0]:
+                        best = (d, q)
+            if best[1] is None or best[0] > reach * width:
+                continue
+            inner = s[min(len(s) - 1, 6)] if which == 0 else s[max(0, len(s) - 7)]
+            t = p - inner
+            t /= max(float(np.linalg.norm(t)), 1e-9)
+            q = best[1] + t * rng.uniform(*shift_w) * width
+            body = s if which == -1 else s[::-1]
+            # drop the points beyond q's projection, then run straight to q
+            keep = ((body - q) @ t) < -0.5
+            body = body[keep] if keep.sum() >= 2 else body[:2]
+            body = np.vstack([body, densify(np.array([body[-1], q]))[1:]])
+            out[i] = body if which == -1 else body[::-1]
+    return out
+
+
+def varied_kanji_drawing(char: str, rng: np.random.Generator, size: int = 580,
+                         variation: RenderVariation | None = None) -> SyntheticDrawing:
+    """A KanjiVG character rendered as a new user's drawing would be: a random line width,
+    ends that overshoot or stop short of the stroke they meet, a slight wobble and blur.
+    The ground truth is the varied centrelines themselves."""
+    v = variation or RenderVariation()
+    width = float(rng.uniform(*v.width_px))
+    strokes = _shift_touching_ends(kanji_strokes(char, size), width, rng, v.end_shift_w)
+    amp = float(rng.uniform(*v.wobble_px))
+    strokes = [densify(_wobble(densify(s), amp, rng)) for s in strokes]
+    gray = render(strokes, (size, size), width)
+    sigma = float(rng.uniform(*v.blur_sigma_px))
+    if sigma > 0.05:
+        gray = cv2.GaussianBlur(gray, (0, 0), sigma)
+    return SyntheticDrawing(gray, strokes, true_junctions(strokes, width), width,
+                            name=f"{char} w={width:.1f}")

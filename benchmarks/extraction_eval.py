@@ -1,11 +1,19 @@
-"""Evaluate stroke extraction on the KanjiVG corpus against the naive skeleton-graph baseline.
+"""Evaluate stroke extraction on a split of the corpus, beside the naive skeleton-graph baseline.
 
-Renders ~70 KanjiVG characters' centrelines as uniform-width (8 px) line drawings at
-580 × 580 (stroke ends that touch another stroke are snapped onto it), extracts strokes, and
-reports the fraction of true strokes recovered whole by one extracted stroke, junction
-recall/precision and the median extraction time, for several θ_thre and for the baseline.
+The corpus (``planners.corpus``) has a *tune* split, on which every extraction setting was
+chosen, and a *report* split of other characters, whose figures the README quotes:
 
-    PYTHONPATH=$PWD python benchmarks/extraction_eval.py [--json] [--chars 一二三] [--theta 10 30]
+- KanjiVG characters rendered at 580 × 580 as a new user's drawings would be: line width
+  3–12 px, ends that overshoot or stop short of the stroke they meet, wobble and blur;
+- Kai glyphs (filled brush outlines from hanzi-writer-data, its stroke medians as the truth),
+  when that package is installed (see ``planners.stroke_bench``).
+
+Reports the fraction of true strokes recovered whole by one extracted stroke, junction recall
+and precision (pooled) and the median extraction time, per source and overall, for several
+θ_thre and for the baseline. Choose settings with ``--split tune``; quote ``--split report``.
+
+    PYTHONPATH=$PWD python benchmarks/extraction_eval.py --split report [--json] [--theta 10 45]
+    PYTHONPATH=$PWD python benchmarks/extraction_eval.py --split tune --set spur_mic_factor=2.0
 """
 
 from __future__ import annotations
@@ -17,42 +25,66 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from planners.corpus import CORPUS, corpus, evaluate  # noqa: E402
+import yaml  # noqa: E402
+
+from planners.configio import from_dict  # noqa: E402
+from planners.corpus import evaluate, kai_corpus, split_corpus  # noqa: E402
 from planners.extract import ExtractConfig  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--chars", default=CORPUS, help="characters to evaluate (default: the corpus)")
-    ap.add_argument("--theta", type=float, nargs="+", default=[10.0, 20.0, 30.0, 45.0, 60.0])
-    ap.add_argument("--width", type=float, default=8.0, help="rendered line width, px")
+    ap.add_argument("--split", choices=("tune", "report"), default="report")
+    ap.add_argument("--theta", type=float, nargs="+", default=[10.0, 45.0])
+    ap.add_argument("--set", action="append", default=[], help="KEY=VALUE extract override; repeat")
     ap.add_argument("--repeats", type=int, default=3, help="timing repeats per drawing (min)")
+    ap.add_argument("--no-kai", action="store_true", help="KanjiVG renderings only")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    items = corpus(args.chars, 580, args.width)
+    over = {}
+    for kv in args.set:
+        k, _, v = kv.partition("=")
+        over[k] = yaml.safe_load(v)
+    base = from_dict(ExtractConfig, over, "extract")
+    sources = {"kanjivg": split_corpus(args.split)}
+    if not args.no_kai:
+        kai = kai_corpus(args.split)
+        if kai:
+            sources["kai"] = kai
+    items = [sd for part in sources.values() for sd in part]
     rows = []
-    default = ExtractConfig().theta_thre_deg
+    default = base.theta_thre_deg
     for th in sorted(set(args.theta) | {default}):
-        s = evaluate(items, ExtractConfig(theta_thre_deg=th), repeats=args.repeats)
-        rows.append({"method": f"extract θ={th:g}°" + (" (default)" if th == default else ""),
-                     "theta_deg": th, "recovered_whole": s.recovered,
-                     "junction_recall": s.junction_recall,
-                     "junction_precision": s.junction_precision, "median_ms": s.median_ms})
-    s = evaluate(items, naive=True, repeats=args.repeats)
-    rows.append({"method": "naive skeleton graph", "theta_deg": None, "recovered_whole": s.recovered,
-                 "junction_recall": None, "junction_precision": None, "median_ms": s.median_ms})
-    meta = {"characters": len(items), "true_strokes": s.n_strokes, "true_junctions": s.n_junctions,
-            "size_px": 580, "width_px": args.width}
+        cfg = from_dict(ExtractConfig, {**over, "theta_thre_deg": th}, "extract")
+        row: dict = {"method": f"extract θ={th:g}°" + (" (default)" if th == default else ""),
+                     "theta_deg": th}
+        for name, part in [("all", items), *sources.items()]:
+            s = evaluate(part, cfg, repeats=args.repeats if name == "all" else 1)
+            row[name] = {"recovered_whole": round(s.recovered, 4),
+                         "junction_recall": round(s.junction_recall, 4),
+                         "junction_precision": round(s.junction_precision, 4),
+                         "median_ms": round(s.median_ms, 2)}
+        rows.append(row)
+    s = evaluate(items, naive=True, repeats=1)
+    rows.append({"method": "naive skeleton graph", "theta_deg": None,
+                 "all": {"recovered_whole": round(s.recovered, 4), "junction_recall": None,
+                         "junction_precision": None, "median_ms": round(s.median_ms, 2)}})
+    meta = {"split": args.split, "drawings": {k: len(v) for k, v in sources.items()},
+            "true_strokes": s.n_strokes, "true_junctions": s.n_junctions, "size_px": 580,
+            "overrides": over}
     if args.json:
         print(json.dumps({"corpus": meta, "rows": rows}))
         return 0
-    print(f"KanjiVG corpus: {meta['characters']} characters, {meta['true_strokes']} strokes, "
-          f"{meta['true_junctions']} junctions, 580×580, {args.width:g} px lines")
-    print(f"{'method':28s} {'whole':>7s} {'j.recall':>9s} {'j.prec':>7s} {'ms':>7s}")
+    print(f"{args.split} split: {meta['drawings']} drawings, {meta['true_strokes']} strokes, "
+          f"{meta['true_junctions']} junctions, 580×580" + (f", overrides {over}" if over else ""))
+    print(f"{'method':28s} {'part':8s} {'whole':>7s} {'j.recall':>9s} {'j.prec':>7s} {'ms':>7s}")
     for r in rows:
-        jr = "" if r["junction_recall"] is None else f"{r['junction_recall']:.3f}"
-        jp = "" if r["junction_precision"] is None else f"{r['junction_precision']:.3f}"
-        print(f"{r['method']:28s} {r['recovered_whole']:7.3f} {jr:>9s} {jp:>7s} {r['median_ms']:7.1f}")
+        for part in [k for k in ("all", *sources) if k in r]:
+            v = r[part]
+            jr = "" if v["junction_recall"] is None else f"{v['junction_recall']:.3f}"
+            jp = "" if v["junction_precision"] is None else f"{v['junction_precision']:.3f}"
+            print(f"{r['method']:28s} {part:8s} {v['recovered_whole']:7.3f} {jr:>9s} {jp:>7s} "
+                  f"{v['median_ms']:7.1f}")
     return 0
 
 

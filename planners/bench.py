@@ -2,12 +2,19 @@
 
 Figures (medians over repeats; ratios against an optimum computed in the same run):
 
-- ``extract_ms_580``: median extraction time of a 580 × 580 drawing (KanjiVG corpus items).
+Every figure is on a *report* split, never on the data its settings were chosen on.
+
+- ``extract_ms_580``: median extraction time of a 580 × 580 drawing (report split).
 - ``extract_recovered_whole`` / ``..._theta10`` / ``naive_recovered_whole``: fraction of true
   strokes recovered whole by one extracted stroke at the default θ_thre, at the thesis's 10°,
-  and for the naive skeleton graph; ``extract_junction_recall`` / ``_precision``.
+  and for the naive skeleton graph; ``extract_junction_recall`` / ``_precision`` (pooled over
+  drawings). The report split (``planners.corpus``): 87 KanjiVG characters not in the tune set,
+  rendered with 3–12 px lines, overshooting / short ends, wobble and blur, plus Kai glyphs of
+  further characters when hanzi-writer-data is installed; per source in
+  ``extract_<source>_whole_recall_precision``.
 - ``order_vs_optimum``: worst ratio, over ≥ 3 instances of ≥ 100 strokes, of the ``best``
-  solver's pen-up travel to the LKH optimum (``elkai``; fixed stroke direction);
+  solver's pen-up travel to the LKH optimum (``elkai``; fixed stroke direction), on the
+  report instances (the kick budget was chosen on :func:`order_instances` ``"tune"``);
   ``order_ce_vs_optimum`` the same for the thesis's CE (N = 1000, ρ = 0.05, α = 0.8, on the
   plain distance); ``order_greedy_vs_optimum`` the nearest-neighbour start.
 - ``order_ms_200``: median time of the ``best`` solver on 200 strokes.
@@ -61,11 +68,25 @@ def lkh_optimum(starts: np.ndarray, ends: np.ndarray, runs: int = 10) -> float:
     return path_cost(starts, ends, order)
 
 
-def _order_figures(quick: bool) -> dict:
-    rng = np.random.default_rng(20240611)
+# The order solver's kick budget was chosen on these instances only ...
+ORDER_TUNE_SEED, ORDER_TUNE_CHARS = 777, "日本語漢字書道筆墨紙硯山川海空雨雪花鳥風月"
+# ... and is reported on these
+ORDER_REPORT_SEED, ORDER_REPORT_CHARS = 20240611, "森林様薬鳥馬魚電学校線飛風曜議織語話道書"
+
+
+def order_instances(split: str, quick: bool = False) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Random pages of 100/150/200 strokes and a 20-character KanjiVG sheet, per split."""
+    seed, chars = (ORDER_TUNE_SEED, ORDER_TUNE_CHARS) if split == "tune" else \
+        (ORDER_REPORT_SEED, ORDER_REPORT_CHARS)
+    rng = np.random.default_rng(seed)
     sizes = (100, 150, 200) if not quick else (100, 120, 150)
     inst = [random_instance(n, rng) for n in sizes]
-    inst.append(kanji_sheet_instance("森林様薬鳥馬魚電学校線飛風曜議織語話道書"))
+    inst.append(kanji_sheet_instance(chars))
+    return inst
+
+
+def _order_figures(quick: bool) -> dict:
+    inst = order_instances("report", quick)
     out: dict = {}
     ratios, ce_ratios, greedy_ratios, times = [], [], [], []
     for k, (s, e) in enumerate(inst):
@@ -101,25 +122,36 @@ def _order_figures(quick: bool) -> dict:
 
 
 def _extract_figures(quick: bool) -> dict:
-    from planners.corpus import CORPUS, corpus, evaluate
+    """Extraction on the *report* split (settings were chosen on *tune*, planners.corpus)."""
+    from planners.corpus import REPORT_CHARS, evaluate, kai_corpus, split_corpus
     from planners.extract import ExtractConfig
 
-    chars = CORPUS[:16] + CORPUS[-8:] if quick else CORPUS
-    items = corpus(chars)
+    kv = split_corpus("report", chars=REPORT_CHARS[:20] if quick else None)
+    kai = kai_corpus("report")
+    if quick:
+        kai = kai[:8]
+    items = kv + kai
     default = evaluate(items, ExtractConfig(), repeats=1 if quick else 3)
     t10 = evaluate(items, ExtractConfig(theta_thre_deg=10.0))
     naive = evaluate(items, naive=True)
-    return {
+    out = {
         "extract_ms_580": round(default.median_ms, 2),
         "extract_recovered_whole": round(default.recovered, 4),
         "extract_recovered_whole_theta10": round(t10.recovered, 4),
         "naive_recovered_whole": round(naive.recovered, 4),
         "extract_junction_recall": round(default.junction_recall, 4),
         "extract_junction_precision": round(default.junction_precision, 4),
-        "extract_corpus": {"characters": len(items), "true_strokes": default.n_strokes,
-                           "true_junctions": default.n_junctions},
+        "extract_split": "report",
+        "extract_corpus": {"kanjivg_varied": len(kv), "kai_glyphs": len(kai),
+                           "true_strokes": default.n_strokes, "true_junctions": default.n_junctions},
         "extract_theta_default_deg": ExtractConfig().theta_thre_deg,
     }
+    for name, part in (("kanjivg", kv), ("kai", kai)):
+        if part:
+            sc = evaluate(part, ExtractConfig())
+            out[f"extract_{name}_whole_recall_precision"] = [
+                round(sc.recovered, 4), round(sc.junction_recall, 4), round(sc.junction_precision, 4)]
+    return out
 
 
 def run_benchmarks(quick: bool = False) -> dict:

@@ -10,7 +10,9 @@ or point ``ROBODRAW_HANZI_DATA`` at the unpacked ``package`` folder. Without it 
 uses synthetic tapered strokes and says so (``stroke_source``).
 
 The *disc baseline* paints a disc of the distance-transform radius at every skeleton pixel: it
-reaches about 0.94 IoU but is no brush plan (hundreds of disconnected stamps, no trajectory).
+reaches about 0.95 IoU but is no brush plan (hundreds of disconnected stamps, no trajectory).
+``planners.stroke_skeleton`` makes it one (a walk over the skeleton). Strokes are split: the
+GA's settings were chosen on ``BENCH_CHARS`` (tune), figures are quoted on ``REPORT_CHARS``.
 """
 
 from __future__ import annotations
@@ -29,6 +31,9 @@ from skimage.morphology import skeletonize
 from planners.errors import InputError
 
 BENCH_CHARS = "永天中之"
+# The GA's departures and settings were chosen on the strokes of BENCH_CHARS (the tune split);
+# figures are quoted on the strokes of these characters, which were never used to choose any.
+REPORT_CHARS = "水火木心手月"
 
 
 def hanzi_data_dir() -> Path | None:
@@ -118,42 +123,67 @@ def disc_baseline(mask: np.ndarray) -> np.ndarray:
     return out.astype(bool)
 
 
-def bench_strokes(n: int, seed: int = 0) -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
-    """``n`` benchmark strokes (mask, start point) and where they come from."""
+def bench_strokes(n: int, seed: int = 0, split: str = "tune") -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
+    """``n`` benchmark strokes (mask, true start point) of a split, and where they come from.
+
+    The true start (the median's first point) is for reference only: the benchmark estimates
+    the start from the stroke's shape (the calligraphic default), as a new user's input would.
+    """
+    chars = BENCH_CHARS if split == "tune" else REPORT_CHARS
     base = hanzi_data_dir()
     if base is not None:
         strokes: list[tuple[np.ndarray, np.ndarray]] = []
-        for ch in BENCH_CHARS:
+        for ch in chars:
             for m, med in hanzi_strokes(ch, 512, base):
                 strokes.append((m, med[0]))
         idx = np.linspace(0, len(strokes) - 1, min(n, len(strokes))).round().astype(int)
-        return [strokes[i] for i in idx], f"hanzi-writer-data Kai strokes of {BENCH_CHARS}"
-    rng = np.random.default_rng(seed)
-    return [synthetic_stroke(rng) for _ in range(n)], "synthetic tapered strokes (hanzi-writer-data not found)"
+        return [strokes[i] for i in idx], f"hanzi-writer-data Kai strokes of {chars} ({split} split)"
+    rng = np.random.default_rng(seed + (0 if split == "tune" else 1000))
+    return [synthetic_stroke(rng) for _ in range(n)], \
+        f"synthetic tapered strokes ({split} split; hanzi-writer-data not found)"
 
 
-def run_benchmarks(quick: bool = False) -> dict[str, Any]:
-    """``stroke_seconds``/``stroke_iou``: medians over 16 strokes (5 when quick), disc baseline beside."""
+def evaluate_strokes(strokes: list[tuple[np.ndarray, np.ndarray]], cfg: Any | None = None) -> dict[str, Any]:
+    """GA alone, the stroke planner (the better of the GA and the skeleton walk) and the disc
+    baseline on ``strokes``, start points estimated: medians, paired margins, times."""
     from planners.stroke_ga import StrokeGAConfig, generate_stroke, iou
+    from planners.stroke_skeleton import skeleton_plan
 
-    strokes, source = bench_strokes(5 if quick else 16)
-    cfg = StrokeGAConfig()
-    ious, secs, cpu, base = [], [], [], []
-    for k, (m, start) in enumerate(strokes):
+    cfg = cfg or StrokeGAConfig()
+    ga, plan, walk, base, secs, cpu, src = [], [], [], [], [], [], []
+    for k, (m, _true_start) in enumerate(strokes):
         t, c = time.perf_counter(), time.process_time()
-        r = generate_stroke(m, cfg, np.random.default_rng(k), start_hint=start)
+        r = generate_stroke(m, cfg, np.random.default_rng(k))  # start estimated, not given
+        sk = skeleton_plan(m, cfg)
         secs.append(time.perf_counter() - t)
         cpu.append(time.process_time() - c)  # CPU time: what one free core would take
-        ious.append(r.iou)
+        ga.append(r.iou)
+        walk.append(sk.iou)
+        plan.append(max(r.iou, sk.iou))
+        src.append("ga" if r.iou >= sk.iou else "skeleton")
         base.append(iou(disc_baseline(m), m))
+    ga_a, plan_a, base_a = np.array(ga), np.array(plan), np.array(base)
     return {
+        "stroke_iou": round(float(np.median(plan_a)), 4),
+        "stroke_iou_min": round(float(np.min(plan_a)), 4),
+        "stroke_margin_vs_disc": round(float(np.mean(plan_a - base_a)), 4),
+        "stroke_ga_iou": round(float(np.median(ga_a)), 4),
+        "stroke_ga_margin_vs_disc": round(float(np.mean(ga_a - base_a)), 4),
+        "stroke_skeleton_walk_iou": round(float(np.median(walk)), 4),
+        "stroke_disc_baseline_iou": round(float(np.median(base_a)), 4),
+        "stroke_ga_chosen": f"{src.count('ga')}/{len(src)}",
         "stroke_seconds": round(float(np.median(secs)), 3),
         "stroke_seconds_max": round(float(np.max(secs)), 3),
         "stroke_cpu_seconds": round(float(np.median(cpu)), 3),
-        "stroke_iou": round(float(np.median(ious)), 4),
-        "stroke_iou_min": round(float(np.min(ious)), 4),
-        "stroke_disc_baseline_iou": round(float(np.median(base)), 4),
         "stroke_n": len(strokes),
         "stroke_template": cfg.template,
-        "stroke_source": source,
     }
+
+
+def run_benchmarks(quick: bool = False) -> dict[str, Any]:
+    """GA full strokes on the *report* split (medians over its strokes, 5 when quick), start
+    points estimated, beside the skeleton walk and the disc baseline (margins are paired means)."""
+    strokes, source = bench_strokes(5 if quick else 99, split="report")
+    out = evaluate_strokes(strokes)
+    out["stroke_source"] = source
+    return out

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from planners.errors import InputError
-from planners.stroke_ga import StrokeGAConfig, StrokeResult, generate_stroke, iou, results_to_plan
+from planners.stroke_ga import StrokeGAConfig, StrokeResult, iou, plan_stroke, results_to_plan
 from planners.types import Drawing, DrawingPlan, Stroke
 
 
@@ -81,13 +81,14 @@ def split_strokes(mask: np.ndarray, px_per_mm: float = 1.0 / 0.3,
 
 def generate_character(mask: np.ndarray, config: StrokeGAConfig | None = None,
                        rng: np.random.Generator | None = None) -> CharacterResult:
-    """GA strokes for every stroke of a character image, recombined into one plan."""
+    """A brush plan for every stroke of a character image (the GA's, or the skeleton walk
+    where that paints the stroke better: ``plan_stroke``), recombined into one plan."""
     cfg = config or StrokeGAConfig()
     rng = rng if rng is not None else np.random.default_rng(0)
     t0 = time.perf_counter()
     ink = np.asarray(mask).astype(bool)
     masks, starts = split_strokes(ink, cfg.px_per_mm)
-    results = [generate_stroke(m, cfg, rng, start_hint=s) for m, s in zip(masks, starts)]
+    results = [plan_stroke(m, cfg, rng, start_hint=s) for m, s in zip(masks, starts)]
     union = np.zeros(ink.shape, bool)
     image = np.full(ink.shape, 255, np.uint8)
     for r in results:

@@ -93,6 +93,11 @@ class StrokeGAConfig:
     # visit skeleton side branches longer than this × the local half-width (0: never)
     excursion_min: float = field(default=0.6, metadata={"range": (0.0, 100.0)})
     seed_fraction: float = field(default=0.5, metadata={"range": (0.0, 1.0)})
+    fallback: bool = True
+    """plan_stroke: return the skeleton walk where it paints the stroke better than the GA."""
+    ls_pressure: bool = True
+    """Seed pressure by least squares along the whole seed curve (False: sampled at the
+    pressure points only)."""
     ga_max_side_px: int = field(default=128, metadata={"range": (16, 4096)})
     min_work_width_px: float = field(default=8.0, metadata={"range": (0.0, 100.0)})  # thinner: upsample
     ga_min_width_px: float = field(default=0.0, metadata={"range": (0.0, 1000.0)})  # floor on the median width at GA size (0: off)
@@ -158,12 +163,16 @@ class StrokeResult:
     # the refinement's resolution: it continues ``history`` though not on exactly the same grid
     refine_history: np.ndarray = field(default_factory=lambda: np.zeros(0))
     library: BrushLibrary | None = None  # the templates it was rendered with (input-image px)
+    source: str = "ga"  # "ga", or "skeleton" where the skeleton walk painted the stroke better
+    other_iou: float | None = None  # the IoU of the plan not chosen (plan_stroke)
 
     def summary(self) -> dict[str, Any]:
         return {"iou": round(self.iou, 4), "seconds": round(self.seconds, 3),
-                "objective": round(self.objective, 2), "l_bit": self.l_bit,
+                "objective": round(self.objective, 2) if np.isfinite(self.objective) else None,
+                "l_bit": self.l_bit,
                 "n_groups": self.n_groups, "template": self.template,
-                "refine_rounds": self.refine_rounds,
+                "refine_rounds": self.refine_rounds, "source": self.source,
+                "other_iou": None if self.other_iou is None else round(self.other_iou, 4),
                 "n_points": int(len(self.points)), "terms": self.terms}
 
 
@@ -439,15 +448,25 @@ def _refine(prob: _Problem, idx: np.ndarray, lev: np.ndarray,
 
 
 def _seed_levels(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray) -> np.ndarray:
-    """Pressure levels whose template width matches the stroke width along the seed curve."""
-    knots = np.linspace(0, cfg.n_curve_points - 1, cfg.n_pressure).round().astype(int)
-    pts, _, _ = prob.trajectory(idx[None], np.zeros((1, cfg.n_pressure), np.int64),
-                                prob.full_basis, prob.full_pbasis)
-    pts = pts[0, knots]
+    """Pressure levels whose template width matches the stroke width along the seed curve.
+
+    With ``ls_pressure`` (the refinement before the GA) the pressure points are the least-
+    squares fit, through the linear interpolation between them, of the pressure each of the
+    curve's points needs (its template as wide as the stroke there); otherwise the needed
+    pressure is sampled at the pressure points alone.
+    """
+    zero = np.zeros((1, cfg.n_pressure), np.int64)
+    pts, _, _ = prob.trajectory(idx[None], zero, prob.full_basis, prob.full_pbasis)
+    pts = pts[0]
+    if not cfg.ls_pressure:
+        knots = np.linspace(0, cfg.n_curve_points - 1, cfg.n_pressure).round().astype(int)
+        pts = pts[knots]
     d = np.linalg.norm(pts[:, None] - prob.groups.spine[None], axis=2)
     hw = prob.groups.halfwidth[d.argmin(axis=1)]
-    p = prob.library.pressure_for_width(2.0 * hw + 1.0)
-    return np.clip(np.rint(p) - cfg.pres_min, 0, prob.coding.n_levels - 1).astype(np.int64)
+    need = prob.library.pressure_for_width(2.0 * hw + 1.0)
+    if cfg.ls_pressure:
+        need = np.linalg.lstsq(prob.full_pbasis, need, rcond=None)[0]
+    return np.clip(np.rint(need) - cfg.pres_min, 0, prob.coding.n_levels - 1).astype(np.int64)
 
 
 def _initial_population(prob: _Problem, cfg: StrokeGAConfig, rng: np.random.Generator) -> np.ndarray:
@@ -505,6 +524,30 @@ def generate_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
     r = _generate(big, dataclasses.replace(cfg, px_per_mm=cfg.px_per_mm * k), rng, hint, t0,
                   float(dist.max()) * k)
     return _downscale(r, k, m, cfg, t0)
+
+
+def plan_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
+                rng: np.random.Generator | None = None,
+                start_hint: np.ndarray | None = None) -> StrokeResult:
+    """The better of the GA's plan and the skeleton walk (``planners.stroke_skeleton``).
+
+    Both paint the same stroke with the same templates; the one with the higher IoU against
+    ``mask`` is returned, ``source`` says which (``"ga"`` / ``"skeleton"``) and ``other_iou``
+    what the other reached. ``config.fallback = False`` returns the GA's plan alone.
+    """
+    from planners.stroke_skeleton import skeleton_plan
+
+    cfg = config or StrokeGAConfig()
+    t0 = time.perf_counter()
+    ga = generate_stroke(mask, cfg, rng, start_hint)
+    if not cfg.fallback:
+        return ga
+    sk = skeleton_plan(mask, cfg, start_hint)
+    if ga.iou >= sk.iou:
+        return dataclasses.replace(ga, other_iou=sk.iou, seconds=time.perf_counter() - t0)
+    # keep the GA's search record beside the plan that beat it
+    return dataclasses.replace(sk, other_iou=ga.iou, seconds=time.perf_counter() - t0,
+                               history=ga.history, refine_history=ga.refine_history)
 
 
 def _downscale(r: StrokeResult, k: int, mask: np.ndarray, cfg: StrokeGAConfig, t0: float) -> StrokeResult:

@@ -1,5 +1,8 @@
 """``robodraw stroke IMAGE``: GA full brush-stroke generation (thesis chapter 6).
 
+Each stroke gets the better of the GA's plan and the skeleton walk (the disc-along-skeleton
+baseline as a trajectory); ``source`` in the JSON says which, ``other_iou`` what the other got.
+
 Writes ``DIR/stroke.png`` (the rendered strokes, input size, ink black on white),
 ``DIR/plan.json`` (the executable plan: per-point depth and brush rotation),
 ``DIR/strokes.json`` (per stroke: trajectory, pressure, z, IoU, seconds, objective per
@@ -76,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     from planners.errors import ConfigError
     from planners.imageio import load_drawing
     from planners.stroke_character import generate_character, split_strokes
-    from planners.stroke_ga import generate_stroke, iou, load_stroke_config, results_to_plan
+    from planners.stroke_ga import iou, load_stroke_config, plan_stroke, results_to_plan
 
     overrides: dict = {}
     if args.template:
@@ -101,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
         res = generate_character(drawing.ink, cfg, rng)
         strokes, image, ink, plan = res.strokes, res.image, res.ink, res.plan
     else:
-        r = generate_stroke(drawing.ink, cfg, rng)
+        r = plan_stroke(drawing.ink, cfg, rng)
         strokes, image, ink = [r], r.image, r.ink
         plan = results_to_plan([r], drawing.shape, cfg.px_per_mm)
     plan.source = str(args.image)
@@ -124,8 +127,10 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         for k, r in enumerate(strokes):
-            print(f"stroke {k}: IoU {r.iou:.3f}, {r.seconds:.2f} s, objective {r.history[0]:.0f} → "
-                  f"{r.history[-1]:.0f}, depth {r.z_mm.min():.2f}..{r.z_mm.max():.2f} mm")
+            how = (f"objective {r.history[0]:.0f} → {r.history[-1]:.0f}" if r.source == "ga"
+                   else f"skeleton walk (GA reached IoU {r.other_iou:.3f})")
+            print(f"stroke {k}: IoU {r.iou:.3f} ({r.source}), {r.seconds:.2f} s, {how}, "
+                  f"depth {r.z_mm.min():.2f}..{r.z_mm.max():.2f} mm")
         print(f"{len(strokes)} stroke(s), IoU {total_iou:.3f}, {seconds:.2f} s"
               + (f"; wrote {args.out}/stroke.png, plan.json, strokes.json, objective.png" if args.out else ""))
     return 0

@@ -27,6 +27,8 @@ stroke:
   end_reach: 2.0                # end groups reach this many tip half-widths inward
   excursion_min: 0.6            # visit skeleton side branches (a turn's shoulder) longer than this x half-width; 0: never
   seed_fraction: 0.5            # share of the initial population seeded from skeleton + distance transform
+  ls_pressure: true             # seed pressure by least squares along the whole seed curve
+  fallback: true                # plan_stroke: the skeleton walk where it paints the stroke better (docs/thesis-errata.md §9)
   ga_max_side_px: 128           # GA renders the stroke at most this large
   refine_rounds: 30             # greedy local search after the GA (0: plain GA)
   refine_max_side_px: 512

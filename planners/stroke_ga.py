@@ -14,9 +14,10 @@ universal sampling of ``N_ind·p_s`` parents, multi-point crossover with ``p_c``
 ``p_m = 0.7 / l_bit``, fitness-based reinsertion (the best parents survive, so the best objective
 never worsens).
 
-Departures from the thesis, each measured on 16 hanzi-writer Kai strokes (see
-``benchmarks/stroke_eval.py``; thesis-faithful settings give a median IoU of 0.85, the GA
-without the refinement 0.91, everything 0.954):
+Departures from the thesis (docs/thesis-errata.md §9), each chosen on the *tune* split, 16
+hanzi-writer Kai strokes of 永天中之 (``benchmarks/stroke_eval.py --split tune``; with the true
+start given: thesis-faithful settings 0.85 median IoU, the GA without the refinement 0.91,
+everything 0.954); figures are quoted on the report split (``planners.stroke_bench``):
 
 - control-point groups come from the stroke's skeleton and width (``planners.stroke_groups``),
   including out-and-back visits of skeleton side branches (a turn's pressed shoulder,
@@ -28,7 +29,10 @@ without the refinement 0.91, everything 0.954):
 - a greedy local search in gene space follows the GA at up to ``refine_max_side_px`` (the
   heuristic step the thesis's §6.5 proposes); ``refine_rounds: 0`` is the plain GA;
 - strokes narrower than ``min_work_width_px`` are generated on an upsampled copy;
-- circular templates by default: on Kai strokes they beat the water drop (0.954 vs 0.929).
+- circular templates by default: on Kai strokes they beat the water drop (0.954 vs 0.929);
+- the seeded pressure is fitted by least squares along the whole seed curve (``ls_pressure``);
+- :func:`plan_stroke` returns the skeleton walk (``planners.stroke_skeleton``) instead where it
+  paints the stroke better, and says so (``source``).
 
 Depth: the footprint width (mm) the pressure selects is turned into z with a linear brush
 model, ``z = -(width - tip_width_mm) / width_per_mm_depth``; set both from the brush's

@@ -28,6 +28,7 @@ stroke:
   excursion_min: 0.6            # visit skeleton side branches (a turn's shoulder) longer than this x half-width; 0: never
   seed_fraction: 0.5            # share of the initial population seeded from skeleton + distance transform
   ls_pressure: true             # seed pressure by least squares along the whole seed curve
+  polish_pressure: true         # after the GA: per-point pressure from the width along its trajectory, where better
   fallback: true                # plan_stroke: the skeleton walk where it paints the stroke better (docs/thesis-errata.md §9)
   ga_max_side_px: 128           # GA renders the stroke at most this large
   refine_rounds: 30             # greedy local search after the GA (0: plain GA)

@@ -31,6 +31,8 @@ everything 0.954); figures are quoted on the report split (``planners.stroke_ben
 - strokes narrower than ``min_work_width_px`` are generated on an upsampled copy;
 - circular templates by default: on Kai strokes they beat the water drop (0.954 vs 0.929);
 - the seeded pressure is fitted by least squares along the whole seed curve (``ls_pressure``);
+- after the GA, per-point pressure along its trajectory from the stroke's width there, kept
+  where it paints better than the pressure points' interpolation (``polish_pressure``);
 - :func:`plan_stroke` returns the skeleton walk (``planners.stroke_skeleton``) instead where it
   paints the stroke better, and says so (``source``).
 
@@ -97,6 +99,9 @@ class StrokeGAConfig:
     # visit skeleton side branches longer than this × the local half-width (0: never)
     excursion_min: float = field(default=0.6, metadata={"range": (0.0, 100.0)})
     seed_fraction: float = field(default=0.5, metadata={"range": (0.0, 1.0)})
+    polish_pressure: bool = True
+    """After the GA: per-point pressure along its trajectory from the stroke's width there,
+    where that paints better than the pressure points (not in the thesis: 20 genes)."""
     fallback: bool = True
     """plan_stroke: return the skeleton walk where it paints the stroke better than the GA."""
     ls_pressure: bool = True
@@ -616,6 +621,8 @@ def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarra
     pts, ang, pres = pts[0] + np.array(origin, float), ang[0], pres[0]
     lib = prob.full_library
     ink = fill_stamps(np.zeros(shape, np.uint8), lib.polygons(pts, ang, pres)).astype(bool)
+    if cfg.polish_pressure:
+        pres, ink = _polish_pressure(mask, lib, pts, ang, pres, ink)
     image = render_gray(shape, lib, pts, ang, pres)
     width = lib.width_px(pres)
     width_mm = width / cfg.px_per_mm
@@ -635,6 +642,25 @@ def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarra
                         l_bit=prob.coding.l_bit, n_groups=prob.groups.m, template=lib.kind,
                         refine_rounds=max(0, len(refine_history) - 1), library=lib,
                         refine_history=refine_history)
+
+
+def _polish_pressure(mask: np.ndarray, lib: BrushLibrary, pts: np.ndarray, ang: np.ndarray,
+                     pres: np.ndarray, ink: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-point pressure along the found trajectory: the footprint as wide as the ink at each
+    point (2 × distance, plus the one offset of ±2 px that paints best), kept only where it
+    paints the stroke better than the pressure points' interpolation."""
+    dist = cv2.distanceTransform(np.pad(mask.astype(np.uint8), 1), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    xi = np.clip(np.rint(pts[:, 0]).astype(int), 0, mask.shape[1] - 1)
+    yi = np.clip(np.rint(pts[:, 1]).astype(int), 0, mask.shape[0] - 1)
+    hw = dist[yi, xi]
+    best = (iou(ink, mask), pres, ink)
+    for off in np.arange(-2.0, 2.01, 0.5):
+        p = lib.pressure_for_width(np.maximum(2.0 * hw + off, 1.0))
+        k = fill_stamps(np.zeros(mask.shape, np.uint8), lib.polygons(pts, ang, p)).astype(bool)
+        score = iou(k, mask)
+        if score > best[0]:
+            best = (score, p, k)
+    return best[1], best[2]
 
 
 def _render_small(prob: _Problem, idx: np.ndarray, lev: np.ndarray) -> np.ndarray:

@@ -44,7 +44,7 @@ class ExtractConfig:
     hole_width_frac: float = field(default=0.5, metadata={"range": (0.0, 10.0)})
     spur_factor: float = field(default=1.0, metadata={"range": (0.0, 10.0)})
     """Prune end branches shorter than spur_factor × the local line width."""
-    spur_mic_factor: float = field(default=2.5, metadata={"range": (0.0, 10.0)})
+    spur_mic_factor: float = field(default=2.0, metadata={"range": (0.0, 10.0)})
     """Also prune an end branch whose ink (its tip plus the tip's own radius) reaches less than
     spur_mic_factor × the MIC radius of its branch point: the shoulder of a brush corner, a
     blob at a stroke's start, a short overshoot tick all end inside the widened ink around
@@ -352,9 +352,10 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
     skel = skeletonize(ink)
     width_all = _line_width(dt, skel)
     g = build_graph(skel)
-    stubs = _prune_spurs(g, dt, cfg)
-    stubs.update(_prune_corner_stubs(g, dt, cfg))
-    _dissolve_degree_two(g, stubs)
+    _dissolve_degree_two(g, _prune_spurs(g, dt, cfg))
+    # after the first merge: a stub that hung off a branch point a few pixels away (two branch
+    # points closer than a line width) now hangs off the junction it belongs to
+    _dissolve_degree_two(g, _prune_corner_stubs(g, dt, cfg))
 
     junction_nodes = [n for n in g.nodes if n.kind == "branch" and g.degree(n.id) >= 3] \
         if cfg.reconnect else []

@@ -252,9 +252,11 @@ def _dissolve_degree_two(g: SkeletonGraph, stubs: dict[int, np.ndarray] | None =
         if node.kind != "branch":
             continue
         inc = g.incident(node.id)
-        if len(inc) == 1 and inc[0].u == inc[0].v:
+        if len({e.id for e in inc}) == 1 and inc[0].u == inc[0].v:
             e = inc[0]  # a loop hanging on a node of nothing else: a closed loop
             e.loop = True
+            if len(inc) == 2:  # listed at both its ends: no junction, a loop's seam
+                node.kind = "loop"
             continue
         if len(inc) != 2 or any(e.u == e.v for e in inc):
             if len(inc) == 1:

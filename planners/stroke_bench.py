@@ -175,6 +175,7 @@ def evaluate_strokes(strokes: list[tuple[np.ndarray, np.ndarray]], cfg: Any | No
         "stroke_seconds": round(float(np.median(secs)), 3),
         "stroke_seconds_max": round(float(np.max(secs)), 3),
         "stroke_cpu_seconds": round(float(np.median(cpu)), 3),
+        "stroke_cpu_seconds_max": round(float(np.max(cpu)), 3),
         "stroke_n": len(strokes),
         "stroke_template": cfg.template,
     }

@@ -102,3 +102,19 @@ def test_a_crossing_of_unequal_widths_keeps_both_strokes_whole(thin: float, thic
     assert len(j) == 1 and np.linalg.norm(j[0] - (120, 120)) < thick
     assert strokes_recovered([densify(h)], [plan.strokes[0].points, plan.strokes[1].points], thick).all()
     assert strokes_recovered([densify(v)], [plan.strokes[0].points, plan.strokes[1].points], thin).all()
+
+
+@pytest.mark.parametrize("width", [4.0, 11.0])
+@pytest.mark.parametrize("tick_w", [0.0, 0.8])
+def test_a_box_of_strokes_meeting_at_corners_has_no_junction(width: float, tick_w: float) -> None:
+    # 口: a left side (overshooting the bottom by a tick), a top-and-right turn, a bottom. Once
+    # the tick is pruned the skeleton is one closed loop on a branch point: its seam must not
+    # be reported as a junction of four arms
+    left = np.array([[60.0, 60.0], [60.0, 180.0 + tick_w * width]])
+    turn = np.array([[60.0, 60.0], [180.0, 60.0], [180.0, 180.0]])
+    bottom = np.array([[60.0, 180.0], [180.0, 180.0]])
+    plan = _plan([left, turn, bottom], width)
+    assert len(_junctions(plan)) == 0
+    assert len(plan.strokes) == 1 and plan.strokes[0].closed
+    truth = [densify(s) for s in (left, turn, bottom)]
+    assert strokes_recovered(truth, [s.points for s in plan.strokes], width).all()

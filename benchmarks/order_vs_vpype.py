@@ -5,8 +5,8 @@ vpype is not a dependency: run this in an environment that has it,
     python -m venv /tmp/vp && . /tmp/vp/bin/activate && pip install vpype -e .
     python benchmarks/order_vs_vpype.py
 
-The instances are planners.bench's (random strokes of 100/150/200, and 251 true strokes of 20
-KanjiVG characters). vpype keeps the first line first, robodraw picks its first stroke
+The instances are planners.bench's *report* instances (random strokes of 100/150/200, and 251
+true strokes of 20 KanjiVG characters); the solver's kick budget was chosen on the tune ones. vpype keeps the first line first, robodraw picks its first stroke
 freely (as a robot starting from its park position would); pen-up travel is the plain distance
 in px. Times are wall-clock medians of 3 runs in this process.
 """
@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from planners.bench import kanji_sheet_instance, random_instance
+from planners.bench import order_instances
 from planners.order import path_cost, solve_best
 
 
@@ -41,9 +41,7 @@ def _vpype_travel(starts: np.ndarray, ends: np.ndarray, two_opt: bool) -> tuple[
 
 
 def main() -> None:
-    rng = np.random.default_rng(20240611)
-    inst = [random_instance(n, rng) for n in (100, 150, 200)]
-    inst.append(kanji_sheet_instance("森林様薬鳥馬魚電学校線飛風曜議織語話道書"))
+    inst = order_instances("report")
     rows = []
     for s, e in inst:
         times = []

@@ -33,7 +33,7 @@ class ExtractConfig:
     theta_thre_deg: float = field(default=45.0, metadata={"range": (0.0, 180.0)})
     """Reconnection threshold θ_thre on the cross angle. The thesis uses 10°; 45° is the
     smallest value with the best whole-stroke recovery on the *tune* split of the corpus
-    (``planners.corpus``: 0.985 vs 0.858 at 10°; docs/thesis-errata.md §6)."""
+    (``planners.corpus``: 0.990 vs 0.858 at 10°; docs/thesis-errata.md §6)."""
     repeat_pairing: bool = True
     """Apply Eqn 3.5 again to ends left unpaired (junctions of more than four arms)."""
     min_speck_px: int = field(default=6, metadata={"range": (0, 10_000)})

@@ -15,7 +15,7 @@ extract:
   max_hole_px: 6
   hole_width_frac: 0.5
   spur_factor: 1.0       # prune end branches shorter than this × the local line width
-  spur_mic_factor: 2.0   # ... or whose ink ends within this × the branch's MIC radius
+  spur_mic_factor: 2.5   # ... or whose ink ends within this × the branch's MIC radius
   corner_stub_factor: 2.0      # corner inside one stroke: a stub shorter than this × width is a tick
   hook_deflection_deg: 110.0   # a hook folds back by at least this much ...
   hook_stub_factor: 3.5        # ... and its tip stub is shorter than this × width

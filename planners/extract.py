@@ -33,7 +33,7 @@ class ExtractConfig:
     theta_thre_deg: float = field(default=45.0, metadata={"range": (0.0, 180.0)})
     """Reconnection threshold θ_thre on the cross angle. The thesis uses 10°; 45° is the
     smallest value with the best whole-stroke recovery on the *tune* split of the corpus
-    (``planners.corpus``: 0.990 vs 0.858 at 10°; docs/thesis-errata.md §6)."""
+    (``planners.corpus``: 0.993 vs 0.868 at 10°; docs/thesis-errata.md §6)."""
     repeat_pairing: bool = True
     """Apply Eqn 3.5 again to ends left unpaired (junctions of more than four arms)."""
     min_speck_px: int = field(default=6, metadata={"range": (0, 10_000)})
@@ -44,7 +44,7 @@ class ExtractConfig:
     hole_width_frac: float = field(default=0.5, metadata={"range": (0.0, 10.0)})
     spur_factor: float = field(default=1.0, metadata={"range": (0.0, 10.0)})
     """Prune end branches shorter than spur_factor × the local line width."""
-    spur_mic_factor: float = field(default=2.0, metadata={"range": (0.0, 10.0)})
+    spur_mic_factor: float = field(default=2.5, metadata={"range": (0.0, 10.0)})
     """Also prune an end branch whose ink (its tip plus the tip's own radius) reaches less than
     spur_mic_factor × the MIC radius of its branch point: the shoulder of a brush corner, a
     blob at a stroke's start, a short overshoot tick all end inside the widened ink around

@@ -417,11 +417,14 @@ def _wobble(poly: np.ndarray, amp: float, rng: np.random.Generator) -> np.ndarra
 
 
 def _shift_touching_ends(strokes: list[np.ndarray], width: float, rng: np.random.Generator,
-                         shift_w: tuple[float, float], reach: float = 2.5) -> list[np.ndarray]:
+                         shift_w: tuple[float, float], reach: float = 2.5,
+                         reach_px: float = 12.0) -> list[np.ndarray]:
     """Move each end that meets another stroke to its centreline plus a random shift along the
     stroke's own end direction: overshoot ticks and ends stopping short, as drawn by hand.
 
-    Ends within ``reach`` line widths of another stroke are moved; ends further away are left,
+    Ends within ``reach`` line widths (at least ``reach_px``: strokes that touch in the printed
+    character, 3/109 of the box wide, still touch when drawn thin) of another stroke are moved;
+    ends further away are left,
     so an arm beyond a meeting point is either a tick (≤ the largest shift) or longer than
     ``reach`` widths. In between, an overshoot and an intended short arm cannot be told apart
     even by eye, and the ground truth (arms of more than two widths) would be a coin toss.
@@ -439,7 +442,7 @@ def _shift_touching_ends(strokes: list[np.ndarray], width: float, rng: np.random
                     d, q = _nearest_on(o, p)
                     if d < best[0]:
                         best = (d, q)
-            if best[1] is None or best[0] > reach * width:
+            if best[1] is None or best[0] > max(reach * width, reach_px):
                 continue
             inner = s[min(len(s) - 1, 6)] if which == 0 else s[max(0, len(s) - 7)]
             t = p - inner

@@ -1,0 +1,69 @@
+"""The extraction corpus is split: report characters are never tune characters, and its
+renderings vary the way a new user's drawings do."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planners.corpus import (
+    KAI_REPORT_CHARS,
+    KAI_TUNE_CHARS,
+    REPORT_CHARS,
+    TUNE_CHARS,
+    kai_corpus,
+    split_corpus,
+)
+from planners.synthetic import varied_kanji_drawing
+
+
+@pytest.fixture(autouse=True)
+def _kanjivg() -> None:
+    from planners.synthetic import kanjivg_dir
+
+    try:
+        kanjivg_dir()
+    except Exception:
+        pytest.skip("kanjivg not installed")
+
+
+def test_the_splits_share_no_character() -> None:
+    tune = set(TUNE_CHARS) | set(KAI_TUNE_CHARS)
+    report = set(REPORT_CHARS) | set(KAI_REPORT_CHARS)
+    assert not tune & report
+    assert len(set(REPORT_CHARS)) >= 80 and len(set(KAI_REPORT_CHARS)) >= 50
+
+
+def test_varied_renderings_cover_the_stated_ranges_and_are_reproducible() -> None:
+    widths = [varied_kanji_drawing("木", np.random.default_rng(s)).width for s in range(40)]
+    assert 3.0 <= min(widths) < 4.5 and 10.5 < max(widths) <= 12.0
+    a = split_corpus("report", chars="丁了")
+    b = split_corpus("report", chars="了")
+    assert np.array_equal(a[1].gray, b[0].gray)  # per-character generators: a subset renders the same
+    t = split_corpus("tune", chars="木")[0]
+    r = varied_kanji_drawing("木", np.random.default_rng([2, ord("木")]))
+    assert not np.array_equal(t.gray, r.gray)  # the splits draw from different seeds
+    # blurred: grey levels between ink and paper are present
+    assert ((t.gray > 30) & (t.gray < 220)).sum() > 100
+
+
+def test_ends_overshoot_or_stop_short_of_the_stroke_they_meet() -> None:
+    # 丁: the hook's top meets the bar; over many renderings it lands both above and below
+    # the bar's centreline
+    offs = []
+    for s in range(30):
+        sd = varied_kanji_drawing("丁", np.random.default_rng(s))
+        bar, stem = sd.strokes[0], sd.strokes[1]
+        top = stem[np.argmin(stem[:, 1])]
+        y_bar = np.interp(top[0], bar[:, 0], bar[:, 1])
+        offs.append((y_bar - top[1]) / sd.width)  # > 0: overshoots above the bar
+    offs = np.array(offs)
+    assert (offs > 0.3).any() and (offs < -0.1).any() and (np.abs(offs) < 1.2).all()
+
+
+def test_kai_corpus_is_empty_without_the_data(monkeypatch: pytest.MonkeyPatch, tmp_path) -> None:
+    monkeypatch.setenv("ROBODRAW_HANZI_DATA", str(tmp_path))
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert kai_corpus("report") == []
+    with pytest.raises(ValueError, match="split"):
+        kai_corpus("validation")

@@ -7,13 +7,18 @@ image:
   polarity: auto         # auto | dark_on_light | light_on_dark (auto inverts white-on-black)
 
 extract:
-  theta_thre_deg: 45.0   # reconnection threshold (thesis: 10; 45 recovers the most strokes whole)
+  theta_thre_deg: 45.0   # reconnection threshold (thesis: 10; 45 recovers the most strokes whole
+                         # on the tune split; docs/thesis-errata.md §6)
   repeat_pairing: true
   min_speck_px: 6
   speck_width_frac: 0.25
   max_hole_px: 6
   hole_width_frac: 0.5
   spur_factor: 1.0       # prune end branches shorter than this × the local line width
+  spur_mic_factor: 2.5   # ... or whose ink ends within this × the branch's MIC radius
+  corner_stub_factor: 2.0      # corner inside one stroke: a stub shorter than this × width is a tick
+  hook_deflection_deg: 110.0   # a hook folds back by at least this much ...
+  hook_stub_factor: 3.5        # ... and its tip stub is shorter than this × width
   mic_scale: 1.2         # erase skeleton inside mic_scale × MIC radius at junctions
   tangent_window_factor: 3.5   # Bezier tangent window: 3.5 line widths, clipped to [20, 40] px
   tangent_window_min_px: 20.0
@@ -33,8 +38,11 @@ order:
   ce_max_iter: 300
   ce_patience: 5
   ce_distance: squared   # Eqn 3.6 as printed; pen-up travel is always reported plain
-  time_budget_s: 0.9     # the best solver's wall-clock budget (target: <= 1 s for 200 strokes)
+  kicks_per_stroke: 16   # the best solver's budget: 16 x strokes kicks (a count, not a clock:
+                         # deterministic; chosen on the tune instances, <= 1 s for 200 strokes)
   max_kicks: 100000
+  time_budget_s: null    # optional wall-clock safety cap; null = none (results then never
+                         # depend on machine load)
   max_stall_kicks: 3000
   stall_kicks_per_stroke: 8
   restarts_without_gain: 3

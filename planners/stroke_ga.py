@@ -14,9 +14,10 @@ universal sampling of ``N_ind·p_s`` parents, multi-point crossover with ``p_c``
 ``p_m = 0.7 / l_bit``, fitness-based reinsertion (the best parents survive, so the best objective
 never worsens).
 
-Departures from the thesis, each measured on 16 hanzi-writer Kai strokes (see
-``benchmarks/stroke_eval.py``; thesis-faithful settings give a median IoU of 0.85, the GA
-without the refinement 0.91, everything 0.954):
+Departures from the thesis (docs/thesis-errata.md §9), each chosen on the *tune* split, 16
+hanzi-writer Kai strokes of 永天中之 (``benchmarks/stroke_eval.py --split tune``; with the true
+start given: thesis-faithful settings 0.85 median IoU, the GA without the refinement 0.91,
+everything 0.954); figures are quoted on the report split (``planners.stroke_bench``):
 
 - control-point groups come from the stroke's skeleton and width (``planners.stroke_groups``),
   including out-and-back visits of skeleton side branches (a turn's pressed shoulder,
@@ -28,7 +29,12 @@ without the refinement 0.91, everything 0.954):
 - a greedy local search in gene space follows the GA at up to ``refine_max_side_px`` (the
   heuristic step the thesis's §6.5 proposes); ``refine_rounds: 0`` is the plain GA;
 - strokes narrower than ``min_work_width_px`` are generated on an upsampled copy;
-- circular templates by default: on Kai strokes they beat the water drop (0.954 vs 0.929).
+- circular templates by default: on Kai strokes they beat the water drop (0.954 vs 0.929);
+- the seeded pressure is fitted by least squares along the whole seed curve (``ls_pressure``);
+- after the GA, per-point pressure along its trajectory from the stroke's width there, kept
+  where it paints better than the pressure points' interpolation (``polish_pressure``);
+- :func:`plan_stroke` returns the skeleton walk (``planners.stroke_skeleton``) instead where it
+  paints the stroke better, and says so (``source``).
 
 Depth: the footprint width (mm) the pressure selects is turned into z with a linear brush
 model, ``z = -(width - tip_width_mm) / width_per_mm_depth``; set both from the brush's
@@ -93,6 +99,14 @@ class StrokeGAConfig:
     # visit skeleton side branches longer than this × the local half-width (0: never)
     excursion_min: float = field(default=0.6, metadata={"range": (0.0, 100.0)})
     seed_fraction: float = field(default=0.5, metadata={"range": (0.0, 1.0)})
+    polish_pressure: bool = True
+    """After the GA: per-point pressure along its trajectory from the stroke's width there,
+    where that paints better than the pressure points (not in the thesis: 20 genes)."""
+    fallback: bool = True
+    """plan_stroke: return the skeleton walk where it paints the stroke better than the GA."""
+    ls_pressure: bool = True
+    """Seed pressure by least squares along the whole seed curve (False: sampled at the
+    pressure points only)."""
     ga_max_side_px: int = field(default=128, metadata={"range": (16, 4096)})
     min_work_width_px: float = field(default=8.0, metadata={"range": (0.0, 100.0)})  # thinner: upsample
     ga_min_width_px: float = field(default=0.0, metadata={"range": (0.0, 1000.0)})  # floor on the median width at GA size (0: off)
@@ -158,12 +172,16 @@ class StrokeResult:
     # the refinement's resolution: it continues ``history`` though not on exactly the same grid
     refine_history: np.ndarray = field(default_factory=lambda: np.zeros(0))
     library: BrushLibrary | None = None  # the templates it was rendered with (input-image px)
+    source: str = "ga"  # "ga", or "skeleton" where the skeleton walk painted the stroke better
+    other_iou: float | None = None  # the IoU of the plan not chosen (plan_stroke)
 
     def summary(self) -> dict[str, Any]:
         return {"iou": round(self.iou, 4), "seconds": round(self.seconds, 3),
-                "objective": round(self.objective, 2), "l_bit": self.l_bit,
+                "objective": round(self.objective, 2) if np.isfinite(self.objective) else None,
+                "l_bit": self.l_bit,
                 "n_groups": self.n_groups, "template": self.template,
-                "refine_rounds": self.refine_rounds,
+                "refine_rounds": self.refine_rounds, "source": self.source,
+                "other_iou": None if self.other_iou is None else round(self.other_iou, 4),
                 "n_points": int(len(self.points)), "terms": self.terms}
 
 
@@ -439,15 +457,25 @@ def _refine(prob: _Problem, idx: np.ndarray, lev: np.ndarray,
 
 
 def _seed_levels(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray) -> np.ndarray:
-    """Pressure levels whose template width matches the stroke width along the seed curve."""
-    knots = np.linspace(0, cfg.n_curve_points - 1, cfg.n_pressure).round().astype(int)
-    pts, _, _ = prob.trajectory(idx[None], np.zeros((1, cfg.n_pressure), np.int64),
-                                prob.full_basis, prob.full_pbasis)
-    pts = pts[0, knots]
+    """Pressure levels whose template width matches the stroke width along the seed curve.
+
+    With ``ls_pressure`` (the refinement before the GA) the pressure points are the least-
+    squares fit, through the linear interpolation between them, of the pressure each of the
+    curve's points needs (its template as wide as the stroke there); otherwise the needed
+    pressure is sampled at the pressure points alone.
+    """
+    zero = np.zeros((1, cfg.n_pressure), np.int64)
+    pts, _, _ = prob.trajectory(idx[None], zero, prob.full_basis, prob.full_pbasis)
+    pts = pts[0]
+    if not cfg.ls_pressure:
+        knots = np.linspace(0, cfg.n_curve_points - 1, cfg.n_pressure).round().astype(int)
+        pts = pts[knots]
     d = np.linalg.norm(pts[:, None] - prob.groups.spine[None], axis=2)
     hw = prob.groups.halfwidth[d.argmin(axis=1)]
-    p = prob.library.pressure_for_width(2.0 * hw + 1.0)
-    return np.clip(np.rint(p) - cfg.pres_min, 0, prob.coding.n_levels - 1).astype(np.int64)
+    need = prob.library.pressure_for_width(2.0 * hw + 1.0)
+    if cfg.ls_pressure:
+        need = np.linalg.lstsq(prob.full_pbasis, need, rcond=None)[0]
+    return np.clip(np.rint(need) - cfg.pres_min, 0, prob.coding.n_levels - 1).astype(np.int64)
 
 
 def _initial_population(prob: _Problem, cfg: StrokeGAConfig, rng: np.random.Generator) -> np.ndarray:
@@ -505,6 +533,30 @@ def generate_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
     r = _generate(big, dataclasses.replace(cfg, px_per_mm=cfg.px_per_mm * k), rng, hint, t0,
                   float(dist.max()) * k)
     return _downscale(r, k, m, cfg, t0)
+
+
+def plan_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
+                rng: np.random.Generator | None = None,
+                start_hint: np.ndarray | None = None) -> StrokeResult:
+    """The better of the GA's plan and the skeleton walk (``planners.stroke_skeleton``).
+
+    Both paint the same stroke with the same templates; the one with the higher IoU against
+    ``mask`` is returned, ``source`` says which (``"ga"`` / ``"skeleton"``) and ``other_iou``
+    what the other reached. ``config.fallback = False`` returns the GA's plan alone.
+    """
+    from planners.stroke_skeleton import skeleton_plan
+
+    cfg = config or StrokeGAConfig()
+    t0 = time.perf_counter()
+    ga = generate_stroke(mask, cfg, rng, start_hint)
+    if not cfg.fallback:
+        return ga
+    sk = skeleton_plan(mask, cfg, start_hint)
+    if ga.iou >= sk.iou:
+        return dataclasses.replace(ga, other_iou=sk.iou, seconds=time.perf_counter() - t0)
+    # keep the GA's search record beside the plan that beat it
+    return dataclasses.replace(sk, other_iou=ga.iou, seconds=time.perf_counter() - t0,
+                               history=ga.history, refine_history=ga.refine_history)
 
 
 def _downscale(r: StrokeResult, k: int, mask: np.ndarray, cfg: StrokeGAConfig, t0: float) -> StrokeResult:
@@ -569,6 +621,8 @@ def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarra
     pts, ang, pres = pts[0] + np.array(origin, float), ang[0], pres[0]
     lib = prob.full_library
     ink = fill_stamps(np.zeros(shape, np.uint8), lib.polygons(pts, ang, pres)).astype(bool)
+    if cfg.polish_pressure:
+        pres, ink = _polish_pressure(mask, lib, pts, ang, pres, ink)
     image = render_gray(shape, lib, pts, ang, pres)
     width = lib.width_px(pres)
     width_mm = width / cfg.px_per_mm
@@ -588,6 +642,25 @@ def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarra
                         l_bit=prob.coding.l_bit, n_groups=prob.groups.m, template=lib.kind,
                         refine_rounds=max(0, len(refine_history) - 1), library=lib,
                         refine_history=refine_history)
+
+
+def _polish_pressure(mask: np.ndarray, lib: BrushLibrary, pts: np.ndarray, ang: np.ndarray,
+                     pres: np.ndarray, ink: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-point pressure along the found trajectory: the footprint as wide as the ink at each
+    point (2 × distance, plus the one offset of ±2 px that paints best), kept only where it
+    paints the stroke better than the pressure points' interpolation."""
+    dist = cv2.distanceTransform(np.pad(mask.astype(np.uint8), 1), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    xi = np.clip(np.rint(pts[:, 0]).astype(int), 0, mask.shape[1] - 1)
+    yi = np.clip(np.rint(pts[:, 1]).astype(int), 0, mask.shape[0] - 1)
+    hw = dist[yi, xi]
+    best = (iou(ink, mask), pres, ink)
+    for off in np.arange(-2.0, 2.01, 0.5):
+        p = lib.pressure_for_width(np.maximum(2.0 * hw + off, 1.0))
+        k = fill_stamps(np.zeros(mask.shape, np.uint8), lib.polygons(pts, ang, p)).astype(bool)
+        score = iou(k, mask)
+        if score > best[0]:
+            best = (score, p, k)
+    return best[1], best[2]
 
 
 def _render_small(prob: _Problem, idx: np.ndarray, lev: np.ndarray) -> np.ndarray:

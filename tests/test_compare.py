@@ -101,9 +101,12 @@ def test_text_table_has_every_policy_with_intervals(tmp_path, capsys):
     assert out[1].startswith("rule ") and out[2].startswith("p ")
     assert "[" in out[1] and "95 % CI" in out[3]
     doc = json.loads((tmp_path / "compare.json").read_text())
-    # a corpus spec goes to the env; a generated drawing is named by its seed
+    # a corpus spec goes to the env; a generated drawing is named by its id, the same for
+    # every policy
     assert doc["env_kwargs"] == {"corpus": "synthetic"}
-    assert [e["drawing"] for e in doc["policies"][1]["episodes"]] == ["synthetic seed 4", "synthetic seed 5"]
+    names = [[e["drawing"] for e in p["episodes"]] for p in doc["policies"]]
+    assert names[0] == names[1] and all(n.startswith("synthetic:") for n in names[1])
+    assert len(set(names[1])) == 2
 
 
 def test_several_env_kwargs_run_every_policy_under_each(tmp_path, capsys):

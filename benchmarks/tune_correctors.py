@@ -16,7 +16,6 @@ import json
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 import yaml
 
 import robodraw_env  # noqa: F401

@@ -86,8 +86,10 @@ def run_benchmarks(quick: bool = False) -> dict[str, float]:
         ex.reset(np.random.default_rng(1))
         rng = np.random.default_rng(2)
         out[name] = round(_median_ms(lambda ex=ex, rng=rng: ex.execute(pav, rng), max(3, reps // 3)), 1)
-    out["sim_pavilion_tuft_over_fast"] = round(out["sim_pavilion_tuft_ms"]
-                                               / max(out["sim_pavilion_fast_ms"], 1e-9), 1)
+        out[name.replace("_ms", "_cpu_ms")] = round(_median_ms(
+            lambda ex=ex, rng=rng: ex.execute(pav, rng), max(3, reps // 3), time.process_time), 1)
+    out["sim_pavilion_tuft_over_fast"] = round(out["sim_pavilion_tuft_cpu_ms"]
+                                               / max(out["sim_pavilion_fast_cpu_ms"], 1e-9), 1)
     # the one-body pymunk reference engine vs the vectorised one, same single stroke
     p = BrushParams.from_config(BrushConfig())
     hold = [np.stack([np.arange(0, 30, 0.3), np.zeros(100)], axis=1)]

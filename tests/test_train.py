@@ -64,3 +64,19 @@ def test_slot_policy_with_behaviour_cloning_trains_and_resumes(tmp_path):
     policy = make_policy(str(path), env)
     obs, _ = env.reset(seed=1)
     assert policy.predict(obs).shape == env.action_space.shape
+
+
+def test_the_shipped_model_evaluates_from_the_command_line(capsys):
+    import json
+    from pathlib import Path
+
+    from robodraw.cli import main
+
+    model = Path(__file__).resolve().parents[1] / "agents" / "models" / "slot_ppo.zip"
+    assert model.is_file() and model.stat().st_size < 5 * 2**20
+    assert main(["evaluate", "--policy", str(model), "--episodes", "2", "--seed", "3",
+                 "--env-id", "robodraw/DrawTrain-v0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["episodes"] == 2 and 0.0 <= out["success_rate"] <= 1.0
+    meta = json.loads(model.with_suffix(".json").read_text())
+    assert meta["env_id"] == "robodraw/DrawTrain-v0" and meta["wall_s"] > 0 and meta["command"]

@@ -508,6 +508,9 @@ class RoboDrawEnv(gym.Env):
         }
         if ep["rectification"] is not None and ep["executions"] == 1:
             info["rectification"] = ep["rectification"].to_dict()
+        if ep["rectification"] is not None and not ep["rectification"].converged:
+            # the episode's H could not be trusted: every assessment of it is suspect
+            info["rectification_untrusted"] = str(getattr(ep["rectification"], "message", ""))
         if ep.get("calibration") is not None and ep["executions"] == 1:
             info["calibration"] = ep["calibration"]
         # what elongation cannot fix: an open junction where no stroke ends (a crossing)

@@ -163,3 +163,27 @@ def test_hairpin_is_split_into_two_strokes_with_a_corner_node() -> None:
     assert np.linalg.norm(corner.xy - down[-1]) < 3.0
     assert out.junction_by_id(6).ends == [(1, "end")]
     assert len(plan.strokes) == 1  # the input plan is left alone
+
+
+def test_end_gap_depends_on_the_approach_direction_and_speed() -> None:
+    """The pressed hairs splay along the brush's lean: a stroke ending along the lean falls
+    short less than one ending against it; a faster approach (more drag) trails more."""
+    p = BrushParams.from_config(BrushConfig(lean_mm_per_mm=0.5))
+    depth = 1.2
+    gaps = []
+    for sign in (1.0, -1.0):
+        hold = np.stack([sign * np.arange(0, 30, 0.3), np.zeros(100)], axis=1)
+        lean = [np.tile([0.5 * depth, 0.0], (100, 1))]  # leaning towards +x
+        r = simulate_tuft([hold], [np.full(100, depth)], p, 0.015, 3, lean)
+        xy, rad = contact_points(p, r.nodes[0], np.full(len(r.nodes[0]), depth), 12)
+        reach = np.max(sign * xy[-1, :, 0] + rad[-1])
+        gaps.append(30 * 0.997 - reach)
+    assert gaps[1] > gaps[0] + 0.5
+    lags = []
+    for feed in (10.0, 40.0):
+        q = BrushParams.from_config(BrushConfig(feed_mm_s=feed))
+        dt = 0.3 / feed
+        hold = np.stack([np.arange(0, 30, 0.3), np.zeros(100)], axis=1)
+        r = simulate_tuft([hold], [np.full(100, depth)], q, dt, 1)
+        lags.append(hold[60, 0] - r.nodes[0][60, -1, 0])
+    assert lags[1] > lags[0] + 0.1

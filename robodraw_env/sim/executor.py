@@ -357,7 +357,16 @@ class SimExecutor:
             tex = cv2.GaussianBlur(trng.standard_normal((sh, sw), dtype=np.float32), (0, 0), 0.8)
             tex *= np.float32(cfg.paper.texture_std / max(float(tex.std()), 1e-6))
             base = (cfg.paper.albedo * (1.0 + tex)) * (1.0 - 0.95 * marks)
-            # the sheet's edge: everything outside the sheet is the table (border value)
+            # the sheet's edge where the layout puts it (the canvas was rounded up to whole
+            # px): the part of each border pixel outside the sheet is the table
+            bg = cfg.camera.background / max(cfg.camera.exposure, 1.0)
+
+            def cover(n: int, lo: float, hi: float) -> np.ndarray:
+                c = np.arange(n, dtype=np.float64)
+                return np.clip(np.minimum(c + 0.5, hi) - np.maximum(c - 0.5, lo), 0.0, 1.0)
+
+            cov = np.outer(cover(sh, m + y0, m + y1), cover(sw, m + x0, m + x1))
+            base = cov * base + (1.0 - cov) * bg
             self._cache[key] = base.astype(np.float32)
         refl = self._cache[key].copy()
         refl[m:m + h, m:m + w] *= 1.0 - ink

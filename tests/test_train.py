@@ -80,3 +80,19 @@ def test_the_shipped_model_evaluates_from_the_command_line(capsys):
     assert out["episodes"] == 2 and 0.0 <= out["success_rate"] <= 1.0
     meta = json.loads(model.with_suffix(".json").read_text())
     assert meta["env_id"] == "robodraw/DrawTrain-v0" and meta["wall_s"] > 0 and meta["command"]
+
+
+def test_training_is_reproducible_from_its_seed(tmp_path):
+    import torch
+    from stable_baselines3 import PPO
+
+    hp = tmp_path / "slot.yaml"
+    hp.write_text(
+        "robodraw/DrawTrain-v0:\n  policy: SlotPolicy\n  n_envs: 1\n  n_timesteps: 64\n"
+        "  bc_episodes: 2\n  bc_epochs: 1\n  n_steps: 32\n  batch_size: 32\n  n_epochs: 1\n")
+    params = []
+    for run in ("a", "b"):
+        path = train("robodraw/DrawTrain-v0", tmp_path / run, hp, seed=5)
+        params.append(PPO.load(str(path)).policy.state_dict())
+    assert params[0].keys() == params[1].keys()
+    assert all(torch.equal(params[0][k], params[1][k]) for k in params[0])

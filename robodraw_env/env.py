@@ -206,9 +206,11 @@ class RoboDrawEnv(gym.Env):
         lay = CalibrationLayout(z_mm=tuple(np.round(np.linspace(0.0, c.z_min_mm, 8), 3)),
                                 length_mm=30.0)
         crng = np.random.default_rng(self.np_random.integers(2**63))
+        from robodraw_env.sim.executor import SimExecutor
+
         ex = self.executor
-        method = "oracle" if getattr(ex, "config", None) is not None and hasattr(ex, "episode") \
-            else "dlt"
+        # the sim knows its true H; a real camera is rectified from the sheet's marks
+        method = "oracle" if isinstance(ex, SimExecutor) else "dlt"
         cal = calibrate(ex, crng, lay, method=method, reset=False)
         z = np.asarray(cal.z_mm, float)
         w = np.nan_to_num(np.asarray(cal.width_mm, float))

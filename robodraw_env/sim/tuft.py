@@ -140,10 +140,10 @@ def disc_shapes(params: BrushParams, radius_mm: np.ndarray, rotation_deg: np.nda
         s_rot = s_rot / np.maximum(np.cos(np.radians(np.clip(pitch_deg, -80, 80))), 0.17)
     if np.all(s_rot == 1.0):
         return S
+    from robodraw_env.sim.footprint import _stretch
+
     rot = np.zeros(n) if rotation_deg is None else np.radians(rotation_deg)
-    u = np.stack([np.cos(rot), np.sin(rot)], axis=1)
-    A = np.eye(2)[None] + (s_rot - 1.0)[:, None, None] * (u[:, :, None] * u[:, None, :])
-    return A @ S @ np.transpose(A, (0, 2, 1))
+    return _stretch(S, np.stack([np.cos(rot), np.sin(rot)], axis=1), s_rot)
 
 
 def simulate_tuft(holders: list[np.ndarray], depths: list[np.ndarray], params: BrushParams,

@@ -380,6 +380,14 @@ class HardwareExecutor:
         if self.profile.camera.settle_s > 0:
             time.sleep(self.profile.camera.settle_s)
         try:
-            return np.asarray(self.camera.capture()), "camera"
+            frame = np.asarray(self.camera.capture())
         except CameraError as exc:
             return render_sheet(layout), f"no picture: {exc}"
+        cam = self.profile.camera
+        if cam.camera_matrix:  # a calibrated lens: rectification sees the pinhole picture
+            from robodraw_env.vision.lens import lens_from_fields
+
+            lens = lens_from_fields(cam.camera_matrix, cam.dist_coeffs, cam.calibrated_size)
+            if lens is not None:
+                frame = lens.undistort(frame)
+        return frame, "camera"

@@ -277,3 +277,28 @@ def test_camera_failure_after_drawing_is_an_abort_with_the_brush_up(tmp_path: Pa
     assert result.info["lines_sent"] == result.info["lines_total"]  # the drawing itself finished
     assert emulator.position[2] == ex.profile.motion.pen_up_z_mm
     ex.close()
+
+
+def test_frames_are_undistorted_with_the_profile_lens(frames: Path) -> None:
+    """A calibrated lens in the profile: the executor hands rectification the pinhole picture."""
+    from dataclasses import replace as dc_replace
+
+    from robodraw_env.vision.lens import lens_from_fields
+
+    prof = profile_for("/dev/null")
+    h, w = 480, 640
+    K = (600.0, 0.0, w / 2, 0.0, 600.0, h / 2, 0.0, 0.0, 1.0)
+    dist = (-0.2, 0.05, 0.0, 0.0, 0.0)
+    prof = dc_replace(prof, camera=dc_replace(prof.camera, camera_matrix=K, dist_coeffs=dist,
+                                              calibrated_size=(w, h)))
+    raw = np.full((h, w), 230, np.uint8)
+    for x in range(20, w, 40):
+        cv2.line(raw, (x, 0), (x, h - 1), 0, 2)
+    cv2.imwrite(str(frames / "f000.png"), raw)
+    ex = HardwareExecutor(prof, camera=FolderCamera(frames, loop=True))
+    out, source = ex._photograph(ex.layout_for(small_plan()))
+    assert source == "camera"
+    expected = lens_from_fields(K, dist, (w, h)).undistort(cv2.imread(str(frames / "f000.png"), 0))
+    got = out if out.ndim == 2 else cv2.cvtColor(out, cv2.COLOR_BGR2GRAY)
+    assert np.array_equal(got, expected)
+    assert not np.array_equal(got, raw)

@@ -1,0 +1,23 @@
+# A third stage of the learned corrector: resumed from the second stage's best model
+# (configs/hyperparams/slot_f1.yaml) with the F1 term weighted 6x. (On --resume SB3 keeps the
+# saved model's learning rate, 1e-4; the value below applies to a fresh run.)
+robodraw/DrawTrain-v0:
+  policy: SlotPolicy
+  n_envs: 2
+  n_timesteps: 120000
+  env_kwargs: {split: train, reward: {w_overlap: 6.0}}
+  eval_env_kwargs: {split: val, reward: {w_overlap: 6.0}}
+  eval_freq: 5000
+  eval_episodes: 30
+  checkpoint_freq: 10000
+  bc_episodes: 400
+  bc_epochs: 30
+  n_steps: 256
+  batch_size: 128
+  n_epochs: 5
+  learning_rate: 0.0003
+  gamma: 0.95
+  gae_lambda: 0.9
+  ent_coef: 0.0
+  clip_range: 0.1
+  policy_kwargs: "dict(log_std_init=-2.0)"

@@ -652,15 +652,23 @@ def _polish_pressure(mask: np.ndarray, lib: BrushLibrary, pts: np.ndarray, ang: 
     dist = cv2.distanceTransform(np.pad(mask.astype(np.uint8), 1), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
     xi = np.clip(np.rint(pts[:, 0]).astype(int), 0, mask.shape[1] - 1)
     yi = np.clip(np.rint(pts[:, 1]).astype(int), 0, mask.shape[0] - 1)
-    hw = dist[yi, xi]
-    best = (iou(ink, mask), pres, ink)
+    _, p, k = best_width_offset(mask, lib, pts, ang, dist[yi, xi], (iou(ink, mask), pres, ink))
+    return p, k
+
+
+def best_width_offset(mask: np.ndarray, lib: BrushLibrary, pts: np.ndarray, ang: np.ndarray,
+                      half_width: np.ndarray, best: tuple[float, Any, Any] = (-1.0, None, None)
+                      ) -> tuple[float, Any, Any]:
+    """(IoU, pressures, ink) of the footprint as wide as the ink (2 × ``half_width`` per point)
+    plus the one width offset in ±2 px (the templates' outline and size steps) that paints
+    ``mask`` best; ``best`` is kept unless an offset beats it."""
     for off in np.arange(-2.0, 2.01, 0.5):
-        p = lib.pressure_for_width(np.maximum(2.0 * hw + off, 1.0))
+        p = lib.pressure_for_width(np.maximum(2.0 * half_width + off, 1.0))
         k = fill_stamps(np.zeros(mask.shape, np.uint8), lib.polygons(pts, ang, p)).astype(bool)
         score = iou(k, mask)
         if score > best[0]:
             best = (score, p, k)
-    return best[1], best[2]
+    return best
 
 
 def _render_small(prob: _Problem, idx: np.ndarray, lev: np.ndarray) -> np.ndarray:

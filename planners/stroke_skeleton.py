@@ -111,8 +111,8 @@ def skeleton_walk(mask: np.ndarray, start_hint: np.ndarray | None = None) -> tup
 def skeleton_plan(mask: np.ndarray, config: object | None = None,
                   start_hint: np.ndarray | None = None) -> object:
     """The skeleton walk as a :class:`planners.stroke_ga.StrokeResult` (``source="skeleton"``)."""
-    from planners.brush_templates import fill_stamps, render_gray
-    from planners.stroke_ga import StrokeGAConfig, StrokeResult, iou
+    from planners.brush_templates import render_gray
+    from planners.stroke_ga import StrokeGAConfig, StrokeResult, best_width_offset, iou
 
     cfg = config if isinstance(config, StrokeGAConfig) else StrokeGAConfig()
     t0 = time.perf_counter()
@@ -124,16 +124,8 @@ def skeleton_plan(mask: np.ndarray, config: object | None = None,
         ang = np.arctan2(g[:, 1], g[:, 0])
     else:
         ang = np.zeros(1)
-    # the footprint as wide as the ink (2 × distance), then the one width offset (±2 px, the
-    # templates' outline and size steps) that paints the stroke best
-    best = (-1.0, None, None)
-    for off in np.arange(-2.0, 2.01, 0.5):
-        pres_o = lib.pressure_for_width(np.maximum(2.0 * hw + off, 1.0))
-        ink_o = fill_stamps(np.zeros(m.shape, np.uint8), lib.polygons(pts, ang, pres_o)).astype(bool)
-        score = iou(ink_o, m)
-        if score > best[0]:
-            best = (score, pres_o, ink_o)
-    _, pres, ink = best
+    # the footprint as wide as the ink (2 × distance), then the best width offset
+    _, pres, ink = best_width_offset(m, lib, pts, ang, hw)
     wpx = lib.width_px(pres)
     z = -np.clip((wpx / cfg.px_per_mm - cfg.tip_width_mm) / cfg.width_per_mm_depth, 0.0, cfg.max_depth_mm)
     return StrokeResult(points=pts, pressure=pres, width_px=wpx, angle_deg=np.rad2deg(ang), z_mm=z,

@@ -312,12 +312,11 @@ class SimExecutor:
         P = np.vstack(paths)
         R = np.concatenate(radii)
         # 5 DOF: a flat tuft turned by the rotation, leaned contact stretched by the pitch
-        rot_all = _concat_optional([r for r, xy in zip(rots, xs) for _ in range(xy.shape[1])],
-                                   [x for x, xy in zip(extra, xs) for _ in range(xy.shape[1])],
-                                   lens_a)
-        pitch_all = _concat_optional([p for p, xy in zip(pitches, xs) for _ in range(xy.shape[1])],
-                                     [x for x, xy in zip(extra, xs) for _ in range(xy.shape[1])],
-                                     lens_a)
+        def per_path(values: list) -> list:  # a stroke's value for each of its contact paths
+            return [v for v, xy in zip(values, xs) for _ in range(xy.shape[1])]
+
+        rot_all = _concat_optional(per_path(rots), per_path(extra), lens_a)
+        pitch_all = _concat_optional(per_path(pitches), per_path(extra), lens_a)
         S = disc_shapes(bp, R, rot_all, pitch_all)
         move = _diff_within(P, breaks)
         dirn = _unit_or(move, np.tile([1.0, 0.0], (len(P), 1)))

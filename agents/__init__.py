@@ -1,1 +1,11 @@
-"""Correction policies: the thesis's rule corrector, baselines, and SB3 training/evaluation."""
+"""Correction policies and what is done with them.
+
+- the policies: ``policy`` (the protocol, :func:`~agents.policy.make_policy`), ``rule`` (the
+  thesis's §5.2 corrector), ``proportional``, ``obs`` (reading the env's observation), and
+  ``learned`` (the slot network, training, behaviour cloning, the shipped ``models/``);
+- ``evaluation``: episodes, statistics, comparisons, the thesis's case studies;
+- ``runs``: the logged run's record format and loop;
+- ``reports``: pages and plots read back from records.
+
+``docs/architecture.md`` says what each may import.
+"""

@@ -21,7 +21,7 @@ import numpy as np
 
 from agents.obs import glob, node_col
 from configs import CONFIG_DIR
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 from robodraw_env.env import TARGET_WIDTH_SCALE_MM
 
 DEFAULT_CALIBRATION = CONFIG_DIR / "calibration" / "sim_default.json"

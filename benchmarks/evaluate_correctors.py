@@ -15,7 +15,7 @@ import time
 import gymnasium as gym
 
 import robodraw_env  # noqa: F401
-from agents.evaluate import evaluate
+from agents.evaluation.evaluate import evaluate
 from agents.policy import make_policy
 
 

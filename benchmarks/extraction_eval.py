@@ -1,6 +1,6 @@
 """Evaluate stroke extraction on a split of the corpus, beside the naive skeleton-graph baseline.
 
-The corpus (``planners.corpus``) has a *tune* split, on which every extraction setting was
+The corpus (``planners.extract_corpus``) has a *tune* split, on which every extraction setting was
 chosen, and a *report* split of other characters, whose figures the README quotes:
 
 - KanjiVG characters rendered at 580 × 580 as a new user's drawings would be: line width
@@ -27,9 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import yaml  # noqa: E402
 
-from planners.configio import from_dict  # noqa: E402
-from planners.corpus import evaluate, kai_corpus, split_corpus  # noqa: E402
 from planners.extract import ExtractConfig  # noqa: E402
+from planners.extract_corpus import evaluate, kai_corpus, split_corpus  # noqa: E402
+from robodraw_core.configio import from_dict  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

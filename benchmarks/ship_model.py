@@ -1,4 +1,4 @@
-"""Copy a training run's model into ``agents/models/`` with its provenance and training curve.
+"""Copy a training run's model into ``agents/learned/models/`` with its provenance and training curve.
 
     python benchmarks/ship_model.py runs/slot --which best --name slot_ppo
 
@@ -29,7 +29,7 @@ def main() -> None:
     args = ap.parse_args()
     run = Path(args.run_dir)
     src = run / ("best_model.zip" if args.which == "best" else "model.zip")
-    out = ROOT / "agents" / "models"
+    out = ROOT / "agents" / "learned" / "models"
     out.mkdir(parents=True, exist_ok=True)
     shutil.copy(src, out / f"{args.name}.zip")
     meta = json.loads((run / "model.json").read_text())
@@ -49,7 +49,7 @@ def main() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from agents.report_tb import read_scalars
+    from agents.reports.tensorboard import read_scalars
 
     fig, ax = plt.subplots(1, 2, figsize=(8, 3))
     tb = glob.glob(str(run / "tb" / "*"))

@@ -19,10 +19,10 @@ import time
 import numpy as np
 import yaml
 
-from planners.configio import from_dict
 from planners.stroke_bench import bench_strokes, disc_baseline
 from planners.stroke_ga import StrokeGAConfig, generate_stroke, iou
 from planners.stroke_skeleton import skeleton_plan
+from robodraw_core.configio import from_dict
 
 
 def main() -> None:

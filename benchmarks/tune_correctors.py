@@ -19,7 +19,7 @@ import gymnasium as gym
 import yaml
 
 import robodraw_env  # noqa: F401
-from agents.evaluate import evaluate
+from agents.evaluation.evaluate import evaluate
 from agents.proportional import ProportionalPolicy
 from agents.rule import RulePolicy
 

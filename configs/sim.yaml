@@ -1,6 +1,6 @@
 # Simulated executor (robodraw_env.sim.config.SimConfig): load with
 #   robodraw_env.sim.config.load_sim_config("configs/sim.yaml")
-# or planners.configio.load_config(SimConfig, "configs/sim.yaml") (top-level keys = SimConfig's;
+# or robodraw_core.configio.load_config(SimConfig, "configs/sim.yaml") (top-level keys = SimConfig's;
 # a file with everything under one "sim:" key is accepted by load_sim_config too).
 # Units: mm, s, g, N. Defaults reproduce the thesis's failures (chapter 5): at z = 0 the trace
 # breaks on uneven paper; lines reach ~1.2-2.1 mm between z = -0.9 and -1.8 mm (Fig 4.14);

@@ -1,5 +1,5 @@
 # Vision defaults: rectification (thesis ch. 4) and assessment (§4.4, §5.2).
-# Load with planners.configio.load_config(RectifyConfig, path, "rectify") / (AssessConfig, path, "assess").
+# Load with robodraw_core.configio.load_config(RectifyConfig, path, "rectify") / (AssessConfig, path, "assess").
 rectify:
   method: auto            # auto (markers, else sheet edges) | dlt | edges | ecc | ga
   objective: symmetric    # symmetric (O_r + R_o) | thesis (Eqn 4.3, O_r alone)

@@ -7,7 +7,7 @@ and the alarm policy) + ``program`` (the plan → lines translation through
 feeds), ``driver`` (pyserial, the ``[hardware]`` extra: streaming, ``?`` polling, completion
 by state, holds, stops), ``emulator`` (grblHAL on a real pty, for tests and dry runs),
 ``check`` (``robodraw hardware check``), ``episode`` (a whole episode on the emulator),
-``camera``, ``executor`` (:class:`~hardware.executor.HardwareExecutor`, the env's Executor),
-``runlog`` (wire logs).
+``camera``, ``hardware_executor`` (:class:`~hardware.hardware_executor.HardwareExecutor`, the
+env's Executor), ``serial_log`` (wire logs).
 Nothing here is imported by the env; only the command line builds it.
 """

@@ -54,7 +54,7 @@ from hardware.protocol import (
     parse_status,
 )
 from hardware.safety import SafetyEnvelope
-from planners.errors import InputError, MissingExtraError
+from robodraw_core.errors import InputError, MissingExtraError
 
 StreamMode = Literal["ack", "buffered"]
 POLL_S = 0.25

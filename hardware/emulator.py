@@ -55,7 +55,7 @@ from hardware.protocol import (
     parse_block,
     strip_comment,
 )
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 Pos = tuple[float, float, float, float, float]
 Flavour = Literal["grblhal", "grbl"]

@@ -2,7 +2,7 @@
 
 What ``robodraw bench --only hardware`` measures and ``tests/test_hardware_episode.py``
 asserts: a ``max_iterations``-execution episode of a drawing through the env, the
-:class:`~hardware.executor.HardwareExecutor` built from ``configs/hardware/example.yaml`` with
+:class:`~hardware.hardware_executor.HardwareExecutor` built from ``configs/hardware/example.yaml`` with
 only the port changed, against :class:`~hardware.emulator.ProtocolEmulator` over a real pty
 (grblHAL, 5 axes, a 100-block planner, motion timing scaled by ``time_scale``). The camera
 is a folder camera showing the target ink, a little thinner, on the marked sheet (there is
@@ -31,7 +31,7 @@ def run_episode(drawing: str = "tiger", time_scale: float = 1.0, max_iterations:
     import robodraw_env  # noqa: F401  (registers the env ids)
     from hardware.camera import FolderCamera
     from hardware.emulator import ProtocolEmulator
-    from hardware.executor import HardwareExecutor
+    from hardware.hardware_executor import HardwareExecutor
     from hardware.profile import load_profile
     from hardware.sheet import render_sheet
     from robodraw_env.corpus import bundled_drawing_path, load_image_drawing

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from planners.errors import RobodrawError
+from robodraw_core.errors import RobodrawError
 
 
 class HardwareError(RobodrawError):

@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from planners.configio import load_config
-from planners.errors import ConfigError
+from robodraw_core.configio import load_config
+from robodraw_core.errors import ConfigError
 
 Marks = Literal["both", "aruco", "crosses"]
 
@@ -160,7 +160,7 @@ class HardwareProfile:
     """After an e-stop, unlock the controller and raise the brush to pen-up height."""
     log_dir: str = ""
     """When set, each execution's program and serial transcript are written there
-    (``hardware.runlog``); empty: no wire log."""
+    (``hardware.serial_log``); empty: no wire log."""
 
     def __post_init__(self) -> None:
         s, m = self.safety, self.motion

@@ -22,7 +22,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 AXES = ("X", "Y", "Z", "A", "B")
 REALTIME_STATUS = b"?"

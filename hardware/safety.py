@@ -19,8 +19,8 @@ import numpy as np
 from hardware.errors import SafetyError
 from hardware.profile import HardwareProfile, SafetyConfig
 from hardware.protocol import AXES, ProgramLine, parse_block
-from planners.errors import InputError
 from planners.types import DrawingPlan
+from robodraw_core.errors import InputError
 
 _UNITS = {"X": "mm", "Y": "mm", "Z": "mm", "A": "deg", "B": "deg"}
 

@@ -1,13 +1,13 @@
 """Raster/ink → vector drawing plans: stroke extraction, junctions, stroke order, exports.
 
-Knows nothing of the env, torch or Stable-Baselines3.
+Knows nothing of the env, torch or Stable-Baselines3; its errors and config loading are the
+foundation's (:mod:`robodraw_core`).
 """
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from planners.errors import ConfigError, InputError, MissingExtraError, RobodrawError
 from planners.types import Drawing, DrawingPlan, Junction, Stroke, TrajectoryStroke
 
 if TYPE_CHECKING:
@@ -31,13 +31,9 @@ def plan_drawing(drawing: Drawing, extract_config: ExtractConfig | None = None,
 
 
 __all__ = [
-    "ConfigError",
     "Drawing",
     "DrawingPlan",
-    "InputError",
     "Junction",
-    "MissingExtraError",
-    "RobodrawError",
     "Stroke",
     "TrajectoryStroke",
     "plan_drawing",

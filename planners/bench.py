@@ -8,7 +8,7 @@ Every figure is on a *report* split, never on the data its settings were chosen 
 - ``extract_recovered_whole`` / ``..._theta10`` / ``naive_recovered_whole``: fraction of true
   strokes recovered whole by one extracted stroke at the default θ_thre, at the thesis's 10°,
   and for the naive skeleton graph; ``extract_junction_recall`` / ``_precision`` (pooled over
-  drawings). The report split (``planners.corpus``): 87 KanjiVG characters not in the tune set,
+  drawings). The report split (``planners.extract_corpus``): 87 KanjiVG characters not in the tune set,
   rendered with 3–12 px lines, overshooting / short ends, wobble and blur, plus Kai glyphs of
   further characters when hanzi-writer-data is installed; per source in
   ``extract_<source>_whole_recall_precision``.
@@ -40,7 +40,7 @@ def random_instance(n: int, rng: np.random.Generator, size: float = 580.0) -> tu
 
 def kanji_sheet_instance(chars: str, cols: int = 5, cell: float = 116.0) -> tuple[np.ndarray, np.ndarray]:
     """The true strokes of KanjiVG characters on a grid (calligraphy: direction fixed)."""
-    from planners.synthetic import kanji_strokes
+    from planners.ground_truth import kanji_strokes
 
     starts, ends = [], []
     for k, ch in enumerate(chars):
@@ -122,9 +122,9 @@ def _order_figures(quick: bool) -> dict:
 
 
 def _extract_figures(quick: bool) -> dict:
-    """Extraction on the *report* split (settings were chosen on *tune*, planners.corpus)."""
-    from planners.corpus import REPORT_CHARS, evaluate, kai_corpus, split_corpus
+    """Extraction on the *report* split (settings were chosen on *tune*, planners.extract_corpus)."""
     from planners.extract import ExtractConfig
+    from planners.extract_corpus import REPORT_CHARS, evaluate, kai_corpus, split_corpus
 
     kv = split_corpus("report", chars=REPORT_CHARS[:20] if quick else None)
     kai = kai_corpus("report")

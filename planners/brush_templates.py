@@ -22,7 +22,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
-from planners.errors import ConfigError
+from robodraw_core.errors import ConfigError
 
 TemplateKind = Literal["circular_spray", "water_drop", "water_drop_spray"]
 TEMPLATE_KINDS: tuple[str, ...] = ("circular_spray", "water_drop", "water_drop_spray")

@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planners.errors import ConfigError
 from planners.types import DrawingPlan
+from robodraw_core.errors import ConfigError
 
 
 @dataclass(frozen=True)

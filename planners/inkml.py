@@ -25,8 +25,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from planners.errors import InputError
 from planners.types import DrawingPlan, Junction, Stroke
+from robodraw_core.errors import InputError
 
 _MM_PER_UNIT: dict[str, float] = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4, "pt": 25.4 / 72,
                                   "himetric": 0.01, "um": 0.001}
@@ -501,6 +501,6 @@ def plan_from_file(path: str | Path, config: InkConfig | None = None) -> Drawing
 
 def load_ink_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> InkConfig:
     """``InkConfig`` from a YAML file's ``ink`` section (or the defaults)."""
-    from planners.configio import load_config
+    from robodraw_core.configio import load_config
 
     return load_config(InkConfig, path, "ink" if path is not None else None, overrides)

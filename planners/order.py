@@ -23,8 +23,8 @@ from typing import Literal
 
 import numpy as np
 
-from planners.errors import ConfigError
 from planners.types import DrawingPlan, Stroke
+from robodraw_core.errors import ConfigError
 
 METHODS = ("preorder", "ce", "best")
 

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.errors import InputError
 from planners.order import order_strokes
 from planners.settings import PlannerConfig
 from planners.types import Drawing, DrawingPlan
+from robodraw_core.errors import InputError
 
 TABLET_SUFFIXES = (".inkml", ".csv")
 
@@ -47,8 +47,8 @@ def plan_file(path: str | Path, config: PlannerConfig | None = None, order: str 
     ordered by the ``best`` solver with reversal allowed; a tablet recording keeps the
     writer's stroke order and directions (they carry meaning in calligraphy).
     """
+    from planners.drawing_io import PolarityWarning, load_drawing
     from planners.extract import extract_plan
-    from planners.imageio import PolarityWarning, load_drawing
 
     cfg = config or PlannerConfig()
     p = Path(path)

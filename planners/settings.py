@@ -6,10 +6,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from planners.configio import load_config
 from planners.export_gcode import GcodeConfig
 from planners.extract import ExtractConfig
 from planners.order import OrderConfig
+from robodraw_core.configio import load_config
 
 
 @dataclass(frozen=True)

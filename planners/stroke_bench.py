@@ -28,7 +28,7 @@ import cv2
 import numpy as np
 from skimage.morphology import skeletonize
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 BENCH_CHARS = "永天中之"
 # The GA's departures and settings were chosen on the strokes of BENCH_CHARS (the tune split);

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from planners.errors import InputError
 from planners.stroke_ga import StrokeGAConfig, StrokeResult, iou, plan_stroke, results_to_plan
 from planners.types import Drawing, DrawingPlan, Stroke
+from robodraw_core.errors import InputError
 
 
 @dataclass

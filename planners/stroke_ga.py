@@ -54,7 +54,6 @@ import numpy as np
 from skimage.morphology import skeletonize
 
 from planners.brush_templates import BrushLibrary, fill_stamps, render_gray
-from planners.errors import ConfigError, InputError
 from planners.stroke_groups import (
     ControlGroups,
     bernstein_basis,
@@ -63,6 +62,7 @@ from planners.stroke_groups import (
 )
 from planners.stroke_regions import StrokeRegions, stroke_regions
 from planners.types import DrawingPlan, Junction, Stroke
+from robodraw_core.errors import ConfigError, InputError
 
 CurveKind = Literal["bezier", "catmull_rom"]
 
@@ -697,6 +697,6 @@ def results_to_plan(results: list[StrokeResult], image_shape: tuple[int, int],
 
 def load_stroke_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> StrokeGAConfig:
     """``StrokeGAConfig`` from a YAML file's ``stroke`` section (or the defaults)."""
-    from planners.configio import load_config
+    from robodraw_core.configio import load_config
 
     return load_config(StrokeGAConfig, path, "stroke" if path is not None else None, overrides)

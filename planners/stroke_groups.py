@@ -19,8 +19,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 from skimage.morphology import skeletonize
 
-from planners.errors import InputError
-from planners.synthetic import densify
+from planners.ground_truth import densify
+from robodraw_core.errors import InputError
 
 
 @dataclass

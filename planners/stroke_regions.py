@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 from skimage.morphology import thin
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 
 @dataclass

@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 from skimage.morphology import skeletonize
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 _NB = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
 

@@ -14,7 +14,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 EndName = Literal["start", "end"]
 NodeKind = Literal["junction", "free_end"]

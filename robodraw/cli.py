@@ -29,7 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from planners.errors import RobodrawError
+    from robodraw_core.errors import RobodrawError
 
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -68,7 +68,7 @@ class EnvConfig:
     reward: RewardConfig = RewardConfig()
 
     def __post_init__(self) -> None:
-        from planners.errors import ConfigError
+        from robodraw_core.errors import ConfigError
 
         if self.z_min_mm >= self.z_max_mm:
             raise ConfigError(f"z_min_mm ({self.z_min_mm}) must be below z_max_mm ({self.z_max_mm})")

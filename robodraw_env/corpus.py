@@ -16,9 +16,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from planners.errors import InputError
-from planners.synthetic import densify
+from planners.ground_truth import densify
 from planners.types import Drawing
+from robodraw_core.errors import InputError
 
 DEFAULT_PX_PER_MM = 1.0 / 0.3
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
@@ -42,7 +42,7 @@ def bundled_drawing_path(name: str = "pavilion") -> Path:
 
 def load_image_drawing(path: str | Path, px_per_mm: float = DEFAULT_PX_PER_MM) -> Drawing:
     """Load an image as a Drawing through the planners' validating loader."""
-    from planners.imageio import load_drawing
+    from planners.drawing_io import load_drawing
 
     return load_drawing(path, px_per_mm=px_per_mm)
 
@@ -340,7 +340,7 @@ class KanjiCorpus(Corpus):
 
     def __init__(self, chars: str | None = None, size: int = 580, line_width_px: int = 5,
                  split: str = "all") -> None:
-        from planners.corpus import CORPUS
+        from planners.extract_corpus import CORPUS
         from robodraw_env.splits import filter_split
 
         self.chars = filter_split(list(dict.fromkeys(chars or CORPUS)), split)
@@ -349,7 +349,7 @@ class KanjiCorpus(Corpus):
         self._cache: dict[str, Drawing] = {}
 
     def sample(self, rng: np.random.Generator) -> Drawing:
-        from planners.synthetic import kanji_drawing
+        from planners.ground_truth import kanji_drawing
 
         c = self.chars[int(rng.integers(len(self.chars)))]
         if c not in self._cache:

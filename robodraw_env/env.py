@@ -13,13 +13,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from planners.configio import from_dict, load_config
-from planners.errors import InputError
+from planners.nodes import node_slots
 from planners.types import Drawing, DrawingPlan
+from robodraw_core.configio import from_dict, load_config
+from robodraw_core.errors import InputError
 from robodraw_env.config import EnvConfig
 from robodraw_env.corpus import Corpus, load_image_drawing, make_corpus
 from robodraw_env.executor import Execution, Executor
-from robodraw_env.nodes import node_slots
 
 NODE_FEATURES = ("present", "kind", "x", "y", "radius", "ok", "gap", "elongation", "merged")
 GLOBAL_FEATURES = ("thickness", "too_thin", "too_thick", "iou", "f1", "z", "iteration",
@@ -120,7 +120,7 @@ class RoboDrawEnv(gym.Env):
     def executor(self) -> Executor:
         if self._executor is None:
             from robodraw_env.sim.config import SimConfig, load_sim_config, training_config
-            from robodraw_env.sim.executor import SimExecutor
+            from robodraw_env.sim.sim_executor import SimExecutor
 
             c = self.config
             sim_cfg: SimConfig = load_sim_config(c.sim_config) if c.sim_config else SimConfig()
@@ -206,7 +206,7 @@ class RoboDrawEnv(gym.Env):
         lay = CalibrationLayout(z_mm=tuple(np.round(np.linspace(0.0, c.z_min_mm, 8), 3)),
                                 length_mm=30.0)
         crng = np.random.default_rng(self.np_random.integers(2**63))
-        from robodraw_env.sim.executor import SimExecutor
+        from robodraw_env.sim.sim_executor import SimExecutor
 
         ex = self.executor
         # the sim knows its true H; a real camera is rectified from the sheet's marks

@@ -60,7 +60,7 @@ def draw() -> np.ndarray:
 
 def kanji_pictures() -> dict[str, np.ndarray]:
     """親情 (two 290 px characters in a column) and 虎 (580 px), as 5 px lines."""
-    from planners.synthetic import kanji_drawing
+    from planners.ground_truth import kanji_drawing
 
     qinqing = np.vstack([kanji_drawing(c, 290, float(WIDTH)).gray for c in "親情"])
     return {"qinqing": qinqing, "tiger": kanji_drawing("虎", SIZE, float(WIDTH)).gray}

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import robodraw_env  # noqa: F401
-from agents.evaluate import evaluate, run_episode
+from agents.evaluation.episode import run_episode
+from agents.evaluation.evaluate import evaluate
 from agents.policy import Policy, make_policy
 from agents.proportional import ProportionalPolicy
 from agents.rule import RulePolicy

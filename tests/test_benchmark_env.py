@@ -9,7 +9,7 @@ import pytest
 import torch
 
 import robodraw_env  # noqa: F401
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 from robodraw_env import splits
 from robodraw_env.corpus import (
     FileCorpus,
@@ -128,7 +128,7 @@ def test_brushes_follow_the_env_split() -> None:
 
 
 def test_slot_network_is_equivariant_to_slot_order() -> None:
-    from agents.policy_net import SlotActionHead, SlotExtractor
+    from agents.learned.network import SlotActionHead, SlotExtractor
 
     env = gym.make("robodraw/DrawTrain-v0")
     obs, _ = env.reset(seed=0)
@@ -150,8 +150,8 @@ def test_slot_network_is_equivariant_to_slot_order() -> None:
 def test_a_saved_model_refuses_an_env_with_other_spaces(tmp_path) -> None:
     from stable_baselines3 import PPO
 
+    from agents.learned.network import SlotActorCriticPolicy
     from agents.policy import make_policy
-    from agents.policy_net import SlotActorCriticPolicy
 
     env = gym.make("robodraw/DrawTrain-v0")
     model = PPO(SlotActorCriticPolicy, env, n_steps=8, batch_size=8, device="cpu")

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.compare import (
+from agents.evaluation.compare import (
     FORMAT,
     PolicySpec,
     WorkerCache,
@@ -16,8 +16,8 @@ from agents.compare import (
     strip_timing,
     with_env_variants,
 )
-from agents.evaluate import SUMMARY_FIGURES, summarize
-from agents.report_compare import bootstrap_ci, load_compare, wilson_ci
+from agents.evaluation.stats import SUMMARY_FIGURES, bootstrap_ci, summarize, wilson_ci
+from agents.reports.compare_page import load_compare
 from robodraw.cli import main
 from robodraw_env.corpus import SyntheticSpec, synthetic_drawing
 
@@ -234,7 +234,7 @@ def test_a_shipped_model_loads_where_its_path_does_not_exist(tmp_path):
 def ray_cluster():
     """A 2-worker local Ray cluster, shared by the Ray tests (starting one takes seconds)."""
     ray = pytest.importorskip("ray", reason="Ray is not installed: pip install 'robodraw[cluster]'")
-    from agents.fanout import init_ray
+    from agents.evaluation.fanout import init_ray
 
     _, started = init_ray(None, num_cpus=2)
     assert ray.cluster_resources().get("CPU") == 2

@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from planners.configio import from_dict, load_config
-from planners.errors import ConfigError
+from robodraw_core.configio import from_dict, load_config
+from robodraw_core.errors import ConfigError
 
 
 @dataclass(frozen=True)

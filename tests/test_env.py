@@ -11,7 +11,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import robodraw_env
-from planners.errors import ConfigError
+from robodraw_core.errors import ConfigError
 from robodraw_env import ENV_IDS
 
 # Warnings check_env may raise that are expected here: the overlap image is channel-first.

@@ -8,15 +8,15 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from planners.configio import from_dict, load_config, to_dict
-from planners.errors import ConfigError
 from planners.export_gcode import GcodeConfig, plan_to_gcode
 from planners.export_svg import plan_to_svg
 from planners.extract import extract_plan
+from planners.ground_truth import shape
 from planners.order import order_strokes
 from planners.settings import PlannerConfig, default_config_path
-from planners.synthetic import shape
 from planners.types import DrawingPlan, Stroke
+from robodraw_core.configio import from_dict, load_config, to_dict
+from robodraw_core.errors import ConfigError
 
 SVG = "{http://www.w3.org/2000/svg}"
 

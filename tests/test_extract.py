@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from planners.extract import ExtractConfig, extract_plan, skeleton_strokes
-from planners.synthetic import (
+from planners.ground_truth import (
     SHAPES,
     add_noise,
     junction_recall,
@@ -147,7 +147,7 @@ def test_plan_round_trips_through_json() -> None:
 
 
 def test_kanji_corpus_item_recovers_its_strokes() -> None:
-    from planners.synthetic import kanji_drawing
+    from planners.ground_truth import kanji_drawing
 
     try:
         sd = kanji_drawing("十", size=290, width=5.0)

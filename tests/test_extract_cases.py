@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from planners.extract import ExtractConfig, extract_plan
-from planners.synthetic import densify, render, strokes_recovered
+from planners.ground_truth import densify, render, strokes_recovered
 from planners.types import Drawing, DrawingPlan
 
 

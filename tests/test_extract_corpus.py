@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planners.corpus import (
+from planners.extract_corpus import (
     KAI_REPORT_CHARS,
     KAI_TUNE_CHARS,
     REPORT_CHARS,
@@ -14,12 +14,12 @@ from planners.corpus import (
     kai_corpus,
     split_corpus,
 )
-from planners.synthetic import varied_kanji_drawing
+from planners.ground_truth import varied_kanji_drawing
 
 
 @pytest.fixture(autouse=True)
 def _kanjivg() -> None:
-    from planners.synthetic import kanjivg_dir
+    from planners.ground_truth import kanjivg_dir
 
     try:
         kanjivg_dir()

@@ -13,11 +13,11 @@ import pytest
 import robodraw_env  # noqa: F401  (registers the env ids)
 from hardware.camera import FolderCamera
 from hardware.emulator import ProtocolEmulator
-from hardware.executor import HardwareExecutor
+from hardware.hardware_executor import HardwareExecutor
 from hardware.sheet import render_sheet
-from planners.errors import ConfigError
 from planners.types import Drawing
 from robodraw.commands._env import make_env
+from robodraw_core.errors import ConfigError
 from robodraw_env.corpus import SyntheticSpec, synthetic_drawing
 from tests.hardware_helpers import emulator, profile_for
 

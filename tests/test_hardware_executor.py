@@ -15,7 +15,7 @@ from hardware.camera import FolderCamera
 from hardware.driver import GrblDriver
 from hardware.emulator import Faults, ProtocolEmulator, SoftLimits
 from hardware.errors import ConnectionLost, ControllerError, HardwareError
-from hardware.executor import HardwareExecutor
+from hardware.hardware_executor import HardwareExecutor
 from hardware.program import build_program
 from hardware.sheet import render_sheet
 from tests.hardware_helpers import emulator as make_emulator
@@ -246,7 +246,7 @@ def test_ctrl_c_holds_lifts_and_stops_the_run(frames: Path) -> None:
 def test_wire_log_holds_the_program_and_every_line_exchanged(tmp_path: Path, frames: Path) -> None:
     from dataclasses import replace
 
-    from hardware.runlog import read_transcript
+    from hardware.serial_log import read_transcript
 
     with make_emulator(faults=Faults(alarm_at_motion=7)) as emu:
         prof = replace(profile_for(emu.port), log_dir=str(tmp_path / "wire"))

@@ -16,7 +16,7 @@ from hardware.camera import FolderCamera
 from hardware.driver import GrblDriver
 from hardware.emulator import Faults, ProtocolEmulator
 from hardware.errors import ControllerError
-from hardware.executor import HardwareExecutor
+from hardware.hardware_executor import HardwareExecutor
 from hardware.profile import HardwareProfile
 from hardware.program import build_program
 from hardware.protocol import ALARMS, AXES, ERROR_CODES, parse_block, parse_status
@@ -250,7 +250,7 @@ def test_tables_are_complete() -> None:
 
 
 def test_profile_rejects_bad_axes(tmp_path: Path) -> None:
-    from planners.errors import ConfigError
+    from robodraw_core.errors import ConfigError
 
     with pytest.raises(ConfigError, match="serial.axes"):
         replace(HardwareProfile(), serial=replace(HardwareProfile().serial, axes="XYQ"))

@@ -13,8 +13,8 @@ from hardware.camera import FolderCamera, make_camera
 from hardware.driver import GrblDriver
 from hardware.errors import CameraError, ControllerError, HardwareError
 from hardware.profile import CameraConfig
-from planners.errors import MissingExtraError
 from robodraw.cli import main
+from robodraw_core.errors import MissingExtraError
 from tests.hardware_helpers import emulator
 
 
@@ -64,7 +64,7 @@ def test_calibrate_on_hardware_needs_a_profile(capsys: pytest.CaptureFixture[str
 def test_home_on_connect_homes_once_before_drawing(tmp_path: Path) -> None:
     from dataclasses import replace
 
-    from hardware.executor import HardwareExecutor
+    from hardware.hardware_executor import HardwareExecutor
     from tests.hardware_helpers import profile_for, program_log, small_plan
 
     with emulator() as emu:

@@ -13,7 +13,7 @@ from hardware.profile import AxisRange, HardwareProfile, load_profile
 from hardware.program import build_program, px_to_machine
 from hardware.protocol import parse_program, parse_reply, parse_status
 from hardware.safety import SafetyEnvelope
-from planners.errors import ConfigError
+from robodraw_core.errors import ConfigError
 from tests.hardware_helpers import small_plan
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from planners.errors import InputError
-from planners.imageio import MAX_SIDE_PX, PolarityWarning, binarize, load_drawing, otsu_threshold
+from planners.drawing_io import load_drawing
+from robodraw_core.errors import InputError
+from robodraw_core.imageio import MAX_SIDE_PX, PolarityWarning, binarize, otsu_threshold
 
 
 def _line_image(h: int = 64, w: int = 64) -> np.ndarray:

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planners.errors import InputError
 from planners.inkml import InkConfig, plan_from_file, read_inkml
 from planners.types import DrawingPlan
+from robodraw_core.errors import InputError
 
 HEAD = """<?xml version="1.0" encoding="UTF-8"?>
 <ink xmlns="http://www.w3.org/2003/InkML">

@@ -7,8 +7,8 @@ import itertools
 import numpy as np
 import pytest
 
-from planners.errors import ConfigError
 from planners.extract import extract_plan
+from planners.ground_truth import render
 from planners.order import (
     OrderConfig,
     order_strokes,
@@ -17,8 +17,8 @@ from planners.order import (
     solve_ce,
     solve_preorder,
 )
-from planners.synthetic import render
 from planners.types import Drawing
+from robodraw_core.errors import ConfigError
 
 
 def _instance(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -192,7 +192,7 @@ def test_single_and_empty_plans() -> None:
 
 
 def test_closed_loops_start_where_the_pen_arrives() -> None:
-    from planners.synthetic import _arc
+    from planners.ground_truth import _arc
 
     ring = _arc(100, 100, 40, 0, 2 * np.pi, 120)
     lines = [np.array([[10, 100], [40, 100]], float), ring, np.array([[160, 100], [190, 100]], float)]

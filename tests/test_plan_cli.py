@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from planners.synthetic import shape
+from planners.ground_truth import shape
 from planners.types import DrawingPlan
 from robodraw.cli import main
 
@@ -167,7 +167,7 @@ def test_plan_is_byte_identical_under_different_load_with_a_huge_time_budget(tmp
     # forty dashes and ticks on a page: the best solver's iterated local search runs (n >= 8)
     import subprocess
 
-    from planners.synthetic import render
+    from planners.ground_truth import render
 
     rng = np.random.default_rng(11)
     lines = []

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import robodraw_env  # noqa: F401
-from agents.report_run import load_run, write_run_report
+from agents.reports.run_page import load_run, write_run_report
 from agents.rule import RulePolicy
-from agents.run import run_logged
+from agents.runs.loop import run_logged
 from robodraw.cli import main
 from tests.report_helpers import parse
 
@@ -157,7 +157,7 @@ def test_a_hardware_run_over_the_emulator(tmp_path):
     """A real hardware episode (grbl emulator on a pty, a folder camera, vision rectification)."""
     from hardware.camera import FolderCamera
     from hardware.emulator import ProtocolEmulator
-    from hardware.executor import HardwareExecutor
+    from hardware.hardware_executor import HardwareExecutor
     from hardware.sheet import render_sheet
     from robodraw_env.corpus import SyntheticSpec, synthetic_drawing
     from tests.hardware_helpers import profile_for
@@ -185,7 +185,7 @@ def test_a_hardware_run_over_the_emulator(tmp_path):
 def test_watch_rewrites_a_live_page_until_the_run_ends(run3, tmp_path):
     import threading
 
-    from agents.report_run import watch_run_report
+    from agents.reports.run_page import watch_run_report
 
     live = tmp_path / "live"
     shutil.copytree(run3, live)

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 import robodraw_env  # noqa: F401
-from agents.report_browser import Browser, find_browser, screenshot
-from agents.report_run import write_run_report
+from agents.reports.browser import Browser, find_browser, screenshot
+from agents.reports.run_page import write_run_report
 from agents.rule import RulePolicy
-from agents.run import run_logged
+from agents.runs.loop import run_logged
 from robodraw.cli import main
 
 pytestmark = pytest.mark.skipif(

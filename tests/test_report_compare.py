@@ -10,18 +10,13 @@ import numpy as np
 import pytest
 
 import robodraw_env  # noqa: F401
-from agents.evaluate import evaluate
+from agents.evaluation.evaluate import evaluate
+from agents.evaluation.stats import bootstrap_ci, quality_curve, wilson_ci
 from agents.policy import make_policy
-from agents.report_compare import (
-    bootstrap_ci,
-    load_compare,
-    quality_curve,
-    wilson_ci,
-    write_compare_report,
-)
-from agents.run import run_logged
-from planners.errors import InputError
+from agents.reports.compare_page import load_compare, write_compare_report
+from agents.runs.loop import run_logged
 from robodraw.cli import main
+from robodraw_core.errors import InputError
 from robodraw_env.corpus import SyntheticSpec, synthetic_drawing
 from tests.report_helpers import parse
 

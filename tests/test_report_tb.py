@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from agents.report_compare import write_compare_report
-from agents.report_tb import read_scalars
+from agents.reports.compare_page import write_compare_report
+from agents.reports.tensorboard import read_scalars
 
 SummaryWriter = pytest.importorskip("torch.utils.tensorboard", reason="needs tensorboard (robodraw[rl])").SummaryWriter
 
@@ -55,9 +55,9 @@ def test_training_writes_tensorboard_logs_that_the_evaluation_report_plots(tmp_p
     pytest.importorskip("stable_baselines3")
     import gymnasium as gym
 
-    from agents.evaluate import evaluate
+    from agents.evaluation.evaluate import evaluate
+    from agents.learned.train import train
     from agents.policy import make_policy
-    from agents.train import train
 
     hp = tmp_path / "hp.yaml"
     hp.write_text("robodraw/DrawTrain-v0:\n  n_envs: 1\n  policy: MultiInputPolicy\n  obs_keys: [nodes, globals]\n"

@@ -9,7 +9,7 @@ import pytest
 
 import robodraw_env  # noqa: F401
 from agents.rule import RulePolicy
-from agents.run import run_logged
+from agents.runs.loop import run_logged
 
 
 class Crash(Exception):
@@ -54,7 +54,7 @@ def test_killed_run_resumes_without_re_executing(tmp_path, small_drawing):
 
 def test_resume_refuses_another_seed(tmp_path, small_drawing):
     run_logged(_env(), RulePolicy(), small_drawing, tmp_path / "r", seed=1)
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
 
     with pytest.raises(InputError, match="seed"):
         run_logged(_env(), RulePolicy(), small_drawing, tmp_path / "r", seed=2, resume=True)

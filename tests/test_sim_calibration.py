@@ -8,8 +8,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from planners.errors import InputError
 from robodraw.cli import main
+from robodraw_core.errors import InputError
 from robodraw_env.sim import BrushConfig, SimExecutor
 from robodraw_env.sim.calibration import CalibrationLayout, calibrate, calibration_plan
 from robodraw_env.sim.fit import fit_calibration

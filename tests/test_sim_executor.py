@@ -127,8 +127,8 @@ def test_shipped_yaml_is_the_default_config_and_bad_keys_are_named(tmp_path) -> 
 
     import pytest
 
-    from planners.configio import load_config
-    from planners.errors import ConfigError
+    from robodraw_core.configio import load_config
+    from robodraw_core.errors import ConfigError
     from robodraw_env.sim import load_sim_config
 
     path = Path(__file__).resolve().parents[1] / "configs" / "sim.yaml"
@@ -148,7 +148,7 @@ def test_shipped_yaml_is_the_default_config_and_bad_keys_are_named(tmp_path) -> 
 def test_non_finite_plan_is_refused_with_the_stroke_named() -> None:
     import pytest
 
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
 
     bad = plan_of([line(0, (20, 100), (180, 100), -1.0), line(7, (20, 50), (180, 50), -1.0)])
     bad.strokes[1].points[3, 0] = np.nan

@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from planners.errors import InputError
 from robodraw.cli import main
+from robodraw_core.errors import InputError
 from robodraw_env.sim.brush import BrushParams
 from robodraw_env.sim.config import BrushConfig
 from robodraw_env.sim.fit import fit_footprints

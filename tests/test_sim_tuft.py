@@ -12,7 +12,7 @@ from robodraw_env.corners import split_hairpins
 from robodraw_env.sim import library
 from robodraw_env.sim.brush import BrushParams
 from robodraw_env.sim.config import BrushConfig, PaperConfig, RandomizeConfig, SimConfig
-from robodraw_env.sim.executor import SimExecutor
+from robodraw_env.sim.sim_executor import SimExecutor
 from robodraw_env.sim.surrogate import compare
 from robodraw_env.sim.tuft import contact_points, simulate_tuft
 from robodraw_env.vision.assess import assess

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from planners.brush_templates import BrushLibrary, fill_stamps
-from planners.errors import InputError
 from planners.stroke_ga import (
     StrokeGAConfig,
     _Coding,
@@ -21,6 +20,7 @@ from planners.stroke_ga import (
 )
 from planners.stroke_groups import catmull_rom_basis, control_groups
 from planners.types import DrawingPlan
+from robodraw_core.errors import InputError
 
 FAST = StrokeGAConfig(n_ind=30, n_gen=25, refine_rounds=8, ga_max_side_px=96, refine_max_side_px=200)
 
@@ -157,8 +157,8 @@ def test_excursion_presses_into_the_shoulder_of_a_turn() -> None:
 
 
 def test_config_checks() -> None:
-    from planners.errors import ConfigError
     from planners.stroke_ga import load_stroke_config
+    from robodraw_core.errors import ConfigError
 
     with pytest.raises(ConfigError, match="R1 \\+ R2 = 1"):
         StrokeGAConfig(regions=(0.35, 0.5, 0.85))

@@ -61,7 +61,7 @@ def test_without_fallback_the_plan_is_the_ga_alone() -> None:
 
 def test_the_skeleton_walk_is_one_path_over_every_skeleton_pixel() -> None:
     # a stroke with a side branch: the walk goes out along it and back
-    from planners.synthetic import render
+    from planners.ground_truth import render
 
     gray = render([np.array([[20.0, 60.0], [180.0, 60.0]]), np.array([[100.0, 60.0], [100.0, 20.0]])],
                   (100, 200), 9.0)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from planners.brush_templates import TEMPLATE_KINDS, BrushLibrary, fill_stamps
-from planners.errors import ConfigError, InputError
 from planners.stroke_regions import stroke_regions
+from robodraw_core.errors import ConfigError, InputError
 
 
 @pytest.mark.parametrize("kind", TEMPLATE_KINDS)

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 import robodraw_env  # noqa: F401
-from agents.policy import SB3Policy, make_policy
-from agents.train import load_hyperparams, train
+from agents.learned.sb3_policy import SB3Policy
+from agents.learned.train import load_hyperparams, train
+from agents.policy import make_policy
 from configs import CONFIG_DIR
-from planners.errors import ConfigError, InputError
+from robodraw_core.errors import ConfigError, InputError
 
 
 def test_train_saves_a_loadable_policy(tmp_path):
@@ -72,7 +73,7 @@ def test_the_shipped_model_evaluates_from_the_command_line(capsys):
 
     from robodraw.cli import main
 
-    model = Path(__file__).resolve().parents[1] / "agents" / "models" / "slot_ppo.zip"
+    model = Path(__file__).resolve().parents[1] / "agents" / "learned" / "models" / "slot_ppo.zip"
     assert model.is_file() and model.stat().st_size < 5 * 2**20
     assert main(["evaluate", "--policy", str(model), "--episodes", "2", "--seed", "3",
                  "--env-id", "robodraw/DrawTrain-v0", "--json"]) == 0

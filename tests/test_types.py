@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from planners.errors import InputError
 from planners.types import DrawingPlan, Junction, Stroke
+from robodraw_core.errors import InputError
 
 
 def _plan() -> DrawingPlan:

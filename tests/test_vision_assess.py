@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from planners.errors import InputError
 from planners.types import DrawingPlan, Junction, Stroke
+from robodraw_core.errors import InputError
 from robodraw_env.vision.assess import AssessConfig, assess, branch_points
 
 S = 400
@@ -126,7 +126,7 @@ def test_lattice_with_open_junctions_through_the_camera():
     """End to end: camera view → rectify → ink mask → assess, on a 16-junction lattice."""
     from robodraw_env.vision.binarize import ink_mask
     from robodraw_env.vision.rectify import rectify, warp_to_reference
-    from robodraw_env.vision.synthetic import lattice_plan, plan_ink, synthetic_view
+    from robodraw_env.vision.synthetic_views import lattice_plan, plan_ink, synthetic_view
 
     plan = lattice_plan()
     target = plan_ink(plan, 6.0)

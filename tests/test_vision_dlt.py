@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 from robodraw_env.vision.dlt import apply_homography, dlt_homography, dlt_homography_batch
 
 

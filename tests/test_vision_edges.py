@@ -12,7 +12,7 @@ from robodraw_env.vision.dlt import apply_homography, corner_error_px
 from robodraw_env.vision.layout import SheetLayout
 from robodraw_env.vision.rectify import rectify
 from robodraw_env.vision.sheet_edges import fit_sheet_edges
-from robodraw_env.vision.synthetic import random_line_drawing, synthetic_view
+from robodraw_env.vision.synthetic_views import random_line_drawing, synthetic_view
 
 PLAIN = SheetLayout((580, 580), 1 / 0.3, use_aruco=False, use_crosses=False)
 

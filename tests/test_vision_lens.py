@@ -9,10 +9,10 @@ import cv2
 import numpy as np
 import pytest
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 from robodraw_env.vision.dlt import corner_error_px
 from robodraw_env.vision.lens import CharucoSpec, Lens, calibrate_charuco, lens_from_fields
-from robodraw_env.vision.synthetic import charuco_views
+from robodraw_env.vision.synthetic_views import charuco_views
 
 K_TRUE = np.array([[700.0, 0, 380.0], [0, 700.0, 290.0], [0, 0, 1]])
 DIST_TRUE = np.array([-0.25, 0.08, 0.0, 0.0, 0.0])
@@ -77,9 +77,9 @@ def test_lens_refuses_another_resolution():
 
 def test_sim_camera_k1_is_undone_by_its_lens_model():
     """The sim camera's radial distortion (k1) moves the marks by pixels; undistorted with the
-    lens it was made with (``sim.camera.lens_model``), H_true holds again."""
+    lens it was made with (``vision.lens.lens_model``), H_true holds again."""
     from robodraw_env.sim import SimConfig, SimExecutor
-    from robodraw_env.sim.camera import lens_model
+    from robodraw_env.vision.lens import lens_model
     from robodraw_env.vision.rectify import rectify
     from tests.sim_helpers import random_plan
 

@@ -9,14 +9,14 @@ import cv2
 import numpy as np
 import pytest
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 from robodraw_env.vision.binarize import ink_mask
 from robodraw_env.vision.dlt import corner_error_px
 from robodraw_env.vision.ga import GAConfig
 from robodraw_env.vision.layout import SheetLayout
 from robodraw_env.vision.markers import detect_aruco, find_crosses, marker_homography
 from robodraw_env.vision.rectify import RectifyConfig, rectify, warp_to_reference
-from robodraw_env.vision.synthetic import random_line_drawing, synthetic_view
+from robodraw_env.vision.synthetic_views import random_line_drawing, synthetic_view
 
 NO_MARKS = SheetLayout((580, 580), 1 / 0.3, use_aruco=False, use_crosses=False)
 
@@ -121,7 +121,7 @@ def test_no_marks_and_no_corners_is_a_clear_error(scene):
 
 
 def test_config_validates():
-    from planners.errors import ConfigError
+    from robodraw_core.errors import ConfigError
 
     with pytest.raises(ConfigError, match="method"):
         RectifyConfig(method="magic")

@@ -1,4 +1,4 @@
-# The shipped learned corrector: PPO with the slot-equivariant network (agents/policy_net.py),
+# The shipped learned corrector: PPO with the slot-equivariant network (agents/learned/network.py),
 # behaviour-cloned from the proportional corrector first. Trained on the fast surrogate
 # (DrawTrain-v0) with brush/paper randomisation, train split; validated on the val split.
 robodraw/DrawTrain-v0:

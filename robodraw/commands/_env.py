@@ -20,14 +20,14 @@ def make_env(args: argparse.Namespace, **overrides: Any) -> Any:
     import gymnasium as gym
 
     import robodraw_env
-    from planners.errors import ConfigError
+    from robodraw_core.errors import ConfigError
 
     if args.backend == "hardware":
         profile_path = getattr(args, "hardware_profile", None)
         if not profile_path:
             raise ConfigError("--backend hardware needs --hardware-profile PATH (the robot's profile "
                               "YAML; configs/hardware/example.yaml documents every key)")
-        from hardware.executor import HardwareExecutor
+        from hardware.hardware_executor import HardwareExecutor
         from hardware.profile import load_profile
 
         overrides.setdefault("executor", HardwareExecutor(load_profile(profile_path)))

@@ -25,7 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _parse_z(text: str) -> tuple[float, ...]:
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
 
     try:
         vals = tuple(float(v) for v in text.split(",") if v.strip())
@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
     from robodraw_env.sim.calibration import (
         DEFAULT_Z,
         CalibrationLayout,
@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.backend == "hardware":
         try:
-            from hardware.executor import HardwareExecutor
+            from hardware.hardware_executor import HardwareExecutor
             from hardware.profile import load_profile
         except ImportError:
             raise InputError("calibrate --backend hardware: the hardware package is not "

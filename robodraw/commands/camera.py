@@ -48,7 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _spec(args: argparse.Namespace):
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
     from robodraw_env.vision.lens import CharucoSpec
 
     try:
@@ -68,7 +68,7 @@ def _write_profile(path: str, fields: dict) -> None:
     import yaml
 
     from hardware.profile import load_profile
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
 
     p = Path(path)
     data: dict = {}
@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
 
     import cv2
 
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
 
     spec = _spec(args)
     if args.camera_command == "board":

@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
 
     from tqdm import tqdm
 
-    from agents.compare import (
+    from agents.evaluation.compare import (
         build_tasks,
         compare_document,
         load_drawings,
@@ -52,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         text_table,
         with_env_variants,
     )
-    from planners.errors import ConfigError
+    from robodraw_core.errors import ConfigError
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes: expected >= 1, got {args.episodes}")
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     tasks = build_tasks(entries, args.env_id, variants[0], args.episodes, args.seed, drawings)
     ray, started = None, False
     if args.ray is not None:  # connect first: a cluster that is not there fails before the bar
-        from agents.fanout import init_ray, run_ray
+        from agents.evaluation.fanout import init_ray, run_ray
 
         ray, started = init_ray(args.ray, args.ray_cpus)
     bar = tqdm(total=len(tasks), desc="compare", unit="episode", file=sys.stderr)

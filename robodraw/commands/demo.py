@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from agents.policy import make_policy
-    from agents.run import run_logged
+    from agents.runs.loop import run_logged
     from robodraw.commands._env import make_env, print_progress
     from robodraw.inputs import resolve_drawing
 
@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         env.close()
     summary["preview"] = _write_preview(summary["run_dir"], drawing)
-    from agents.report_run import report_or_warning
+    from agents.reports.run_page import report_or_warning
 
     summary["report"] = report_or_warning(summary["run_dir"])
     if args.json:

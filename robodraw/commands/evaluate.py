@@ -26,10 +26,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import json
 
-    from agents.evaluate import evaluate
+    from agents.evaluation.evaluate import evaluate
     from agents.policy import make_policy
-    from planners.errors import ConfigError
     from robodraw.commands._env import make_env
+    from robodraw_core.errors import ConfigError
 
     if args.episodes < 1:
         raise ConfigError(f"--episodes: expected >= 1, got {args.episodes}")
@@ -72,14 +72,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _evaluate_on_ray(args: argparse.Namespace, drawings: list | None) -> dict:
-    """The same episodes as :func:`agents.evaluate.evaluate`, one Ray task each."""
+    """The same episodes as :func:`agents.evaluation.evaluate.evaluate`, one Ray task each."""
     import sys
 
     from tqdm import tqdm
 
-    from agents.compare import PolicySpec, build_tasks
-    from agents.evaluate import summarize
-    from agents.fanout import init_ray, run_ray
+    from agents.evaluation.compare import PolicySpec, build_tasks
+    from agents.evaluation.fanout import init_ray, run_ray
+    from agents.evaluation.stats import summarize
 
     env_kwargs: dict = {}
     if args.config:

@@ -29,7 +29,7 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
     from robodraw_env.sim.footprint_video import (
         VideoSettings,
         characterize,

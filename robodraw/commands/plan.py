@@ -48,11 +48,11 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from planners.errors import ConfigError, RobodrawError
     from planners.export_gcode import plan_to_gcode
     from planners.export_svg import plan_to_svg
     from planners.pipeline import plan_file, plan_summary
     from planners.settings import load_planner_config
+    from robodraw_core.errors import ConfigError, RobodrawError
 
     cfg = load_planner_config(args.config)
     if args.theta is not None:

@@ -8,7 +8,7 @@ import argparse
 def _parse_corners(text: str, flag: str = "--corners"):
     import numpy as np
 
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
 
     try:
         vals = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
@@ -24,7 +24,7 @@ def _read_image(path: str, what: str, color: bool):
 
     import cv2
 
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
 
     p = Path(path)
     if not p.is_file():
@@ -81,8 +81,8 @@ def run(args: argparse.Namespace) -> int:
     import cv2
     import numpy as np
 
-    from planners.configio import load_config
-    from planners.errors import InputError
+    from robodraw_core.configio import load_config
+    from robodraw_core.errors import InputError
     from robodraw_env.vision.binarize import ink_mask
     from robodraw_env.vision.layout import SheetLayout
     from robodraw_env.vision.rectify import RectifyConfig, rectify, reference_ink, warp_to_reference

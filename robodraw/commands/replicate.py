@@ -19,9 +19,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import json
 
-    from agents.replicate import format_table, run_case, summarize, targets_met
-    from planners.errors import InputError
+    from agents.evaluation.replicate import format_table, run_case, summarize, targets_met
     from robodraw.inputs import resolve_drawing
+    from robodraw_core.errors import InputError
 
     if args.seeds < 1:
         raise InputError(f"--seeds must be >= 1, got {args.seeds}")

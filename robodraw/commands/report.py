@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
 
-    from planners.errors import ConfigError, InputError
+    from robodraw_core.errors import ConfigError, InputError
 
     src = Path(args.path)
     if args.watch is not None and not (args.watch > 0):
@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     if src.is_dir() and args.watch:
         import sys
 
-        from agents.report_run import load_run, watch_run_report
+        from agents.reports.run_page import load_run, watch_run_report
 
         def said(path: Path, r: object) -> None:
             if not args.json:
@@ -49,12 +49,12 @@ def run(args: argparse.Namespace) -> int:
         path = watch_run_report(src, args.out, embed=not args.link_images, every_s=args.watch, on_write=said)
         kind, n = "run", len(load_run(src).executions)
     elif src.is_dir():
-        from agents.report_run import load_run, write_run_report
+        from agents.reports.run_page import load_run, write_run_report
 
         path = write_run_report(src, args.out, embed=not args.link_images)
         kind, n = "run", len(load_run(src).executions)
     elif src.is_file():
-        from agents.report_compare import load_compare, write_compare_report
+        from agents.reports.compare_page import load_compare, write_compare_report
 
         path = write_compare_report(src, args.out, embed=not args.link_images)
         kind, n = "compare", len(load_compare(src))
@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     result: dict[str, object] = {"report": str(path), "kind": kind,
                                  ("executions" if kind == "run" else "policies"): n}
     if args.screenshot:
-        from agents.report_browser import screenshot
+        from agents.reports.browser import screenshot
 
         frag = f"exec={args.execution}" if args.execution is not None else ""
         w, _, h = args.window.partition("x")

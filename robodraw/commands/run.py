@@ -25,11 +25,11 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from agents.policy import make_policy
-    from agents.report_run import report_or_warning
-    from agents.run import run_logged
-    from planners.errors import InputError
+    from agents.reports.run_page import report_or_warning
+    from agents.runs.loop import run_logged
     from robodraw.commands._env import make_env, print_progress
     from robodraw.inputs import resolve_drawing
+    from robodraw_core.errors import InputError
 
     drawing = resolve_drawing(args.image)
     out = Path(args.out)

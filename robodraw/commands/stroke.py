@@ -76,10 +76,10 @@ def run(args: argparse.Namespace) -> int:
     import cv2
     import numpy as np
 
-    from planners.errors import ConfigError
-    from planners.imageio import load_drawing
+    from planners.drawing_io import load_drawing
     from planners.stroke_character import generate_character, split_strokes
     from planners.stroke_ga import iou, load_stroke_config, plan_stroke, results_to_plan
+    from robodraw_core.errors import ConfigError
 
     overrides: dict = {}
     if args.template:

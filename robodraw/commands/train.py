@@ -22,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents.train import train
+    from agents.learned.train import train
     from configs import CONFIG_DIR
 
     hp = args.config or CONFIG_DIR / "hyperparams" / f"{args.algo.lower()}.yaml"

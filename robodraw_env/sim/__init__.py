@@ -13,7 +13,7 @@ from robodraw_env.sim.config import (
     load_sim_config,
     training_config,
 )
-from robodraw_env.sim.executor import SimExecutor
+from robodraw_env.sim.sim_executor import SimExecutor
 
 __all__ = ["BrushConfig", "CameraConfig", "PaperConfig", "RandomizeConfig", "SimConfig",
            "SimExecutor", "load_sim_config", "training_config"]

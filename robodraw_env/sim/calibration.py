@@ -14,8 +14,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from planners.errors import InputError
 from planners.types import DrawingPlan, Stroke
+from robodraw_core.errors import InputError
 from robodraw_env.executor import Execution, Executor
 from robodraw_env.vision.width import median_width_px
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from planners.configio import load_config, load_yaml
+from robodraw_core.configio import load_config, load_yaml
 
 
 def _r(lo: float, hi: float) -> dict[str, tuple[float, float]]:

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 from robodraw_env.sim.brush import BrushParams, simulate_fast
 from robodraw_env.sim.calibration import CalibrationResult
 from robodraw_env.sim.config import BrushConfig

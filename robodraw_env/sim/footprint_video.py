@@ -17,7 +17,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 from robodraw_env.sim.brush import BrushParams, simulate_fast
 from robodraw_env.sim.footprint import ellipse_axes, footprint_shapes
 

@@ -57,7 +57,7 @@ class EngineMeasure:
 
 
 def measure(brush: BrushConfig, engine: str) -> EngineMeasure:
-    from robodraw_env.sim.executor import SimExecutor
+    from robodraw_env.sim.sim_executor import SimExecutor
 
     plan = comparison_plan()
     ex = SimExecutor(flat_config(brush, engine))

@@ -6,10 +6,10 @@ Knows nothing of the env, torch or Stable-Baselines3 (DESIGN.md dependency rule)
   else the sheet's edges, then a bounded ink refinement; or ECC / the thesis's GA from rough
   corners), with a residual, a confidence and a refusal when untrustworthy; ``RectifyConfig``.
 - ``sheet_edges``: the sheet's corners from its four edges (robust line fits), its outline.
-- ``lens``: ChArUco lens calibration, undistortion of captures.
+- ``lens``: the radial lens model, ChArUco lens calibration, undistortion of captures.
 - ``binarize.ink_mask``: ink under uneven lighting.
 - ``assess.assess``: O_r, R_o, IoU/F1, thickness band, junction connectivity, stroke-end gaps,
   widths; ``AssessConfig``.
 - ``dlt`` (normalised DLT), ``markers`` (ArUco + crosses), ``refine`` (ECC), ``ga`` (thesis GA),
-  ``synthetic`` (camera views with a known homography), ``bench`` (``robodraw bench`` figures).
+  ``synthetic_views`` (camera views with a known homography), ``bench`` (``robodraw bench`` figures).
 """

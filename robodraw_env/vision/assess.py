@@ -18,8 +18,8 @@ import cv2
 import numpy as np
 from skimage.morphology import skeletonize
 
-from planners.errors import InputError
 from planners.types import DrawingPlan, Stroke
+from robodraw_core.errors import InputError
 
 EndKey = tuple[int, str]
 

@@ -8,7 +8,7 @@ content-ECC baseline, as before). Cases:
   execution identical to the target;
 - ``plain_unlike``: the same sheet with executions unlike the target — strokes ×0.5 or ×2 wide,
   broken, their ends moved 2–5 px, the whole drawing offset 1–3 px — cycling through the kinds;
-- ``plain_distorted``: radial distortion (k1 = -0.05, ``sim.camera.lens_model``), undistorted
+- ``plain_distorted``: radial distortion (k1 = -0.05, ``vision.lens.lens_model``), undistorted
   with the lens before rectification (``_raw_refused`` counts the refusals without it);
 - ``plain_cluttered``: a real desk — a light table (low edge contrast), the sheet's drop
   shadow, edges wavy by ±0.35 px (an imperfect cut, a slight curl), a pen across one edge;
@@ -36,7 +36,7 @@ from robodraw_env.vision.binarize import ink_mask, to_gray
 from robodraw_env.vision.dlt import apply_homography, corner_error_px, dlt_homography
 from robodraw_env.vision.layout import SheetLayout
 from robodraw_env.vision.rectify import RectifyConfig, rectify, warp_to_reference
-from robodraw_env.vision.synthetic import (
+from robodraw_env.vision.synthetic_views import (
     lattice_plan,
     plan_ink,
     random_line_drawing,
@@ -198,7 +198,7 @@ def plain_sheet_cases(n: int) -> dict:
 
 def _no_clicks(v, target: np.ndarray, plain: SheetLayout, pts: np.ndarray) -> tuple[float, float, float, bool]:
     """No corners given: the sheet's outline starts the edge fit (refused when not found)."""
-    from planners.errors import InputError
+    from robodraw_core.errors import InputError
 
     try:
         res = rectify(v.image, target, plain)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 
 def to_gray(image: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 
 def _as_points(p: np.ndarray, name: str) -> np.ndarray:

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from planners.errors import ConfigError, InputError
+from robodraw_core.errors import ConfigError, InputError
 from robodraw_env.vision.dlt import dlt_homography_batch
 
 

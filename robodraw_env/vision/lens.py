@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 
 @dataclass
@@ -169,3 +169,35 @@ def calibrate_charuco(frames: list[tuple[str, np.ndarray]], spec: CharucoSpec, m
         q, _ = cv2.projectPoints(o, rv, tv, K, dist)
         per.append(float(np.sqrt(np.mean(np.sum((q.reshape(-1, 2) - p) ** 2, axis=1)))))
     return Calibration(Lens(K, np.asarray(dist).ravel()[:5], size), float(rms), used, rejected, per)
+
+
+# --- the radial lens model the simulated camera applies (and undistortion inverts) --------
+def lens_model(size: tuple[int, int], k1: float) -> tuple[np.ndarray, np.ndarray]:
+    """The OpenCV camera matrix and distortion coefficients of the distortion ``distortion_maps``
+    applies: radial about the image centre, in units of half the larger image side.
+
+    ``cv2.undistort(image, *lens_model(size, k1))`` returns the pinhole picture, in which the
+    executor's ``H_true`` holds (it describes the pinhole camera, not the lens).
+    """
+    w, h = size
+    norm = max(w, h) / 2.0
+    K = np.array([[norm, 0.0, w / 2.0], [0.0, norm, h / 2.0], [0.0, 0.0, 1.0]])
+    return K, np.array([float(k1), 0.0, 0.0, 0.0, 0.0])
+
+
+def distortion_maps(size: tuple[int, int], K: np.ndarray, k1: float) -> tuple[np.ndarray, np.ndarray]:
+    """``cv2.remap`` maps that apply radial distortion x_d = x_u (1 + k1 r²) to a pinhole image
+    (OpenCV's model with ``lens_model(size, k1)``; ``K``, the pinhole intrinsics, is not used:
+    the lens's centre and scale are the image's)."""
+    w, h = size
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
+    f, cx, cy = K[0, 0], K[0, 2], K[1, 2]
+    norm = max(w, h) / 2.0
+    xd, yd = (xx - w / 2) / norm, (yy - h / 2) / norm
+    # invert x_d = x_u (1 + k1 |x_u|²) by fixed-point iteration (small k1)
+    xu, yu = xd.copy(), yd.copy()
+    for _ in range(8):
+        s = 1.0 + k1 * (xu ** 2 + yu ** 2)
+        xu, yu = xd / s, yd / s
+    del f, cx, cy
+    return ((xu * norm + w / 2).astype(np.float32), (yu * norm + h / 2).astype(np.float32))

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 from robodraw_env.vision.binarize import to_gray
 from robodraw_env.vision.dlt import apply_homography, dlt_homography
 from robodraw_env.vision.layout import SheetLayout

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from planners.errors import ConfigError, InputError
+from robodraw_core.errors import ConfigError, InputError
 from robodraw_env.vision.binarize import ink_mask, reflectance, to_gray
 from robodraw_env.vision.dlt import dlt_homography
 from robodraw_env.vision.ga import GAConfig, InkObjective, ga_refine_staged

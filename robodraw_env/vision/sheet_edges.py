@@ -37,7 +37,7 @@ class EdgeConfig:
     polarity: str = "auto"  # auto | dark_table (sheet brighter than what surrounds it) | light_table
 
     def __post_init__(self) -> None:
-        from planners.errors import ConfigError
+        from robodraw_core.errors import ConfigError
 
         if self.polarity not in ("auto", "dark_table", "light_table"):
             raise ConfigError(f"rectify.edges.polarity: expected auto, dark_table or light_table, "

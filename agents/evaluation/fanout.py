@@ -1,6 +1,6 @@
 """Fan evaluation episodes out over Ray core: a local cluster by default, or ``--ray ADDRESS``.
 
-Each (policy, seed) episode is one Ray task running :func:`agents.compare.run_task`; a worker
+Each (policy, seed) episode is one Ray task running :func:`agents.evaluation.compare.run_task`; a worker
 keeps the envs and policies it built for its next tasks. Results come back in task order and
 each episode is fully determined by its task (seed, drawing, policy), so the records equal an
 in-process run's apart from timing. Only Ray core is used (``pip install 'robodraw[cluster]'``):
@@ -16,7 +16,7 @@ import os
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from planners.errors import ConfigError, MissingExtraError, RobodrawError
+from robodraw_core.errors import ConfigError, MissingExtraError, RobodrawError
 
 #: ``--ray`` without an address: a local cluster of this many worker CPUs
 LOCAL_CPUS = 2
@@ -24,7 +24,7 @@ LOCAL = "local"
 
 
 def _episode(task: Any) -> dict[str, Any]:
-    from agents.compare import run_task
+    from agents.evaluation.compare import run_task
 
     return run_task(task)
 

@@ -138,7 +138,7 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
     ``supersample`` 3 puts the default layout's marks (1/0.3 px/mm) on whole canvas pixels,
     where the shared renderer is exact. ``gradient``: fractional brightness drop across the view (0.4 = the dark side gets 60 % of
     the light of the bright side), in a random direction; ``noise_sigma`` in grey levels.
-    ``k1``: radial lens distortion (``sim.camera.lens_model``); ``H_true`` then holds for the
+    ``k1``: radial lens distortion (``vision.lens.lens_model``); ``H_true`` then holds for the
     undistorted picture, ``cv2.undistort(image, *view.lens)``. ``clutter``: a light table (low
     edge contrast), the sheet's edges wavy by ±0.35 px (imperfect cut, slight curl), its drop
     shadow, and a pen lying across one edge.
@@ -213,7 +213,7 @@ def synthetic_view(ink: np.ndarray, rng: np.random.Generator, layout: SheetLayou
         out = cv2.GaussianBlur(out, (0, 0), blur_sigma)
     lens = None
     if k1:
-        from robodraw_env.sim.camera import distortion_maps, lens_model
+        from robodraw_env.vision.lens import distortion_maps, lens_model
 
         mx, my = distortion_maps((vw, vh), np.eye(3), k1)
         out = cv2.remap(out.astype(np.float32), mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)

@@ -37,8 +37,8 @@ from hardware.errors import (
 from hardware.profile import HardwareProfile
 from hardware.program import MachineRates, build_program, emitted_axes, lift_line, park_line
 from hardware.protocol import ALARMS, AXES, CRITICAL_ALARMS, Status, describe_alarm
-from hardware.runlog import SerialLog
 from hardware.safety import SafetyEnvelope
+from hardware.serial_log import SerialLog
 from hardware.sheet import render_sheet
 from planners.types import DrawingPlan
 from robodraw_env.executor import Execution

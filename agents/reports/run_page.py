@@ -1,6 +1,6 @@
 """``robodraw report RUN_DIR``: one HTML page to page through a run's executions.
 
-Reads only what a run directory holds (see :mod:`agents.runlog`), so it works for sim and
+Reads only what a run directory holds (see :mod:`agents.runs.log`), so it works for sim and
 hardware runs alike, for old run directories, and for a run still in progress (it shows the
 executions that are complete). Per execution: the captured, rectified and overlap images,
 z, the metrics, the action (Δz and Δl per node), and a node table (connected / covered,
@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from agents.report_html import PALETTE, Chart, Images, Series, esc, fmt, page, svg_chart
-from agents.runlog import RunLog
-from planners.errors import InputError
+from agents.reports.html import PALETTE, Chart, Images, Series, esc, fmt, page, svg_chart
+from agents.runs.log import RunLog
 from planners.types import DrawingPlan
+from robodraw_core.errors import InputError
 
 
 @dataclass
@@ -63,7 +63,7 @@ def _slots(d: Path, plan: DrawingPlan, env_config: dict[str, Any]) -> list[list[
     p = d / "nodes.json"
     if p.is_file():
         return [[int(i) for i in s] for s in _read_json(p)["slots"]]
-    from robodraw_env.nodes import node_slots
+    from planners.nodes import node_slots
 
     return node_slots(plan, int(env_config.get("j_max", 48)), str(env_config.get("node_overflow", "merge")))
 
@@ -476,7 +476,7 @@ def report_or_warning(run_dir: str | Path) -> str | None:
     undo the run that was just drawn."""
     import sys
 
-    from planners.errors import RobodrawError
+    from robodraw_core.errors import RobodrawError
 
     try:
         return str(write_run_report(run_dir))

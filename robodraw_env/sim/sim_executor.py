@@ -14,14 +14,13 @@ from typing import Any
 import cv2
 import numpy as np
 
-from planners.errors import InputError
 from planners.types import DrawingPlan
+from robodraw_core.errors import InputError
 from robodraw_env.executor import Execution
 from robodraw_env.sim import library
 from robodraw_env.sim.brush import BrushParams, simulate_fast, simulate_pymunk
 from robodraw_env.sim.camera import (
     CameraPose,
-    distortion_maps,
     form_image,
     lighting_gain,
     make_pose,
@@ -33,6 +32,7 @@ from robodraw_env.sim.motion import time_parametrize
 from robodraw_env.sim.paper import HeightField, smooth_field
 from robodraw_env.sim.tuft import TuftResult, contact_points, disc_shapes, simulate_tuft
 from robodraw_env.vision.layout import SheetLayout
+from robodraw_env.vision.lens import distortion_maps
 from robodraw_env.vision.marks import render_marks
 
 SETTLE_S = 0.15  # the holder dwells, pressed, at a stroke end before lifting

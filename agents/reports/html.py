@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 PALETTE = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf")
 

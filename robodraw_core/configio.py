@@ -16,7 +16,7 @@ from typing import Any, TypeVar
 
 import yaml
 
-from planners.errors import ConfigError
+from robodraw_core.errors import ConfigError
 
 T = TypeVar("T")
 

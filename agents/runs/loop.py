@@ -7,8 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from agents.policy import Policy
-from agents.runlog import RunLog
-from planners.errors import InputError
+from agents.runs.log import RunLog
+from robodraw_core.errors import InputError
 from planners.types import Drawing
 
 

@@ -7,8 +7,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from planners.configio import load_yaml
-from planners.errors import ConfigError, MissingExtraError
+from robodraw_core.configio import load_yaml
+from robodraw_core.errors import ConfigError, MissingExtraError
 
 ALGOS = ("PPO", "SAC", "TD3", "A2C")
 _ALLOWED = {"policy", "n_envs", "obs_keys", "env_kwargs", "n_timesteps", "policy_kwargs", "learning_rate", "n_steps",
@@ -59,7 +59,7 @@ def _keep_keys(env: Any, keys: list[str]) -> Any:
     return FilterObservation(env, keys)
 
 
-POLICIES = {"SlotPolicy": "agents.policy_net:SlotActorCriticPolicy"}
+POLICIES = {"SlotPolicy": "agents.learned.network:SlotActorCriticPolicy"}
 
 
 def _policy_class(name: str) -> Any:
@@ -70,57 +70,6 @@ def _policy_class(name: str) -> Any:
         mod, cls = POLICIES[name].split(":")
         return getattr(importlib.import_module(mod), cls)
     return name
-
-
-def behaviour_clone(model: Any, env_id: str, env_kwargs: dict[str, Any], episodes: int,
-                    epochs: int, seed: int, obs_keys: list[str] | None = None) -> dict[str, float]:
-    """Pre-train the policy's mean action on the proportional corrector's actions.
-
-    The hand-made corrector already knows how far to elongate (the measured gap) and how the
-    width answers depth; starting RL from it spends the training budget on doing better than
-    it rather than on rediscovering it.
-    """
-    import gymnasium as gym
-    import numpy as np
-    import torch
-
-    from agents.proportional import ProportionalPolicy
-
-    env = gym.make(env_id, **env_kwargs)
-    teacher = ProportionalPolicy.for_env(env)
-    obs_buf: dict[str, list[np.ndarray]] = {}
-    act_buf: list[np.ndarray] = []
-    for ep in range(episodes):
-        teacher.reset()
-        obs, _ = env.reset(seed=seed + 100_000 + ep)
-        done = False
-        while not done:
-            a = teacher.predict(obs)
-            for k, v in obs.items():
-                if obs_keys is None or k in obs_keys:
-                    obs_buf.setdefault(k, []).append(v)
-            act_buf.append(a)
-            obs, _, term, trunc, _ = env.step(a)
-            done = term or trunc
-    env.close()
-    X = {k: torch.as_tensor(np.stack(v)) for k, v in obs_buf.items()}
-    Y = torch.as_tensor(np.stack(act_buf), dtype=torch.float32)
-    pol = model.policy
-    opt = torch.optim.Adam(pol.parameters(), lr=1e-3)
-    n = len(Y)
-    gen = torch.Generator().manual_seed(seed)
-    loss_v = float("nan")
-    for _ in range(epochs):
-        perm = torch.randperm(n, generator=gen)
-        for i in range(0, n, 64):
-            idx = perm[i:i + 64]
-            mean = pol.get_distribution({k: v[idx] for k, v in X.items()}).distribution.mean
-            loss = torch.mean((mean - Y[idx]) ** 2)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            loss_v = float(loss.detach())
-    return {"bc_samples": n, "bc_final_mse": loss_v}
 
 
 def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str = "PPO",
@@ -175,12 +124,17 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     t0 = time.perf_counter()
     bc_info: dict[str, Any] = {}
     if resume is not None:
+        from agents.learned.sb3_policy import moved_classes
+
         model = getattr(sb3, algo).load(str(resume), env=venv, device="cpu",
-                                        tensorboard_log=tb_log)
+                                        tensorboard_log=tb_log,
+                                        custom_objects=moved_classes(Path(resume)))
     else:
         model = getattr(sb3, algo)(policy, venv, seed=seed, verbose=0, device="cpu",
                                    tensorboard_log=tb_log, **hp)
         if bc_episodes:
+            from agents.learned.behaviour_cloning import behaviour_clone
+
             bc_info = behaviour_clone(model, env_id, env_kwargs, bc_episodes, bc_epochs, seed,
                                       obs_keys)
     callbacks = []

@@ -15,8 +15,8 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
-from planners.errors import InputError
 from planners.types import Drawing
+from robodraw_core.errors import InputError
 
 _SHIFT = 4  # cv2 sub-pixel bits
 
@@ -220,7 +220,7 @@ def kanjivg_dir() -> Path:
     try:
         files = metadata.files("kanjivg") or []
     except metadata.PackageNotFoundError:
-        from planners.errors import MissingExtraError
+        from robodraw_core.errors import MissingExtraError
 
         raise MissingExtraError("kanjivg", "kanji") from None
     for f in files:

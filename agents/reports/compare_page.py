@@ -45,10 +45,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from agents.report_html import PALETTE, Chart, Images, Series, esc, fmt, page, svg_chart
-from planners.errors import InputError
+from agents.evaluation.stats import bootstrap_ci, quality_curve, row_statistic, wilson_ci
+from agents.reports.html import PALETTE, Chart, Images, Series, esc, fmt, page, svg_chart
+from robodraw_core.errors import InputError
 
 # summary metric → (label, per-episode statistic that reproduces it, digits)
 METRICS: dict[str, tuple[str, str, int]] = {
@@ -77,40 +76,6 @@ class Policy:
     training_log: Path | None = None
 
 
-def _stat(rows: list[dict[str, Any]], spec: str) -> float | None:
-    key, how = spec.split(":")
-    if how == "median_ok":
-        vals = [float(r[key]) for r in rows if r.get("terminated") and r.get(key) is not None]
-        return float(np.median(vals)) if vals else None
-    vals = [float(r[key]) for r in rows if r.get(key) is not None]
-    if not vals:
-        return None
-    return float(np.mean(vals)) if how == "mean" else float(np.median(vals))
-
-
-def bootstrap_ci(rows: list[dict[str, Any]], spec: str, level: float = 0.95, n: int = 2000,
-                 seed: int = 0) -> tuple[float, float] | None:
-    """Percentile bootstrap of ``spec`` over episodes (seeded: a report is reproducible)."""
-    if len(rows) < 2:
-        return None
-    rng = np.random.default_rng(seed)
-    idx = rng.integers(0, len(rows), size=(n, len(rows)))
-    vals = [v for v in (_stat([rows[i] for i in row], spec) for row in idx) if v is not None]
-    if len(vals) < n // 2:
-        return None
-    lo, hi = np.quantile(vals, [(1 - level) / 2, 1 - (1 - level) / 2])
-    return float(lo), float(hi)
-
-
-def wilson_ci(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """Wilson score interval of a proportion k/n: sensible at 0/n and n/n, unlike a bootstrap."""
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return float(max(0.0, c - h)), float(min(1.0, c + h))
-
-
 def _figure(given: Any, rows: list[dict[str, Any]], metric: str, where: str) -> Figure:
     spec = METRICS[metric][1] if metric in METRICS else None
     if isinstance(given, dict):
@@ -125,7 +90,7 @@ def _figure(given: Any, rows: list[dict[str, Any]], metric: str, where: str) -> 
     else:
         value = given
     if value is None and spec:
-        value = _stat(rows, spec)
+        value = row_statistic(rows, spec)
     if spec == "terminated:mean" and rows:
         ci_c: tuple[float, float] | None = wilson_ci(sum(bool(r.get("terminated")) for r in rows), len(rows))
     else:
@@ -233,41 +198,6 @@ def final_image(e: dict[str, Any]) -> Path | None:
     return None
 
 
-def quality_curve(eps: list[dict[str, Any]], metric: str = "iou", level: float = 0.95
-                  ) -> tuple[list[int], list[float], list[float], list[float]] | None:
-    """Mean ``metric`` after k executions over episodes, with a bootstrap CI band.
-
-    An episode that stopped before k (accepted, or aborted) keeps its last value: the drawing
-    it handed over does not change.
-    """
-    def value(r: dict[str, Any]) -> float | None:
-        if metric == "junction_fraction":  # comparable across drawings, unlike a count
-            t = r.get("junctions_total")
-            c = r.get("junctions_connected")
-            return None if c is None or t is None else (float(c) / t if t else 1.0)
-        return None if r.get(metric) is None else float(r[metric])
-
-    curves = []
-    for e in eps:
-        pi = e.get("per_iteration")
-        if pi:
-            curves.append([v for v in map(value, pi) if v is not None])
-    curves = [c for c in curves if c]
-    if not curves:
-        return None
-    n = max(len(c) for c in curves)
-    m = np.array([c + [c[-1]] * (n - len(c)) for c in curves])
-    xs = list(range(1, n + 1))
-    mean = m.mean(0)
-    if len(curves) >= 2:
-        rng = np.random.default_rng(0)
-        boots = m[rng.integers(0, len(m), size=(2000, len(m)))].mean(1)
-        lo, hi = np.quantile(boots, [(1 - level) / 2, 1 - (1 - level) / 2], axis=0)
-    else:
-        lo = hi = mean
-    return xs, mean.tolist(), lo.tolist(), hi.tolist()
-
-
 def _table(pols: list[Policy]) -> str:
     metrics = [m for m in METRICS if any(m in p.summary for p in pols)]
     metrics += sorted({m for p in pols for m in p.summary} - set(metrics))
@@ -343,7 +273,7 @@ def _grid(pols: list[Policy], img: Images) -> str:
 
 
 def _training(pols: list[Policy]) -> str:
-    from agents.report_tb import read_scalars
+    from agents.reports.tensorboard import read_scalars
 
     parts = []
     for k, p in enumerate(pols):

@@ -2,7 +2,7 @@
 
 - ``tune``: the 80 characters of :data:`CORPUS` (KanjiVG), each rendered with varied line width
   (3–12 px), ends that overshoot or stop short of the stroke they meet, wobble and blur
-  (:func:`planners.synthetic.varied_kanji_drawing`, seed 1). Settings are chosen here only.
+  (:func:`planners.ground_truth.varied_kanji_drawing`, seed 1). Settings are chosen here only.
 - ``report``: 87 other KanjiVG characters (:data:`REPORT_CHARS`), rendered the same way with
   another seed, plus, when ``hanzi-writer-data`` is present, Kai glyphs of further characters
   (:data:`KAI_CHARS`): a different source, filled brush outlines skeletonised by the extractor,
@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planners.extract import ExtractConfig, extract_plan, skeleton_strokes
-from planners.synthetic import (
+from planners.ground_truth import (
     SyntheticDrawing,
     junction_recall,
     kanji_drawing,
@@ -77,8 +77,8 @@ def kai_drawing(char: str, size: int = 580) -> SyntheticDrawing:
     ends, junctions where three or more arms meet (widths from each stroke's own outline)."""
     import cv2
 
+    from planners.ground_truth import densify, true_junctions
     from planners.stroke_bench import hanzi_strokes
-    from planners.synthetic import densify, true_junctions
 
     parts = hanzi_strokes(char, size)
     ink = np.zeros((size, size), bool)

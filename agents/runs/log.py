@@ -26,7 +26,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from planners.errors import InputError
+from robodraw_core.errors import InputError
 
 
 def _write_png(path: Path, img: np.ndarray) -> None:

@@ -1,4 +1,6 @@
-"""Load and validate a raster drawing: file → grayscale → binary ink mask (:class:`Drawing`).
+"""Read and validate raster images: file → 8-bit grayscale → binary ink mask.
+
+``planners.drawing_io.load_drawing`` builds a :class:`~planners.types.Drawing` from these.
 
 Every bad input gets an :class:`InputError` that names the file and the problem, so the
 command line can print it as one line. Size limits: each side 8–10 000 px and at most
@@ -15,8 +17,7 @@ from typing import Literal
 
 import numpy as np
 
-from planners.errors import InputError
-from planners.types import Drawing
+from robodraw_core.errors import InputError
 
 MIN_SIDE_PX = 8
 MAX_SIDE_PX = 10_000
@@ -144,20 +145,3 @@ def binarize(gray: np.ndarray, threshold: str | int = "otsu", polarity: Polarity
         raise InputError(f"{source}: {ink.mean():.0%} of the image is ink: not a line drawing "
                          "(set polarity explicitly if this is intended)")
     return ink, inverted
-
-
-def load_drawing(path: str | Path, px_per_mm: float = 1 / 0.3, *,
-                 threshold: str | int = "otsu", polarity: Polarity = "auto") -> Drawing:
-    """Load a raster line drawing as a :class:`Drawing` (ink = True), 0.3 mm/px by default.
-
-    Colour images are converted to luminance, alpha is composited over white paper, and a
-    white-on-black image is detected and inverted (a :class:`PolarityWarning` says so).
-    """
-    if not (isinstance(px_per_mm, (int, float)) and px_per_mm > 0 and np.isfinite(px_per_mm)):
-        raise InputError(f"{path}: px_per_mm must be a positive number, got {px_per_mm!r}")
-    img = read_gray(path)
-    ink, inverted = binarize(img.gray, threshold, polarity, source=str(path))
-    if inverted and polarity == "auto":
-        warnings.warn(f"{path}: looks like light ink on a dark ground; inverted it "
-                      "(pass polarity='dark_on_light' to keep it)", PolarityWarning, stacklevel=2)
-    return Drawing(ink=ink, px_per_mm=float(px_per_mm), source=str(path), gray=img.gray)

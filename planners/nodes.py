@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from planners.errors import ConfigError
 from planners.types import DrawingPlan
+from robodraw_core.errors import ConfigError
 
 
 def node_slots(plan: DrawingPlan, j_max: int, overflow: str = "merge") -> list[list[int]]:

@@ -4,9 +4,9 @@ Every policy plays episode k with seed ``seed + k`` on the same drawing (file k 
 directory, or the env corpus's draw from that seed), so the per-episode executor parameters
 (brush, paper) are the same for every policy too: differences are the policies'. One
 (policy, seed) episode is one :class:`EpisodeTask`, run in-process or fanned out over Ray
-(:mod:`agents.fanout`) with the same records either way; :func:`compare_document` assembles
+(:mod:`agents.evaluation.fanout`) with the same records either way; :func:`compare_document` assembles
 the ``robodraw.compare/1`` JSON that ``robodraw report`` renders (see
-:mod:`agents.report_compare`).
+:mod:`agents.reports.compare_page`).
 """
 
 from __future__ import annotations
@@ -20,10 +20,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from planners.errors import ConfigError, InputError
+from agents.evaluation.stats import quality_curve
 from planners.types import Drawing
+from robodraw_core.errors import ConfigError, InputError
 
 FORMAT = "robodraw.compare/1"
 BUILTIN_POLICIES = ("rule", "proportional", "rule-tuned", "proportional-tuned")
@@ -140,7 +139,7 @@ def make_env(env_id: str, env_kwargs: dict[str, Any], label: str | None = None) 
     import gymnasium as gym
 
     import robodraw_env
-    from planners.errors import RobodrawError
+    from robodraw_core.errors import RobodrawError
 
     if env_id not in robodraw_env.ENV_IDS:
         raise ConfigError(f"--env-id: expected one of {list(robodraw_env.ENV_IDS)}, got {env_id!r}")
@@ -252,9 +251,9 @@ def drawing_source(env: Any) -> str:
 
 
 def run_task(task: EpisodeTask, cache: WorkerCache | None = None) -> dict[str, Any]:
-    """One episode → its record (``evaluate.run_episode``'s, plus drawing and policy), and
+    """One episode → its record (``episode.run_episode``'s, plus drawing and policy), and
     the final overlap picture as PNG bytes under ``_png`` (the caller saves it)."""
-    from agents.evaluate import run_episode
+    from agents.evaluation.episode import run_episode
 
     cache = cache if cache is not None else _PROCESS_CACHE
     env_key, env = cache.env(task.env_id, task.env_kwargs)
@@ -312,7 +311,13 @@ def compare_document(policies: Sequence[PolicySpec], rows: Sequence[dict[str, An
                      out_dir: Path | None, meta: dict[str, Any]) -> dict[str, Any]:
     """The ``robodraw.compare/1`` JSON for ``rows`` (in task order); saves final images under
     ``out_dir/images`` (paths in the JSON are relative to ``out_dir``)."""
-    from agents.evaluate import CI_LEVEL, CI_RESAMPLES, CI_SEED, SUMMARY_FIGURES, summarize
+    from agents.evaluation.stats import (
+        CI_LEVEL,
+        CI_RESAMPLES,
+        CI_SEED,
+        SUMMARY_FIGURES,
+        summarize,
+    )
 
     pols = []
     for k, spec in enumerate(policies):
@@ -388,24 +393,6 @@ def text_table(doc: dict[str, Any]) -> str:
                       "median exec: over accepted episodes"])
 
 
-def quality_curves(episodes: Sequence[dict[str, Any]], key: str) -> tuple[np.ndarray, np.ndarray,
-                                                                             np.ndarray, np.ndarray]:
-    """Mean ``key`` after k = 1… executions (a stopped episode keeps its last value), with a
-    seeded 95 % bootstrap band: (k, mean, low, high)."""
-    def value(r: dict[str, Any]) -> float:
-        if key == "junction_fraction":
-            t = r["junctions_total"]
-            return float(r["junctions_connected"]) / t if t else 1.0
-        return float(r[key])
-
-    curves = [[value(r) for r in e["per_iteration"]] for e in episodes if e.get("per_iteration")]
-    n = max(len(c) for c in curves)
-    m = np.array([c + [c[-1]] * (n - len(c)) for c in curves])
-    boots = m[np.random.default_rng(0).integers(0, len(m), size=(2000, len(m)))].mean(1)
-    lo, hi = np.quantile(boots, [0.025, 0.975], axis=0)
-    return np.arange(1, n + 1), m.mean(0), lo, hi
-
-
 def plot(doc: dict[str, Any], path: Path) -> Path:
     """``compare.png``: F1 and connected-junction fraction vs executions, one line per policy."""
     import matplotlib
@@ -418,7 +405,10 @@ def plot(doc: dict[str, Any], path: Path) -> Path:
         for k, p in enumerate(doc["policies"]):
             if not any(e.get("per_iteration") for e in p["episodes"]):
                 continue
-            xs, mean, lo, hi = quality_curves(p["episodes"], key)
+            curve = quality_curve(p["episodes"], key)
+            if curve is None:
+                continue
+            xs, mean, lo, hi = curve
             colour = f"C{k % 10}"
             med = p["summary"].get("median_iterations", {}).get("value")
             ax.plot(xs, mean, "-o", ms=3, color=colour,

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from planners.errors import RobodrawError
+from robodraw_core.errors import RobodrawError
 
 BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable", "chrome",
             "headless_shell")

@@ -1,4 +1,4 @@
-"""Rule vs proportional corrector on a generated evaluation set (issue 5's report).
+"""Rule vs proportional corrector on a generated evaluation set (the README's corrector table).
 
     python benchmarks/evaluate_correctors.py --episodes 50 --env-id robodraw/Draw-v0
 

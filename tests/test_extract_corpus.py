@@ -19,11 +19,14 @@ from planners.ground_truth import varied_kanji_drawing
 
 @pytest.fixture(autouse=True)
 def _kanjivg() -> None:
+    """Skip only when the optional ``kanjivg`` data is not installed; any other failure of
+    :func:`kanjivg_dir` is a bug and fails the tests."""
     from planners.ground_truth import kanjivg_dir
+    from robodraw_core.errors import MissingExtraError
 
     try:
         kanjivg_dir()
-    except Exception:
+    except MissingExtraError:
         pytest.skip("kanjivg not installed")
 
 

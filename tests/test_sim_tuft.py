@@ -1,4 +1,5 @@
-"""The pymunk tuft (issue: the sim fails the way the thesis's robot failed)."""
+"""The pymunk tuft: the sim fails the way the thesis's robot failed (offset effect, lag,
+corner cutting, end gaps that depend on approach direction and speed)."""
 
 from __future__ import annotations
 

@@ -51,7 +51,7 @@ def test_plain_sheet_identical_drawing_from_rough_image_corners(character, seed)
     r = rectify(v.image, character, PLAIN, rough)
     assert r.method == "edges+ecc" and r.converged and r.confidence > 0.5
     assert sheet_err(r.H, v) < 0.3 and ink_err(r.H, v, character) < 0.2
-    # content alone (the old default) is pixels off on such a small drawing: the edges matter
+    # content alone (``--method ecc``) is pixels off on such a small drawing: the edges matter
     ecc = rectify(v.image, character, PLAIN, rough, "ecc")
     assert sheet_err(ecc.H, v) > 3 * sheet_err(r.H, v)
 

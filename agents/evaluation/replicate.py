@@ -48,34 +48,37 @@ def run_case(drawing: Any, seeds: list[int], env_id: str = "robodraw/Draw-v0",
     import gymnasium as gym
 
     import robodraw_env  # noqa: F401  (registers the ids)
+    from agents.evaluation.episode import run_episode
     from agents.rule import RulePolicy
 
     env = gym.make(env_id, max_iterations=max_iterations, **env_kwargs)
+    u = env.unwrapped
     traces = []
     try:
         for seed in seeds:
             policy = RulePolicy.for_env(env, dz_step_mm=dz_step_mm, dl_step_px=dl_step_px)
-            obs, info = env.reset(seed=seed, options={"drawing": drawing})
-            ep = env.unwrapped.executor.episode
-            tr = EpisodeTrace(seed, brush=getattr(ep, "brush_name", ""),
-                              paper=getattr(ep, "paper_name", ""))
+            tr = EpisodeTrace(seed)
             prev: dict[int, bool] = {}
-            done = False
-            while True:
-                a = env.unwrapped.assessment
+
+            def trace(k: int, obs: Any, info: dict[str, Any], tr: EpisodeTrace = tr,
+                      prev: dict[int, bool] = prev) -> None:
+                if k == 1:  # this episode's brush and paper, drawn at reset
+                    ep = u.executor.episode
+                    tr.brush = getattr(ep, "brush_name", "")
+                    tr.paper = getattr(ep, "paper_name", "")
+                a = u.assessment
                 conn = a.junction_connected
                 tr.connected.append(float(np.mean(list(conn.values()))) if conn else 1.0)
                 tr.thickness.append(float(a.thickness_ratio))
-                tr.z.append(float(env.unwrapped.plan.z_offset_mm))
+                tr.z.append(float(u.plan.z_offset_mm))
                 tr.f1.append(float(a.f1))
                 tr.reopened.append(sorted(j for j, ok in conn.items() if prev.get(j) and not ok))
-                prev = dict(conn)
-                if done:
-                    break
-                obs, _, term, trunc, info = env.step(policy.predict(obs))
-                if term:
-                    tr.accepted_at = len(tr.connected) + 1
-                done = term or trunc
+                prev.clear()
+                prev.update(conn)
+
+            row = run_episode(env, policy, seed, drawing, on_step=trace)
+            if row["success"]:
+                tr.accepted_at = row["iterations"]
             traces.append(tr)
     finally:
         env.close()
@@ -109,7 +112,9 @@ def summarize(traces: list[EpisodeTrace], n_exec: int = 8) -> dict[str, Any]:
 
 
 def targets_met(summary: dict[str, Any]) -> dict[str, bool]:
-    """The issue's targets for the sim's defaults (medians over seeds)."""
+    """Whether the sim's defaults fail like the thesis's robot on case 1 (medians over seeds):
+    junctions still open at the 2nd execution, most connected by the 4th, all by the 5th–6th,
+    accepted at the 6th–8th, and a junction that reopens as the brush presses deeper."""
     c = {row["execution"]: row["connected_median"] for row in summary["per_execution"]}
     acc = summary["accepted_median"]
     return {"exec2<=0.25": c.get(2, 1.0) <= 0.25,

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import ast
 import json
+import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -72,6 +74,80 @@ def _policy_class(name: str) -> Any:
     return name
 
 
+@dataclass(frozen=True)
+class TrainSettings:
+    """The project's own keys of a hyper-parameter block (the rest go to the SB3 algorithm)."""
+
+    n_envs: int
+    n_timesteps: int
+    policy: Any
+    obs_keys: list[str] | None
+    env_kwargs: dict[str, Any]
+    bc_episodes: int
+    bc_epochs: int
+    eval_env_kwargs: dict[str, Any]
+    eval_freq: int
+    eval_episodes: int
+    checkpoint_freq: int
+
+    @classmethod
+    def pop_from(cls, hp: dict[str, Any], timesteps: int | None,
+                 env_kwargs: dict[str, Any] | None) -> TrainSettings:
+        """Take the project's keys out of ``hp`` (in place), leaving the algorithm's."""
+        n_envs = int(hp.pop("n_envs", 1))
+        n_timesteps = int(timesteps if timesteps is not None else hp.pop("n_timesteps", 10000))
+        hp.pop("n_timesteps", None)
+        return cls(
+            n_envs=n_envs, n_timesteps=n_timesteps,
+            policy=_policy_class(hp.pop("policy", "MultiInputPolicy")),
+            obs_keys=list(hp.pop("obs_keys", [])) or None,
+            env_kwargs={**dict(hp.pop("env_kwargs", {}) or {}), **(env_kwargs or {})},
+            bc_episodes=int(hp.pop("bc_episodes", 0)),
+            bc_epochs=int(hp.pop("bc_epochs", 20)),
+            eval_env_kwargs=dict(hp.pop("eval_env_kwargs", {}) or {}),
+            eval_freq=int(hp.pop("eval_freq", 0)),
+            eval_episodes=int(hp.pop("eval_episodes", 20)),
+            checkpoint_freq=int(hp.pop("checkpoint_freq", 0)),
+        )
+
+    def wrapper(self) -> dict[str, Any]:
+        """``make_vec_env`` keywords that keep only ``obs_keys`` of the observation."""
+        return {"wrapper_class": _keep_keys if self.obs_keys else None,
+                "wrapper_kwargs": {"keys": self.obs_keys} if self.obs_keys else None}
+
+
+def _tensorboard_dir(out: Path) -> str | None:
+    """SB3's convention: TensorBoard event files under OUT/tb/<ALGO>_1 (``robodraw report``
+    links them); None without tensorboard."""
+    try:
+        import tensorboard  # noqa: F401
+    except ModuleNotFoundError:
+        return None
+    return str(out / "tb")
+
+
+def _callbacks(st: TrainSettings, env_id: str, seed: int, out: Path) -> list[Any]:
+    """Checkpoints every ``checkpoint_freq`` steps; validation-split evaluation every
+    ``eval_freq`` steps, keeping ``best_model.zip``."""
+    callbacks: list[Any] = []
+    if st.checkpoint_freq:
+        from stable_baselines3.common.callbacks import CheckpointCallback
+
+        callbacks.append(CheckpointCallback(max(1, st.checkpoint_freq // st.n_envs),
+                                            str(out / "checkpoints"), name_prefix="model"))
+    if st.eval_freq:
+        from stable_baselines3.common.callbacks import EvalCallback
+        from stable_baselines3.common.env_util import make_vec_env
+
+        eval_env = make_vec_env(env_id, n_envs=1, seed=seed + 10_000,
+                                env_kwargs={**st.env_kwargs, **st.eval_env_kwargs}, **st.wrapper())
+        callbacks.append(EvalCallback(eval_env, n_eval_episodes=st.eval_episodes,
+                                      eval_freq=max(1, st.eval_freq // st.n_envs),
+                                      best_model_save_path=str(out), log_path=str(out / "eval"),
+                                      deterministic=True, verbose=0))
+    return callbacks
+
+
 def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str = "PPO",
           timesteps: int | None = None, seed: int = 0, env_kwargs: dict[str, Any] | None = None,
           vec: str = "dummy", resume: str | Path | None = None, progress: bool = False) -> Path:
@@ -93,34 +169,15 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     if algo not in ALGOS:
         raise ConfigError(f"--algo: expected one of {list(ALGOS)}, got {algo!r}")
     hp = load_hyperparams(hyperparams, env_id)
-    n_envs = int(hp.pop("n_envs", 1))
-    n_timesteps = int(timesteps if timesteps is not None else hp.pop("n_timesteps", 10000))
-    hp.pop("n_timesteps", None)
-    policy = _policy_class(hp.pop("policy", "MultiInputPolicy"))
-    obs_keys = list(hp.pop("obs_keys", [])) or None
-    env_kwargs = {**dict(hp.pop("env_kwargs", {}) or {}), **(env_kwargs or {})}
-    bc_episodes = int(hp.pop("bc_episodes", 0))
-    bc_epochs = int(hp.pop("bc_epochs", 20))
-    eval_env_kwargs = dict(hp.pop("eval_env_kwargs", {}) or {})
-    eval_freq = int(hp.pop("eval_freq", 0))
-    eval_episodes = int(hp.pop("eval_episodes", 20))
-    checkpoint_freq = int(hp.pop("checkpoint_freq", 0))
+    st = TrainSettings.pop_from(hp, timesteps, env_kwargs)
     # "module:id" makes a SubprocVecEnv's child import robodraw_env (which registers the ids)
     make_id = env_id if ":" in env_id or not env_id.startswith("robodraw/") else f"robodraw_env:{env_id}"
-    venv = make_vec_env(make_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
-                        wrapper_class=_keep_keys if obs_keys else None,
-                        wrapper_kwargs={"keys": obs_keys} if obs_keys else None,
-                        vec_env_cls=SubprocVecEnv if vec == "subproc" else DummyVecEnv)
+    venv = make_vec_env(make_id, n_envs=st.n_envs, seed=seed, env_kwargs=st.env_kwargs,
+                        vec_env_cls=SubprocVecEnv if vec == "subproc" else DummyVecEnv,
+                        **st.wrapper())
     out = Path(out_dir)
-    try:  # SB3's convention: TensorBoard event files, here OUT/tb/<ALGO>_1 (robodraw report links them)
-        import tensorboard  # noqa: F401
-
-        tb_log: str | None = str(out / "tb")
-    except ModuleNotFoundError:
-        tb_log = None
+    tb_log = _tensorboard_dir(out)
     out.mkdir(parents=True, exist_ok=True)
-    import time
-
     t0 = time.perf_counter()
     bc_info: dict[str, Any] = {}
     if resume is not None:
@@ -130,43 +187,24 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
                                         tensorboard_log=tb_log,
                                         custom_objects=moved_classes(Path(resume)))
     else:
-        model = getattr(sb3, algo)(policy, venv, seed=seed, verbose=0, device="cpu",
+        model = getattr(sb3, algo)(st.policy, venv, seed=seed, verbose=0, device="cpu",
                                    tensorboard_log=tb_log, **hp)
-        if bc_episodes:
+        if st.bc_episodes:
             from agents.learned.behaviour_cloning import behaviour_clone
 
-            bc_info = behaviour_clone(model, env_id, env_kwargs, bc_episodes, bc_epochs, seed,
-                                      obs_keys)
-    callbacks = []
-    if checkpoint_freq:
-        from stable_baselines3.common.callbacks import CheckpointCallback
-
-        callbacks.append(CheckpointCallback(max(1, checkpoint_freq // n_envs),
-                                            str(out / "checkpoints"), name_prefix="model"))
-    if eval_freq:
-        from stable_baselines3.common.callbacks import EvalCallback
-
-        eval_env = make_vec_env(env_id, n_envs=1, seed=seed + 10_000,
-                                env_kwargs={**env_kwargs, **eval_env_kwargs},
-                                wrapper_class=_keep_keys if obs_keys else None,
-                                wrapper_kwargs={"keys": obs_keys} if obs_keys else None)
-        callbacks.append(EvalCallback(eval_env, n_eval_episodes=eval_episodes,
-                                      eval_freq=max(1, eval_freq // n_envs),
-                                      best_model_save_path=str(out), log_path=str(out / "eval"),
-                                      deterministic=True, verbose=0))
-    remaining = n_timesteps - (model.num_timesteps if resume is not None else 0)
+            bc_info = behaviour_clone(model, env_id, st.env_kwargs, st.bc_episodes, st.bc_epochs,
+                                      seed, st.obs_keys)
+    callbacks = _callbacks(st, env_id, seed, out)
+    remaining = st.n_timesteps - (model.num_timesteps if resume is not None else 0)
     model.learn(total_timesteps=max(remaining, 0), callback=callbacks or None,
                 reset_num_timesteps=resume is None, progress_bar=progress)
     path = out / "model.zip"
     model.save(str(path))
     wall = time.perf_counter() - t0
-    (out / "model.json").write_text(json.dumps({"algo": algo, "env_id": env_id, "timesteps": n_timesteps,
-                                                "seed": seed, "hyperparams": str(hyperparams),
-                                                "obs_keys": obs_keys,
-                                                "env_kwargs": env_kwargs,
-                                                "tensorboard_log": "tb" if tb_log else None,
-                                                "wall_s": round(wall, 1),
-                                                "resumed_from": None if resume is None else str(resume),
-                                                **bc_info}, indent=1))
+    (out / "model.json").write_text(json.dumps({
+        "algo": algo, "env_id": env_id, "timesteps": st.n_timesteps, "seed": seed,
+        "hyperparams": str(hyperparams), "obs_keys": st.obs_keys, "env_kwargs": st.env_kwargs,
+        "tensorboard_log": "tb" if tb_log else None, "wall_s": round(wall, 1),
+        "resumed_from": None if resume is None else str(resume), **bc_info}, indent=1))
     venv.close()
     return path

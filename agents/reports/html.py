@@ -105,22 +105,43 @@ def _ticks(lo: float, hi: float, n: int = 5) -> list[float]:
     return [round(float(v), 10) + 0.0 for v in np.arange(start, hi + step * 1e-6, step)]  # no "-0"
 
 
-def svg_chart(c: Chart) -> str:
-    """A small line chart as inline SVG; points carry hover titles."""
-    ml, mr, mt, mb = 42, 10, 22, 34
-    w = c.width
-    # the legend goes under the plot, in rows, so it never hides a line
+_ML, _MR, _MT, _MB = 42, 10, 22, 34  # plot margins: left, right, top, bottom
+
+
+@dataclass(frozen=True)
+class _Frame:
+    """The plot area and the data ranges it shows: data → SVG coordinates."""
+
+    x0: float
+    x1: float
+    y0: float
+    y1: float
+    pw: float
+    ph: float
+
+    def px(self, x: float) -> float:
+        return _ML + (x - self.x0) / (self.x1 - self.x0) * self.pw
+
+    def py(self, y: float) -> float:
+        return _MT + (1 - (min(max(y, self.y0), self.y1) - self.y0) / (self.y1 - self.y0)) * self.ph
+
+
+def _legend_layout(c: Chart) -> tuple[list[tuple[float, int, Series]], int]:
+    """Legend entries (x, row, series) under the plot, in rows, so it never hides a line; and
+    the extra height the rows take."""
     legend: list[tuple[float, int, Series]] = []
-    lx, row = float(ml), 0
+    lx, row = float(_ML), 0
     for s in c.series:
         wid = 22 + 5.6 * len(s.name) + 10
-        if lx + wid > w - mr and lx > ml:
-            lx, row = float(ml), row + 1
+        if lx + wid > c.width - _MR and lx > _ML:
+            lx, row = float(_ML), row + 1
         legend.append((lx, row, s))
         lx += wid
-    extra = 13 * (row + 1) if c.series else 0
-    h = c.height + extra
-    pw, ph = w - ml - mr, c.height - mt - mb
+    return legend, (13 * (row + 1) if c.series else 0)
+
+
+def _frame(c: Chart) -> _Frame:
+    """Data ranges covering every series, band and threshold line (or ``c.y_range``)."""
     xs = [float(x) for s in c.series for x in s.x]
     ys = [float(y) for s in c.series for y in s.y if y is not None and np.isfinite(y)]
     for s in c.series:
@@ -136,56 +157,75 @@ def svg_chart(c: Chart) -> str:
         y0, y1 = (min(ys), max(ys)) if ys else (0.0, 1.0)
         pad = 0.08 * (y1 - y0) if y1 > y0 else 0.5
         y0, y1 = y0 - pad, y1 + pad
+    return _Frame(x0, x1, y0, y1, c.width - _ML - _MR, c.height - _MT - _MB)
 
-    def px(x: float) -> float:
-        return ml + (x - x0) / (x1 - x0) * pw
 
-    def py(y: float) -> float:
-        return mt + (1 - (min(max(y, y0), y1) - y0) / (y1 - y0)) * ph
-
-    out = [f'<svg class="chart" xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" '
-           f'width="{w}" height="{h}" role="img" aria-label="{esc(c.title)}">',
-           f'<text x="{ml}" y="14" class="ct">{esc(c.title)}</text>',
-           f'<rect x="{ml}" y="{mt}" width="{pw}" height="{ph}" class="frame"/>']
-    for t in _ticks(y0, y1):
-        out.append(f'<line x1="{ml}" x2="{ml + pw}" y1="{py(t):.1f}" y2="{py(t):.1f}" class="gl"/>'
-                   f'<text x="{ml - 4}" y="{py(t) + 3:.1f}" class="tk" text-anchor="end">{t:g}</text>')
-    xt = sorted(set(int(round(x)) for x in xs)) if xs and x1 - x0 <= 24 else _ticks(x0, x1, 6)
+def _axes_svg(c: Chart, f: _Frame) -> list[str]:
+    """Grid, ticks, axis labels, threshold lines and the hidden per-execution markers."""
+    px, py, pw, ph = f.px, f.py, f.pw, f.ph
+    out = []
+    for t in _ticks(f.y0, f.y1):
+        out.append(f'<line x1="{_ML}" x2="{_ML + pw}" y1="{py(t):.1f}" y2="{py(t):.1f}" class="gl"/>'
+                   f'<text x="{_ML - 4}" y="{py(t) + 3:.1f}" class="tk" text-anchor="end">{t:g}</text>')
+    xs = [float(x) for s in c.series for x in s.x]
+    xt = sorted(set(int(round(x)) for x in xs)) if xs and f.x1 - f.x0 <= 24 else _ticks(f.x0, f.x1, 6)
     for t in xt:
-        out.append(f'<text x="{px(t):.1f}" y="{mt + ph + 13}" class="tk" text-anchor="middle">{t:g}</text>')
-    out.append(f'<text x="{ml + pw / 2}" y="{c.height - 4}" class="tk" text-anchor="middle">{esc(c.x_label)}</text>')
+        out.append(f'<text x="{px(t):.1f}" y="{_MT + ph + 13}" class="tk" text-anchor="middle">{t:g}</text>')
+    out.append(f'<text x="{_ML + pw / 2}" y="{c.height - 4}" class="tk" text-anchor="middle">'
+               f'{esc(c.x_label)}</text>')
     if c.y_label:
-        out.append(f'<text transform="translate(10,{mt + ph / 2}) rotate(-90)" class="tk" '
+        out.append(f'<text transform="translate(10,{_MT + ph / 2}) rotate(-90)" class="tk" '
                    f'text-anchor="middle">{esc(c.y_label)}</text>')
     for y, label in c.hlines:
-        out.append(f'<line x1="{ml}" x2="{ml + pw}" y1="{py(y):.1f}" y2="{py(y):.1f}" class="hl"/>'
-                   f'<text x="{ml + pw - 2}" y="{py(y) - 3:.1f}" class="tk" text-anchor="end">'
+        out.append(f'<line x1="{_ML}" x2="{_ML + pw}" y1="{py(y):.1f}" y2="{py(y):.1f}" class="hl"/>'
+                   f'<text x="{_ML + pw - 2}" y="{py(y) - 3:.1f}" class="tk" text-anchor="end">'
                    f'{esc(label)}</text>')
     for m in c.x_marks:
         out.append(f'<line class="xmark" data-i="{int(m)}" x1="{px(m):.1f}" x2="{px(m):.1f}" '
-                   f'y1="{mt}" y2="{mt + ph}"/>')
+                   f'y1="{_MT}" y2="{_MT + ph}"/>')
+    return out
+
+
+def _series_svg(s: Series, f: _Frame) -> list[str]:
+    """One series: its CI band, its (step) line, and a point with a hover title per value."""
+    px, py = f.px, f.py
+    out = []
+    pts = [(float(x), float(y)) for x, y in zip(s.x, s.y) if y is not None and np.isfinite(y)]
+    if s.band:
+        lo = [(float(x), float(v)) for x, v in zip(s.x, s.band[0]) if v is not None]
+        hi = [(float(x), float(v)) for x, v in zip(s.x, s.band[1]) if v is not None]
+        if lo and hi:
+            poly = " ".join(f"{px(x):.1f},{py(y):.1f}" for x, y in lo + hi[::-1])
+            out.append(f'<polygon points="{poly}" fill="{s.colour}" opacity="0.15"/>')
+    if len(pts) > 1:
+        if s.step:
+            d = [f"{px(pts[0][0]):.1f},{py(pts[0][1]):.1f}"]
+            for (_xa, ya), (xb, yb) in zip(pts, pts[1:]):
+                d += [f"{px(xb):.1f},{py(ya):.1f}", f"{px(xb):.1f},{py(yb):.1f}"]
+            line = " ".join(d)
+        else:
+            line = " ".join(f"{px(x):.1f},{py(y):.1f}" for x, y in pts)
+        dash = f' stroke-dasharray="{s.dash}"' if s.dash else ""
+        out.append(f'<polyline points="{line}" fill="none" stroke="{s.colour}" '
+                   f'stroke-width="1.6"{dash}/>')
+    for x, y in pts:
+        out.append(f'<circle cx="{px(x):.1f}" cy="{py(y):.1f}" r="2.6" fill="{s.colour}">'
+                   f'<title>{esc(s.name)} at {x:g}: {y:.4g}</title></circle>')
+    return out
+
+
+def svg_chart(c: Chart) -> str:
+    """A small line chart as inline SVG; points carry hover titles."""
+    legend, extra = _legend_layout(c)
+    w, h = c.width, c.height + extra
+    f = _frame(c)
+    out = [f'<svg class="chart" xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" '
+           f'width="{w}" height="{h}" role="img" aria-label="{esc(c.title)}">',
+           f'<text x="{_ML}" y="14" class="ct">{esc(c.title)}</text>',
+           f'<rect x="{_ML}" y="{_MT}" width="{f.pw}" height="{f.ph}" class="frame"/>']
+    out += _axes_svg(c, f)
     for s in c.series:
-        pts = [(float(x), float(y)) for x, y in zip(s.x, s.y) if y is not None and np.isfinite(y)]
-        if s.band:
-            lo = [(float(x), float(v)) for x, v in zip(s.x, s.band[0]) if v is not None]
-            hi = [(float(x), float(v)) for x, v in zip(s.x, s.band[1]) if v is not None]
-            if lo and hi:
-                poly = " ".join(f"{px(x):.1f},{py(y):.1f}" for x, y in lo + hi[::-1])
-                out.append(f'<polygon points="{poly}" fill="{s.colour}" opacity="0.15"/>')
-        if len(pts) > 1:
-            if s.step:
-                d = [f"{px(pts[0][0]):.1f},{py(pts[0][1]):.1f}"]
-                for (_xa, ya), (xb, yb) in zip(pts, pts[1:]):
-                    d += [f"{px(xb):.1f},{py(ya):.1f}", f"{px(xb):.1f},{py(yb):.1f}"]
-                line = " ".join(d)
-            else:
-                line = " ".join(f"{px(x):.1f},{py(y):.1f}" for x, y in pts)
-            dash = f' stroke-dasharray="{s.dash}"' if s.dash else ""
-            out.append(f'<polyline points="{line}" fill="none" stroke="{s.colour}" '
-                       f'stroke-width="1.6"{dash}/>')
-        for x, y in pts:
-            out.append(f'<circle cx="{px(x):.1f}" cy="{py(y):.1f}" r="2.6" fill="{s.colour}">'
-                       f'<title>{esc(s.name)} at {x:g}: {y:.4g}</title></circle>')
+        out += _series_svg(s, f)
     for lx, row, s in legend:
         ly = c.height + 9 + 13 * row
         dash = f' stroke-dasharray="{s.dash}"' if s.dash else ""

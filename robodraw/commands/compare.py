@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,31 +33,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    import json
-    import sys
-    import time
-    from pathlib import Path
-
-    from tqdm import tqdm
-
-    from agents.evaluation.compare import (
-        build_tasks,
-        compare_document,
-        load_drawings,
-        make_env,
-        parse_env_kwargs,
-        parse_policies,
-        plot,
-        run_local,
-        text_table,
-        with_env_variants,
-    )
+def _variants(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """One env-kwargs dict per ``--env-kwargs``, with ``--max-iterations`` / ``--config``."""
+    from agents.evaluation.compare import parse_env_kwargs
     from robodraw_core.errors import ConfigError
 
-    if args.episodes < 1:
-        raise ConfigError(f"--episodes: expected >= 1, got {args.episodes}")
-    policies = parse_policies(args.policies)
     variants = [parse_env_kwargs(t) for t in (args.env_kwargs or [None])]
     for kw in variants:
         if args.max_iterations is not None:
@@ -65,9 +46,19 @@ def run(args: argparse.Namespace) -> int:
             kw.setdefault("max_iterations", args.max_iterations)
         if args.config:
             kw.setdefault("config_path", args.config)
+    return variants
+
+
+def _probe(args: argparse.Namespace, policies: list[Any], variants: list[dict[str, Any]]
+           ) -> Any:
+    """Build every env and policy once before any work, so a bad option fails in one line;
+    returns the drawings (None: the env's corpus). A ``--drawings`` corpus spec rewrites
+    ``variants`` in place."""
+    import json
+
+    from agents.evaluation.compare import load_drawings, make_env
     from agents.policy import make_policy
 
-    # build every env and policy here first: a bad option fails in one line, before any work
     drawings = None
     for i, kw in enumerate(variants):
         probe = make_env(args.env_id, kw)
@@ -84,24 +75,60 @@ def run(args: argparse.Namespace) -> int:
                 make_policy(spec.source, probe)
         finally:
             probe.close()
-    entries = with_env_variants(policies, variants)
-    tasks = build_tasks(entries, args.env_id, variants[0], args.episodes, args.seed, drawings)
+    return drawings
+
+
+def _run_tasks(args: argparse.Namespace, tasks: list[Any]) -> list[dict[str, Any]]:
+    """The episodes, in-process or on Ray (connected first: a cluster that is not there fails
+    before the progress bar)."""
+    import sys
+
+    from tqdm import tqdm
+
+    from agents.evaluation.compare import run_local
+
     ray, started = None, False
-    if args.ray is not None:  # connect first: a cluster that is not there fails before the bar
-        from agents.evaluation.fanout import init_ray, run_ray
+    if args.ray is not None:
+        from agents.evaluation.fanout import init_ray
 
         ray, started = init_ray(args.ray, args.ray_cpus)
     bar = tqdm(total=len(tasks), desc="compare", unit="episode", file=sys.stderr)
-    t0 = time.perf_counter()
     try:
         if ray is not None:
-            rows = run_ray(tasks, args.ray, num_cpus=args.ray_cpus, progress=bar.update)
-        else:
-            rows = run_local(tasks, progress=bar.update)
+            from agents.evaluation.fanout import run_ray
+
+            return run_ray(tasks, args.ray, num_cpus=args.ray_cpus, progress=bar.update)
+        return run_local(tasks, progress=bar.update)
     finally:
         bar.close()
         if started:
             ray.shutdown()
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    import time
+    from pathlib import Path
+
+    from agents.evaluation.compare import (
+        build_tasks,
+        compare_document,
+        parse_policies,
+        plot,
+        text_table,
+        with_env_variants,
+    )
+    from robodraw_core.errors import ConfigError
+
+    if args.episodes < 1:
+        raise ConfigError(f"--episodes: expected >= 1, got {args.episodes}")
+    policies = parse_policies(args.policies)
+    variants = _variants(args)
+    drawings = _probe(args, policies, variants)
+    entries = with_env_variants(policies, variants)
+    tasks = build_tasks(entries, args.env_id, variants[0], args.episodes, args.seed, drawings)
+    t0 = time.perf_counter()
+    rows = _run_tasks(args, tasks)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     meta = {

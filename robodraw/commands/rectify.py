@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 
 def _parse_corners(text: str, flag: str = "--corners"):
@@ -74,43 +75,33 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    import json
-    from dataclasses import replace
-
-    import cv2
-    import numpy as np
-
-    from robodraw_core.configio import load_config
+def _undistort(args: argparse.Namespace, captured: Any) -> tuple[Any, bool]:
+    """The capture undistorted with ``--profile``'s calibrated lens (unchanged without one)."""
     from robodraw_core.errors import InputError
-    from robodraw_env.vision.binarize import ink_mask
-    from robodraw_env.vision.layout import SheetLayout
-    from robodraw_env.vision.rectify import RectifyConfig, rectify, reference_ink, warp_to_reference
 
-    cfg = load_config(RectifyConfig, args.config, "rectify") if args.config else RectifyConfig()
-    if args.objective:
-        cfg = replace(cfg, objective=args.objective)
-    method = args.method or cfg.method
-    captured = _read_image(args.captured, "captured image", color=True)
-    reference = _read_image(args.reference, "reference image", color=False)
-    corners = _parse_corners(args.corners) if args.corners else None
-    sheet_corners = _parse_corners(args.sheet_corners, "--sheet-corners") if args.sheet_corners else None
+    if not args.profile:
+        return captured, False
+    from hardware.profile import load_profile
+    from robodraw_env.vision.lens import lens_from_fields
+
+    cam = load_profile(args.profile).camera
+    lens = lens_from_fields(cam.camera_matrix, cam.dist_coeffs, cam.calibrated_size)
+    if lens is None:
+        raise InputError(f"--profile {args.profile}: camera.camera_matrix is empty (run "
+                         f"'robodraw camera calibrate FRAMES/ --profile {args.profile}')")
+    return lens.undistort(captured), True
+
+
+def _layout(args: argparse.Namespace, shape: tuple[int, int]) -> Any:
+    """The sheet's layout around a reference of ``shape`` (h, w), from the scale and margins."""
+    from robodraw_core.errors import InputError
+    from robodraw_env.vision.layout import SheetLayout
+
     if args.px_per_mm is not None and not args.px_per_mm > 0:
         raise InputError(f"--px-per-mm: expected a positive number, got {args.px_per_mm}")
     if args.margin_mm is not None and not args.margin_mm > 0:
         raise InputError(f"--margin-mm: expected a positive number, got {args.margin_mm}")
-    undistorted = False
-    if args.profile:
-        from hardware.profile import load_profile
-        from robodraw_env.vision.lens import lens_from_fields
-
-        cam = load_profile(args.profile).camera
-        lens = lens_from_fields(cam.camera_matrix, cam.dist_coeffs, cam.calibrated_size)
-        if lens is None:
-            raise InputError(f"--profile {args.profile}: camera.camera_matrix is empty (run "
-                             f"'robodraw camera calibrate FRAMES/ --profile {args.profile}')")
-        captured, undistorted = lens.undistort(captured), True
-    h, w = reference.shape
+    h, w = shape
     extra: dict = {"margin_mm": args.margin_mm} if args.margin_mm is not None else {}
     if args.sheet_margins_mm:
         try:
@@ -121,34 +112,74 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--sheet-margins-mm: expected 4 positive numbers L,T,R,B (mm), "
                              f"got {args.sheet_margins_mm!r}")
         extra["sheet_margins_mm"] = margins
-    layout = SheetLayout((w, h), args.px_per_mm or 1 / 0.3, **extra)
+    return SheetLayout((w, h), args.px_per_mm or 1 / 0.3, **extra)
+
+
+def _write_overlay(path: str, reference: Any, rect: Any, stroke_px: Any) -> None:
+    """Reference ink in blue, rectified execution in red, both black (BGR)."""
+    import cv2
+    import numpy as np
+
+    from robodraw_core.errors import InputError
+    from robodraw_env.vision.binarize import ink_mask
+    from robodraw_env.vision.rectify import reference_ink
+
+    ref = reference_ink(reference)
+    ex = ink_mask(rect, stroke_px=stroke_px)
+    over = np.full((*reference.shape, 3), 255, np.uint8)
+    over[ref & ~ex] = (200, 80, 0)
+    over[ex & ~ref] = (0, 0, 220)
+    over[ex & ref] = (0, 0, 0)
+    if not cv2.imwrite(path, over):
+        raise InputError(f"--overlay {path}: could not write the image")
+
+
+def _print_text(d: dict[str, Any], objective: str, undistorted: bool) -> None:
+    print(f"method        {d['method']}{'  (undistorted first)' if undistorted else ''}")
+    print(f"cost          {d['initial_cost']:.0f} -> {d['cost']:.0f} ({objective})")
+    print(f"seconds       {d['seconds']:.3f}")
+    print(f"residual      {d['residual_px']} px   confidence {d['confidence']:.2f}")
+    print(f"converged     {d['converged']}  {d['message']}")
+    print("H (captured -> reference):")
+    for row in d["H"]:
+        print("  " + "  ".join(f"{v: .6g}" for v in row))
+
+
+def run(args: argparse.Namespace) -> int:
+    import json
+    from dataclasses import replace
+
+    import cv2
+    import numpy as np
+
+    from robodraw_core.configio import load_config
+    from robodraw_core.errors import InputError
+    from robodraw_env.vision.rectify import RectifyConfig, rectify, warp_to_reference
+
+    cfg = load_config(RectifyConfig, args.config, "rectify") if args.config else RectifyConfig()
+    if args.objective:
+        cfg = replace(cfg, objective=args.objective)
+    method = args.method or cfg.method
+    captured = _read_image(args.captured, "captured image", color=True)
+    reference = _read_image(args.reference, "reference image", color=False)
+    corners = _parse_corners(args.corners) if args.corners else None
+    sheet_corners = _parse_corners(args.sheet_corners, "--sheet-corners") if args.sheet_corners else None
+    layout = _layout(args, reference.shape)
+    captured, undistorted = _undistort(args, captured)
+    h, w = reference.shape
     res = rectify(captured, reference, layout, corners, method, cfg, np.random.default_rng(args.seed),
                   sheet_corners=sheet_corners)
     rect = warp_to_reference(captured, res.H, (h, w))
     if args.out and not cv2.imwrite(args.out, cv2.cvtColor(rect, cv2.COLOR_RGB2BGR)):
         raise InputError(f"--out {args.out}: could not write the image")
     if args.overlay:
-        ref = reference_ink(reference)
-        ex = ink_mask(rect, stroke_px=cfg.ink_stroke_px)
-        over = np.full((h, w, 3), 255, np.uint8)  # BGR: reference blue, execution red, both black
-        over[ref & ~ex] = (200, 80, 0)
-        over[ex & ~ref] = (0, 0, 220)
-        over[ex & ref] = (0, 0, 0)
-        if not cv2.imwrite(args.overlay, over):
-            raise InputError(f"--overlay {args.overlay}: could not write the image")
+        _write_overlay(args.overlay, reference, rect, cfg.ink_stroke_px)
     d = res.to_dict()
     d["undistorted"] = undistorted
     if args.json:
         print(json.dumps(d))
     else:
-        print(f"method        {d['method']}{'  (undistorted first)' if undistorted else ''}")
-        print(f"cost          {d['initial_cost']:.0f} -> {d['cost']:.0f} ({cfg.objective})")
-        print(f"seconds       {d['seconds']:.3f}")
-        print(f"residual      {d['residual_px']} px   confidence {d['confidence']:.2f}")
-        print(f"converged     {d['converged']}  {d['message']}")
-        print("H (captured -> reference):")
-        for row in d["H"]:
-            print("  " + "  ".join(f"{v: .6g}" for v in row))
+        _print_text(d, cfg.objective, undistorted)
     if not res.converged:
         import sys
 

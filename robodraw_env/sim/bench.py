@@ -74,12 +74,14 @@ def run_benchmarks(quick: bool = False) -> dict[str, float]:
                 out[f"sim_{k}_ms"] = round(float(np.median([p[k] for p in parts[1:]])) * 1e3, 2)
     # the bundled pavilion, camera included: the pymunk tuft (camera envs' default) against
     # the fast surrogate, same plan, same process
-    from robodraw_env.env import RoboDrawEnv
-
-    env = RoboDrawEnv()
+    from planners import plan_drawing
+    from robodraw_env.corners import split_hairpins
     from robodraw_env.corpus import bundled_drawing_path, load_image_drawing
 
-    pav = env.plan_for(load_image_drawing(bundled_drawing_path("pavilion")))
+    # the env's preliminary scheme for the pavilion (``RoboDrawEnv.plan_for``)
+    pav = split_hairpins(plan_drawing(load_image_drawing(bundled_drawing_path("pavilion")),
+                                      order="best", allow_reverse=True,
+                                      rng=np.random.default_rng(0)))
     pav.z_offset_mm = -1.2
     for name, cfg in (("sim_pavilion_tuft_ms", SimConfig()), ("sim_pavilion_fast_ms", fast_cam)):
         ex = SimExecutor(cfg)

@@ -1,8 +1,8 @@
 """Vision benchmarks for ``robodraw bench``: rectification accuracy/speed by case, the GA, assessment.
 
-All views are synthetic (``synthetic.py``), 768 × 576: a sheet on a table, tilted ~30°, blurred,
+All views are synthetic (``synthetic_views.py``), 768 × 576: a sheet on a table, tilted ~30°, blurred,
 noisy, with a brightness gradient; rough corners off by ±15 px (±20 px for the GA and the
-content-ECC baseline, as before). Cases:
+content-ECC baseline). Cases:
 
 - ``plain_same``: a plain sheet (no marks), a small drawing (a character's 4 strokes), the
   execution identical to the target;
@@ -14,7 +14,7 @@ content-ECC baseline, as before). Cases:
   shadow, edges wavy by ±0.35 px (an imperfect cut, a slight curl), a pen across one edge;
 - ``*_no_clicks``: the same views with no corners given at all (the sheet's outline found);
 - ``rectify_markers_*``: the project's sheet with ArUco markers and crosses (a dense drawing;
-  error at the drawing's corners, as before).
+  error at the drawing's corners).
 
 Errors, in reference px: at the sheet's four corners (``*_corner_err_px``, the worst of the 4
 per view) and the mean over the target's ink pixels (``*_ink_err_px``); medians over views and
@@ -60,7 +60,7 @@ def _views(n: int, seed: int = 0):
 
 
 def _plain_ecc(v, ink: np.ndarray, rough: np.ndarray) -> float:
-    """Baseline: one-level ECC on the raw grey images (what the issue says stops pixels away)."""
+    """Baseline: one-level ECC on the raw grey images, which stops pixels away on a plain sheet."""
     h, w = ink.shape
     H0 = dlt_homography(rough, v.layout.image_corners_px())
     tmpl = np.where(ink, 0.0, 255.0).astype(np.float32)

@@ -2,7 +2,7 @@
 
 A thesis-like line drawing (580 × 580 px = 17.4 × 17.4 cm at 0.3 mm/px, case 1 of the
 thesis): uniform thin lines with crosses, T, Y and L junctions, curves and a closed loop.
-Deterministic; run ``python scripts/make_bundled_drawing.py`` to rewrite the PNG.
+Deterministic; run ``python benchmarks/make_bundled_drawing.py`` to rewrite the PNG.
 """
 
 from __future__ import annotations

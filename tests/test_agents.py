@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import robodraw_env  # noqa: F401
-from agents.evaluation.episode import run_episode
 from agents.evaluation.evaluate import evaluate
+from agents.evaluation.runner import run_episode
 from agents.policy import Policy, make_policy
 from agents.proportional import ProportionalPolicy
 from agents.rule import RulePolicy

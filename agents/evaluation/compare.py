@@ -253,7 +253,7 @@ def drawing_source(env: Any) -> str:
 def run_task(task: EpisodeTask, cache: WorkerCache | None = None) -> dict[str, Any]:
     """One episode → its record (``episode.run_episode``'s, plus drawing and policy), and
     the final overlap picture as PNG bytes under ``_png`` (the caller saves it)."""
-    from agents.evaluation.episode import run_episode
+    from agents.evaluation.runner import run_episode
 
     cache = cache if cache is not None else _PROCESS_CACHE
     env_key, env = cache.env(task.env_id, task.env_kwargs)

@@ -1,6 +1,6 @@
 """Seeded episodes of one policy on a set of drawings → a summary with 95 % CIs.
 
-Each episode is :func:`agents.evaluation.episode.run_episode`; the summary is
+Each episode is :func:`agents.evaluation.runner.run_episode`; the summary is
 :func:`agents.evaluation.stats.summarize`: Wilson's score interval for the success rate, a
 percentile bootstrap over episodes for every other figure.
 """
@@ -11,7 +11,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
-from agents.evaluation.episode import run_episode
+from agents.evaluation.runner import run_episode
 from agents.evaluation.stats import summarize
 from agents.policy import Policy
 from planners.types import Drawing

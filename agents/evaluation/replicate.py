@@ -48,7 +48,7 @@ def run_case(drawing: Any, seeds: list[int], env_id: str = "robodraw/Draw-v0",
     import gymnasium as gym
 
     import robodraw_env  # noqa: F401  (registers the ids)
-    from agents.evaluation.episode import run_episode
+    from agents.evaluation.runner import run_episode
     from agents.rule import RulePolicy
 
     env = gym.make(env_id, max_iterations=max_iterations, **env_kwargs)

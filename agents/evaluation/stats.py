@@ -1,7 +1,7 @@
 """Statistics of episode records, each written once: Wilson and bootstrap intervals, summaries,
 quality-vs-executions curves.
 
-An episode record (see :mod:`agents.evaluation.episode`) is a JSON-ready dict; these functions
+An episode record (see :mod:`agents.evaluation.runner`) is a JSON-ready dict; these functions
 read only its keys, so the reports (which read records back from JSON) use them too. Every
 interval is seeded: two summaries of the same records are identical.
 """

@@ -26,7 +26,8 @@ import time
 
 import numpy as np
 
-from planners.order import OrderConfig, _greedy, path_cost, solve_best, solve_ce
+from planners.order import OrderConfig, path_cost, solve_best, solve_ce
+from planners.order_travel import greedy_order
 
 
 def random_instance(n: int, rng: np.random.Generator, size: float = 580.0) -> tuple[np.ndarray, np.ndarray]:
@@ -95,7 +96,7 @@ def _order_figures(quick: bool) -> dict:
         o, f = solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(k))
         times.append(time.perf_counter() - t0)
         ratios.append(path_cost(s, e, o, f) / opt)
-        g = min(path_cost(s, e, *_greedy(s, e, False, int(i))) for i in range(0, len(s), 10))
+        g = min(path_cost(s, e, *greedy_order(s, e, False, int(i))) for i in range(0, len(s), 10))
         greedy_ratios.append(g / opt)
         if not quick or k == 0:
             cfg = OrderConfig(ce_distance="plain", ce_max_iter=40 if quick else 300)

@@ -1,0 +1,185 @@
+"""The ``best`` order solver: the order as an open asymmetric TSP path over stroke ends.
+
+Greedy start, local search (Or-opt segment moves; with reversal allowed also 2-opt and optimal
+orientation by dynamic programming), then iterated local search with double-bridge kicks
+within a kick budget: a count, not a clock, so the same input and seed give the same order on
+any machine. Instances of fewer than eight strokes are solved exhaustively instead.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from planners.order_config import OrderConfig
+from planners.order_tour import Tour
+from planners.order_travel import greedy_order, orient_dp, path_cost
+
+_EXHAUSTIVE_BELOW = 8
+"""Fewer strokes than this: every order is tried (7! = 5040 at most)."""
+
+
+@dataclass
+class _Search:
+    """State of the iterated local search: the current basin's best and the overall best."""
+
+    cost: float
+    tour: list[int]
+    flip: list[bool]
+    glob_cost: float
+    glob_tour: list[int]
+    glob_flip: list[bool]
+    stall: int = 0
+    """Kicks in a row that did not improve the basin's best."""
+    fruitless: int = 0
+    """Restarts in a row that did not improve the overall best."""
+    kicks: int = 0
+    capped: bool = False
+
+    @classmethod
+    def at(cls, tour: Tour) -> _Search:
+        """Search state whose basin and overall best are both the tour as it stands."""
+        cost, t, fl = tour.cost(), list(tour.tour), list(tour.flip)
+        return cls(cost, t, fl, cost, list(t), list(fl))
+
+    def take_basin(self, tour: Tour) -> None:
+        """The tour becomes the basin's best."""
+        self.cost, self.tour, self.flip, self.stall = tour.cost(), list(tour.tour), \
+            list(tour.flip), 0
+
+
+def _greedy_start(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool,
+                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The shortest greedy order from the top-left stroke or one of three random strokes."""
+    n = len(starts)
+    best_o, best_f, best_c = None, None, np.inf
+    firsts = {int(np.argmin(starts[:, 1] * 1e6 + starts[:, 0]))}
+    firsts |= {int(x) for x in rng.choice(n, size=min(n, 3), replace=False)}
+    for f0 in sorted(firsts):
+        o, fl = greedy_order(starts, ends, allow_reverse, f0)
+        c = path_cost(starts, ends, o, fl)
+        if c < best_c:
+            best_o, best_f, best_c = o, fl, c
+    assert best_o is not None and best_f is not None
+    return best_o, best_f
+
+
+def _descend(tour: Tour, order: np.ndarray, flip: np.ndarray, starts: np.ndarray,
+             ends: np.ndarray, allow_reverse: bool) -> None:
+    """Local search from ``order``; with reversal, re-orient optimally and search again."""
+    tour.set(order, flip)
+    tour.local_search(list(range(tour.m)))
+    if allow_reverse:
+        o, _ = tour.result()
+        tour.set(o, orient_dp(starts, ends, o))
+        tour.local_search(list(range(tour.m)))
+
+
+def _restart(tour: Tour, search: _Search, rng: np.random.Generator) -> None:
+    """Leave an exhausted basin: the overall best shaken by a few global double bridges."""
+    search.fruitless += 1
+    tour.restore(search.glob_tour, search.glob_flip)
+    tour.reindex()
+    for _k in range(max(3, tour.n // 20)):
+        tour.double_bridge(rng, span=tour.m)
+    tour.local_search(list(range(tour.m)))
+    search.take_basin(tour)
+
+
+def _kick(tour: Tour, search: _Search, rng: np.random.Generator) -> None:
+    """One local double bridge and local search; keep it only if the basin's best improves."""
+    tour.mark_clean()
+    touched = tour.double_bridge(rng)
+    tour.local_search(touched)
+    c = tour.cost_against(search.tour, search.flip, search.cost)
+    if c < search.cost - 1e-9:
+        search.take_basin(tour)
+        if search.cost < search.glob_cost - 1e-9:
+            search.glob_cost, search.glob_tour, search.glob_flip = \
+                search.cost, list(search.tour), list(search.flip)
+            search.fruitless = 0
+    else:
+        tour.restore(search.tour, search.flip)
+        search.stall += 1
+
+
+def _iterated_local_search(tour: Tour, search: _Search, rng: np.random.Generator,
+                           cfg: OrderConfig, budget: int, t0: float) -> None:
+    """Kick until the budget is spent, the restarts stop paying, or the time cap is hit."""
+    stall_limit = min(cfg.max_stall_kicks, cfg.stall_kicks_per_stroke * tour.n)
+    while search.kicks < budget:
+        if cfg.time_budget_s is not None and time.perf_counter() - t0 > cfg.time_budget_s:
+            search.capped = True
+            break
+        search.kicks += 1
+        if search.stall >= stall_limit:
+            if search.fruitless >= cfg.restarts_without_gain:
+                break
+            _restart(tour, search, rng)
+            continue
+        _kick(tour, search, rng)
+
+
+def _exhaustive(tour: Tour, search: _Search, starts: np.ndarray, ends: np.ndarray,
+                allow_reverse: bool) -> None:
+    """Every order (orientations by DP) that beats the local search's tour becomes the best."""
+    n = tour.n
+    for perm in itertools.permutations(range(n)):
+        o = np.array(perm, np.int64)
+        fl = orient_dp(starts, ends, o) if allow_reverse else np.zeros(n, bool)
+        c = path_cost(starts, ends, o, fl)
+        if c < search.glob_cost - 1e-9:
+            search.glob_cost = c
+            tour.set(o, fl)
+            search.glob_tour, search.glob_flip = list(tour.tour), list(tour.flip)
+
+
+def _final_orientation(starts: np.ndarray, ends: np.ndarray, order: np.ndarray,
+                       flip: np.ndarray, allow_reverse: bool) -> np.ndarray:
+    """The DP orientation of the final order where it is strictly shorter."""
+    if allow_reverse:
+        f2 = orient_dp(starts, ends, order)
+        if path_cost(starts, ends, order, f2) < path_cost(starts, ends, order, flip):
+            return f2
+    return flip
+
+
+def solve_best(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool = True,
+               rng: np.random.Generator | None = None,
+               config: OrderConfig | None = None,
+               stats: dict[str, float | int | bool] | None = None,
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Order and flips minimising plain pen-up travel (open ATSP path over stroke ends).
+
+    Greedy nearest-neighbour start, local search, then iterated local search with
+    double-bridge kicks (accepting only improvements) until the kick budget
+    (``kicks_per_stroke`` × strokes, at most ``max_kicks``) is spent or
+    ``restarts_without_gain`` restarts in a row found nothing better. Everything it does is
+    counted, never timed, so the result depends only on the input, the settings and ``rng``
+    (unless the optional ``time_budget_s`` cap is set and hit). ``stats``, when given, receives
+    the kicks made and whether the time cap ended the search.
+    """
+    cfg = config or OrderConfig()
+    rng = rng if rng is not None else np.random.default_rng(0)
+    n = len(starts)
+    if n == 0:
+        return np.zeros(0, np.int64), np.zeros(0, bool)
+    if n == 1:
+        return np.zeros(1, np.int64), np.zeros(1, bool)
+    t0 = time.perf_counter()
+    tour = Tour(starts, ends, allow_reverse, cfg.neighbours)
+    _descend(tour, *_greedy_start(starts, ends, allow_reverse, rng), starts, ends, allow_reverse)
+    search = _Search.at(tour)
+    budget = min(cfg.max_kicks, int(round(cfg.kicks_per_stroke * n)))
+    if n >= _EXHAUSTIVE_BELOW:
+        _iterated_local_search(tour, search, rng, cfg, budget, t0)
+    else:
+        _exhaustive(tour, search, starts, ends, allow_reverse)
+    if stats is not None:
+        stats.update({"kicks": search.kicks, "kick_budget": budget, "time_capped": search.capped})
+    tour.load(search.glob_tour, search.glob_flip)
+    o, fl = tour.result()
+    return o, _final_orientation(starts, ends, o, fl, allow_reverse)

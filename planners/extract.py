@@ -12,7 +12,6 @@ free stroke ends, each listing the stroke ends that meet there.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import cv2
 import numpy as np
@@ -83,7 +82,8 @@ class ExtractConfig:
     smooth_window: int = field(default=5, metadata={"range": (1, 51)})
     """Moving-average window (points) that removes the pixel staircase; 1 = raw pixels."""
     reconnect: bool = True
-    """False: skip §3.3–3.5 (strokes = skeleton-graph edges between nodes: the naive baseline)."""
+    """False: skip §3.3–3.5 (strokes = skeleton-graph edges between nodes: the naive
+    baseline)."""
 
 
 @dataclass
@@ -222,8 +222,8 @@ def _prune_corner_stubs(g: SkeletonGraph, dt: np.ndarray,
         centre = node.pixels.mean(axis=0)
 
         # an arm to another branch is never a stub
-        r = [_ink_reach(e, node.id, centre, dt) if g.nodes[e.v if e.u == node.id else e.u].kind == "end"
-             else np.inf for e in inc]
+        r = [_ink_reach(e, node.id, centre, dt)
+             if g.nodes[e.v if e.u == node.id else e.u].kind == "end" else np.inf for e in inc]
         k = int(np.argmin(r))
         if not np.isfinite(r[k]):
             continue
@@ -335,33 +335,72 @@ def _segment(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return a[None, :] * (1 - t) + b[None, :] * t
 
 
-def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> DrawingPlan:
-    """Strokes, junctions and free ends of a line drawing (thesis chapter 3), in no set order.
+@dataclass
+class _Chains:
+    """Skeleton edges cut back where they enter a junction region, and what lies at their ends."""
 
-    Stroke ``id``s follow the top-to-bottom, left-to-right position of the stroke's first
-    point; tangents are outward unit Bezier tangents; every node lists the stroke ends that
-    *end* there (a stroke that passes through a junction has no end there; those strokes are
-    listed in ``meta["junction_through"]``).
-    """
-    cfg = config or ExtractConfig()
+    points: dict[int, np.ndarray] = field(default_factory=dict)
+    """Edge id → (m, 2) xy points left after cutting."""
+    roots: dict[int, tuple[int | None, int | None]] = field(default_factory=dict)
+    """Edge id → the junction region (its root node id) at side 0 and side 1, or None."""
+    ends_at: dict[int, list[_End]] = field(default_factory=dict)
+    """Junction root → the cut chain ends inside its region."""
+
+    def end_xy(self, eid: int, side: int) -> np.ndarray:
+        p = self.points[eid]
+        return p[0] if side == 0 else p[-1]
+
+
+@dataclass
+class _Walk:
+    """Chains joined end to end by the links: one stroke before smoothing and node assignment."""
+
+    points: np.ndarray
+    first: tuple[int, int] | None
+    last: tuple[int, int] | None
+    closed: bool
+    through: list[int]
+    """Junction roots the walk passes through (linked across) rather than ends at."""
+    dot: bool = False
+
+
+_Link = dict[tuple[int, int], tuple[int, int]]
+"""Chain end (edge id, side) → the chain end it continues into."""
+
+
+def _ink_and_distance(drawing: Drawing, cfg: ExtractConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Denoised ink and its distance transform; an error where no ink would be left."""
     ink = np.asarray(drawing.ink, dtype=bool)
     if not ink.any():
         raise InputError(f"{drawing.source or 'drawing'}: no ink to extract")
     ink = denoise(ink, cfg)
     if not ink.any():
-        raise InputError(f"{drawing.source or 'drawing'}: only specks of ink (all removed as noise)")
+        raise InputError(f"{drawing.source or 'drawing'}: only specks of ink "
+                         "(all removed as noise)")
     dt = cv2.distanceTransform(np.pad(ink, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
-    skel = skeletonize(ink)
-    width_all = _line_width(dt, skel)
+    return ink, dt
+
+
+def _pruned_graph(skel: np.ndarray, dt: np.ndarray, cfg: ExtractConfig) -> SkeletonGraph:
+    """The skeleton graph without spurs and corner stubs, degree-2 nodes merged away."""
     g = build_graph(skel)
     _dissolve_degree_two(g, _prune_spurs(g, dt, cfg))
     # after the first merge: a stub that hung off a branch point a few pixels away (two branch
     # points closer than a line width) now hangs off the junction it belongs to
     _dissolve_degree_two(g, _prune_corner_stubs(g, dt, cfg))
+    return g
 
+
+def _junction_regions(g: SkeletonGraph, dt: np.ndarray, cfg: ExtractConfig,
+                      ) -> tuple[dict[int, int], dict[int, tuple[np.ndarray, np.ndarray]]]:
+    """Union of the MICs at each junction's branch pixels (§3.3), merged where they swallow an
+    edge between two junctions: one region per group of branch nodes that are one junction.
+
+    Returns each junction node's region root, and per root the discs' centres (row, col) and
+    radii.
+    """
     junction_nodes = [n for n in g.nodes if n.kind == "branch" and g.degree(n.id) >= 3] \
         if cfg.reconnect else []
-    # --- junction regions: union of MICs at the branch pixels, merged where they swallow an edge
     uf = _UnionFind(len(g.nodes))
     discs: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for n in junction_nodes:
@@ -379,17 +418,17 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
         groups.setdefault(uf.find(nid), []).append(nid)
     gdisc = {root: (np.vstack([discs[m][0] for m in ms]), np.concatenate([discs[m][1] for m in ms]))
              for root, ms in groups.items()}
+    root_of = {nid: uf.find(nid) for nid in is_junction}
+    return root_of, gdisc
 
-    def jroot(nid: int) -> int | None:
-        return uf.find(nid) if nid in is_junction else None
 
-    # --- cut each edge where it enters a junction region; collect cut ends per junction
-    chains: dict[int, np.ndarray] = {}  # edge id -> (m, 2) float xy points after cutting
-    ends_at: dict[int, list[_End]] = {root: [] for root in groups}
-    edge_roots: dict[int, tuple[int | None, int | None]] = {}
+def _cut_chains(g: SkeletonGraph, root_of: dict[int, int],
+                gdisc: dict[int, tuple[np.ndarray, np.ndarray]]) -> _Chains:
+    """Cut each edge where it enters a junction region; collect the cut ends per junction."""
+    chains = _Chains(ends_at={root: [] for root in gdisc})
     for e in g.alive_edges():
         pix = e.pixels.astype(np.float64)
-        ru, rv = jroot(e.u), jroot(e.v)
+        ru, rv = root_of.get(e.u), root_of.get(e.v)
         keep = np.ones(len(pix), dtype=bool)
         if ru is not None:
             keep &= ~_cut_mask(pix, gdisc[ru], from_start=True)
@@ -398,30 +437,44 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
         if not keep.any():
             continue  # wholly inside a junction region
         kept = pix[keep]
-        chains[e.id] = kept[:, ::-1].copy()  # xy
-        edge_roots[e.id] = (ru, rv)
+        chains.points[e.id] = kept[:, ::-1].copy()  # xy
+        chains.roots[e.id] = (ru, rv)
         if ru is not None:
-            ends_at[ru].append(_End(e.id, 0))
+            chains.ends_at[ru].append(_End(e.id, 0))
         if rv is not None:
-            ends_at[rv].append(_End(e.id, 1))
+            chains.ends_at[rv].append(_End(e.id, 1))
+    return chains
 
-    # --- outward Bezier tangents at every chain end
-    win = float(np.clip(cfg.tangent_window_factor * width_all, cfg.tangent_window_min_px,
-                        cfg.tangent_window_max_px))
+
+def _region_centres(gdisc: dict[int, tuple[np.ndarray, np.ndarray]], mic_scale: float,
+                    ) -> tuple[dict[int, np.ndarray], dict[int, float]]:
+    """Per junction region its centre (xy, the discs' mean) and the radius that covers them."""
     centre: dict[int, np.ndarray] = {}
     radius: dict[int, float] = {}
-    for root in groups:
+    for root in gdisc:
         c_rc, r = gdisc[root]
         c = c_rc[:, ::-1].mean(axis=0)
         centre[root] = c
-        radius[root] = float((np.linalg.norm(c_rc[:, ::-1] - c, axis=1) + r / cfg.mic_scale).max())
+        radius[root] = float((np.linalg.norm(c_rc[:, ::-1] - c, axis=1) + r / mic_scale).max())
+    return centre, radius
+
+
+def _end_tangents(chains: _Chains, centre: dict[int, np.ndarray], width_all: float,
+                  cfg: ExtractConfig) -> dict[tuple[int, int], np.ndarray | None]:
+    """Outward Bezier tangent (§3.4) at every chain end, fitted over a window of skeleton.
+
+    At a junction the window may start beyond the cut (``tangent_skip_factor``), where the
+    skeleton is no longer pulled toward the other arms.
+    """
+    win = float(np.clip(cfg.tangent_window_factor * width_all, cfg.tangent_window_min_px,
+                        cfg.tangent_window_max_px))
     tangents: dict[tuple[int, int], np.ndarray | None] = {}
-    for eid, pts in chains.items():
+    for eid, pts in chains.points.items():
         s_all = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
         for side in (0, 1):
             seq = pts if side == 0 else pts[::-1]
             s = s_all if side == 0 else s_all[-1] - s_all[::-1]
-            root = edge_roots[eid][side]
+            root = chains.roots[eid][side]
             skip = cfg.tangent_skip_factor * width_all if root is not None else 0.0
             if s[-1] < skip + win:
                 skip = max(0.0, s[-1] - win)
@@ -432,16 +485,26 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
                 # a stub too short for a fit: it points away from the junction centre
                 window = np.vstack([centre[root][None], seq])
             tangents[(eid, side)] = end_tangent(window, cfg.bezier_degree, cfg.bezier_pin_ends)
+    return tangents
 
-    # --- junction centre: where the arms' tangent lines meet (least squares). The skeleton's
-    # branch point sits inside the ink blob, well behind the tip of an acute junction.
-    if cfg.centre_from_tangents:
-        for root, ends in ends_at.items():
-            _refine_centre(root, ends, chains, tangents, centre, radius)
 
-    # --- reconnection across each junction (Eqn 3.3–3.5)
-    link: dict[tuple[int, int], tuple[int, int]] = {}
-    for ends in ends_at.values():
+def _centres_from_tangents(chains: _Chains,
+                           tangents: dict[tuple[int, int], np.ndarray | None],
+                           centre: dict[int, np.ndarray], radius: dict[int, float]) -> None:
+    """Move each junction centre to where its arms' tangent lines meet (least squares).
+
+    The skeleton's branch point sits inside the ink blob, well behind the tip of an acute
+    junction.
+    """
+    for root, ends in chains.ends_at.items():
+        _refine_centre(root, ends, chains.points, tangents, centre, radius)
+
+
+def _link_ends(chains: _Chains, tangents: dict[tuple[int, int], np.ndarray | None],
+               g: SkeletonGraph, cfg: ExtractConfig) -> _Link:
+    """Reconnection across each junction (Eqn 3.3–3.5), and closed loops linked to themselves."""
+    link: _Link = {}
+    for ends in chains.ends_at.values():
         usable = [x for x in ends if tangents.get((x.edge, x.side)) is not None]
         if len(usable) < 2:
             continue
@@ -453,117 +516,118 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
             link[(b.edge, b.side)] = (a.edge, a.side)
 
     # a chain that starts and ends on the same non-junction node is a closed loop
-    for eid, (ru, rv) in edge_roots.items():
+    for eid, (ru, rv) in chains.roots.items():
         e = g.edges[eid]
         if e.u == e.v and ru is None and rv is None:
             link[(eid, 0)] = (eid, 1)
             link[(eid, 1)] = (eid, 0)
+    return link
 
-    # --- assemble strokes by following links
+
+def _walk(chains: _Chains, link: _Link, used: set[int], eid: int, side: int) -> _Walk:
+    """Follow chains from end (eid, side) onward until a non-linked end, gaps filled straight."""
+    pieces: list[np.ndarray] = []
+    through: list[int] = []
+    first = (eid, side)
+    cur = (eid, side)
+    closed = False
+    while True:
+        e, s = cur
+        used.add(e)
+        pts = chains.points[e] if s == 0 else chains.points[e][::-1]
+        if pieces:
+            pieces.append(_segment(pieces[-1][-1], pts[0]))
+        pieces.append(pts)
+        out = (e, 1 - s)
+        nxt = link.get(out)
+        if nxt is None:
+            last = out
+            break
+        root = chains.roots[e][1 - s]
+        if root is not None:
+            through.append(root)
+        if nxt == first:
+            pieces.append(_segment(pieces[-1][-1], pieces[0][0]))
+            closed = True
+            last = out
+            break
+        if nxt[0] in used:
+            last = out
+            break
+        cur = nxt
+    return _Walk(np.vstack(pieces), first, last, closed, through)
+
+
+def _assemble_walks(chains: _Chains, link: _Link, g: SkeletonGraph) -> list[_Walk]:
+    """Every chain on exactly one walk: from the unlinked ends top-left first, then around the
+    closed cycles of links that remain; each isolated dot is a one-point walk."""
     used: set[int] = set()
-    raw: list[dict[str, Any]] = []
+    walks: list[_Walk] = []
 
-    def end_xy(eid: int, side: int) -> np.ndarray:
-        p = chains[eid]
-        return p[0] if side == 0 else p[-1]
-
-    def walk(eid: int, side: int) -> dict[str, Any]:
-        """Follow chains from end (eid, side) onward until a non-linked end."""
-        pieces: list[np.ndarray] = []
-        through: list[int] = []
-        first = (eid, side)
-        cur = (eid, side)
-        closed = False
-        while True:
-            e, s = cur
-            used.add(e)
-            pts = chains[e] if s == 0 else chains[e][::-1]
-            if pieces:
-                pieces.append(_segment(pieces[-1][-1], pts[0]))
-            pieces.append(pts)
-            out = (e, 1 - s)
-            nxt = link.get(out)
-            if nxt is None:
-                last = out
-                break
-            root = edge_roots[e][1 - s]
-            if root is not None:
-                through.append(root)
-            if nxt == first:
-                pieces.append(_segment(pieces[-1][-1], pieces[0][0]))
-                closed = True
-                last = out
-                break
-            if nxt[0] in used:
-                last = out
-                break
-            cur = nxt
-        return {"points": np.vstack(pieces), "first": first, "last": last, "closed": closed,
-                "through": through}
-
-    def terminal_order(eid: int, side: int) -> tuple[float, float]:
-        p = end_xy(eid, side)
+    def terminal_order(es: tuple[int, int]) -> tuple[float, float]:
+        p = chains.end_xy(*es)
         return (float(p[1]), float(p[0]))
 
-    starts = [(eid, side) for eid in chains for side in (0, 1) if (eid, side) not in link]
-    starts.sort(key=lambda es: terminal_order(*es))
+    starts = [(eid, side) for eid in chains.points for side in (0, 1) if (eid, side) not in link]
+    starts.sort(key=terminal_order)
     for eid, side in starts:
         if eid in used:
             continue
-        raw.append(walk(eid, side))
-    for eid in sorted(chains):  # what remains lies on closed cycles of links or loops
+        walks.append(_walk(chains, link, used, eid, side))
+    for eid in sorted(chains.points):  # what remains lies on closed cycles of links or loops
         if eid in used:
             continue
-        raw.append(walk(eid, 0))
+        walks.append(_walk(chains, link, used, eid, 0))
     for n in g.nodes:  # isolated dots: a one-point stroke
         if n.kind == "dot":
             xy = n.pixels[:, ::-1].astype(np.float64)
-            raw.append({"points": xy, "first": None, "last": None, "closed": False,
-                        "through": [], "dot": True})
+            walks.append(_Walk(xy, None, None, False, [], dot=True))
+    return walks
 
-    # --- strokes and nodes
-    strokes: list[Stroke] = []
-    junctions: list[Junction] = []
-    jid_of_root = {root: k for k, root in enumerate(sorted(groups, key=lambda r: (centre[r][1], centre[r][0])))}
-    for root, k in sorted(jid_of_root.items(), key=lambda t: t[1]):
-        junctions.append(Junction(k, centre[root], radius[root], "junction", []))
-    through_map: dict[int, list[int]] = {}
-    order = sorted(range(len(raw)), key=lambda i: (raw[i]["points"][0][1], raw[i]["points"][0][0]))
-    for sid, i in enumerate(order):
-        r = raw[i]
-        pts = r["points"]
-        closed = r["closed"]
-        dot = r.get("dot", False)
-        t_start = None if closed or dot else tangents.get(r["first"])
-        t_end = None if closed or dot else tangents.get(r["last"])
-        start_root = None if closed or dot else edge_roots[r["first"][0]][r["first"][1]]
-        end_root = None if closed or dot else edge_roots[r["last"][0]][r["last"][1]]
-        if cfg.join_unpaired_to_centre and not closed:
-            if start_root is not None and np.linalg.norm(pts[0] - centre[start_root]) > 0.5:
-                pts = np.vstack([_segment(pts[0], centre[start_root])[::-1], pts])
-            if end_root is not None and np.linalg.norm(pts[-1] - centre[end_root]) > 0.5:
-                pts = np.vstack([pts, _segment(pts[-1], centre[end_root])])
-        pts = _smooth(pts, cfg.smooth_window, closed)
-        sk = np.clip(np.round(pts[:, ::-1]).astype(int), 0, np.array(skel.shape) - 1)
-        dvals = dt[sk[:, 0], sk[:, 1]]
-        width = float(max(1.0, 2.0 * np.median(dvals[dvals > 0]) - 1.0)) if (dvals > 0).any() else width_all
-        st = Stroke(id=sid, points=pts, closed=closed, width_px=width,
-                    start_tangent=t_start, end_tangent=t_end)
-        for root in r["through"]:
-            through_map.setdefault(jid_of_root[root], []).append(sid)
-        if not closed:
-            for which, root in (("start", start_root), ("end", end_root)):
-                if root is not None:
-                    j = junctions[jid_of_root[root]]
-                    j.ends.append((sid, which))
-                    nid = j.id
-                else:
-                    nid = -1  # free end: filled in below
-                if which == "start":
-                    st.start_node = nid
-                else:
-                    st.end_node = nid
-        strokes.append(st)
+
+def _walk_stroke(sid: int, w: _Walk, chains: _Chains,
+                 tangents: dict[tuple[int, int], np.ndarray | None],
+                 centre: dict[int, np.ndarray], dt: np.ndarray, width_all: float,
+                 cfg: ExtractConfig) -> tuple[Stroke, int | None, int | None]:
+    """Stroke ``sid`` along a walk, and the junction roots at its start and end (or None).
+
+    An end left unpaired at a junction is extended to the centre; the points are smoothed; the
+    width is the stroke's own, from the distance transform along it.
+    """
+    pts = w.points
+    closed = w.closed
+    bare = closed or w.dot
+    t_start = None if bare else tangents.get(w.first)
+    t_end = None if bare else tangents.get(w.last)
+    start_root = None if bare else chains.roots[w.first[0]][w.first[1]]
+    end_root = None if bare else chains.roots[w.last[0]][w.last[1]]
+    if cfg.join_unpaired_to_centre and not closed:
+        if start_root is not None and np.linalg.norm(pts[0] - centre[start_root]) > 0.5:
+            pts = np.vstack([_segment(pts[0], centre[start_root])[::-1], pts])
+        if end_root is not None and np.linalg.norm(pts[-1] - centre[end_root]) > 0.5:
+            pts = np.vstack([pts, _segment(pts[-1], centre[end_root])])
+    pts = _smooth(pts, cfg.smooth_window, closed)
+    sk = np.clip(np.round(pts[:, ::-1]).astype(int), 0, np.array(dt.shape) - 1)
+    dvals = dt[sk[:, 0], sk[:, 1]]
+    width = float(max(1.0, 2.0 * np.median(dvals[dvals > 0]) - 1.0)) if (dvals > 0).any() \
+        else width_all
+    st = Stroke(id=sid, points=pts, closed=closed, width_px=width,
+                start_tangent=t_start, end_tangent=t_end)
+    return st, start_root, end_root
+
+
+def _junctions(centre: dict[int, np.ndarray], radius: dict[int, float],
+               ) -> tuple[list[Junction], dict[int, int]]:
+    """One junction node per region, numbered top-to-bottom, left-to-right; and root → id."""
+    jid_of_root = {root: k for k, root in
+                   enumerate(sorted(centre, key=lambda r: (centre[r][1], centre[r][0])))}
+    junctions = [Junction(k, centre[root], radius[root], "junction", [])
+                 for root, k in sorted(jid_of_root.items(), key=lambda t: t[1])]
+    return junctions, jid_of_root
+
+
+def _add_free_ends(strokes: list[Stroke], junctions: list[Junction], dt: np.ndarray) -> None:
+    """A ``free_end`` node at every open stroke end that is not at a junction (node id -1)."""
     nid = len(junctions)
     for st in strokes:
         if st.closed:
@@ -572,7 +636,7 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
             if (st.start_node if which == "start" else st.end_node) != -1:
                 continue
             p = st.start if which == "start" else st.end
-            rc = np.clip(np.round(p[::-1]).astype(int), 0, np.array(skel.shape) - 1)
+            rc = np.clip(np.round(p[::-1]).astype(int), 0, np.array(dt.shape) - 1)
             r = float(max(0.5, dt[rc[0], rc[1]] - 0.5))
             junctions.append(Junction(nid, p, r, "free_end", [(st.id, which)]))
             if which == "start":
@@ -580,6 +644,65 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
             else:
                 st.end_node = nid
             nid += 1
+
+
+def _strokes_and_nodes(walks: list[_Walk], chains: _Chains,
+                       tangents: dict[tuple[int, int], np.ndarray | None],
+                       centre: dict[int, np.ndarray], radius: dict[int, float],
+                       dt: np.ndarray, width_all: float, cfg: ExtractConfig,
+                       ) -> tuple[list[Stroke], list[Junction], dict[int, list[int]]]:
+    """Strokes numbered by the position of their first point, the junction and free-end nodes
+    listing the stroke ends there, and per junction id the strokes passing through it."""
+    junctions, jid_of_root = _junctions(centre, radius)
+    strokes: list[Stroke] = []
+    through_map: dict[int, list[int]] = {}
+    order = sorted(range(len(walks)), key=lambda i: (walks[i].points[0][1], walks[i].points[0][0]))
+    for sid, i in enumerate(order):
+        w = walks[i]
+        st, start_root, end_root = _walk_stroke(sid, w, chains, tangents, centre, dt, width_all,
+                                                cfg)
+        for root in w.through:
+            through_map.setdefault(jid_of_root[root], []).append(sid)
+        if not w.closed:
+            for which, root in (("start", start_root), ("end", end_root)):
+                if root is not None:
+                    j = junctions[jid_of_root[root]]
+                    j.ends.append((sid, which))
+                    nid = j.id
+                else:
+                    nid = -1  # free end: filled in by _add_free_ends
+                if which == "start":
+                    st.start_node = nid
+                else:
+                    st.end_node = nid
+        strokes.append(st)
+    _add_free_ends(strokes, junctions, dt)
+    return strokes, junctions, through_map
+
+
+def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> DrawingPlan:
+    """Strokes, junctions and free ends of a line drawing (thesis chapter 3), in no set order.
+
+    Stroke ``id``s follow the top-to-bottom, left-to-right position of the stroke's first
+    point; tangents are outward unit Bezier tangents; every node lists the stroke ends that
+    *end* there (a stroke that passes through a junction has no end there; those strokes are
+    listed in ``meta["junction_through"]``).
+    """
+    cfg = config or ExtractConfig()
+    ink, dt = _ink_and_distance(drawing, cfg)
+    skel = skeletonize(ink)
+    width_all = _line_width(dt, skel)
+    g = _pruned_graph(skel, dt, cfg)
+    root_of, gdisc = _junction_regions(g, dt, cfg)
+    chains = _cut_chains(g, root_of, gdisc)
+    centre, radius = _region_centres(gdisc, cfg.mic_scale)
+    tangents = _end_tangents(chains, centre, width_all, cfg)
+    if cfg.centre_from_tangents:
+        _centres_from_tangents(chains, tangents, centre, radius)
+    link = _link_ends(chains, tangents, g, cfg)
+    walks = _assemble_walks(chains, link, g)
+    strokes, junctions, through_map = _strokes_and_nodes(walks, chains, tangents, centre, radius,
+                                                         dt, width_all, cfg)
     return DrawingPlan(
         image_shape=drawing.shape, px_per_mm=drawing.px_per_mm, strokes=strokes,
         junctions=junctions, source=drawing.source,

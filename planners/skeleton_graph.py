@@ -18,6 +18,9 @@ _OFFSETS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)
 
 @dataclass
 class Node:
+    """A free end, a branch-pixel cluster, an isolated dot, or the seam of a free loop
+    (extraction relabels the nodes it merges away)."""
+
     id: int
     kind: str  # "end" (degree 1), "branch" (cluster of degree >= 3 pixels), "dot", "loop"
     pixels: np.ndarray  # (k, 2) row, col
@@ -30,6 +33,9 @@ class Node:
 
 @dataclass
 class Edge:
+    """A pixel chain between two nodes; pruning marks it dead rather than deleting it, so
+    edge ids stay list indices."""
+
     id: int
     u: int
     v: int
@@ -46,6 +52,8 @@ class Edge:
 
 @dataclass
 class SkeletonGraph:
+    """Nodes and edges of one skeleton; only alive edges count as incident."""
+
     shape: tuple[int, int]
     nodes: list[Node]
     edges: list[Edge]
@@ -60,8 +68,25 @@ class SkeletonGraph:
         return sum(2 if e.u == e.v else 1 for e in self.incident(nid))
 
 
-def build_graph(skel: np.ndarray) -> SkeletonGraph:
-    """Trace an 8-connected skeleton (bool (H, W)) into a :class:`SkeletonGraph`."""
+@dataclass
+class _Pixels:
+    """The skeleton's pixels, numbered 0..n-1 in raster order, with their 8-neighbours."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    index: np.ndarray
+    """Flat position in the 1-px padded image → pixel number (-1 off the skeleton)."""
+    padded_width: int
+    nbrs: list[list[int]]
+    deg: np.ndarray
+
+    def number(self, r: int, c: int) -> int:
+        """Pixel number of (row, col)."""
+        return int(self.index[(r + 1) * self.padded_width + c + 1])
+
+
+def _pixels(skel: np.ndarray) -> _Pixels:
+    """Number the skeleton pixels and list their neighbours (CSR, then per-pixel lists)."""
     h, w = skel.shape
     pad = np.zeros((h + 2, w + 2), dtype=bool)
     pad[1:-1, 1:-1] = skel
@@ -70,7 +95,6 @@ def build_graph(skel: np.ndarray) -> SkeletonGraph:
     n = len(flat)
     index = np.full(pad.size, -1, dtype=np.int64)
     index[flat] = np.arange(n)
-    # CSR neighbour lists
     src_l, dst_l = [], []
     for dr, dc in _OFFSETS:
         nb = flat + dr * wp + dc
@@ -83,19 +107,21 @@ def build_graph(skel: np.ndarray) -> SkeletonGraph:
     src, dst = src[order], dst[order]
     deg = np.bincount(src, minlength=n)
     ptr = np.concatenate([[0], np.cumsum(deg)])
-    rows = flat // wp - 1
-    cols = flat % wp - 1
     nbrs: list[list[int]] = [[] for _ in range(n)]
     dst_list = dst.tolist()
     ptr_list = ptr.tolist()
     for i in range(n):
         nbrs[i] = dst_list[ptr_list[i]:ptr_list[i + 1]]
-    deg_list = deg.tolist()
+    return _Pixels(flat // wp - 1, flat % wp - 1, index, wp, nbrs, deg)
 
-    # node pixels: clusters of branch pixels, single end pixels, isolated dots
-    node_of = np.full(n, -1, dtype=np.int64)
+
+def _nodes(px: _Pixels, shape: tuple[int, int]) -> tuple[list[Node], list[int]]:
+    """Nodes: clusters of branch pixels, then single end pixels and isolated dots; and the node
+    of every pixel (-1 for the interior pixels of edges)."""
+    rows, cols, deg = px.rows, px.cols, px.deg
+    node_of = np.full(len(deg), -1, dtype=np.int64)
     nodes: list[Node] = []
-    branch = np.zeros((h, w), dtype=bool)
+    branch = np.zeros(shape, dtype=bool)
     bidx = np.nonzero(deg >= 3)[0]
     branch[rows[bidx], cols[bidx]] = True
     lab, nlab = ndimage.label(branch, structure=np.ones((3, 3), dtype=bool))
@@ -113,33 +139,42 @@ def build_graph(skel: np.ndarray) -> SkeletonGraph:
         nid = len(nodes)
         node_of[i] = nid
         nodes.append(Node(nid, "end" if deg[i] == 1 else "dot", np.array([[rows[i], cols[i]]])))
-    node_of_list = node_of.tolist()
+    return nodes, node_of.tolist()
 
-    edges: list[Edge] = []
-    visited = bytearray(n)  # interior (degree-2) pixels already on an edge
-    done_steps: set[tuple[int, int]] = set()
 
-    def add_edge(path: list[int], u: int, v: int, loop: bool = False) -> None:
-        eid = len(edges)
-        pix = np.stack([rows[path], cols[path]], axis=1)
-        edges.append(Edge(eid, u, v, pix, loop=loop))
+def _add_edge(nodes: list[Node], edges: list[Edge], px: _Pixels, path: list[int], u: int,
+              v: int, loop: bool = False) -> None:
+    """Append the edge along ``path`` (pixel numbers) and list it at both its nodes."""
+    eid = len(edges)
+    pix = np.stack([px.rows[path], px.cols[path]], axis=1)
+    edges.append(Edge(eid, u, v, pix, loop=loop))
+    nodes[u].edges.append(eid)
+    if v != u:
+        nodes[v].edges.append(eid)
+    else:
         nodes[u].edges.append(eid)
-        if v != u:
-            nodes[v].edges.append(eid)
-        else:
-            nodes[u].edges.append(eid)
 
+
+def _trace_node_edges(px: _Pixels, nodes: list[Node], node_of: list[int],
+                      edges: list[Edge]) -> bytearray:
+    """Walk out of every node along each neighbour to the next node; each chain once.
+
+    Returns the interior (degree-2) pixels that now lie on an edge.
+    """
+    nbrs = px.nbrs
+    visited = bytearray(len(nbrs))
+    done_steps: set[tuple[int, int]] = set()
     for node in list(nodes):
         if node.kind == "dot":
             continue
-        members = [int(index[(r + 1) * wp + c + 1]) for r, c in node.pixels]
+        members = [px.number(r, c) for r, c in node.pixels]
         for p in members:
             for q in nbrs[p]:
-                if node_of_list[q] == node.id or (p, q) in done_steps:
+                if node_of[q] == node.id or (p, q) in done_steps:
                     continue
                 path = [p, q]
                 prev, cur = p, q
-                while node_of_list[cur] < 0:
+                while node_of[cur] < 0:
                     visited[cur] = 1
                     a, b = nbrs[cur]
                     nxt = b if a == prev else a
@@ -147,13 +182,20 @@ def build_graph(skel: np.ndarray) -> SkeletonGraph:
                     path.append(cur)
                 done_steps.add((cur, prev))
                 done_steps.add((p, q))
-                v = node_of_list[cur]
+                v = node_of[cur]
                 if v == node.id and len(path) <= 4:
                     continue  # a pixel triangle hanging off a branch cluster, not a loop
-                add_edge(path, node.id, v)
-    # closed loops with no node on them
-    for i in range(n):
-        if deg_list[i] == 2 and not visited[i] and node_of_list[i] < 0:
+                _add_edge(nodes, edges, px, path, node.id, v)
+    return visited
+
+
+def _trace_free_loops(px: _Pixels, nodes: list[Node], node_of: list[int], edges: list[Edge],
+                      visited: bytearray) -> None:
+    """Closed loops with no node on them: each gets a ``loop`` node and an edge to itself."""
+    nbrs = px.nbrs
+    deg_list = px.deg.tolist()
+    for i in range(len(nbrs)):
+        if deg_list[i] == 2 and not visited[i] and node_of[i] < 0:
             path = [i]
             visited[i] = 1
             prev, cur = i, nbrs[i][0]
@@ -165,6 +207,16 @@ def build_graph(skel: np.ndarray) -> SkeletonGraph:
                 prev, cur = cur, nxt
             path.append(i)
             nid = len(nodes)
-            nodes.append(Node(nid, "loop", np.array([[rows[i], cols[i]]])))
-            add_edge(path, nid, nid, loop=True)
+            nodes.append(Node(nid, "loop", np.array([[px.rows[i], px.cols[i]]])))
+            _add_edge(nodes, edges, px, path, nid, nid, loop=True)
+
+
+def build_graph(skel: np.ndarray) -> SkeletonGraph:
+    """Trace an 8-connected skeleton (bool (H, W)) into a :class:`SkeletonGraph`."""
+    h, w = skel.shape
+    px = _pixels(skel)
+    nodes, node_of = _nodes(px, (h, w))
+    edges: list[Edge] = []
+    visited = _trace_node_edges(px, nodes, node_of, edges)
+    _trace_free_loops(px, nodes, node_of, edges, visited)
     return SkeletonGraph((h, w), nodes, edges)

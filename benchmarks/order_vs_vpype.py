@@ -6,9 +6,10 @@ vpype is not a dependency: run this in an environment that has it,
     python benchmarks/order_vs_vpype.py
 
 The instances are planners.bench's *report* instances (random strokes of 100/150/200, and 251
-true strokes of 20 KanjiVG characters); the solver's kick budget was chosen on the tune ones. vpype keeps the first line first, robodraw picks its first stroke
-freely (as a robot starting from its park position would); pen-up travel is the plain distance
-in px. Times are wall-clock medians of 3 runs in this process.
+true strokes of 20 KanjiVG characters); the solver's kick budget was chosen on the tune ones.
+vpype keeps the first line first, robodraw picks its first stroke freely (as a robot starting
+from its park position would); pen-up travel is the plain distance in px. Times are wall-clock
+medians of 3 runs in this process.
 """
 
 from __future__ import annotations
@@ -52,7 +53,8 @@ def main() -> None:
         ours = path_cost(s, e, o, f)
         greedy, tg = _vpype_travel(s, e, two_opt=False)
         two, t2 = _vpype_travel(s, e, two_opt=True)
-        rows.append({"strokes": len(s), "robodraw_px": round(ours, 1), "robodraw_s": round(float(np.median(times)), 3),
+        rows.append({"strokes": len(s), "robodraw_px": round(ours, 1),
+                     "robodraw_s": round(float(np.median(times)), 3),
                      "vpype_greedy_px": round(greedy, 1), "vpype_greedy_s": round(tg, 3),
                      "vpype_2opt_px": round(two, 1), "vpype_2opt_s": round(t2, 3),
                      "robodraw_vs_vpype_2opt": round(ours / two, 4)})

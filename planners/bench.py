@@ -8,8 +8,8 @@ Every figure is on a *report* split, never on the data its settings were chosen 
 - ``extract_recovered_whole`` / ``..._theta10`` / ``naive_recovered_whole``: fraction of true
   strokes recovered whole by one extracted stroke at the default θ_thre, at the thesis's 10°,
   and for the naive skeleton graph; ``extract_junction_recall`` / ``_precision`` (pooled over
-  drawings). The report split (``planners.extract_corpus``): 87 KanjiVG characters not in the tune set,
-  rendered with 3–12 px lines, overshooting / short ends, wobble and blur, plus Kai glyphs of
+  drawings). The report split (``planners.extract_corpus``): 87 KanjiVG characters not in the
+  tune set, rendered with 3–12 px lines, overshooting / short ends, wobble and blur, plus Kai glyphs of
   further characters when hanzi-writer-data is installed; per source in
   ``extract_<source>_whole_recall_precision``.
 - ``order_vs_optimum``: worst ratio, over ≥ 3 instances of ≥ 100 strokes, of the ``best``
@@ -30,7 +30,8 @@ from planners.order import OrderConfig, path_cost, solve_best, solve_ce
 from planners.order_travel import greedy_order
 
 
-def random_instance(n: int, rng: np.random.Generator, size: float = 580.0) -> tuple[np.ndarray, np.ndarray]:
+def random_instance(n: int, rng: np.random.Generator,
+                    size: float = 580.0) -> tuple[np.ndarray, np.ndarray]:
     """``n`` directed strokes (start, end) of 5–60 px at random on a size × size sheet."""
     s = rng.uniform(0, size, (n, 2))
     ang = rng.uniform(0, 2 * np.pi, n)
@@ -39,7 +40,8 @@ def random_instance(n: int, rng: np.random.Generator, size: float = 580.0) -> tu
     return s, e
 
 
-def kanji_sheet_instance(chars: str, cols: int = 5, cell: float = 116.0) -> tuple[np.ndarray, np.ndarray]:
+def kanji_sheet_instance(chars: str, cols: int = 5,
+                         cell: float = 116.0) -> tuple[np.ndarray, np.ndarray]:
     """The true strokes of KanjiVG characters on a grid (calligraphy: direction fixed)."""
     from planners.ground_truth import kanji_strokes
 
@@ -123,7 +125,8 @@ def _order_figures(quick: bool) -> dict:
 
 
 def _extract_figures(quick: bool) -> dict:
-    """Extraction on the *report* split (settings were chosen on *tune*, planners.extract_corpus)."""
+    """Extraction on the *report* split (settings were chosen on *tune*,
+    planners.extract_corpus)."""
     from planners.extract import ExtractConfig
     from planners.extract_corpus import REPORT_CHARS, evaluate, kai_corpus, split_corpus
 
@@ -144,14 +147,16 @@ def _extract_figures(quick: bool) -> dict:
         "extract_junction_precision": round(default.junction_precision, 4),
         "extract_split": "report",
         "extract_corpus": {"kanjivg_varied": len(kv), "kai_glyphs": len(kai),
-                           "true_strokes": default.n_strokes, "true_junctions": default.n_junctions},
+                           "true_strokes": default.n_strokes,
+                           "true_junctions": default.n_junctions},
         "extract_theta_default_deg": ExtractConfig().theta_thre_deg,
     }
     for name, part in (("kanjivg", kv), ("kai", kai)):
         if part:
             sc = evaluate(part, ExtractConfig())
             out[f"extract_{name}_whole_recall_precision"] = [
-                round(sc.recovered, 4), round(sc.junction_recall, 4), round(sc.junction_precision, 4)]
+                round(sc.recovered, 4), round(sc.junction_recall, 4),
+                round(sc.junction_precision, 4)]
     return out
 
 

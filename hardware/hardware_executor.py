@@ -35,7 +35,14 @@ from hardware.errors import (
     SafetyError,
 )
 from hardware.profile import HardwareProfile
-from hardware.program import MachineRates, build_program, emitted_axes, lift_line, park_line
+from hardware.program import (
+    MachineRates,
+    Program,
+    build_program,
+    emitted_axes,
+    lift_line,
+    park_line,
+)
 from hardware.protocol import ALARMS, AXES, CRITICAL_ALARMS, Status, describe_alarm
 from hardware.safety import SafetyEnvelope
 from hardware.serial_log import SerialLog
@@ -43,6 +50,10 @@ from hardware.sheet import render_sheet
 from planners.types import DrawingPlan
 from robodraw_env.executor import Execution
 from robodraw_env.vision.layout import SheetLayout
+
+
+class _Refusal(Exception):
+    """The plan or the controller is not fit to draw: nothing was sent (the message says why)."""
 
 
 class HardwareExecutor:
@@ -198,24 +209,37 @@ class HardwareExecutor:
             raise HardwareError(f"serial port {d.port}: work offsets still active after clearing: {left}")
 
     def execute(self, plan: DrawingPlan, rng: np.random.Generator) -> Execution:
+        """Check, stream, wait, photograph (see the module docstring); ``rng`` is unused."""
         t0 = time.perf_counter()
         layout = self.layout_for(plan)
         info: dict[str, Any] = {"backend": "hardware", "port": self.driver.port,
                                 "lines_sent": 0, "lines_total": 0}
         try:
+            program, limit = self._prepare(plan, info)
+        except _Refusal as refusal:
+            return self._refused(layout, str(refusal), info)
+        self._begin(program, info)
+        reason = self._stream(program, limit, info)
+        return self._finish(layout, reason, info, t0)
+
+    def _prepare(self, plan: DrawingPlan, info: dict[str, Any]) -> tuple[Program, float]:
+        """Everything that must hold before a byte of the program is sent: the plan inside
+        the envelope, the controller connected and Idle with its offsets handled, the
+        program's own lines re-checked. Returns it and its time limit; raises _Refusal."""
+        try:
             self.envelope.check_plan(plan, self.profile)
         except SafetyError as exc:
-            return self._refused(layout, f"safety refusal: {exc}", info)
+            raise _Refusal(f"safety refusal: {exc}") from exc
         try:
             st = self.connect()
             self._offsets()
             start = st.mpos
         except HardwareError as exc:
-            return self._refused(layout, f"not connected: {exc}", info)
+            raise _Refusal(f"not connected: {exc}") from exc
         try:
             axes = emitted_axes(plan, self.profile, self.driver.info.build.axes, start)
         except SafetyError as exc:
-            return self._refused(layout, f"safety refusal: {exc}", info)
+            raise _Refusal(f"safety refusal: {exc}") from exc
         program = build_program(plan, self.profile, start, axes)
         info["lines_total"] = len(program.lines)
         info["motion_lines_total"] = len(program.motion_lines)
@@ -225,7 +249,11 @@ class HardwareExecutor:
         try:
             self.envelope.check_program(program.lines)
         except SafetyError as exc:
-            return self._refused(layout, f"safety refusal: {exc}", info)
+            raise _Refusal(f"safety refusal: {exc}") from exc
+        return program, limit
+
+    def _begin(self, program: Program, info: dict[str, Any]) -> None:
+        """Count the execution, let the operator lay a sheet, open its wire log."""
         self.executions += 1
         if self.on_new_sheet is not None:
             self.on_new_sheet(self.executions)
@@ -233,7 +261,10 @@ class HardwareExecutor:
             info["transcript"] = str(self.serial_log.begin(self.executions, program.text))
             self.driver.transcript = self.serial_log.record
 
-        reason = ""
+    def _stream(self, program: Program, limit: float, info: dict[str, Any]) -> str:
+        """Stream the program and wait until the controller is Idle. Returns "" when the
+        drawing finished, else why it stopped, after making the machine as safe as the alarm
+        policy allows. Ctrl-C is re-raised after the hold and lift."""
 
         def acked(n: int, _line: object) -> None:
             info["lines_sent"] = n
@@ -242,51 +273,57 @@ class HardwareExecutor:
             deadline = time.monotonic() + limit
             self.driver.stream(program.lines, on_ack=acked, deadline=deadline)
             # the ok to M2 came after the queued motion; Idle with an empty planner confirms it
-            final = self.driver.wait_idle(max(1.0, deadline - time.monotonic()) + 5.0, "the drawing to finish")
+            wait = max(1.0, deadline - time.monotonic()) + 5.0
+            final = self.driver.wait_idle(wait, "the drawing to finish")
             info["final_state"] = final.text
         except KeyboardInterrupt:
-            # Ctrl-C is the operator's stop: hold, lift, then stop the whole run (not just
-            # this execution: an evaluation would otherwise start drawing the next episode)
-            self.driver.estop()
-            clause = self._after_stop() if self.profile.lift_after_estop else ""
-            print(f"robodraw: interrupted; feed hold sent to {self.driver.port}{clause}",
-                  file=sys.stderr, flush=True)
-            if self.serial_log is not None:
-                self.serial_log.end({"aborted": True, "reason": f"interrupted (Ctrl-C){clause}"})
-                self.driver.transcript = None
+            self._interrupted()
             raise
         except EmergencyStop as exc:
-            reason = f"e-stop: {exc}"
             if self.profile.lift_after_estop:
-                reason += self._after_stop()
-            else:
-                reason += "; brush left where it stopped (lift_after_estop is false)"
+                return f"e-stop: {exc}" + self._after_stop()
+            return f"e-stop: {exc}; brush left where it stopped (lift_after_estop is false)"
         except ControllerError as exc:
-            reason = f"controller: {exc}"
-            reason += self._after_controller_error(exc)
+            return f"controller: {exc}" + self._after_controller_error(exc)
         except ControllerHeld as exc:
-            reason = f"hold: {exc}" + self._after_stop()
+            return f"hold: {exc}" + self._after_stop()
         except MotionTimeout as exc:
-            reason = f"timeout: {exc} (time limit {limit:.0f} s from the program's length and feeds)"
-            reason += self._after_stop()
+            return (f"timeout: {exc} (time limit {limit:.0f} s from the program's length and feeds)"
+                    + self._after_stop())
         except ConnectionLost as exc:
-            reason = f"connection lost: {exc}"
-            reason += self._lift_clause_gone()
+            return f"connection lost: {exc}" + self._lift_clause_gone()
         except SafetyError as exc:  # the driver's own re-check: should never trigger
-            reason = f"safety refusal by the driver: {exc}"
-            reason += self._after_stop()
+            return f"safety refusal by the driver: {exc}" + self._after_stop()
+        return ""
+
+    def _interrupted(self) -> None:
+        """Ctrl-C is the operator's stop: hold, lift, then stop the whole run (not just this
+        execution: an evaluation would otherwise start drawing the next episode)."""
+        self.driver.estop()
+        clause = self._after_stop() if self.profile.lift_after_estop else ""
+        print(f"robodraw: interrupted; feed hold sent to {self.driver.port}{clause}",
+              file=sys.stderr, flush=True)
+        if self.serial_log is not None:
+            self.serial_log.end({"aborted": True, "reason": f"interrupted (Ctrl-C){clause}"})
+            self.driver.transcript = None
+
+    def _finish(self, layout: SheetLayout, reason: str, info: dict[str, Any],
+                t0: float) -> Execution:
+        """Photograph the parked sheet, close the wire log, and report the execution."""
         captured, source = self._photograph(layout)
         if source != "camera":
             reason = f"{reason}; {source}" if reason else source
         if self.serial_log is not None:
             self.serial_log.end({"aborted": bool(reason), "reason": reason,
-                                 "lines_sent": info["lines_sent"], "lines_total": info["lines_total"]})
+                                 "lines_sent": info["lines_sent"],
+                                 "lines_total": info["lines_total"]})
             self.driver.transcript = None
         info["captured_source"] = "camera" if source == "camera" else "placeholder"
         info["seconds"] = time.perf_counter() - t0
         if self.driver.last_status is not None:
             info["last_reported_position"] = list(self.driver.last_status.mpos)
-        return Execution(captured=captured, layout=layout, aborted=bool(reason), reason=reason, info=info)
+        return Execution(captured=captured, layout=layout, aborted=bool(reason), reason=reason,
+                         info=info)
 
     def close(self) -> None:
         if self.driver.is_open:

@@ -1,6 +1,8 @@
-"""The issue's target: the bundled tiger, the shipped example profile (port changed), a
-3-execution episode on the emulator with grblHAL's planner and motion timing (scaled 20x
-here; ``robodraw bench --only hardware`` runs it at real timing)."""
+"""A whole episode on the emulator: the bundled tiger drawn three times with the shipped
+example profile (only the port changed), under grblHAL's planner buffer and motion timing
+(20x faster here; ``robodraw bench --only hardware`` runs it at real timing). Every execution
+completes, the planner really fills, each M2's ok waits for the queued motion, and no byte
+outside the envelope or the controller's axes is sent."""
 
 from __future__ import annotations
 

@@ -149,7 +149,10 @@ def test_hard_limit_alarm_stops_without_unlocking(frames: Path, streaming: str) 
         n = len(emu.log)
         again = ex.execute(small_plan(), RNG)
         assert again.aborted and "not Idle" in again.reason and "ALARM:1" in again.reason
-        assert emu.motion_lines() == [ln for ln in emu.motion_lines()[:len(emu.motion_lines())]]
+        # the controller got the program's moves up to the alarm, unchanged and in order, and
+        # nothing after (no unlock, no lift, nothing from the refused execution)
+        got = emu.motion_lines()
+        assert len(got) >= 5 and got == [ln.text for ln in moves[:len(got)]]
         assert not [ln for ln in emu.log[n:] if ln.startswith("G")]
         ex.close()
 
@@ -166,8 +169,12 @@ def test_soft_limit_alarm_is_reset_unlocked_and_lifted(frames: Path, streaming: 
         assert "unlocked ($X" in result.reason and "brush lifted to Z 5" in result.reason
         beyond = [ln for ln in emu.motion_lines()
                   if any(w.startswith("X") and float(w[1:]) > 110.0 for w in ln.split())]
-        assert repr(beyond[0]) in result.reason or streaming == "buffered"  # ack: the line is named
-        assert len(beyond) == 1 or streaming == "buffered"  # (buffered: more were queued, none ran)
+        assert repr(beyond[0]) in result.reason  # the line the controller refused is named
+        assert all(t[0] <= 110.0 for t in emu.targets)  # no move beyond the travel was planned
+        if streaming == "ack":
+            assert len(beyond) == 1  # one line in flight: nothing was sent after the refused one
+        else:  # lines already sent behind it were flushed with the alarm, and the reason says so
+            assert len(beyond) > 1 and "queued lines after it were flushed" in result.reason
         assert emu.position[0] <= 110.0 and emu.position[2] == ex.profile.motion.pen_up_z_mm
         assert emu.log.index("$X") > emu.log.index(beyond[0])  # unlocked only after the reset
         with GrblDriver(emu.port, reply_timeout_s=1.0, connect_timeout_s=0.5) as drv:

@@ -133,9 +133,10 @@ class HardwareExecutor:
                 self._rates_read = True
             if settings.get(13, 0):
                 d.close()
-                raise HardwareError(f"serial port {d.port}: the controller reports positions in inches "
-                                    "($13=1) but the envelope is in mm: set $13=0")
-        if self.profile.serial.home_on_connect and not self._homed and st.state in ("Idle", "Alarm"):
+                raise HardwareError(f"serial port {d.port}: the controller reports positions in "
+                                    "inches ($13=1) but the envelope is in mm: set $13=0")
+        homing = self.profile.serial.home_on_connect and not self._homed
+        if homing and st.state in ("Idle", "Alarm"):
             d.home(self.profile.serial.home_timeout_s)
             self._homed = True
             st = d.status()
@@ -143,19 +144,23 @@ class HardwareExecutor:
             raise HardwareError(f"serial port {d.port}: controller is in {st.text}, not Idle: "
                                 f"{self._state_advice(st)}")
         if d.axes is None:
-            raise HardwareError(f"serial port {d.port}: the controller did not answer $I (build info "
-                                "and axes): check that it runs grbl 1.1 or grblHAL")
+            raise HardwareError(f"serial port {d.port}: the controller did not answer $I (build "
+                                "info and axes): check that it runs grbl 1.1 or grblHAL")
         return st
 
     def _state_advice(self, st: Status) -> str:
         if st.state == "Alarm":
-            code = int(st.substate) if st.substate.isdigit() else (self.driver.alarms[-1] if self.driver.alarms else 0)
+            last = self.driver.alarms[-1] if self.driver.alarms else 0
+            code = int(st.substate) if st.substate.isdigit() else last
             info = ALARMS.get(code)
-            what = describe_alarm(code) if code else "alarm (locked; the code was raised before this connection)"
-            todo = info.operator if info else "home ($H), or unlock ($X) if you know the position is right"
+            what = (describe_alarm(code) if code
+                    else "alarm (locked; the code was raised before this connection)")
+            todo = (info.operator if info
+                    else "home ($H), or unlock ($X) if you know the position is right")
             return f"{what}; {todo}, then start again"
         if st.state in ("Hold", "Door"):
-            return "feed hold or door: press cycle start (~) to finish the held motion, or reset, then start again"
+            return ("feed hold or door: press cycle start (~) to finish the held motion, or reset, "
+                    "then start again")
         if st.state == "Check":
             return "check mode ($C) is on: send $C to leave it"
         if st.state == "Sleep":
@@ -197,16 +202,18 @@ class HardwareExecutor:
         desc = " ".join(f"{a}{v:g}" for a, v in active.items())
         if policy == "require_zero":
             raise HardwareError(
-                f"serial port {d.port}: work offset active ({info.active_wcs}+G92+TLO: {desc}) but the "
-                "envelope is in machine coordinates and serial.work_offsets is require_zero: clear it "
-                f"(G10 L2 P{int(info.active_wcs[1:]) - 53} X0 Y0 Z0 and G92.1) or set serial.work_offsets: g53")
+                f"serial port {d.port}: work offset active ({info.active_wcs}+G92+TLO: {desc}) but "
+                "the envelope is in machine coordinates and serial.work_offsets is require_zero: "
+                f"clear it (G10 L2 P{int(info.active_wcs[1:]) - 53} X0 Y0 Z0 and G92.1) or set "
+                "serial.work_offsets: g53")
         n = int(info.active_wcs[1:]) - 53
         zeros = " ".join(f"{a}0" for a in info.build.axes if a in AXES)
         d.send("G92.1")
         d.send(f"G10 L2 P{n} {zeros}")
         left = {a: v for a, v in zip(AXES, d.refresh_offsets().work_offset()) if abs(v) > 1e-6}
         if left:
-            raise HardwareError(f"serial port {d.port}: work offsets still active after clearing: {left}")
+            raise HardwareError(f"serial port {d.port}: work offsets still active after clearing: "
+                                f"{left}")
 
     def execute(self, plan: DrawingPlan, rng: np.random.Generator) -> Execution:
         """Check, stream, wait, photograph (see the module docstring); ``rng`` is unused."""
@@ -392,7 +399,8 @@ class HardwareExecutor:
                 return f"; could not unlock after {describe_alarm(code)} ({exc}); {info.operator}"
             return f"; unlocked ($X: {describe_alarm(code)} keeps the position)" + self._lift()
         todo = info.operator if info else "check the machine, then home ($H)"
-        return (f"; controller left in {st.text} after {describe_alarm(code)}, NOT unlocked: {todo}; "
+        return (f"; controller left in {st.text} after {describe_alarm(code)}, NOT unlocked: "
+                f"{todo}; "
                 f"the brush was not lifted (last reported Z {st.mpos[2]:g}, it may still be down)")
 
     def _lift(self) -> str:

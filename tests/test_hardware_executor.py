@@ -61,7 +61,8 @@ def test_plan_inside_the_envelope_streams_completely(emulator: ProtocolEmulator,
     assert not result.aborted, result.reason
     # the controller received exactly the program, motion lines included, in order
     assert program_log(emulator) == [ln.text for ln in expected.lines]
-    assert result.info["final_state"] == "Idle" and emulator.state == "Idle" and emulator.planned == 0
+    assert result.info["final_state"] == "Idle"
+    assert emulator.state == "Idle" and emulator.planned == 0
     assert emulator.motion_lines() == [ln.text for ln in expected.motion_lines]
     assert emulator.position[2] == ex.profile.motion.pen_up_z_mm  # brush up at the end
     assert result.info["lines_sent"] == len(expected.lines)
@@ -72,7 +73,8 @@ def test_plan_inside_the_envelope_streams_completely(emulator: ProtocolEmulator,
     ex.close()
 
 
-def test_plan_outside_the_envelope_sends_no_motion(emulator: ProtocolEmulator, frames: Path) -> None:
+def test_plan_outside_the_envelope_sends_no_motion(emulator: ProtocolEmulator,
+                                                   frames: Path) -> None:
     ex = _executor(emulator, frames)
     ex.reset(RNG)
     plan = small_plan()
@@ -102,7 +104,8 @@ def test_driver_rechecks_each_line_before_writing(emulator: ProtocolEmulator) ->
 
 
 @MODES
-def test_port_vanishing_mid_program_aborts_naming_port_and_line(frames: Path, streaming: str) -> None:
+def test_port_vanishing_mid_program_aborts_naming_port_and_line(frames: Path,
+                                                                streaming: str) -> None:
     with make_emulator(faults=Faults(vanish_at_motion=6)) as emu:
         ex = _executor(emu, frames, streaming)
         ex.reset(RNG)
@@ -114,7 +117,8 @@ def test_port_vanishing_mid_program_aborts_naming_port_and_line(frames: Path, st
         if streaming == "ack":
             assert repr(sixth.text) in result.reason
         else:  # the oldest unacknowledged line: the sixth motion or one whose ok was lost with it
-            named = [ln for ln in lines[:sixth.index + 1] if f"{ln.text!r} was in flight" in result.reason]
+            named = [ln for ln in lines[:sixth.index + 1]
+                     if f"{ln.text!r} was in flight" in result.reason]
             assert len(named) == 1
         assert "connection lost" in result.reason and "COULD NOT LIFT" in result.reason
         assert result.info["captured_source"] == "camera"  # the camera still shows the sheet
@@ -208,7 +212,8 @@ def test_estop_stops_streaming_and_lifts(frames: Path, streaming: str) -> None:
         t.start()
         result = ex.execute(plan, RNG)
         t.join()
-        assert result.aborted and result.reason.startswith("e-stop") and "brush lifted" in result.reason
+        assert result.aborted and result.reason.startswith("e-stop")
+        assert "brush lifted" in result.reason
         assert "!" in emu.realtime and "\x18" in emu.realtime  # feed hold, then reset
         sent_moves = emu.motion_lines()
         assert len(sent_moves) < n_motion  # streaming stopped early
@@ -243,9 +248,11 @@ def test_ctrl_c_holds_lifts_and_stops_the_run(frames: Path) -> None:
         ex.driver.transcript = ctrl_c_after_three_moves
         with pytest.raises(KeyboardInterrupt):
             ex.execute(small_plan(), RNG)
-        assert pressed and "!" in emu.realtime and emu.log[-1] == "G53 G0 Z5.000" and "$X" not in emu.log
+        assert pressed and "!" in emu.realtime
+        assert emu.log[-1] == "G53 G0 Z5.000" and "$X" not in emu.log
         assert emu.position[2] == ex.profile.motion.pen_up_z_mm
-        n_motion = len(build_program(small_plan(), ex.profile, emu.position, axes="XYZ").motion_lines)
+        program = build_program(small_plan(), ex.profile, emu.position, axes="XYZ")
+        n_motion = len(program.motion_lines)
         assert len(emu.motion_lines()) < n_motion
         ex.close()
 
@@ -272,8 +279,8 @@ def test_wire_log_holds_the_program_and_every_line_exchanged(tmp_path: Path, fra
         ex.close()
 
 
-def test_camera_failure_after_drawing_is_an_abort_with_the_brush_up(tmp_path: Path,
-                                                                    emulator: ProtocolEmulator) -> None:
+def test_camera_failure_after_drawing_is_an_abort_with_the_brush_up(
+        tmp_path: Path, emulator: ProtocolEmulator) -> None:
     empty = tmp_path / "empty"
     empty.mkdir()
     ex = HardwareExecutor(profile_for(emulator.port), camera=FolderCamera(empty))

@@ -2,8 +2,7 @@
 
 ``ok`` means *queued here*: the parser stops when this buffer is full, and ``M2``/``G4`` wait
 until it is empty. Each block takes the time of a rest-to-rest trapezoid (no junction
-blending: slower than a real controller, never faster), so a test sees the same ordering of
-replies and states as on the machine.
+blending, so a program takes at least as long as on a real controller).
 """
 
 from __future__ import annotations

@@ -52,7 +52,7 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
                     raise RuntimeError(f"{mode} streaming lost lines: {len(emu.log)}/{n_lines}, "
                                        f"{emu.overflows} buffer overflows")
     ack, buf = statistics.median(rates["ack"]), statistics.median(rates["buffered"])
-    from hardware.episode import run_episode
+    from hardware.emulated_episode import run_episode
 
     scale = 0.05 if quick else 1.0
     ep = run_episode("tiger", time_scale=scale, max_iterations=3, planner_blocks=100)

@@ -27,7 +27,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from hardware.errors import (
+from hardware.faults import (
     ConnectionLost,
     ControllerError,
     EmergencyStop,

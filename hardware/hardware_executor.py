@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from hardware.camera import Camera, make_camera
+from hardware.capture import Camera, make_camera
 from hardware.driver import ControllerHeld, GrblDriver, MotionTimeout
-from hardware.errors import (
+from hardware.faults import (
     CameraError,
     ConnectionLost,
     ControllerError,

@@ -144,7 +144,7 @@ def emitted_axes(plan: DrawingPlan, profile: HardwareProfile, controller_axes: s
     """Axis words to send: X Y Z, and A/B where the plan uses them or where the machine
     stands off 0 on them (the plan assumes 0 there). Raises SafetyError when the plan needs
     an axis the controller or the profile does not have (nothing has moved)."""
-    from hardware.errors import SafetyError
+    from hardware.faults import SafetyError
 
     have = "".join(a for a in AXES if a in controller_axes.upper() and a in profile.serial.axes.upper())
     need = plan_axes(plan, profile.motion.decimals)

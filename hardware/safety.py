@@ -16,7 +16,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from hardware.errors import SafetyError
+from hardware.faults import SafetyError
 from hardware.profile import HardwareProfile, SafetyConfig
 from hardware.protocol import AXES, ProgramLine, parse_block
 from planners.types import DrawingPlan

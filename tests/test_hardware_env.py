@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import robodraw_env  # noqa: F401  (registers the env ids)
-from hardware.camera import FolderCamera
+from hardware.capture import FolderCamera
 from hardware.emulator import ProtocolEmulator
 from hardware.hardware_executor import HardwareExecutor
 from hardware.sheet import render_sheet

@@ -6,7 +6,7 @@ outside the envelope or the controller's axes is sent."""
 
 from __future__ import annotations
 
-from hardware.episode import run_episode
+from hardware.emulated_episode import run_episode
 from hardware.protocol import AXES, parse_block
 from hardware.safety import SafetyEnvelope
 

@@ -11,10 +11,10 @@ import cv2
 import numpy as np
 import pytest
 
-from hardware.camera import FolderCamera
+from hardware.capture import FolderCamera
 from hardware.driver import GrblDriver
 from hardware.emulator import Faults, ProtocolEmulator, SoftLimits
-from hardware.errors import ConnectionLost, ControllerError, HardwareError
+from hardware.faults import ConnectionLost, ControllerError, HardwareError
 from hardware.hardware_executor import HardwareExecutor
 from hardware.program import build_program
 from hardware.sheet import render_sheet

@@ -12,10 +12,10 @@ import cv2
 import numpy as np
 import pytest
 
-from hardware.camera import FolderCamera
+from hardware.capture import FolderCamera
 from hardware.driver import GrblDriver
 from hardware.emulator import Faults, ProtocolEmulator
-from hardware.errors import ControllerError
+from hardware.faults import ControllerError
 from hardware.hardware_executor import HardwareExecutor
 from hardware.profile import HardwareProfile
 from hardware.program import build_program

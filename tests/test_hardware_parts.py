@@ -9,9 +9,9 @@ import cv2
 import numpy as np
 import pytest
 
-from hardware.camera import FolderCamera, make_camera
+from hardware.capture import FolderCamera, make_camera
 from hardware.driver import GrblDriver
-from hardware.errors import CameraError, ControllerError, HardwareError
+from hardware.faults import CameraError, ControllerError, HardwareError
 from hardware.profile import CameraConfig
 from robodraw.cli import main
 from robodraw_core.errors import MissingExtraError

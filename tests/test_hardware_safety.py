@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hardware.errors import SafetyError
+from hardware.faults import SafetyError
 from hardware.profile import AxisRange, HardwareProfile, load_profile
 from hardware.program import build_program, px_to_machine
 from hardware.protocol import parse_program, parse_reply, parse_status

@@ -155,7 +155,7 @@ def test_cli_report_and_run_prints_it(tmp_path, capsys, small_drawing, run3):
 
 def test_a_hardware_run_over_the_emulator(tmp_path):
     """A real hardware episode (grbl emulator on a pty, a folder camera, vision rectification)."""
-    from hardware.camera import FolderCamera
+    from hardware.capture import FolderCamera
     from hardware.emulator import ProtocolEmulator
     from hardware.hardware_executor import HardwareExecutor
     from hardware.sheet import render_sheet

@@ -30,14 +30,15 @@ does, point by point as grblHAL's core does it (``protocol.c``, ``gcode.c``, ``p
 
 Faults are injected by count of received motion lines (vanish, hard limit), or by flags.
 
-Modules: ``config`` (the build, travel, faults, ``$$`` defaults), ``transport`` (the pty and
+Modules: ``machine`` (the build, travel, faults, ``$$`` defaults), ``transport`` (the pty and
 the receive buffer), ``planner`` (planner buffer and motion timing), ``state`` (run state,
 position, modal state), ``gcode`` (the G-code interpreter), ``system`` (the ``$`` commands),
 ``report`` (the ``?`` status report), ``controller`` (:class:`ProtocolEmulator`, composing
 them: the main loop, real-time commands, alarms and replies).
 """
 
-from hardware.emulator.config import (
+from hardware.emulator.controller import ProtocolEmulator
+from hardware.emulator.machine import (
     GRBL_BANNER,
     GRBLHAL_BANNER,
     Faults,
@@ -46,7 +47,6 @@ from hardware.emulator.config import (
     SoftLimits,
     default_settings,
 )
-from hardware.emulator.controller import ProtocolEmulator
 
 __all__ = ["GRBLHAL_BANNER", "GRBL_BANNER", "Faults", "Flavour", "Pos", "ProtocolEmulator",
            "SoftLimits", "default_settings"]

@@ -13,8 +13,8 @@ import math
 import threading
 import time
 
-from hardware.emulator.config import Build, Faults, Flavour, Pos, SoftLimits, default_settings
 from hardware.emulator.gcode import SOFT_LIMIT, GcodeInterpreter, Line, is_move
+from hardware.emulator.machine import Build, Faults, Flavour, Pos, SoftLimits, default_settings
 from hardware.emulator.planner import Planner
 from hardware.emulator.report import StatusReporter
 from hardware.emulator.state import MachineState

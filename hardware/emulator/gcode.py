@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hardware.emulator.config import Build, Pos
+from hardware.emulator.machine import Build, Pos
 from hardware.emulator.planner import Block, Planner, block_time
 from hardware.emulator.state import WCS, MachineState
 from hardware.protocol import AXES, parse_block

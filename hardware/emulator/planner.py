@@ -11,7 +11,7 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-from hardware.emulator.config import Pos
+from hardware.emulator.machine import Pos
 
 
 @dataclass

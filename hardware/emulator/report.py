@@ -7,7 +7,7 @@ last one it saw, exactly as against a real controller.
 
 from __future__ import annotations
 
-from hardware.emulator.config import Build
+from hardware.emulator.machine import Build
 from hardware.emulator.planner import Planner
 from hardware.emulator.state import MachineState
 from hardware.emulator.transport import RxBuffer

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from hardware.emulator.config import Pos
+from hardware.emulator.machine import Pos
 
 WCS = ("G54", "G55", "G56", "G57", "G58", "G59")
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from hardware.emulator.config import Build
+from hardware.emulator.machine import Build
 from hardware.emulator.planner import Planner
 from hardware.emulator.state import WCS, MachineState
 from hardware.emulator.transport import RxBuffer

@@ -13,7 +13,7 @@ import select
 import time
 import tty
 
-from hardware.emulator.config import Flavour
+from hardware.emulator.machine import Flavour
 
 
 class PtyTransport:

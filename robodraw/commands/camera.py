@@ -119,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
               f"no scaling: squares must measure {spec.square_mm:g} mm")
         return 0
 
-    from hardware.camera import IMAGE_SUFFIXES
+    from hardware.capture import IMAGE_SUFFIXES
     from robodraw_env.vision.lens import calibrate_charuco
 
     folder = Path(args.frames)

@@ -13,7 +13,7 @@ from typing import Protocol, runtime_checkable
 import cv2
 import numpy as np
 
-from hardware.errors import CameraError
+from hardware.faults import CameraError
 from hardware.profile import CameraConfig
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")

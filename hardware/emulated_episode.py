@@ -29,7 +29,7 @@ def run_episode(drawing: str = "tiger", time_scale: float = 1.0, max_iterations:
     import gymnasium as gym
 
     import robodraw_env  # noqa: F401  (registers the env ids)
-    from hardware.camera import FolderCamera
+    from hardware.capture import FolderCamera
     from hardware.emulator import ProtocolEmulator
     from hardware.hardware_executor import HardwareExecutor
     from hardware.profile import load_profile

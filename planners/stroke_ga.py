@@ -45,150 +45,29 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Literal
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
 from skimage.morphology import skeletonize
 
 from planners.brush_templates import BrushLibrary, fill_stamps, render_gray
+from planners.stroke_config import StrokeGAConfig, load_stroke_config
 from planners.stroke_groups import (
     ControlGroups,
     bernstein_basis,
     catmull_rom_basis,
     control_groups,
 )
+from planners.stroke_polish import polish_pressure
 from planners.stroke_regions import StrokeRegions, stroke_regions
+from planners.stroke_result import StrokeResult, iou
+from planners.stroke_skeleton import skeleton_plan
 from planners.types import DrawingPlan, Junction, Stroke
-from robodraw_core.errors import ConfigError, InputError
+from robodraw_core.errors import InputError
 
-CurveKind = Literal["bezier", "catmull_rom"]
-
-
-@dataclass(frozen=True)
-class StrokeGAConfig:
-    """Settings of the GA stroke generator; defaults follow thesis §6.4 (Result 3–6)."""
-
-    template: Literal["circular_spray", "water_drop", "water_drop_spray"] = "circular_spray"
-    n_templates: int = field(default=50, metadata={"range": (2, 1000)})
-    min_template_px: float = field(default=2.0, metadata={"range": (0.5, 1000.0)})
-    max_template_px: float = field(default=100.0, metadata={"range": (1.0, 5000.0)})
-    fit_library: bool = True  # False: the thesis's fixed 2..100 px library (grown only if too small)
-    pres_min: int = field(default=1, metadata={"range": (0, 1000)})
-    pres_max: int = field(default=50, metadata={"range": (1, 1000)})
-    n_pressure: int = field(default=20, metadata={"range": (2, 200)})
-    regions: tuple[float, float, float] = field(default=(0.35, 0.65, 0.85), metadata={"range": (0.0, 10.0)})
-    weights: tuple[float, float, float, float, float] = field(default=(3.0, 1.0, 1.0, 3.0, 1.0),
-                                                              metadata={"range": (0.0, 1e6)})
-    n_ind: int = field(default=60, metadata={"range": (4, 10000)})
-    n_gen: int = field(default=151, metadata={"range": (0, 100000)})
-    p_s: float = field(default=0.7, metadata={"range": (0.01, 1.0)})
-    p_c: float = field(default=0.7, metadata={"range": (0.0, 1.0)})
-    mutation: float = field(default=0.7, metadata={"range": (0.0, 100.0)})  # p_m = mutation / l_bit
-    n_crossover_points: int = field(default=2, metadata={"range": (1, 64)})
-    selective_pressure: float = field(default=2.0, metadata={"range": (1.0, 2.0)})
-    n_curve_points: int = field(default=200, metadata={"range": (2, 100000)})
-    curve: CurveKind = "catmull_rom"
-    cp_spacing_px: float = field(default=2.0, metadata={"range": (0.25, 100.0)})  # "inv" (thesis 3)
-    n_groups: int = field(default=0, metadata={"range": (0, 1000)})  # 0: from the stroke length
-    max_groups: int = field(default=23, metadata={"range": (2, 1000)})
-    lateral: float = field(default=0.6, metadata={"range": (0.0, 5.0)})
-    end_reach: float = field(default=2.0, metadata={"range": (0.0, 20.0)})
-    # visit skeleton side branches longer than this × the local half-width (0: never)
-    excursion_min: float = field(default=0.6, metadata={"range": (0.0, 100.0)})
-    seed_fraction: float = field(default=0.5, metadata={"range": (0.0, 1.0)})
-    polish_pressure: bool = True
-    """After the GA: per-point pressure along its trajectory from the stroke's width there,
-    where that paints better than the pressure points (not in the thesis: 20 genes)."""
-    fallback: bool = True
-    """plan_stroke: return the skeleton walk where it paints the stroke better than the GA."""
-    ls_pressure: bool = True
-    """Seed pressure by least squares along the whole seed curve (False: sampled at the
-    pressure points only)."""
-    ga_max_side_px: int = field(default=128, metadata={"range": (16, 4096)})
-    min_work_width_px: float = field(default=8.0, metadata={"range": (0.0, 100.0)})  # thinner: upsample
-    ga_min_width_px: float = field(default=0.0, metadata={"range": (0.0, 1000.0)})  # floor on the median width at GA size (0: off)
-    ga_vertices: int = field(default=12, metadata={"range": (6, 256)})  # template outline at GA size
-    stamp_spacing_px: float = field(default=1.0, metadata={"range": (0.1, 20.0)})  # at the evaluated size
-    # local search after the GA (0 = the thesis's plain GA), at up to refine_max_side_px
-    refine_rounds: int = field(default=30, metadata={"range": (0, 100000)})
-    refine_max_side_px: int = field(default=512, metadata={"range": (16, 8192)})
-    # pressure → depth: the footprint's width (mm) grows by width_per_mm_depth per mm pressed
-    px_per_mm: float = field(default=1.0 / 0.3, metadata={"range": (1e-3, 1e4)})
-    tip_width_mm: float = field(default=0.2, metadata={"range": (0.0, 100.0)})
-    width_per_mm_depth: float = field(default=1.15, metadata={"range": (1e-3, 1e3)})
-    max_depth_mm: float = field(default=15.0, metadata={"range": (0.0, 150.0)})
-
-    def __post_init__(self) -> None:
-        r1, r2, _ = self.regions
-        if abs(r1 + r2 - 1.0) > 1e-6:
-            raise ConfigError(f"regions: inner + outer must cover the stroke (R1 + R2 = 1), got "
-                              f"{r1} + {r2}")
-        if self.pres_max <= self.pres_min:
-            raise ConfigError(f"pres_max must exceed pres_min, got [{self.pres_min}, {self.pres_max}]")
-
-    def library(self, max_width_px: float = 0.0) -> BrushLibrary:
-        """The template library; grown (same count, larger top size) if the stroke is wider."""
-        if self.pres_max <= self.pres_min:
-            raise ConfigError(f"pres_max must exceed pres_min, got [{self.pres_min}, {self.pres_max}]")
-        lib = BrushLibrary(self.template, self.n_templates, self.min_template_px,
-                           self.max_template_px, float(self.pres_min), float(self.pres_max))
-        need = 1.15 * max_width_px / lib.aspect
-        if self.fit_library and max_width_px > 0:
-            # same number of templates, spread over the sizes this stroke needs: finer steps
-            return BrushLibrary(self.template, self.n_templates, self.min_template_px,
-                                max(need, 2 * self.min_template_px), float(self.pres_min), float(self.pres_max))
-        if need > lib.max_size_px:
-            lib = BrushLibrary(self.template, self.n_templates, self.min_template_px, need,
-                               float(self.pres_min), float(self.pres_max))
-        return lib
-
-
-@dataclass
-class StrokeResult:
-    """A generated brush stroke: trajectory (px of the input image), pressure, depth, rendering."""
-
-    points: np.ndarray  # (K, 2) trajectory, input-image px
-    pressure: np.ndarray  # (K,) interpolated pressure level
-    width_px: np.ndarray  # (K,) footprint width the pressure selects
-    angle_deg: np.ndarray  # (K,) template orientation = tangent direction (brush z-rotation)
-    z_mm: np.ndarray  # (K,) depth (≤ 0 presses)
-    control_points: np.ndarray  # (m, 2) the chosen control points
-    pressure_genes: np.ndarray  # (n,) pressure at the pressure points
-    ink: np.ndarray  # (H, W) bool, the rendered stroke (template cores)
-    image: np.ndarray  # (H, W) uint8 preview, ink black on white (spray rim grey)
-    iou: float
-    seconds: float
-    history: np.ndarray  # best objective after each generation (index 0 = initial population)
-    objective: float
-    terms: dict[str, float]
-    l_bit: int
-    n_groups: int
-    template: str
-    refine_rounds: int = 0
-    # objective (full-resolution px units) before and after each refinement round, measured at
-    # the refinement's resolution: it continues ``history`` though not on exactly the same grid
-    refine_history: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    library: BrushLibrary | None = None  # the templates it was rendered with (input-image px)
-    source: str = "ga"  # "ga", or "skeleton" where the skeleton walk painted the stroke better
-    other_iou: float | None = None  # the IoU of the plan not chosen (plan_stroke)
-
-    def summary(self) -> dict[str, Any]:
-        return {"iou": round(self.iou, 4), "seconds": round(self.seconds, 3),
-                "objective": round(self.objective, 2) if np.isfinite(self.objective) else None,
-                "l_bit": self.l_bit,
-                "n_groups": self.n_groups, "template": self.template,
-                "refine_rounds": self.refine_rounds, "source": self.source,
-                "other_iou": None if self.other_iou is None else round(self.other_iou, 4),
-                "n_points": int(len(self.points)), "terms": self.terms}
-
-
-def iou(a: np.ndarray, b: np.ndarray) -> float:
-    a, b = np.asarray(a, bool), np.asarray(b, bool)
-    union = int((a | b).sum())
-    return float((a & b).sum()) / union if union else 1.0
+__all__ = ["StrokeGAConfig", "StrokeResult", "generate_stroke", "iou", "load_stroke_config",
+           "plan_stroke", "results_to_plan"]
 
 
 # --- chromosome coding ----------------------------------------------------------------------
@@ -544,8 +423,6 @@ def plan_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
     ``mask`` is returned, ``source`` says which (``"ga"`` / ``"skeleton"``) and ``other_iou``
     what the other reached. ``config.fallback = False`` returns the GA's plan alone.
     """
-    from planners.stroke_skeleton import skeleton_plan
-
     cfg = config or StrokeGAConfig()
     t0 = time.perf_counter()
     ga = generate_stroke(mask, cfg, rng, start_hint)
@@ -622,7 +499,7 @@ def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarra
     lib = prob.full_library
     ink = fill_stamps(np.zeros(shape, np.uint8), lib.polygons(pts, ang, pres)).astype(bool)
     if cfg.polish_pressure:
-        pres, ink = _polish_pressure(mask, lib, pts, ang, pres, ink)
+        pres, ink = polish_pressure(mask, lib, pts, ang, pres, ink)
     image = render_gray(shape, lib, pts, ang, pres)
     width = lib.width_px(pres)
     width_mm = width / cfg.px_per_mm
@@ -642,33 +519,6 @@ def _finish(prob: _Problem, cfg: StrokeGAConfig, idx: np.ndarray, lev: np.ndarra
                         l_bit=prob.coding.l_bit, n_groups=prob.groups.m, template=lib.kind,
                         refine_rounds=max(0, len(refine_history) - 1), library=lib,
                         refine_history=refine_history)
-
-
-def _polish_pressure(mask: np.ndarray, lib: BrushLibrary, pts: np.ndarray, ang: np.ndarray,
-                     pres: np.ndarray, ink: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per-point pressure along the found trajectory: the footprint as wide as the ink at each
-    point (2 × distance, plus the one offset of ±2 px that paints best), kept only where it
-    paints the stroke better than the pressure points' interpolation."""
-    dist = cv2.distanceTransform(np.pad(mask.astype(np.uint8), 1), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
-    xi = np.clip(np.rint(pts[:, 0]).astype(int), 0, mask.shape[1] - 1)
-    yi = np.clip(np.rint(pts[:, 1]).astype(int), 0, mask.shape[0] - 1)
-    _, p, k = best_width_offset(mask, lib, pts, ang, dist[yi, xi], (iou(ink, mask), pres, ink))
-    return p, k
-
-
-def best_width_offset(mask: np.ndarray, lib: BrushLibrary, pts: np.ndarray, ang: np.ndarray,
-                      half_width: np.ndarray, best: tuple[float, Any, Any] = (-1.0, None, None)
-                      ) -> tuple[float, Any, Any]:
-    """(IoU, pressures, ink) of the footprint as wide as the ink (2 × ``half_width`` per point)
-    plus the one width offset in ±2 px (the templates' outline and size steps) that paints
-    ``mask`` best; ``best`` is kept unless an offset beats it."""
-    for off in np.arange(-2.0, 2.01, 0.5):
-        p = lib.pressure_for_width(np.maximum(2.0 * half_width + off, 1.0))
-        k = fill_stamps(np.zeros(mask.shape, np.uint8), lib.polygons(pts, ang, p)).astype(bool)
-        score = iou(k, mask)
-        if score > best[0]:
-            best = (score, p, k)
-    return best
 
 
 def _render_small(prob: _Problem, idx: np.ndarray, lev: np.ndarray) -> np.ndarray:
@@ -693,10 +543,3 @@ def results_to_plan(results: list[StrokeResult], image_shape: tuple[int, int],
     meta = {"generator": "stroke_ga", "strokes": [r.summary() for r in results]}
     return DrawingPlan(image_shape=(int(image_shape[0]), int(image_shape[1])), px_per_mm=px_per_mm,
                        strokes=strokes, junctions=nodes, source=source, meta=meta)
-
-
-def load_stroke_config(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> StrokeGAConfig:
-    """``StrokeGAConfig`` from a YAML file's ``stroke`` section (or the defaults)."""
-    from robodraw_core.configio import load_config
-
-    return load_config(StrokeGAConfig, path, "stroke" if path is not None else None, overrides)

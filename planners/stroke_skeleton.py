@@ -15,6 +15,10 @@ import cv2
 import numpy as np
 from skimage.morphology import skeletonize
 
+from planners.brush_templates import render_gray
+from planners.stroke_config import StrokeGAConfig
+from planners.stroke_polish import best_width_offset
+from planners.stroke_result import StrokeResult, iou
 from robodraw_core.errors import InputError
 
 _NB = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
@@ -108,13 +112,11 @@ def skeleton_walk(mask: np.ndarray, start_hint: np.ndarray | None = None) -> tup
     return pts, dist[ys[order], xs[order]].astype(float)
 
 
-def skeleton_plan(mask: np.ndarray, config: object | None = None,
-                  start_hint: np.ndarray | None = None) -> object:
-    """The skeleton walk as a :class:`planners.stroke_ga.StrokeResult` (``source="skeleton"``)."""
-    from planners.brush_templates import render_gray
-    from planners.stroke_ga import StrokeGAConfig, StrokeResult, best_width_offset, iou
-
-    cfg = config if isinstance(config, StrokeGAConfig) else StrokeGAConfig()
+def skeleton_plan(mask: np.ndarray, config: StrokeGAConfig | None = None,
+                  start_hint: np.ndarray | None = None) -> StrokeResult:
+    """The skeleton walk as a :class:`planners.stroke_result.StrokeResult`
+    (``source="skeleton"``), painted with the templates and brush model of ``config``."""
+    cfg = config or StrokeGAConfig()
     t0 = time.perf_counter()
     m = np.asarray(mask).astype(bool)
     pts, hw = skeleton_walk(m, start_hint)
@@ -127,9 +129,10 @@ def skeleton_plan(mask: np.ndarray, config: object | None = None,
     # the footprint as wide as the ink (2 × distance), then the best width offset
     _, pres, ink = best_width_offset(m, lib, pts, ang, hw)
     wpx = lib.width_px(pres)
-    z = -np.clip((wpx / cfg.px_per_mm - cfg.tip_width_mm) / cfg.width_per_mm_depth, 0.0, cfg.max_depth_mm)
-    return StrokeResult(points=pts, pressure=pres, width_px=wpx, angle_deg=np.rad2deg(ang), z_mm=z,
-                        control_points=np.zeros((0, 2)), pressure_genes=np.zeros(0), ink=ink,
+    return StrokeResult(points=pts, pressure=pres, width_px=wpx, angle_deg=np.rad2deg(ang),
+                        z_mm=cfg.depth_mm(wpx), control_points=np.zeros((0, 2)),
+                        pressure_genes=np.zeros(0), ink=ink,
                         image=render_gray(m.shape, lib, pts, ang, pres), iou=iou(ink, m),
-                        seconds=time.perf_counter() - t0, history=np.zeros(0), objective=float("nan"),
-                        terms={}, l_bit=0, n_groups=0, template=lib.kind, library=lib, source="skeleton")
+                        seconds=time.perf_counter() - t0, history=np.zeros(0),
+                        objective=float("nan"), terms={}, l_bit=0, n_groups=0,
+                        template=lib.kind, library=lib, source="skeleton")

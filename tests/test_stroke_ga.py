@@ -8,17 +8,13 @@ import numpy as np
 import pytest
 
 from planners.brush_templates import BrushLibrary, fill_stamps
-from planners.stroke_ga import (
-    StrokeGAConfig,
-    _Coding,
-    crossover_mp,
-    generate_stroke,
-    iou,
-    ranking,
-    results_to_plan,
-    sus,
-)
+from planners.stroke_config import StrokeGAConfig, load_stroke_config
+from planners.stroke_ga import generate_stroke
+from planners.stroke_ga_ops import crossover_mp, ranking, sus
 from planners.stroke_groups import catmull_rom_basis, control_groups
+from planners.stroke_plan import results_to_plan
+from planners.stroke_problem import GeneCoding
+from planners.stroke_result import iou
 from planners.types import DrawingPlan
 from robodraw_core.errors import InputError
 
@@ -39,7 +35,7 @@ def known_stroke(kind: str = "circular_spray") -> tuple[np.ndarray, np.ndarray, 
 
 
 def test_coding_round_trip_and_length() -> None:
-    coding = _Coding.build([5, 1, 9, 4], n_pressure=20, n_levels=50)
+    coding = GeneCoding.build([5, 1, 9, 4], n_pressure=20, n_levels=50)
     # Eqn 5.4: sum ceil(log2 n_cp_i) + n * ceil(log2(pres_max - pres_min + 1))
     assert coding.l_bit == 3 + 0 + 4 + 2 + 20 * 6
     rng = np.random.default_rng(0)
@@ -157,7 +153,6 @@ def test_excursion_presses_into_the_shoulder_of_a_turn() -> None:
 
 
 def test_config_checks() -> None:
-    from planners.stroke_ga import load_stroke_config
     from robodraw_core.errors import ConfigError
 
     with pytest.raises(ConfigError, match="R1 \\+ R2 = 1"):

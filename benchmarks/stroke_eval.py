@@ -20,7 +20,9 @@ import numpy as np
 import yaml
 
 from planners.stroke_bench import bench_strokes, disc_baseline
-from planners.stroke_ga import StrokeGAConfig, generate_stroke, iou
+from planners.stroke_config import StrokeGAConfig
+from planners.stroke_ga import generate_stroke
+from planners.stroke_result import iou
 from planners.stroke_skeleton import skeleton_plan
 from robodraw_core.configio import from_dict
 

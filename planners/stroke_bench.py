@@ -146,7 +146,9 @@ def bench_strokes(n: int, seed: int = 0, split: str = "tune") -> tuple[list[tupl
 def evaluate_strokes(strokes: list[tuple[np.ndarray, np.ndarray]], cfg: Any | None = None) -> dict[str, Any]:
     """GA alone, the stroke planner (the better of the GA and the skeleton walk) and the disc
     baseline on ``strokes``, start points estimated: medians, paired margins, times."""
-    from planners.stroke_ga import StrokeGAConfig, generate_stroke, iou
+    from planners.stroke_config import StrokeGAConfig
+    from planners.stroke_ga import generate_stroke
+    from planners.stroke_result import iou
     from planners.stroke_skeleton import skeleton_plan
 
     cfg = cfg or StrokeGAConfig()

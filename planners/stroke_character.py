@@ -17,7 +17,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from planners.stroke_ga import StrokeGAConfig, StrokeResult, iou, plan_stroke, results_to_plan
+from planners.stroke_config import StrokeGAConfig
+from planners.stroke_ga import plan_stroke
+from planners.stroke_plan import results_to_plan
+from planners.stroke_result import StrokeResult, iou
 from planners.types import Drawing, DrawingPlan, Stroke
 from robodraw_core.errors import InputError
 

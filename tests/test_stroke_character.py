@@ -8,7 +8,8 @@ import cv2
 import numpy as np
 
 from planners.stroke_character import generate_character, split_strokes
-from planners.stroke_ga import StrokeGAConfig, generate_stroke
+from planners.stroke_config import StrokeGAConfig
+from planners.stroke_ga import generate_stroke
 
 FAST = StrokeGAConfig(n_ind=24, n_gen=15, refine_rounds=6, ga_max_side_px=96, refine_max_side_px=200)
 

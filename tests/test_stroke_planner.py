@@ -10,7 +10,9 @@ import pytest
 
 from planners.brush_templates import BrushLibrary, fill_stamps
 from planners.stroke_bench import disc_baseline, synthetic_stroke
-from planners.stroke_ga import StrokeGAConfig, generate_stroke, iou, plan_stroke
+from planners.stroke_config import StrokeGAConfig
+from planners.stroke_ga import generate_stroke, plan_stroke
+from planners.stroke_result import iou
 from planners.stroke_skeleton import skeleton_plan, skeleton_walk
 
 FAST = StrokeGAConfig(n_ind=30, n_gen=25, refine_rounds=8, ga_max_side_px=96, refine_max_side_px=200)

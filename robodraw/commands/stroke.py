@@ -78,7 +78,10 @@ def run(args: argparse.Namespace) -> int:
 
     from planners.drawing_io import load_drawing
     from planners.stroke_character import generate_character, split_strokes
-    from planners.stroke_ga import iou, load_stroke_config, plan_stroke, results_to_plan
+    from planners.stroke_config import load_stroke_config
+    from planners.stroke_ga import plan_stroke
+    from planners.stroke_plan import results_to_plan
+    from planners.stroke_result import iou
     from robodraw_core.errors import ConfigError
 
     overrides: dict = {}

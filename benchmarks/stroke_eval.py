@@ -1,6 +1,7 @@
 """Evaluate GA stroke generation on Kai strokes (hanzi-writer-data) for several settings.
 
-Choose settings on ``--split tune`` (the strokes of 永天中之); quote ``--split report`` (水火木心手月).
+Choose settings on ``--split tune`` (the strokes of 永天中之); quote ``--split report``
+(水火木心手月).
 Start points are estimated from each stroke's shape unless ``--given-start``.
 
     PYTHONPATH=$PWD python benchmarks/stroke_eval.py --split tune --n 10 --set template=water_drop
@@ -29,12 +30,15 @@ from robodraw_core.configio import from_dict
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--n", type=int, default=99, help="strokes (spread over the split's characters)")
+    ap.add_argument("--n", type=int, default=99,
+                    help="strokes (spread over the split's characters)")
     ap.add_argument("--split", choices=("tune", "report"), default="tune")
     ap.add_argument("--given-start", action="store_true", help="give the GA the true start point")
-    ap.add_argument("--set", action="append", default=[], help="KEY=VALUE override (YAML value); repeat")
+    ap.add_argument("--set", action="append", default=[],
+                    help="KEY=VALUE override (YAML value); repeat")
     ap.add_argument("--variants", action="append", default=[],
-                    help="a whole setting as 'k=v,k=v'; one result line each (default: the defaults)")
+                    help="a whole setting as 'k=v,k=v'; one result line each "
+                         "(default: the defaults)")
     args = ap.parse_args()
     strokes, source = bench_strokes(args.n, split=args.split)
     base = np.array([iou(disc_baseline(m), m) for m, _ in strokes])

@@ -54,7 +54,8 @@ def _unit_outline(kind: str, n_vertices: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class BrushLibrary:
-    """``n_sizes`` templates of one kind; pressure in [pres_min, pres_max] picks the size linearly."""
+    """``n_sizes`` templates of one kind; pressure in [pres_min, pres_max] picks the size
+    linearly."""
 
     kind: str = "water_drop"
     n_sizes: int = 50
@@ -66,7 +67,8 @@ class BrushLibrary:
 
     def __post_init__(self) -> None:
         if self.kind not in TEMPLATE_KINDS:
-            raise ConfigError(f"template: expected one of {list(TEMPLATE_KINDS)}, got {self.kind!r}")
+            raise ConfigError(f"template: expected one of {list(TEMPLATE_KINDS)}, "
+                              f"got {self.kind!r}")
         if self.n_sizes < 2 or not (0 < self.min_size_px < self.max_size_px):
             raise ConfigError(f"template sizes: need n_sizes >= 2 and 0 < min < max, got "
                               f"{self.n_sizes}, {self.min_size_px}, {self.max_size_px}")
@@ -87,7 +89,8 @@ class BrushLibrary:
     def index(self, pressure: np.ndarray | float) -> np.ndarray:
         """Template index 0..n_sizes-1 for a pressure (linear, clipped, rounded)."""
         p = np.clip(np.asarray(pressure, dtype=np.float64), self.pres_min, self.pres_max)
-        return np.rint((p - self.pres_min) / (self.pres_max - self.pres_min) * (self.n_sizes - 1)).astype(np.int64)
+        return np.rint((p - self.pres_min) / (self.pres_max - self.pres_min)
+                       * (self.n_sizes - 1)).astype(np.int64)
 
     def sizes_px(self) -> np.ndarray:
         """Footprint length (px, along the tangent) of every template."""
@@ -105,7 +108,8 @@ class BrushLibrary:
         """The (continuous) pressure whose template is ``width_px`` wide: the inverse map."""
         size = np.asarray(width_px, dtype=np.float64) / self.aspect
         frac = (size - self.min_size_px) / (self.max_size_px - self.min_size_px)
-        return np.clip(self.pres_min + frac * (self.pres_max - self.pres_min), self.pres_min, self.pres_max)
+        return np.clip(self.pres_min + frac * (self.pres_max - self.pres_min), self.pres_min,
+                       self.pres_max)
 
     # --- geometry ----------------------------------------------------------------------------
     def unit_outline(self) -> np.ndarray:
@@ -137,12 +141,14 @@ class BrushLibrary:
         if self.has_spray:
             rim = self.polygons(centre, np.array(ang), np.array(pressure), scale=spray)
             ring = np.zeros_like(img)
-            cv2.fillConvexPoly(ring, np.round(rim * (1 << _SHIFT)).astype(np.int32), 1, cv2.LINE_8, _SHIFT)
+            cv2.fillConvexPoly(ring, np.round(rim * (1 << _SHIFT)).astype(np.int32), 1,
+                               cv2.LINE_8, _SHIFT)
             rng = np.random.default_rng(seed)
             speck = (rng.random(img.shape) < 0.35) & (ring > 0)
             img[speck] = 110
         core = self.polygons(centre, np.array(ang), np.array(pressure))
-        cv2.fillConvexPoly(img, np.round(core * (1 << _SHIFT)).astype(np.int32), 255, cv2.LINE_8, _SHIFT)
+        cv2.fillConvexPoly(img, np.round(core * (1 << _SHIFT)).astype(np.int32), 255,
+                           cv2.LINE_8, _SHIFT)
         return img
 
 

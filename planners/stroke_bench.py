@@ -4,7 +4,8 @@ Strokes come from the npm package ``hanzi-writer-data`` (per-character JSON: eac
 outline as an SVG path and its median, from the Arphic PL KaitiM fonts via Make Me a Hanzi).
 It is not bundled; fetch it once with::
 
-    mkdir -p ~/.cache/robodraw && cd ~/.cache/robodraw && npm pack hanzi-writer-data && tar xzf hanzi-writer-data-*.tgz
+    mkdir -p ~/.cache/robodraw && cd ~/.cache/robodraw
+    npm pack hanzi-writer-data && tar xzf hanzi-writer-data-*.tgz
 
 or point ``ROBODRAW_HANZI_DATA`` at the unpacked ``package`` folder. Without it the benchmark
 uses synthetic tapered strokes and says so (``stroke_source``).
@@ -73,23 +74,27 @@ def _path_polygon(d: str, n: int = 8) -> np.ndarray:
             cur = e
         else:
             c1, c2, e = v[:2], v[2:4], v[4:]
-            pts.extend((1 - u) ** 3 * cur + 3 * u * (1 - u) ** 2 * c1 + 3 * u * u * (1 - u) * c2 + u**3 * e
+            pts.extend((1 - u) ** 3 * cur + 3 * u * (1 - u) ** 2 * c1
+                       + 3 * u * u * (1 - u) * c2 + u**3 * e
                        for u in us)
             cur = e
     return np.array(pts)
 
 
-def hanzi_strokes(char: str, size: int = 512, data_dir: Path | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+def hanzi_strokes(char: str, size: int = 512,
+                  data_dir: Path | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
     """``(mask, median)`` per stroke of ``char`` rendered at ``size`` px (median: (k, 2) px)."""
     base = data_dir or hanzi_data_dir()
     if base is None or not (base / f"{char}.json").is_file():
-        raise InputError(f"hanzi-writer-data for {char!r} not found; see planners.stroke_bench docs")
+        raise InputError(f"hanzi-writer-data for {char!r} not found; "
+                         "see planners.stroke_bench docs")
     d = json.loads((base / f"{char}.json").read_text(encoding="utf-8"))
     s = size / 1024.0
     out = []
     for path, med in zip(d["strokes"], d["medians"]):
         poly = _path_polygon(path)
-        poly = np.stack([poly[:, 0] * s, (900 - poly[:, 1]) * s], axis=1)  # font units: y up, 900 ascent
+        # font units: y up, 900 ascent
+        poly = np.stack([poly[:, 0] * s, (900 - poly[:, 1]) * s], axis=1)
         img = np.zeros((size, size), np.uint8)
         cv2.fillPoly(img, [np.round(poly * 16).astype(np.int32)], 1, cv2.LINE_8, 4)
         m = np.asarray(med, float)
@@ -105,17 +110,20 @@ def synthetic_stroke(rng: np.random.Generator, size: int = 320) -> tuple[np.ndar
     t = np.linspace(0, 1, 300)[:, None]
     pts = (1 - t) ** 2 * a + 2 * t * (1 - t) * c + t**2 * b
     w0 = rng.uniform(0.06, 0.1) * size
-    r = w0 * (1.0 - 0.75 * t[:, 0] ** 1.5) * (0.85 + 0.15 * np.sin(np.pi * np.minimum(t[:, 0] * 4, 1)))
+    r = (w0 * (1.0 - 0.75 * t[:, 0] ** 1.5)
+         * (0.85 + 0.15 * np.sin(np.pi * np.minimum(t[:, 0] * 4, 1))))
     img = np.zeros((size, size), np.uint8)
     for p, rr in zip(pts, r):
-        cv2.circle(img, (int(round(p[0] * 16)), int(round(p[1] * 16))), int(round(rr * 16)), 1, -1, cv2.LINE_8, 4)
+        cv2.circle(img, (int(round(p[0] * 16)), int(round(p[1] * 16))), int(round(rr * 16)), 1, -1,
+                   cv2.LINE_8, 4)
     return img.astype(bool), a
 
 
 def disc_baseline(mask: np.ndarray) -> np.ndarray:
     """A disc of the distance-transform radius at every skeleton pixel (no trajectory)."""
     m = np.asarray(mask).astype(bool)
-    dt = cv2.distanceTransform(np.pad(m, 1).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    dt = cv2.distanceTransform(np.pad(m, 1).astype(np.uint8), cv2.DIST_L2,
+                               cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
     out = np.zeros(m.shape, np.uint8)
     ys, xs = np.nonzero(skeletonize(m))
     for x, y in zip(xs, ys):
@@ -123,7 +131,8 @@ def disc_baseline(mask: np.ndarray) -> np.ndarray:
     return out.astype(bool)
 
 
-def bench_strokes(n: int, seed: int = 0, split: str = "tune") -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
+def bench_strokes(n: int, seed: int = 0,
+                  split: str = "tune") -> tuple[list[tuple[np.ndarray, np.ndarray]], str]:
     """``n`` benchmark strokes (mask, true start point) of a split, and where they come from.
 
     The true start (the median's first point) is for reference only: the benchmark estimates
@@ -137,13 +146,15 @@ def bench_strokes(n: int, seed: int = 0, split: str = "tune") -> tuple[list[tupl
             for m, med in hanzi_strokes(ch, 512, base):
                 strokes.append((m, med[0]))
         idx = np.linspace(0, len(strokes) - 1, min(n, len(strokes))).round().astype(int)
-        return [strokes[i] for i in idx], f"hanzi-writer-data Kai strokes of {chars} ({split} split)"
+        return ([strokes[i] for i in idx],
+                f"hanzi-writer-data Kai strokes of {chars} ({split} split)")
     rng = np.random.default_rng(seed + (0 if split == "tune" else 1000))
     return [synthetic_stroke(rng) for _ in range(n)], \
         f"synthetic tapered strokes ({split} split; hanzi-writer-data not found)"
 
 
-def evaluate_strokes(strokes: list[tuple[np.ndarray, np.ndarray]], cfg: Any | None = None) -> dict[str, Any]:
+def evaluate_strokes(strokes: list[tuple[np.ndarray, np.ndarray]],
+                     cfg: Any | None = None) -> dict[str, Any]:
     """GA alone, the stroke planner (the better of the GA and the skeleton walk) and the disc
     baseline on ``strokes``, start points estimated: medians, paired margins, times."""
     from planners.stroke_config import StrokeGAConfig

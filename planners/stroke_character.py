@@ -98,4 +98,5 @@ def generate_character(mask: np.ndarray, config: StrokeGAConfig | None = None,
         union |= r.ink
         image = np.minimum(image, r.image)
     plan = results_to_plan(results, ink.shape, cfg.px_per_mm)
-    return CharacterResult(results, masks, union, image, iou(union, ink), time.perf_counter() - t0, plan)
+    return CharacterResult(results, masks, union, image, iou(union, ink),
+                           time.perf_counter() - t0, plan)

@@ -15,7 +15,7 @@ from math import comb
 
 import cv2
 import numpy as np
-from scipy.sparse import coo_matrix
+from scipy.sparse import coo_matrix, csr_matrix
 from scipy.sparse.csgraph import connected_components, dijkstra
 from skimage.morphology import skeletonize
 
@@ -64,21 +64,7 @@ def _longest_skeleton_path(mask: np.ndarray, dist: np.ndarray | None = None,
     n = len(xs)
     if n < 2:
         return np.stack([xs, ys], axis=1).astype(float), []
-    idx = -np.ones(sk.shape, np.int64)
-    idx[ys, xs] = np.arange(n)
-    rows, cols, wts = [], [], []
-    h, w = sk.shape
-    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
-        y2, x2 = ys + dy, xs + dx
-        ok = (y2 >= 0) & (y2 < h) & (x2 >= 0) & (x2 < w)
-        j = np.full(n, -1)
-        j[ok] = idx[y2[ok], x2[ok]]
-        ok = j >= 0
-        rows.append(np.nonzero(ok)[0])
-        cols.append(j[ok])
-        wts.append(np.full(ok.sum(), np.hypot(dx, dy)))
-    r, c, wt = np.concatenate(rows), np.concatenate(cols), np.concatenate(wts)
-    g = coo_matrix((wt, (r, c)), shape=(n, n)).tocsr()
+    g = _pixel_graph(sk, ys, xs)
     ncomp, labels = connected_components(g, directed=False)
     keep = np.bincount(labels).argmax()
     start = int(np.nonzero(labels == keep)[0][0])
@@ -94,39 +80,70 @@ def _longest_skeleton_path(mask: np.ndarray, dist: np.ndarray | None = None,
     path = np.array(path[::-1])
     tips: list[np.ndarray] = []
     if spur_min > 0 and dist is not None and len(path) > 4:
-        on_path = np.zeros(n, bool)
-        on_path[path] = True
-        db, pb, src = dijkstra(g, directed=False, indices=path, min_only=True, return_predecessors=True)
-        pos = {int(v): i for i, v in enumerate(path)}
-        arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs[path]), np.diff(ys[path])))])
-        hw_path = dist[ys[path], xs[path]]
-        cand = np.nonzero(~on_path & np.isfinite(db) & (src >= 0))[0]
-        best: dict[int, int] = {}
-        for v in cand:
-            a_node = int(src[v])
-            if a_node not in best or db[v] > db[best[a_node]]:
-                best[a_node] = int(v)
-        inserts: list[tuple[int, list[int]]] = []
-        for a_node, tip in best.items():
-            i = pos[a_node]
-            h = float(hw_path[i])
-            if db[tip] < spur_min * max(h, 1.0):
-                continue
-            if arc[i] < h + 2 or arc[-1] - arc[i] < h + 2:
-                continue
-            route = [tip]
-            while route[-1] != a_node:
-                route.append(int(pb[route[-1]]))
-            route = route[::-1][1:]  # attach → tip, without the attach node
-            # go out only as far as a stamp still paints the corner (distance ≥ 0.4 h)
-            keep = [v for v in route if dist[ys[v], xs[v]] >= 0.4 * h]
-            if len(keep) < 2:
-                continue
-            inserts.append((i, keep + keep[-2::-1]))
-            tips.append(np.array([xs[keep[-1]], ys[keep[-1]]], float))
-        for i, exc in sorted(inserts, key=lambda t: -t[0]):
-            path = np.concatenate([path[: i + 1], np.array(exc, np.int64), path[i:]])
+        path, tips = _splice_excursions(g, path, xs, ys, dist, spur_min)
     return np.stack([xs[path], ys[path]], axis=1).astype(float), tips
+
+
+def _pixel_graph(sk: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> csr_matrix:
+    """The skeleton's 8-connected pixels as a sparse graph weighted by step length."""
+    n = len(xs)
+    idx = -np.ones(sk.shape, np.int64)
+    idx[ys, xs] = np.arange(n)
+    rows, cols, wts = [], [], []
+    h, w = sk.shape
+    for dy, dx in ((0, 1), (1, 0), (1, 1), (1, -1)):
+        y2, x2 = ys + dy, xs + dx
+        ok = (y2 >= 0) & (y2 < h) & (x2 >= 0) & (x2 < w)
+        j = np.full(n, -1)
+        j[ok] = idx[y2[ok], x2[ok]]
+        ok = j >= 0
+        rows.append(np.nonzero(ok)[0])
+        cols.append(j[ok])
+        wts.append(np.full(ok.sum(), np.hypot(dx, dy)))
+    r, c, wt = np.concatenate(rows), np.concatenate(cols), np.concatenate(wts)
+    return coo_matrix((wt, (r, c)), shape=(n, n)).tocsr()
+
+
+def _splice_excursions(g: csr_matrix, path: np.ndarray, xs: np.ndarray, ys: np.ndarray,
+                       dist: np.ndarray, spur_min: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """``path`` with an out-and-back visit of every side branch longer than ``spur_min`` × the
+    local half-width spliced in, and the tips those visits reach."""
+    n = len(xs)
+    tips: list[np.ndarray] = []
+    on_path = np.zeros(n, bool)
+    on_path[path] = True
+    db, pb, src = dijkstra(g, directed=False, indices=path, min_only=True,
+                           return_predecessors=True)
+    pos = {int(v): i for i, v in enumerate(path)}
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs[path]), np.diff(ys[path])))])
+    hw_path = dist[ys[path], xs[path]]
+    cand = np.nonzero(~on_path & np.isfinite(db) & (src >= 0))[0]
+    best: dict[int, int] = {}
+    for v in cand:
+        a_node = int(src[v])
+        if a_node not in best or db[v] > db[best[a_node]]:
+            best[a_node] = int(v)
+    inserts: list[tuple[int, list[int]]] = []
+    for a_node, tip in best.items():
+        i = pos[a_node]
+        h = float(hw_path[i])
+        if db[tip] < spur_min * max(h, 1.0):
+            continue
+        if arc[i] < h + 2 or arc[-1] - arc[i] < h + 2:
+            continue
+        route = [tip]
+        while route[-1] != a_node:
+            route.append(int(pb[route[-1]]))
+        route = route[::-1][1:]  # attach → tip, without the attach node
+        # go out only as far as a stamp still paints the corner (distance ≥ 0.4 h)
+        keep = [v for v in route if dist[ys[v], xs[v]] >= 0.4 * h]
+        if len(keep) < 2:
+            continue
+        inserts.append((i, keep + keep[-2::-1]))
+        tips.append(np.array([xs[keep[-1]], ys[keep[-1]]], float))
+    for i, exc in sorted(inserts, key=lambda t: -t[0]):
+        path = np.concatenate([path[: i + 1], np.array(exc, np.int64), path[i:]])
+    return path, tips
 
 
 def _inside(mask: np.ndarray, p: np.ndarray) -> bool:
@@ -180,7 +197,8 @@ def stroke_spine(mask: np.ndarray, start_hint: np.ndarray | None = None,
         k = 5
         pad = np.vstack([np.repeat(spine[:1], k // 2, 0), spine, np.repeat(spine[-1:], k // 2, 0)])
         ker = np.ones(k) / k
-        spine = np.stack([np.convolve(pad[:, 0], ker, "valid"), np.convolve(pad[:, 1], ker, "valid")], 1)
+        spine = np.stack([np.convolve(pad[:, 0], ker, "valid"),
+                          np.convolve(pad[:, 1], ker, "valid")], 1)
     along = dist[np.clip(np.rint(spine[:, 1]).astype(int), 0, m.shape[0] - 1),
                  np.clip(np.rint(spine[:, 0]).astype(int), 0, m.shape[1] - 1)]
     near = max(2, len(spine) // 4)
@@ -194,7 +212,8 @@ def stroke_spine(mask: np.ndarray, start_hint: np.ndarray | None = None,
     spine = densify(spine, 1.0)
     a, b = spine[0], spine[-1]
     if start_hint is not None:
-        flip = np.linalg.norm(b - np.asarray(start_hint)) < np.linalg.norm(a - np.asarray(start_hint))
+        hint = np.asarray(start_hint)
+        flip = np.linalg.norm(b - hint) < np.linalg.norm(a - hint)
     else:
         d = b - a
         flip = (d[0] < 0) if abs(d[1]) < 0.5 * abs(d[0]) else (d[1] < 0)
@@ -203,7 +222,8 @@ def stroke_spine(mask: np.ndarray, start_hint: np.ndarray | None = None,
     xi = np.clip(np.rint(spine[:, 0]).astype(int), 0, m.shape[1] - 1)
     yi = np.clip(np.rint(spine[:, 1]).astype(int), 0, m.shape[0] - 1)
     hw = np.maximum(dist[yi, xi], 0.5)
-    tip_idx = np.array(sorted({int(np.argmin(np.linalg.norm(spine - t, axis=1))) for t in tips}), np.int64)
+    tip_idx = np.array(sorted({int(np.argmin(np.linalg.norm(spine - t, axis=1))) for t in tips}),
+                       np.int64)
     return spine, hw, tip_idx
 
 
@@ -255,7 +275,8 @@ def control_groups(mask: np.ndarray, m: int | None = None, inv: float = 3.0,
     if m is None:
         m = int(np.clip(round(s_len / max(2.0 * float(np.median(hw)), 6.0)) + 2, 4, max_groups))
     m = int(max(2, m))
-    tip_hw = [float(np.max(hw[: max(2, int(3 * hw[0]))])), float(np.max(hw[-max(2, int(3 * hw[-1])):]))]
+    tip_hw = [float(np.max(hw[: max(2, int(3 * hw[0]))])),
+              float(np.max(hw[-max(2, int(3 * hw[-1])):]))]
     reach = [min(end_reach * h + 1.0, 0.4 * s_len) for h in tip_hw]
     tang = np.gradient(spine, axis=0)
     tang /= np.maximum(np.linalg.norm(tang, axis=1, keepdims=True), 1e-9)

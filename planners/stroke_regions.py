@@ -40,7 +40,8 @@ class StrokeRegions:
         return cost, const
 
     def terms(self, painted: np.ndarray) -> tuple[int, int, int, int]:
-        """(p1, p2, p3', p4'): unpainted inner, unpainted outer, painted skin, painted out-of-skin."""
+        """(p1, p2, p3', p4'): unpainted inner, unpainted outer, painted skin, painted
+        out-of-skin."""
         p = painted.astype(bool)
         return (int((self.inner & ~p).sum()), int((self.outer & ~p).sum()),
                 int((self.skin & p).sum()), int((self.out_skin & p).sum()))
@@ -75,7 +76,8 @@ def skin_by_dilation(mask: np.ndarray, added: float) -> np.ndarray:
     return (dist <= t) & (m == 0)
 
 
-def stroke_regions(mask: np.ndarray, ratios: tuple[float, float, float] = (0.35, 0.65, 0.85)) -> StrokeRegions:
+def stroke_regions(mask: np.ndarray,
+                   ratios: tuple[float, float, float] = (0.35, 0.65, 0.85)) -> StrokeRegions:
     """Split the canvas around a sample stroke into inner / outer / skin / out-of-skin regions.
 
     ``ratios`` = (R1, R2, R3) of §6.4 item 5: inner area, outer area (R1 + R2 should be 1) and

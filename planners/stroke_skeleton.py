@@ -39,7 +39,8 @@ def _bfs(adj: dict[int, list[int]], src: int) -> tuple[dict[int, int], dict[int,
     return dist, parent
 
 
-def skeleton_walk(mask: np.ndarray, start_hint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def skeleton_walk(mask: np.ndarray,
+                  start_hint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(points (K, 2) xy, half-width (K,)) of a walk over the largest skeleton component.
 
     Starts at the end of the longest skeleton path nearest ``start_hint`` (default: the
@@ -49,7 +50,8 @@ def skeleton_walk(mask: np.ndarray, start_hint: np.ndarray | None = None) -> tup
     m = np.asarray(mask).astype(bool)
     if m.ndim != 2 or m.sum() < 1:
         raise InputError(f"stroke mask: expected a 2-D image with ink, got shape {m.shape}")
-    dist = cv2.distanceTransform(np.pad(m, 1).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    dist = cv2.distanceTransform(np.pad(m, 1).astype(np.uint8), cv2.DIST_L2,
+                                 cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
     sk = skeletonize(m)
     ys, xs = np.nonzero(sk)
     if len(ys) == 0:

@@ -11,7 +11,8 @@ from planners.stroke_character import generate_character, split_strokes
 from planners.stroke_config import StrokeGAConfig
 from planners.stroke_ga import generate_stroke
 
-FAST = StrokeGAConfig(n_ind=24, n_gen=15, refine_rounds=6, ga_max_side_px=96, refine_max_side_px=200)
+FAST = StrokeGAConfig(n_ind=24, n_gen=15, refine_rounds=6, ga_max_side_px=96,
+                      refine_max_side_px=200)
 
 
 def cross() -> np.ndarray:
@@ -31,8 +32,8 @@ def test_split_finds_both_strokes_whole_in_order() -> None:
     # the crossing belongs to both: each stroke stays whole
     assert all(m[60, 70] for m in masks)
     # calligraphic directions: the horizontal from the left, the vertical from the top
-    kinds = sorted(("h" if np.ptp(m.nonzero()[1]) > np.ptp(m.nonzero()[0]) else "v", tuple(np.round(s)))
-                   for m, s in zip(masks, starts))
+    kinds = sorted(("h" if np.ptp(m.nonzero()[1]) > np.ptp(m.nonzero()[0]) else "v",
+                    tuple(np.round(s))) for m, s in zip(masks, starts))
     assert kinds[0][0] == "h" and kinds[0][1][0] < 40
     assert kinds[1][0] == "v" and kinds[1][1][1] < 35
 
@@ -51,7 +52,8 @@ def test_thin_stroke_is_generated_in_its_own_pixels() -> None:
     img = np.zeros((50, 90), np.uint8)
     cv2.line(img, (10, 25), (80, 30), 1, 4)
     m = img.astype(bool)
-    r = generate_stroke(m, dataclasses.replace(FAST, min_work_width_px=8.0), np.random.default_rng(0))
+    r = generate_stroke(m, dataclasses.replace(FAST, min_work_width_px=8.0),
+                        np.random.default_rng(0))
     assert r.ink.shape == m.shape and r.iou > 0.7
     assert 5 < r.points[:, 0].min() < 20 and 70 < r.points[:, 0].max() < 85
     assert np.abs(r.points[:, 1] - (25 + 5 * (r.points[:, 0] - 10) / 70)).max() < 2.0

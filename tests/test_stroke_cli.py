@@ -19,7 +19,8 @@ def _stroke_png(path: Path) -> np.ndarray:
     return img < 128
 
 
-def test_stroke_command_writes_the_result(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_stroke_command_writes_the_result(tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
     ink = _stroke_png(tmp_path / "s.png")
     out = tmp_path / "out"
     rc = main(["stroke", str(tmp_path / "s.png"), "--mode", "single", "--generations", "10",
@@ -37,13 +38,15 @@ def test_stroke_command_writes_the_result(tmp_path: Path, capsys: pytest.Capture
     assert len(plan["strokes"]) == 1 and isinstance(plan["strokes"][0]["z_mm"], list)
 
 
-def test_stroke_command_errors_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_stroke_command_errors_in_one_line(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["stroke", str(tmp_path / "missing.png")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("robodraw stroke: error:") and "\n" not in err
 
 
-def test_stroke_command_splits_a_character(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_stroke_command_splits_a_character(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
     img = np.full((140, 140), 255, np.uint8)
     cv2.line(img, (20, 60), (120, 60), 0, 13)
     cv2.line(img, (70, 15), (70, 125), 0, 13)

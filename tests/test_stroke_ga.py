@@ -18,7 +18,8 @@ from planners.stroke_result import iou
 from planners.types import DrawingPlan
 from robodraw_core.errors import InputError
 
-FAST = StrokeGAConfig(n_ind=30, n_gen=25, refine_rounds=8, ga_max_side_px=96, refine_max_side_px=200)
+FAST = StrokeGAConfig(n_ind=30, n_gen=25, refine_rounds=8, ga_max_side_px=96,
+                      refine_max_side_px=200)
 
 
 def known_stroke(kind: str = "circular_spray") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -46,7 +47,8 @@ def test_coding_round_trip_and_length() -> None:
         assert (di[0] == idx).all() and (dl[0] == lev).all()
     # every bit string decodes inside the groups and the pressure range
     di, dl = coding.decode(rng.integers(0, 2, (200, coding.l_bit)))
-    assert (di >= 0).all() and (di < np.array([5, 1, 9, 4])).all() and dl.min() >= 0 and dl.max() <= 49
+    assert (di >= 0).all() and (di < np.array([5, 1, 9, 4])).all()
+    assert dl.min() >= 0 and dl.max() <= 49
 
 
 def test_ranking_and_sus_favour_low_objectives() -> None:
@@ -110,12 +112,14 @@ def test_groups_follow_the_stroke() -> None:
     assert all(len(p) >= 1 for p in g.points) and 4 <= g.m <= 23
     # Catmull-Rom weights sum to one and the curve passes through its end points
     b = catmull_rom_basis(50, g.m)
-    assert np.allclose(b.sum(axis=1), 1.0) and b[0, 0] == pytest.approx(1) and b[-1, -1] == pytest.approx(1)
+    assert np.allclose(b.sum(axis=1), 1.0)
+    assert b[0, 0] == pytest.approx(1) and b[-1, -1] == pytest.approx(1)
 
 
 def test_results_become_an_executable_plan() -> None:
     mask, pts, _ = known_stroke()
-    r = generate_stroke(mask, dataclasses.replace(FAST, n_gen=3, refine_rounds=0), np.random.default_rng(0))
+    r = generate_stroke(mask, dataclasses.replace(FAST, n_gen=3, refine_rounds=0),
+                        np.random.default_rng(0))
     plan = results_to_plan([r, r], mask.shape, px_per_mm=5.0)
     assert [s.id for s in plan.strokes] == [0, 1]
     assert [j.kind for j in plan.junctions] == ["free_end"] * 4
@@ -147,8 +151,10 @@ def test_excursion_presses_into_the_shoulder_of_a_turn() -> None:
     assert d_visit < d_plain - 5
     # and the whole plan gets better for it
     cfg = dataclasses.replace(FAST, n_gen=15)
-    r0 = generate_stroke(m, dataclasses.replace(cfg, excursion_min=0.0), np.random.default_rng(0), (20, 35))
-    r1 = generate_stroke(m, dataclasses.replace(cfg, excursion_min=0.6), np.random.default_rng(0), (20, 35))
+    r0 = generate_stroke(m, dataclasses.replace(cfg, excursion_min=0.0), np.random.default_rng(0),
+                         (20, 35))
+    r1 = generate_stroke(m, dataclasses.replace(cfg, excursion_min=0.6), np.random.default_rng(0),
+                         (20, 35))
     assert r1.iou > r0.iou
 
 

@@ -15,7 +15,8 @@ from planners.stroke_ga import generate_stroke, plan_stroke
 from planners.stroke_result import iou
 from planners.stroke_skeleton import skeleton_plan, skeleton_walk
 
-FAST = StrokeGAConfig(n_ind=30, n_gen=25, refine_rounds=8, ga_max_side_px=96, refine_max_side_px=200)
+FAST = StrokeGAConfig(n_ind=30, n_gen=25, refine_rounds=8, ga_max_side_px=96,
+                      refine_max_side_px=200)
 
 
 def _drop_stroke() -> np.ndarray:
@@ -65,8 +66,8 @@ def test_the_skeleton_walk_is_one_path_over_every_skeleton_pixel() -> None:
     # a stroke with a side branch: the walk goes out along it and back
     from planners.ground_truth import render
 
-    gray = render([np.array([[20.0, 60.0], [180.0, 60.0]]), np.array([[100.0, 60.0], [100.0, 20.0]])],
-                  (100, 200), 9.0)
+    gray = render([np.array([[20.0, 60.0], [180.0, 60.0]]),
+                   np.array([[100.0, 60.0], [100.0, 20.0]])], (100, 200), 9.0)
     mask = gray < 128
     pts, hw = skeleton_walk(mask)
     step = np.linalg.norm(np.diff(pts, axis=0), axis=1)

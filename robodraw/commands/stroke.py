@@ -37,7 +37,8 @@ def _stroke_dict(r: object) -> dict:
 
     info = r.summary()
     info["objective_final"] = info.pop("objective")
-    return {**info, "points": np.round(r.points, 2).tolist(), "pressure": np.round(r.pressure, 3).tolist(),
+    return {**info, "points": np.round(r.points, 2).tolist(),
+            "pressure": np.round(r.pressure, 3).tolist(),
             "width_px": np.round(r.width_px, 2).tolist(), "z_mm": np.round(r.z_mm, 4).tolist(),
             "rotation_deg": np.round(r.angle_deg, 2).tolist(),
             "objective": [round(float(v), 2) for v in r.history],
@@ -118,8 +119,8 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
         cv2.imwrite(str(out / "stroke.png"), image)
         plan.save(out / "plan.json")
-        (out / "strokes.json").write_text(json.dumps({"strokes": [_stroke_dict(r) for r in strokes]}),
-                                          encoding="utf-8")
+        per_stroke = {"strokes": [_stroke_dict(r) for r in strokes]}
+        (out / "strokes.json").write_text(json.dumps(per_stroke), encoding="utf-8")
         _plot(strokes, str(out / "objective.png"))
     summary = {"image": str(args.image), "mode": mode, "template": cfg.template,
                "n_strokes": len(strokes), "iou": round(total_iou, 4), "seconds": round(seconds, 3),
@@ -135,5 +136,6 @@ def run(args: argparse.Namespace) -> int:
             print(f"stroke {k}: IoU {r.iou:.3f} ({r.source}), {r.seconds:.2f} s, {how}, "
                   f"depth {r.z_mm.min():.2f}..{r.z_mm.max():.2f} mm")
         print(f"{len(strokes)} stroke(s), IoU {total_iou:.3f}, {seconds:.2f} s"
-              + (f"; wrote {args.out}/stroke.png, plan.json, strokes.json, objective.png" if args.out else ""))
+              + (f"; wrote {args.out}/stroke.png, plan.json, strokes.json, objective.png"
+                 if args.out else ""))
     return 0

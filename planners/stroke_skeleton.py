@@ -15,6 +15,10 @@ import cv2
 import numpy as np
 from skimage.morphology import skeletonize
 
+from planners.brush_templates import render_gray
+from planners.stroke_config import StrokeGAConfig
+from planners.stroke_polish import best_width_offset
+from planners.stroke_result import StrokeResult, iou
 from robodraw_core.errors import InputError
 
 _NB = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
@@ -35,7 +39,8 @@ def _bfs(adj: dict[int, list[int]], src: int) -> tuple[dict[int, int], dict[int,
     return dist, parent
 
 
-def skeleton_walk(mask: np.ndarray, start_hint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def skeleton_walk(mask: np.ndarray,
+                  start_hint: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(points (K, 2) xy, half-width (K,)) of a walk over the largest skeleton component.
 
     Starts at the end of the longest skeleton path nearest ``start_hint`` (default: the
@@ -45,7 +50,8 @@ def skeleton_walk(mask: np.ndarray, start_hint: np.ndarray | None = None) -> tup
     m = np.asarray(mask).astype(bool)
     if m.ndim != 2 or m.sum() < 1:
         raise InputError(f"stroke mask: expected a 2-D image with ink, got shape {m.shape}")
-    dist = cv2.distanceTransform(np.pad(m, 1).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    dist = cv2.distanceTransform(np.pad(m, 1).astype(np.uint8), cv2.DIST_L2,
+                                 cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
     sk = skeletonize(m)
     ys, xs = np.nonzero(sk)
     if len(ys) == 0:
@@ -108,13 +114,11 @@ def skeleton_walk(mask: np.ndarray, start_hint: np.ndarray | None = None) -> tup
     return pts, dist[ys[order], xs[order]].astype(float)
 
 
-def skeleton_plan(mask: np.ndarray, config: object | None = None,
-                  start_hint: np.ndarray | None = None) -> object:
-    """The skeleton walk as a :class:`planners.stroke_ga.StrokeResult` (``source="skeleton"``)."""
-    from planners.brush_templates import render_gray
-    from planners.stroke_ga import StrokeGAConfig, StrokeResult, best_width_offset, iou
-
-    cfg = config if isinstance(config, StrokeGAConfig) else StrokeGAConfig()
+def skeleton_plan(mask: np.ndarray, config: StrokeGAConfig | None = None,
+                  start_hint: np.ndarray | None = None) -> StrokeResult:
+    """The skeleton walk as a :class:`planners.stroke_result.StrokeResult`
+    (``source="skeleton"``), painted with the templates and brush model of ``config``."""
+    cfg = config or StrokeGAConfig()
     t0 = time.perf_counter()
     m = np.asarray(mask).astype(bool)
     pts, hw = skeleton_walk(m, start_hint)
@@ -127,9 +131,10 @@ def skeleton_plan(mask: np.ndarray, config: object | None = None,
     # the footprint as wide as the ink (2 × distance), then the best width offset
     _, pres, ink = best_width_offset(m, lib, pts, ang, hw)
     wpx = lib.width_px(pres)
-    z = -np.clip((wpx / cfg.px_per_mm - cfg.tip_width_mm) / cfg.width_per_mm_depth, 0.0, cfg.max_depth_mm)
-    return StrokeResult(points=pts, pressure=pres, width_px=wpx, angle_deg=np.rad2deg(ang), z_mm=z,
-                        control_points=np.zeros((0, 2)), pressure_genes=np.zeros(0), ink=ink,
+    return StrokeResult(points=pts, pressure=pres, width_px=wpx, angle_deg=np.rad2deg(ang),
+                        z_mm=cfg.depth_mm(wpx), control_points=np.zeros((0, 2)),
+                        pressure_genes=np.zeros(0), ink=ink,
                         image=render_gray(m.shape, lib, pts, ang, pres), iou=iou(ink, m),
-                        seconds=time.perf_counter() - t0, history=np.zeros(0), objective=float("nan"),
-                        terms={}, l_bit=0, n_groups=0, template=lib.kind, library=lib, source="skeleton")
+                        seconds=time.perf_counter() - t0, history=np.zeros(0),
+                        objective=float("nan"), terms={}, l_bit=0, n_groups=0,
+                        template=lib.kind, library=lib, source="skeleton")

@@ -1,5 +1,5 @@
 # GA full-stroke generation (thesis chapter 6) and pen/InkML input (§2.2, §7.3).
-# Load with planners.stroke_ga.load_stroke_config(path) / planners.inkml.load_ink_config(path).
+# Load with planners.stroke_config.load_stroke_config(path) / planners.inkml.load_ink_config(path).
 stroke:
   template: circular_spray      # circular_spray | water_drop | water_drop_spray (Fig 6.13/6.15/6.19)
   n_templates: 50               # thesis: 50 sizes from 2x2 to 100x100 px

@@ -38,9 +38,19 @@ class Execution:
     info: dict[str, Any] = field(default_factory=dict)
 
 
+#: how a backend's calibration sheet is rectified when it does not say: from the sheet's marks
+DEFAULT_CALIBRATION_RECTIFICATION = "dlt"
+
+
 @runtime_checkable
 class Executor(Protocol):
-    """A drawing backend. ``rng`` drives all randomness of one execution (paper, noise)."""
+    """A drawing backend. ``rng`` drives all randomness of one execution (paper, noise).
+
+    A backend may set ``calibration_rectification``, the ``method`` its calibration sheet is
+    rectified with (``"oracle"`` when it knows the true homography, as the simulator does);
+    without it the sheet is rectified from its marks (``"dlt"``). It is optional, not a
+    protocol member, so backends written without it remain executors.
+    """
 
     def reset(self, rng: np.random.Generator) -> None:
         """Start an episode: draw per-episode parameters (brush, paper, camera) from ``rng``."""
@@ -50,3 +60,8 @@ class Executor(Protocol):
 
     def close(self) -> None:
         """Release hardware or resources."""
+
+
+def calibration_rectification(executor: Executor) -> str:
+    """The rectification ``method`` for ``executor``'s calibration sheet (see :class:`Executor`)."""
+    return str(getattr(executor, "calibration_rectification", DEFAULT_CALIBRATION_RECTIFICATION))

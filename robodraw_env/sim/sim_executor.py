@@ -72,6 +72,7 @@ def _logu(rng: np.random.Generator, value: float, rel: float) -> float:
 
 class SimExecutor:
     """A simulated brush-drawing robot with a camera (implements ``Executor``)."""
+    calibration_rectification = "oracle"  # the sim knows its true homography (Executor)
 
     def __init__(self, config: SimConfig | None = None) -> None:
         self.config = config or SimConfig()

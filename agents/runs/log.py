@@ -69,7 +69,7 @@ class RunLog:
         ex = u.last_execution
         if ex is not None and ex.captured is not None:
             _write_png(tmp / "captured.png", ex.captured)
-        _write_png(tmp / "rectified.png", u._episode["rectified"])
+        _write_png(tmp / "rectified.png", u.episode.rectified)
         _write_png(tmp / "overlap.png", u.overlap_picture())
         (tmp / "assessment.json").write_text(json.dumps(info, default=_json_default))
         (tmp / "state.json").write_text(json.dumps(u.get_state(), default=_json_default))

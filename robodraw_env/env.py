@@ -225,8 +225,9 @@ class RoboDrawEnv(gym.Env):
 
         ``reset(seed=same, options={"drawing": same, "resume": state | {"rectified": ink}})``
         continues the episode without re-executing anything: the executor's per-episode
-        parameters are drawn again from the same seed, then the plan, the counters and the
-        random generator's state are restored.
+        parameters are drawn again from the same seed, then the plan, the counters, the
+        (z, width ratio) history the observation reads and the random generator's state are
+        restored.
         """
         ep = self.episode
         return {
@@ -235,6 +236,7 @@ class RoboDrawEnv(gym.Env):
             "quality": ep.quality,
             "rng_state": self.np_random.bit_generator.state,
             "H": None if ep.H is None else np.asarray(ep.H).tolist(),
+            "history": [[float(z), float(r)] for z, r in ep.history],
         }
 
     def _resume(self, state: dict[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
@@ -244,6 +246,8 @@ class RoboDrawEnv(gym.Env):
             ep.executions = int(state["executions"])
             ep.quality = float(state["quality"])
             ep.H = None if state.get("H") is None else np.asarray(state["H"], float)
+            # without it the execution before is unknown: the observation repeats this one's
+            ep.history = [(float(z), float(r)) for z, r in state.get("history") or []]
             rectified = np.asarray(state["rectified"]).astype(bool)
             self.np_random.bit_generator.state = state["rng_state"]
         except (KeyError, TypeError, ValueError) as exc:

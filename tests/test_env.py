@@ -161,3 +161,38 @@ def test_config_errors_are_specific():
         _make(z_initial_mm=-50.0)
     with pytest.raises(ConfigError, match="unknown key"):
         _make(j_maxx=3)
+
+
+def test_resume_continues_like_the_uninterrupted_run(small_drawing):
+    """The observation's previous z / width ratio come from the history, which must survive
+    ``get_state()`` → ``reset(options={"resume": ...})``, as the run log's resume does."""
+    import json
+
+    options = {"drawing": small_drawing}
+    env = _make(max_iterations=6, min_iou=1.0).unwrapped  # never accepted
+
+    def deeper(dz: float) -> np.ndarray:
+        a = np.zeros(env.action_space.shape, np.float32)
+        a[0] = dz
+        return a
+
+    env.reset(seed=3, options=options)
+    env.step(deeper(-0.2))
+    obs_then, *_ = env.step(deeper(-0.2))
+    state = json.loads(json.dumps(env.get_state()))
+    state["rectified"] = env.episode.rectified.copy()
+    obs_next, reward_next, *_ = env.step(deeper(-0.3))
+
+    resumed = _make(max_iterations=6, min_iou=1.0).unwrapped
+    obs_resumed, _ = resumed.reset(seed=3, options={**options, "resume": state})
+    obs_after, reward_after, *_ = resumed.step(deeper(-0.3))
+    for key in obs_then:
+        np.testing.assert_array_equal(obs_resumed[key], obs_then[key], err_msg=key)
+        np.testing.assert_array_equal(obs_after[key], obs_next[key], err_msg=key)
+    assert reward_after == reward_next
+
+    # a state written without the history still resumes
+    old = {k: v for k, v in state.items() if k != "history"}
+    obs_old, _ = _make(max_iterations=6, min_iou=1.0).unwrapped.reset(
+        seed=3, options={**options, "resume": old})
+    assert resumed.observation_space.contains(obs_old)

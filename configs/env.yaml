@@ -1,4 +1,4 @@
-# Defaults of robodraw_env.config.EnvConfig (robodraw/Draw-v0). Every key is checked on load.
+# Defaults of robodraw_env.env_config.EnvConfig (robodraw/Draw-v0). Every key is checked on load.
 corpus: synthetic          # synthetic | kanji | bundled | a path to an image or a directory of images
 canvas_px: 580             # 580 x 580 px = 17.4 x 17.4 cm at 0.3 mm/px (thesis case 1)
 line_width_px: 3             # generated drawings' line width: 3 px (0.9 mm) ...

@@ -12,7 +12,7 @@ import gymnasium
 
 ENTRY_POINT = "robodraw_env.env:RoboDrawEnv"
 
-#: id → keyword overrides of :class:`robodraw_env.config.EnvConfig`
+#: id → keyword overrides of :class:`robodraw_env.env_config.EnvConfig`
 ENV_VARIANTS: dict[str, dict[str, Any]] = {
     # camera image rectified with the simulator's true homography: the camera's blur, noise
     # and lighting are in the loop, the marker search and refinement are not

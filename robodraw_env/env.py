@@ -22,8 +22,8 @@ from planners.nodes import node_slots
 from planners.types import Drawing, DrawingPlan
 from robodraw_core.configio import from_dict, load_config
 from robodraw_core.errors import InputError
-from robodraw_env.config import EnvConfig
 from robodraw_env.corpus import Corpus, load_image_drawing, make_corpus
+from robodraw_env.env_config import EnvConfig
 from robodraw_env.episode import Episode
 from robodraw_env.executor import Execution, Executor, calibration_rectification
 from robodraw_env.observation import (

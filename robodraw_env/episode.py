@@ -44,8 +44,3 @@ class Episode:
         if self._status is None or self._status[0] is not self.assessment:
             self._status = (self.assessment, node_status(self.plan, self.assessment))
         return self._status[1]
-
-    def get(self, name: str, default: Any = None) -> Any:
-        """Mapping-style read of a field (``ep.get("drawing")``), for callers that treat the
-        episode as a record."""
-        return getattr(self, name, default)

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from planners.types import DrawingPlan
-from robodraw_env.config import EnvConfig
+from robodraw_env.env_config import EnvConfig
 from robodraw_env.episode import Episode
 from robodraw_env.task import NodeStatus, width_ratio
 

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from planners.types import DrawingPlan
-from robodraw_env.config import EnvConfig
+from robodraw_env.env_config import EnvConfig
 from robodraw_env.executor import Execution
 
 #: node id → (ok, largest gap px): junction connected / free end covered

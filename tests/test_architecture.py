@@ -48,6 +48,9 @@ RULES = (
     Rule("robodraw_env", ("agents", "hardware", "robodraw", "torch", "stable_baselines3",
                           "sb3_contrib"),
          why="the env takes any executor and any policy; the robot and the agents sit above"),
+    *(Rule(m, ("robodraw_env.sim", "robodraw_env.env"),
+           why="the task, its state and its observation are the same for every executor")
+      for m in ("robodraw_env.episode", "robodraw_env.task", "robodraw_env.observation")),
     Rule("agents", ("hardware", "robodraw"), why="policies run on any executor"),
     Rule("agents.policy", ("agents.evaluation", "agents.runs", "agents.reports", "torch",
                            "stable_baselines3"),

@@ -245,13 +245,15 @@ _PROCESS_CACHE = WorkerCache()
 
 def drawing_source(env: Any) -> str:
     """Where the episode's drawing came from (``synthetic``, ``kanjivg:永``, a file path)."""
-    ep = getattr(env.unwrapped, "_episode", None) or {}
-    d = ep.get("drawing")
+    try:
+        d = env.unwrapped.episode.drawing
+    except RuntimeError:  # no episode yet
+        return ""
     return str(getattr(d, "source", "") or "")
 
 
 def run_task(task: EpisodeTask, cache: WorkerCache | None = None) -> dict[str, Any]:
-    """One episode → its record (``episode.run_episode``'s, plus drawing and policy), and
+    """One episode → its record (``runner.run_episode``'s, plus drawing and policy), and
     the final overlap picture as PNG bytes under ``_png`` (the caller saves it)."""
     from agents.evaluation.runner import run_episode
 

@@ -132,114 +132,181 @@ class _Sheet:
         return True
 
 
+@dataclass
+class _Draft:
+    """One drawing's generation state: the sheet's accepted strokes and the seeded ``rng``."""
+
+    spec: SyntheticSpec
+    rng: np.random.Generator
+    sheet: _Sheet
+    lines: list[np.ndarray]
+
+    @property
+    def s(self) -> float:
+        return float(self.spec.size)
+
+    @property
+    def m(self) -> float:
+        return 0.08 * self.s
+
+    @property
+    def line_w(self) -> float:
+        return float(self.spec.line_width_px)
+
+    def rand_pt(self) -> np.ndarray:
+        return self.rng.uniform(self.m, self.s - self.m, size=2)
+
+    def add(self, poly: np.ndarray, max_junctions: int = 1 << 30, **kw: object) -> bool:
+        """Clip ``poly`` into the sheet and keep it if its junctions are clean."""
+        poly = np.clip(poly, self.m * 0.5, self.s - self.m * 0.5)
+        if self.sheet.try_add(poly, max_junctions, **kw):  # type: ignore[arg-type]
+            self.lines.append(poly)
+            return True
+        return False
+
+
+@dataclass(frozen=True)
+class _Site:
+    """Where a new stroke meets a base stroke: point ``p``, tangent ``t``, its ``normal``, the
+    new stroke's direction ``d`` (50–130° off the tangent) and ``length``."""
+
+    base: np.ndarray
+    p: np.ndarray
+    t: np.ndarray
+    normal: np.ndarray
+    d: np.ndarray
+    length: float
+
+
+def _rotate(d: np.ndarray, rad: float) -> np.ndarray:
+    c, sn = np.cos(rad), np.sin(rad)
+    return np.array([c * d[0] - sn * d[1], sn * d[0] + c * d[1]])
+
+
+def _kind_cross(g: _Draft, st: _Site) -> None:
+    g.add(np.array([st.p - st.d * st.length / 2, st.p + st.d * st.length / 2]))
+
+
+def _kind_t(g: _Draft, st: _Site) -> None:
+    sign = 1.0 if g.rng.random() < 0.5 else -1.0
+    g.add(np.array([st.p, st.p + sign * st.d * st.length]))
+
+
+def _kind_y(g: _Draft, st: _Site) -> None:
+    """A stem ending on the base, two branches leaving its free end."""
+    stem_end = st.p + st.d * st.length * 0.5
+    if g.add(np.array([st.p, stem_end])):
+        for side in (-1.0, 1.0):
+            dd = _rotate(st.d, np.deg2rad(side * g.rng.uniform(25, 45)))
+            g.add(np.array([stem_end, stem_end + dd * st.length * 0.5]))
+
+
+def _kind_l(g: _Draft, st: _Site) -> None:
+    a = g.rand_pt()
+    corner = a + g.rng.uniform(0.15, 0.3) * g.s * np.array([1.0, 0.0])
+    end = corner + g.rng.uniform(0.15, 0.3) * g.s * np.array([0.0, 1.0])
+    g.add(np.array([a, corner, end]))
+
+
+def _kind_loop(g: _Draft, st: _Site) -> None:
+    """A free-standing closed stroke, like a window: the brush cuts its corners, and a line
+    crossing a small loop cannot be reconnected by elongating any end."""
+    c = g.rand_pt()
+    r = g.rng.uniform(0.05, 0.09) * g.s
+    th = np.linspace(0, 2 * np.pi, 60)
+    g.add(np.stack([c[0] + r * np.cos(th), c[1] + 0.7 * r * np.sin(th)], 1), max_junctions=0)
+
+
+def _kind_loopx(g: _Draft, st: _Site) -> None:
+    """A loop that a base stroke runs into or across: junctions on a closed stroke."""
+    r = g.rng.uniform(0.05, 0.09) * g.s
+    c = st.p + st.normal * r * g.rng.uniform(0.2, 0.8) * (1 if g.rng.random() < 0.5 else -1)
+    th = np.linspace(0, 2 * np.pi, 60)
+    g.add(np.stack([c[0] + r * np.cos(th), c[1] + r * np.sin(th)], 1), max_junctions=2)
+
+
+def _kind_parallel(g: _Draft, st: _Site) -> None:
+    """A stroke close alongside the base (2.5-4 line widths apart), not touching it."""
+    off = st.normal * g.line_w * g.rng.uniform(2.5, 4.0) * (1 if g.rng.random() < 0.5 else -1)
+    seg = st.base + off
+    k0, k1 = sorted(g.rng.integers(0, len(seg), 2))
+    if k1 - k0 >= 3:
+        g.add(seg[k0:k1 + 1], near_ok=True)
+
+
+def _kind_hook(g: _Draft, st: _Site) -> None:
+    """A T stem whose free end turns back sharply (a corner inside one stroke)."""
+    sign = 1.0 if g.rng.random() < 0.5 else -1.0
+    tip = st.p + sign * st.d * st.length
+    back = np.deg2rad(g.rng.uniform(120, 160)) * (1 if g.rng.random() < 0.5 else -1)
+    dd = sign * _rotate(st.d, back)
+    g.add(np.array([st.p, tip, tip + dd * st.length * 0.25]))
+
+
+def _kind_close_t(g: _Draft, st: _Site) -> None:
+    """Two stems meeting the base closer than a few line widths apart."""
+    sign = 1.0 if g.rng.random() < 0.5 else -1.0
+    gap = g.line_w * g.rng.uniform(2.0, 3.5)
+    if g.add(np.array([st.p, st.p + sign * st.d * st.length]), min_sep=gap * 0.8):
+        q = st.p + st.t * gap
+        g.add(np.array([q, q + sign * st.d * st.length * 0.8]), min_sep=gap * 0.8)
+
+
+def _kind_curve(g: _Draft, st: _Site) -> None:
+    a, b = st.p, st.p + st.d * st.length
+    g.add(_bezier(a, (a + b) / 2 + st.normal * g.rng.normal(0, 0.08 * g.s), b))
+
+
+# what a stroke added to the base strokes may be, and how often (hard cases: the junctions
+# a corrector finds hardest — loops with junctions, close parallels, hooks, close junctions)
+_KINDS = {"cross": _kind_cross, "T": _kind_t, "Y": _kind_y, "L": _kind_l, "loop": _kind_loop,
+          "curve": _kind_curve, "loopx": _kind_loopx, "parallel": _kind_parallel,
+          "hook": _kind_hook, "closeT": _kind_close_t}
+_HARD_KINDS = (["cross", "T", "Y", "L", "loop", "curve", "loopx", "parallel", "hook", "closeT"],
+               [0.18, 0.22, 0.1, 0.08, 0.06, 0.1, 0.08, 0.07, 0.06, 0.05])
+_EASY_KINDS = (["cross", "T", "Y", "L", "loop", "curve"], [0.25, 0.3, 0.15, 0.1, 0.08, 0.12])
+
+
+def _add_base_strokes(g: _Draft, n: int) -> None:
+    """Long, gently bent strokes across the sheet that the others then meet."""
+    attempts = 0
+    while len(g.lines) < max(2, n // 3) and attempts < 200:
+        attempts += 1
+        a, b = g.rand_pt(), g.rand_pt()
+        if np.linalg.norm(b - a) < 0.4 * g.s:
+            continue
+        bend = g.rng.normal(0.0, 0.12 * g.s, size=2)
+        g.add(_bezier(a, (a + b) / 2 + bend, b))
+
+
+def _pick_site(g: _Draft) -> _Site:
+    """A point on a random accepted stroke and a direction leaving it at 50–130°."""
+    rng = g.rng
+    base = g.lines[int(rng.integers(len(g.lines)))]
+    p, t = _point_on(base, rng)
+    normal = np.array([-t[1], t[0]])
+    length = rng.uniform(0.15, 0.35) * g.s
+    ang = np.deg2rad(rng.uniform(50, 130))
+    d = np.cos(ang) * t + np.sin(ang) * normal
+    return _Site(base, p, t, normal, d, length)
+
+
 def generate_polylines(spec: SyntheticSpec, rng: np.random.Generator) -> list[np.ndarray]:
     """Random strokes that meet in crosses, T and Y junctions, with L corners and loops.
 
     Junctions are kept at least ~6 line widths apart so that each is a clean, separate
     junction (as in the thesis's drawings) rather than a blob where many strokes pile up.
     """
-    s = float(spec.size)
-    m = 0.08 * s
     n = int(rng.integers(spec.min_strokes, spec.max_strokes + 1))
-    spec_w = float(spec.line_width_px)
-    sheet = _Sheet(spec.size, min_sep=max(18.0, 6.0 * spec.line_width_px))
-    lines: list[np.ndarray] = []
-
-    def rand_pt() -> np.ndarray:
-        return rng.uniform(m, s - m, size=2)
-
-    def clip(poly: np.ndarray) -> np.ndarray:
-        return np.clip(poly, m * 0.5, s - m * 0.5)
-
-    def add(poly: np.ndarray, max_junctions: int = 1 << 30, **kw: object) -> bool:
-        poly = clip(poly)
-        if sheet.try_add(poly, max_junctions, **kw):  # type: ignore[arg-type]
-            lines.append(poly)
-            return True
-        return False
-
+    g = _Draft(spec, rng, _Sheet(spec.size, min_sep=max(18.0, 6.0 * spec.line_width_px)), [])
+    _add_base_strokes(g, n)
+    names, probs = _HARD_KINDS if spec.hard_cases else _EASY_KINDS
     attempts = 0
-    while len(lines) < max(2, n // 3) and attempts < 200:  # long base strokes
+    while len(g.lines) < n and attempts < 400:
         attempts += 1
-        a, b = rand_pt(), rand_pt()
-        if np.linalg.norm(b - a) < 0.4 * s:
-            continue
-        bend = rng.normal(0.0, 0.12 * s, size=2)
-        add(_bezier(a, (a + b) / 2 + bend, b))
-    attempts = 0
-    while len(lines) < n and attempts < 400:
-        attempts += 1
-        if spec.hard_cases:
-            kind = rng.choice(["cross", "T", "Y", "L", "loop", "curve", "loopx", "parallel", "hook",
-                               "closeT"],
-                              p=[0.18, 0.22, 0.1, 0.08, 0.06, 0.1, 0.08, 0.07, 0.06, 0.05])
-        else:
-            kind = rng.choice(["cross", "T", "Y", "L", "loop", "curve"],
-                              p=[0.25, 0.3, 0.15, 0.1, 0.08, 0.12])
-        base = lines[int(rng.integers(len(lines)))]
-        p, t = _point_on(base, rng)
-        normal = np.array([-t[1], t[0]])
-        length = rng.uniform(0.15, 0.35) * s
-        ang = np.deg2rad(rng.uniform(50, 130))
-        d = np.cos(ang) * t + np.sin(ang) * normal
-        if kind == "cross":
-            add(np.array([p - d * length / 2, p + d * length / 2]))
-        elif kind == "T":
-            sign = 1.0 if rng.random() < 0.5 else -1.0
-            add(np.array([p, p + sign * d * length]))
-        elif kind == "Y":
-            # a stem ending on the base, two branches leaving its free end
-            stem_end = p + d * length * 0.5
-            if add(np.array([p, stem_end])):
-                for side in (-1.0, 1.0):
-                    rot = np.deg2rad(side * rng.uniform(25, 45))
-                    c, sn = np.cos(rot), np.sin(rot)
-                    dd = np.array([c * d[0] - sn * d[1], sn * d[0] + c * d[1]])
-                    add(np.array([stem_end, stem_end + dd * length * 0.5]))
-        elif kind == "L":
-            a = rand_pt()
-            corner = a + rng.uniform(0.15, 0.3) * s * np.array([1.0, 0.0])
-            end = corner + rng.uniform(0.15, 0.3) * s * np.array([0.0, 1.0])
-            add(np.array([a, corner, end]))
-        elif kind == "loop":
-            c = rand_pt()
-            r = rng.uniform(0.05, 0.09) * s
-            th = np.linspace(0, 2 * np.pi, 60)
-            # a free-standing closed stroke, like a window: the brush cuts its corners, and a
-            # line crossing a small loop cannot be reconnected by elongating any end
-            add(np.stack([c[0] + r * np.cos(th), c[1] + 0.7 * r * np.sin(th)], 1), max_junctions=0)
-        elif kind == "loopx":
-            # a loop that a base stroke runs into or across: junctions on a closed stroke
-            r = rng.uniform(0.05, 0.09) * s
-            c = p + normal * r * rng.uniform(0.2, 0.8) * (1 if rng.random() < 0.5 else -1)
-            th = np.linspace(0, 2 * np.pi, 60)
-            add(np.stack([c[0] + r * np.cos(th), c[1] + r * np.sin(th)], 1), max_junctions=2)
-        elif kind == "parallel":
-            # a stroke close alongside the base (2.5-4 line widths apart), not touching it
-            off = normal * spec_w * rng.uniform(2.5, 4.0) * (1 if rng.random() < 0.5 else -1)
-            seg = base + off
-            k0, k1 = sorted(rng.integers(0, len(seg), 2))
-            if k1 - k0 >= 3:
-                add(seg[k0:k1 + 1], near_ok=True)
-        elif kind == "hook":
-            # a T stem whose free end turns back sharply (a corner inside one stroke)
-            sign = 1.0 if rng.random() < 0.5 else -1.0
-            tip = p + sign * d * length
-            back = np.deg2rad(rng.uniform(120, 160)) * (1 if rng.random() < 0.5 else -1)
-            c, sn = np.cos(back), np.sin(back)
-            dd = sign * np.array([c * d[0] - sn * d[1], sn * d[0] + c * d[1]])
-            add(np.array([p, tip, tip + dd * length * 0.25]))
-        elif kind == "closeT":
-            # two stems meeting the base closer than a few line widths apart
-            sign = 1.0 if rng.random() < 0.5 else -1.0
-            gap = spec_w * rng.uniform(2.0, 3.5)
-            if add(np.array([p, p + sign * d * length]), min_sep=gap * 0.8):
-                q = p + t * gap
-                add(np.array([q, q + sign * d * length * 0.8]), min_sep=gap * 0.8)
-        else:
-            a, b = p, p + d * length
-            add(_bezier(a, (a + b) / 2 + normal * rng.normal(0, 0.08 * s), b))
-    return lines
+        kind = rng.choice(names, p=probs)
+        _KINDS[str(kind)](g, _pick_site(g))
+    return g.lines
 
 
 def render_polylines(polylines: Sequence[np.ndarray], size: int, width: int) -> np.ndarray:

@@ -146,61 +146,86 @@ def disc_shapes(params: BrushParams, radius_mm: np.ndarray, rotation_deg: np.nda
     return _stretch(S, np.stack([np.cos(rot), np.sin(rot)], axis=1), s_rot)
 
 
-def simulate_tuft(holders: list[np.ndarray], depths: list[np.ndarray], params: BrushParams,
-                  dt: float, settle_steps: int, lean_mm: list[np.ndarray] | None = None,
-                  substeps: int | None = None) -> TuftResult:
-    """Step every stroke's tuft together in one pymunk space.
+@dataclass(frozen=True)
+class _Drive:
+    """Every stroke's inputs padded to the common length ``T`` (strokes along axis 1)."""
 
-    ``holders[i]`` (Ni, 2) mm sampled every ``dt`` s, ``depths[i]`` (Ni,) the brush depth
-    below the local paper surface; ``lean_mm[i]`` (Ni, 2) the rest offset of the hairs from the
-    ferrule axis (pitch and rotation of the holder; ``None``: upright). After the last sample
-    the ferrule dwells ``settle_steps`` samples, still pressed. Each stroke starts with the
-    tuft at rest under the ferrule.
-    """
-    import pymunk
-    import pymunk.batch as batch
+    holder: np.ndarray  # (T, S, 2) ferrule positions mm (holder + rest lean)
+    node_depth: np.ndarray  # (T, S, n) depth of each node below the paper (≤ 0: in the air)
+    friction: np.ndarray  # (T, S, n) friction limit of each node, 0 where not touching
+    drag: np.ndarray  # (T, S, n) paper drag coefficient of each node
+    ends: np.ndarray  # (S,) samples of each stroke, its dwell included
 
-    if not holders:
-        return TuftResult([], [])
-    n_nodes = params.segments
+
+def _drive(holders: list[np.ndarray], depths: list[np.ndarray], params: BrushParams,
+           settle_steps: int, lean_mm: list[np.ndarray] | None) -> _Drive:
+    """Ferrule paths and per-node contact of all strokes; a stroke's brush is lifted after
+    its end and dwell, so the padded samples neither ink nor drag."""
     lens = np.array([len(h) for h in holders])
     T = int(lens.max()) + settle_steps
-    S = len(holders)
     Hm = _pad(holders, T)  # (T, S, 2)
     if lean_mm is not None:
         Hm = Hm + _pad(lean_mm, T)
     P = np.maximum(_pad([d[:, None] for d in depths], T)[..., 0], -1.0)  # (T, S)
-    # after a stroke's end (+ dwell) its brush is lifted
     t_idx = np.arange(T)[:, None]
     P = np.where(t_idx < (lens + settle_steps)[None, :], P, -1.0)
     Q = node_contact(params, P)  # (T, S, n)
-    F = tuft_friction(params, Q)  # (T, S, n), 0 where not touching
-    D = params.cv * np.maximum(Q, 0.0)  # paper drag coefficient per node
+    return _Drive(holder=Hm, node_depth=Q, friction=tuft_friction(params, Q),
+                  drag=params.cv * np.maximum(Q, 0.0), ends=lens + settle_steps)
 
+
+def _sections(params: BrushParams, dt: float, substeps: int | None
+              ) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Stiffness and damping of each section, node mass, and the sub-steps per sample.
+
+    The springs are explicit: the sub-step stays well inside the stability limit of the
+    stiffest node and resolves the springs' damping (pymunk applies it per spring, not
+    jointly).
+    """
+    n_nodes = params.segments
     k_sec = section_stiffness(params)
     c_sec = params.c * k_sec / params.k  # the same settling time for every section
     m_node = params.mass_g / n_nodes
     if substeps is None:
-        # explicit springs: keep well inside the stability limit of the stiffest node
-        # and the springs' damping resolved (pymunk applies it per spring, not jointly)
         w = np.sqrt((k_sec[0] + (k_sec[1] if n_nodes > 1 else 0.0)) / m_node)
         rate = 2.0 * float(c_sec.max()) / m_node
         substeps = max(1, int(np.ceil(dt * max(w, rate))))
-    h_dt = dt / substeps
+    return k_sec, c_sec, m_node, substeps
 
-    space = pymunk.Space()
-    space.iterations = 8
-    ferrules, nodes, fricts = [], [], []
-    parts: list[list] = []  # each stroke's bodies and constraints (removed when it ends)
-    for j in range(S):
-        fb = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        fb.position = (float(Hm[0, j, 0]), float(Hm[0, j, 1]))
-        space.add(fb)
-        ferrules.append(fb)
+
+class _TuftSpace:
+    """One pymunk space holding every stroke's ferrule and bristle chain."""
+
+    def __init__(self, start: np.ndarray, params: BrushParams, k_sec: np.ndarray,
+                 c_sec: np.ndarray, m_node: float) -> None:
+        import pymunk
+
+        self.n_nodes = params.segments
+        self.space = space = pymunk.Space()
+        space.iterations = 8
+        self.ferrules: list = []
+        self.nodes: list[list] = []
+        self.fricts: list[list] = []
+        self.parts: list[list] = []  # each stroke's bodies and constraints (removed when it ends)
+        for x, y in start:
+            fb = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            fb.position = (float(x), float(y))
+            space.add(fb)
+            row, frow, extra = self._chain(fb, params, k_sec, c_sec, m_node)
+            self.ferrules.append(fb)
+            self.nodes.append(row)
+            self.fricts.append(frow)
+            self.parts.append([fb, *row, *extra])
+
+    def _chain(self, fb, params: BrushParams, k_sec: np.ndarray, c_sec: np.ndarray,
+               m_node: float) -> tuple[list, list, list]:
+        """The bristle nodes hanging from ferrule ``fb``: springs, friction joints, bend limit."""
+        import pymunk
+
+        space = self.space
         prev = fb
-        row, frow = [], []
-        extra = []
-        for i in range(n_nodes):
+        row, frow, extra = [], [], []
+        for i in range(self.n_nodes):
             nb = pymunk.Body(m_node, float("inf"))
             nb.position = fb.position
             spring = pymunk.DampedSpring(prev, nb, (0, 0), (0, 0), 0.0, float(k_sec[i]),
@@ -218,67 +243,106 @@ def simulate_tuft(holders: list[np.ndarray], depths: list[np.ndarray], params: B
             row.append(nb)
             frow.append(fr)
             prev = nb
-        nodes.append(row)
-        fricts.append(frow)
-        parts.append([fb, *row, *extra])
+        return row, frow, extra
 
-    ends = lens + settle_steps
+    def rows(self, active: np.ndarray):
+        """pymunk's native body order → rows of the active strokes' ferrules and nodes, and a
+        velocity write buffer bound to pymunk once (rebuilt only when a stroke leaves)."""
+        import pymunk.batch as batch
+
+        buf = batch.Buffer()
+        batch.get_space_bodies(self.space, batch.BodyFields.BODY_ID, buf)
+        ids = np.frombuffer(buf.int_buf(), dtype=np.int64)
+        pos_of = {int(b): k for k, b in enumerate(ids)}
+        act = np.flatnonzero(active)
+        f_idx = np.array([pos_of[int(self.ferrules[j].id)] for j in act], dtype=np.intp)
+        n_idx = np.array([[pos_of[int(nb.id)] for nb in self.nodes[j]] for j in act],
+                         dtype=np.intp).reshape(len(act), self.n_nodes)
+        vset = np.zeros(2 * len(ids))
+        sbuf = batch.Buffer()
+        sbuf.set_float_buf(vset)
+        return act, f_idx, n_idx, vset, sbuf, len(ids)
+
+    def set_friction(self, Ft: np.ndarray, cur_force: np.ndarray, active: np.ndarray) -> None:
+        """Re-set only the friction joints whose limit moved noticeably (``cur_force`` is
+        updated in place): touching a joint costs a Python call."""
+        changed = (np.abs(Ft - cur_force) > _FORCE_RTOL * np.maximum(cur_force, Ft) + 1e-9)
+        changed &= active[:, None]
+        if changed.any():
+            fricts = self.fricts
+            for j, i in zip(*np.nonzero(changed)):
+                fricts[j][i].max_force = float(Ft[j, i])
+            cur_force[changed] = Ft[changed]
+
+
+def _advance(space, vf: np.ndarray, drag: np.ndarray, f_idx: np.ndarray, n_idx: np.ndarray,
+             vset: np.ndarray, sbuf, nb_total: int, substeps: int, h_dt: float, vbuf,
+             pbuf) -> np.ndarray:
+    """One sample: ``substeps`` pymunk steps with the ferrules driven at ``vf`` and the nodes'
+    paper drag applied (two batch calls per sub-step); the bodies' positions after it."""
+    import pymunk.batch as batch
+
+    vel_field = batch.BodyFields.VELOCITY
+    v = vset.reshape(nb_total, 2)
+    for _ in range(substeps):
+        vbuf.clear()
+        batch.get_space_bodies(space, vel_field, vbuf)
+        vset[:] = np.frombuffer(vbuf.float_buf(), dtype=np.float64)
+        v[f_idx] = vf
+        v[n_idx] *= drag[..., None]
+        batch.set_space_bodies(space, vel_field, sbuf)
+        space.step(h_dt)
+    pbuf.clear()
+    batch.get_space_bodies(space, batch.BodyFields.POSITION, pbuf)
+    return np.frombuffer(pbuf.float_buf(), dtype=np.float64).reshape(nb_total, 2)
+
+
+def simulate_tuft(holders: list[np.ndarray], depths: list[np.ndarray], params: BrushParams,
+                  dt: float, settle_steps: int, lean_mm: list[np.ndarray] | None = None,
+                  substeps: int | None = None) -> TuftResult:
+    """Step every stroke's tuft together in one pymunk space.
+
+    ``holders[i]`` (Ni, 2) mm sampled every ``dt`` s, ``depths[i]`` (Ni,) the brush depth
+    below the local paper surface; ``lean_mm[i]`` (Ni, 2) the rest offset of the hairs from the
+    ferrule axis (pitch and rotation of the holder; ``None``: upright). After the last sample
+    the ferrule dwells ``settle_steps`` samples, still pressed. Each stroke starts with the
+    tuft at rest under the ferrule.
+    """
+    import pymunk.batch as batch
+
+    if not holders:
+        return TuftResult([], [])
+    drv = _drive(holders, depths, params, settle_steps, lean_mm)
+    Hm, ends = drv.holder, drv.ends
+    T, S, n_nodes = drv.node_depth.shape
+    k_sec, c_sec, m_node, substeps = _sections(params, dt, substeps)
+    h_dt = dt / substeps
+    tuft = _TuftSpace(Hm[0], params, k_sec, c_sec, m_node)
+    space = tuft.space
+
     active = np.ones(S, bool)
     cur_force = np.zeros((S, n_nodes))
     out = np.empty((T, S, n_nodes, 2))
     out[0] = Hm[0][:, None, :]
     vbuf = batch.Buffer()  # read buffers, reused
     pbuf = batch.Buffer()
-    vel_field = batch.BodyFields.VELOCITY
-
-    def mapping() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, batch.Buffer, int]:
-        """pymunk's native body order → rows of the active strokes' ferrules and nodes."""
-        buf = batch.Buffer()
-        batch.get_space_bodies(space, batch.BodyFields.BODY_ID, buf)
-        ids = np.frombuffer(buf.int_buf(), dtype=np.int64)
-        pos_of = {int(b): k for k, b in enumerate(ids)}
-        act = np.flatnonzero(active)
-        f_idx = np.array([pos_of[int(ferrules[j].id)] for j in act], dtype=np.intp)
-        n_idx = np.array([[pos_of[int(nb.id)] for nb in nodes[j]] for j in act],
-                         dtype=np.intp).reshape(len(act), n_nodes)
-        vset = np.zeros(2 * len(ids))  # write buffer, bound once per mapping
-        sbuf = batch.Buffer()
-        sbuf.set_float_buf(vset)
-        return act, f_idx, n_idx, vset, sbuf, len(ids)
-
-    act, f_idx, n_idx, vset, sbuf, nb_total = mapping()
+    act, f_idx, n_idx, vset, sbuf, nb_total = tuft.rows(active)
     for t in range(1, T):
         done = active & (ends <= t)
         if done.any():  # a finished stroke's tuft leaves the space: the rest step faster
             for j in np.flatnonzero(done):
                 out[t:, j] = out[t - 1, j]
-                space.remove(*parts[j])
+                space.remove(*tuft.parts[j])
             active &= ~done
             if not active.any():
                 break
-            act, f_idx, n_idx, vset, sbuf, nb_total = mapping()
-        # friction limits: only joints whose force moved noticeably are touched
-        Ft = F[t]
-        changed = (np.abs(Ft - cur_force) > _FORCE_RTOL * np.maximum(cur_force, Ft) + 1e-9)
-        changed &= active[:, None]
-        if changed.any():
-            for j, i in zip(*np.nonzero(changed)):
-                fricts[j][i].max_force = float(Ft[j, i])
-            cur_force[changed] = Ft[changed]
+            act, f_idx, n_idx, vset, sbuf, nb_total = tuft.rows(active)
+        tuft.set_friction(drv.friction[t], cur_force, active)
         vf = (Hm[t, act] - Hm[t - 1, act]) / dt  # ferrule velocity over this sample
-        drag = 1.0 / (1.0 + h_dt * D[t, act] / m_node)  # implicit viscous drag per sub-step
-        v = vset.reshape(nb_total, 2)
-        for _ in range(substeps):
-            vbuf.clear()
-            batch.get_space_bodies(space, vel_field, vbuf)
-            vset[:] = np.frombuffer(vbuf.float_buf(), dtype=np.float64)
-            v[f_idx] = vf
-            v[n_idx] *= drag[..., None]
-            batch.set_space_bodies(space, vel_field, sbuf)
-            space.step(h_dt)
-        pbuf.clear()
-        batch.get_space_bodies(space, batch.BodyFields.POSITION, pbuf)
-        pos = np.frombuffer(pbuf.float_buf(), dtype=np.float64).reshape(nb_total, 2)
+        drag = 1.0 / (1.0 + h_dt * drv.drag[t, act] / m_node)  # implicit viscous drag per sub-step
+        pos = _advance(space, vf, drag, f_idx, n_idx, vset, sbuf, nb_total, substeps, h_dt,
+                       vbuf, pbuf)
         out[t, act] = pos[n_idx]
+    Q = drv.node_depth
     return TuftResult([out[: ends[j], j].copy() for j in range(S)],
                       [Q[: ends[j], j].copy() for j in range(S)])

@@ -1,4 +1,4 @@
-"""The simulated executor: plan → brush dynamics on uneven paper → ink → angled camera picture.
+"""The simulated executor: plan → brush dynamics on uneven paper → ink → an angled photo.
 
 Implements :class:`robodraw_env.executor.Executor`. ``reset`` draws one episode's brush, board
 unevenness, camera pose and lighting; every ``execute`` is a fresh sheet (new sheet waviness,
@@ -149,13 +149,15 @@ class SimExecutor:
         key = ("board", size, origin)
         if key not in self._cache:
             std = self.episode.paper_height_std_mm
-            sstd = pc.sheet_std_mm if self.episode.sheet_std_mm is None else self.episode.sheet_std_mm
+            sstd = (pc.sheet_std_mm if self.episode.sheet_std_mm is None
+                    else self.episode.sheet_std_mm)
             board_std = float(np.sqrt(max(std ** 2 - sstd ** 2, 0.0)))
             self._cache[key] = smooth_field(np.random.default_rng(self.episode.board_seed), size,
                                             origin, pc.grid_mm, pc.correlation_mm, board_std,
                                             pc.tilt_mm_per_100mm)
         board: HeightField = self._cache[key]
-        sheet_std = pc.sheet_std_mm if self.episode.sheet_std_mm is None else self.episode.sheet_std_mm
+        sheet_std = (pc.sheet_std_mm if self.episode.sheet_std_mm is None
+                     else self.episode.sheet_std_mm)
         if sheet_std <= 0:
             return board
         sheet = smooth_field(rng, size, origin, pc.grid_mm, pc.correlation_mm, sheet_std)
@@ -169,58 +171,73 @@ class SimExecutor:
             self.reset(rng)
         assert self.episode is not None
         if plan.px_per_mm <= 0 or min(plan.image_shape) <= 0:
-            raise InputError(f"plan: bad image_shape {plan.image_shape} / px_per_mm {plan.px_per_mm}")
+            raise InputError(f"plan: bad image_shape {plan.image_shape} / px_per_mm "
+                             f"{plan.px_per_mm}")
         cfg = self.config
-        ep = self.episode
-        bp = ep.brush
+        bp = self.episode.brush
         ppm = plan.px_per_mm
         layout = self.layout_for(plan)
         paper = self._paper(layout, rng)
 
         # holder paths in mm at the integration spacing; depth below the local paper surface
-        step = cfg.brush.step_mm
-        dt = step / bp.feed_mm_s
+        dt = cfg.brush.step_mm / bp.feed_mm_s
         settle = max(1, int(round(SETTLE_S / dt)))
-        holders, zs, rots, pitches = [], [], [], []
-        for tr in plan.trajectories():
-            if not (np.all(np.isfinite(tr.points)) and np.all(np.isfinite(tr.z_mm))):
-                raise InputError(f"plan: stroke {tr.stroke_id} has non-finite points or z")
-            pts, (z, rot, pitch) = time_parametrize(tr.points / ppm, bp.feed_mm_s,
-                                                    bp.accel_mm_s2, dt, tr.z_mm,
-                                                    tr.rotation_deg, tr.pitch_deg)
-            holders.append(pts)
-            zs.append(z)
-            rots.append(rot)
-            pitches.append(pitch)
-        depths: list[np.ndarray] = []
-        if holders:
-            cut = np.cumsum([len(hd) for hd in holders])[:-1]
-            surface = paper.sample(np.vstack(holders)) + cfg.brush.touch_mm
-            zs = [_descend(hd, z, cfg.brush.approach_mm, cfg.brush.descent_mm)
-                  for hd, z in zip(holders, zs)]
-            depths = [hs - z for hs, z in zip(np.split(surface, cut), zs)]
-        engine = cfg.brush.engine
-        tuft = None
+        holders, zs, rots, pitches = _holder_paths(plan, bp, dt)
+        depths = _depths(holders, zs, paper, cfg.brush.touch_mm, cfg.brush.approach_mm,
+                         cfg.brush.descent_mm)
+        tips, tuft, ink_params = self._dynamics(holders, depths, dt, settle)
+        t_dyn = time.perf_counter()
+
+        ink = self._ink(plan, holders, depths, tips, tuft, rots, pitches, ink_params)
+        t_ink = time.perf_counter()
+
+        captured, H_true, cam_info = self._capture(plan, layout, ink, rng)
+        t_end = time.perf_counter()
+        info = {
+            "tip_paths_px": [t * ppm for t in tips],
+            "holder_paths_px": [hd * ppm for hd in holders],
+            "end_offset_px": [float(np.linalg.norm(hd[-1] - t[-1]) * ppm)
+                              for hd, t in zip(holders, tips)],
+            "dt_s": dt,
+            "params": self.episode.as_dict(),
+            "camera": cam_info,
+            "seconds": {"dynamics": t_dyn - t0, "ink": t_ink - t_dyn, "camera": t_end - t_ink,
+                        "total": t_end - t0},
+        }
+        return Execution(captured=captured, layout=layout, H_true=H_true, ink=ink, info=info)
+
+    def _dynamics(self, holders: list[np.ndarray], depths: list[np.ndarray], dt: float,
+                  settle: int) -> tuple[list[np.ndarray], TuftResult | None, BrushParams]:
+        """Contact paths of every stroke from the configured engine: the tips, the tuft's
+        chain (``tuft`` engine only) and the brush parameters the ink is laid with."""
+        assert self.episode is not None
+        bp = self.episode.brush
+        engine = self.config.brush.engine
         lean = None
         if bp.lean_mm_per_mm > 0 and engine != "pymunk":
             # pressed down, the hairs splay towards their natural curve: the contact
             # rests off the ferrule axis, more so the deeper the brush goes
             u = np.array([np.cos(bp.lean_dir_rad), np.sin(bp.lean_dir_rad)])
             lean = [bp.lean_mm_per_mm * np.maximum(d, 0.0)[:, None] * u for d in depths]
-        ink_params = bp
         if engine == "tuft":
             tuft = simulate_tuft(holders, depths, bp, dt, settle, lean)
-            tips = tuft.tips
-        elif engine == "pymunk":
-            tips = simulate_pymunk(holders, depths, bp, dt, settle, cfg.brush.pymunk_dt_s)
-        else:
-            ink_params = replace(bp, friction_coeff=bp.friction_coeff * bp.surrogate_friction_x,
-                                 drag_elongation=bp.surrogate_elongation)
-            rest = holders if lean is None else [h + v for h, v in zip(holders, lean)]
-            tips = simulate_fast(rest, depths, ink_params, dt, settle)
-        t_dyn = time.perf_counter()
+            return tuft.tips, tuft, bp
+        if engine == "pymunk":
+            return (simulate_pymunk(holders, depths, bp, dt, settle,
+                                    self.config.brush.pymunk_dt_s), None, bp)
+        ink_params = replace(bp, friction_coeff=bp.friction_coeff * bp.surrogate_friction_x,
+                             drag_elongation=bp.surrogate_elongation)
+        rest = holders if lean is None else [h + v for h, v in zip(holders, lean)]
+        return simulate_fast(rest, depths, ink_params, dt, settle), None, ink_params
 
-        # ink canvas over the image (ink beyond it is clipped), supersampled
+    def _ink(self, plan: DrawingPlan, holders: list[np.ndarray], depths: list[np.ndarray],
+             tips: list[np.ndarray], tuft: TuftResult | None, rots: list[np.ndarray | None],
+             pitches: list[np.ndarray | None], ink_params: BrushParams) -> np.ndarray:
+        """Ink coverage in [0, 1] over the image (ink beyond it is clipped), laid on a
+        supersampled canvas and brought down to the image's pixels."""
+        assert self.episode is not None
+        cfg = self.config
+        ppm = plan.px_per_mm
         cppm = cfg.canvas_px_per_mm or ppm
         ss = cfg.supersample
         h, w = plan.image_shape
@@ -231,34 +248,20 @@ class SimExecutor:
             self._deposit_tuft(canvas, geom, ppm, holders, depths, tuft, rots, pitches)
         elif tips:
             self._deposit_all(canvas, geom, ppm, holders, depths, tips, rots, pitches, ink_params)
-        ink = downsample(canvas, ss)  # coverage in [0, 1]
+        ink = downsample(canvas, ss)
         if ink.shape != (h, w):
             ink = np.clip(cv2.resize(ink, (w, h), interpolation=cv2.INTER_LINEAR), 0.0, 1.0)
-        ink *= np.float32(bp.ink_density)
-        tip_px = [t * ppm for t in tips]
-        hold_px = [hd * ppm for hd in holders]
-        end_off = [float(np.linalg.norm(hd[-1] - t[-1]) * ppm) for hd, t in zip(holders, tips)]
-        t_ink = time.perf_counter()
+        ink *= np.float32(self.episode.brush.ink_density)
+        return ink
 
-        if cfg.render_camera:
+    def _capture(self, plan: DrawingPlan, layout: SheetLayout, ink: np.ndarray,
+                 rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+        """The camera's picture, its exact H and intrinsics; without a camera, the ink itself
+        as a grey image in the reference frame (H the identity)."""
+        if self.config.render_camera:
             captured, H_true, pose = self._photograph(plan, layout, ink, rng)
-            cam_info: dict[str, Any] = {"K": pose.K.tolist(), "size": list(pose.size)}
-        else:
-            captured = np.round(255.0 * (1.0 - ink)).astype(np.uint8)
-            H_true = np.eye(3)
-            cam_info = {}
-        t_end = time.perf_counter()
-        info = {
-            "tip_paths_px": tip_px,
-            "holder_paths_px": hold_px,
-            "end_offset_px": end_off,
-            "dt_s": dt,
-            "params": ep.as_dict(),
-            "camera": cam_info,
-            "seconds": {"dynamics": t_dyn - t0, "ink": t_ink - t_dyn, "camera": t_end - t_ink,
-                        "total": t_end - t0},
-        }
-        return Execution(captured=captured, layout=layout, H_true=H_true, ink=ink, info=info)
+            return captured, H_true, {"K": pose.K.tolist(), "size": list(pose.size)}
+        return np.round(255.0 * (1.0 - ink)).astype(np.uint8), np.eye(3), {}
 
     def _deposit_all(self, canvas: np.ndarray, geom: CanvasGeometry, ppm: float,
                      holders: list[np.ndarray], depths: list[np.ndarray],
@@ -382,6 +385,37 @@ class SimExecutor:
                          self._cache[("maps", pose.size)])
         H_true = np.linalg.inv(M)
         return img, H_true / H_true[2, 2], pose
+
+
+def _holder_paths(plan: DrawingPlan, bp: BrushParams, dt: float
+                  ) -> tuple[list[np.ndarray], list[np.ndarray], list[np.ndarray | None],
+                             list[np.ndarray | None]]:
+    """Each stroke's holder path (mm, one sample per ``dt``) and its z, rotation and pitch
+    along it, time-parametrised with the brush's feed and acceleration."""
+    ppm = plan.px_per_mm
+    holders, zs, rots, pitches = [], [], [], []
+    for tr in plan.trajectories():
+        if not (np.all(np.isfinite(tr.points)) and np.all(np.isfinite(tr.z_mm))):
+            raise InputError(f"plan: stroke {tr.stroke_id} has non-finite points or z")
+        pts, (z, rot, pitch) = time_parametrize(tr.points / ppm, bp.feed_mm_s,
+                                                bp.accel_mm_s2, dt, tr.z_mm,
+                                                tr.rotation_deg, tr.pitch_deg)
+        holders.append(pts)
+        zs.append(z)
+        rots.append(rot)
+        pitches.append(pitch)
+    return holders, zs, rots, pitches
+
+
+def _depths(holders: list[np.ndarray], zs: list[np.ndarray], paper: HeightField,
+            touch_mm: float, approach_mm: float, descent_mm: float) -> list[np.ndarray]:
+    """Brush depth below the local paper surface along each holder path (pen-down ramped)."""
+    if not holders:
+        return []
+    cut = np.cumsum([len(hd) for hd in holders])[:-1]
+    surface = paper.sample(np.vstack(holders)) + touch_mm
+    zs = [_descend(hd, z, approach_mm, descent_mm) for hd, z in zip(holders, zs)]
+    return [hs - z for hs, z in zip(np.split(surface, cut), zs)]
 
 
 def _descend(holder: np.ndarray, z: np.ndarray, approach_mm: float, descent_mm: float

@@ -221,3 +221,19 @@ def test_a_planted_cycle_is_found(tmp_path: Path) -> None:
     assert cycles(mods, tmp_path) == [["planners.a", "planners.b"]]
     b.write_text("import numpy\n")
     assert cycles(mods, tmp_path) == []
+
+
+def test_the_map_names_every_module() -> None:
+    """``docs/architecture.md`` names every module (the commands excepted: one per command),
+    so a new module is placed on the map, with its package's rules, when it is added."""
+    import re
+
+    doc = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    doc = re.sub(r"```.*?```", "", doc, flags=re.S)  # the diagram is not the map
+    named: set[str] = set()
+    for span in re.findall(r"`([^`]+)`", doc):
+        named.update(re.split(r"[\s/,()]+", span))
+    missing = [name for name, path in project_modules().items()
+               if not path.name.startswith("__") and ".commands." not in name
+               and path.stem not in named]
+    assert not missing, f"not on docs/architecture.md: {missing}"

@@ -1,6 +1,7 @@
 """Vision: homography estimation, rectification of the camera view, assessment vs the original.
 
-Knows nothing of the env, torch or Stable-Baselines3 (DESIGN.md dependency rule).
+Knows nothing of the sim, the env, torch or Stable-Baselines3 (`docs/architecture.md`; the
+rule is checked by `tests/test_architecture.py`).
 
 - ``rectify.rectify`` / ``warp_to_reference``: camera image → reference frame (markers;
   else the sheet's edges, then a bounded ink refinement; or ECC / the thesis's GA from rough

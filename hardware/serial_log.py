@@ -1,6 +1,6 @@
 """What went over the wire, per execution: the G-code program and a timed serial transcript.
 
-The env's run directories (``agents/runs/log.py``) record plans, camera pictures and
+The env's run directories (``agents/run_log/record.py``) record plans, camera pictures and
 assessments; on a real robot the post-mortem question is "what did the controller get and
 say", so with ``log_dir`` set in the profile each execution also leaves
 ``execution_NNN.nc`` (the program as sent) and ``execution_NNN.serial.jsonl`` (one JSON

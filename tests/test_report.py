@@ -15,7 +15,7 @@ import pytest
 import robodraw_env  # noqa: F401
 from agents.reports.run_page import load_run, write_run_report
 from agents.rule import RulePolicy
-from agents.runs.loop import run_logged
+from agents.run_log.loop import run_logged
 from robodraw.cli import main
 from tests.report_helpers import parse
 

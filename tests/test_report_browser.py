@@ -14,7 +14,7 @@ import robodraw_env  # noqa: F401
 from agents.reports.browser import Browser, find_browser, screenshot
 from agents.reports.run_page import write_run_report
 from agents.rule import RulePolicy
-from agents.runs.loop import run_logged
+from agents.run_log.loop import run_logged
 from robodraw.cli import main
 
 pytestmark = pytest.mark.skipif(

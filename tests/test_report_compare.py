@@ -14,7 +14,7 @@ from agents.evaluation.evaluate import evaluate
 from agents.evaluation.stats import bootstrap_ci, quality_curve, wilson_ci
 from agents.policy import make_policy
 from agents.reports.compare_page import load_compare, write_compare_report
-from agents.runs.loop import run_logged
+from agents.run_log.loop import run_logged
 from robodraw.cli import main
 from robodraw_core.errors import InputError
 from robodraw_env.corpus import SyntheticSpec, synthetic_drawing

@@ -9,7 +9,7 @@ import pytest
 
 import robodraw_env  # noqa: F401
 from agents.rule import RulePolicy
-from agents.runs.loop import run_logged
+from agents.run_log.loop import run_logged
 
 
 class Crash(Exception):

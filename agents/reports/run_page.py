@@ -1,6 +1,6 @@
 """``robodraw report RUN_DIR``: one HTML page to page through a run's executions.
 
-Reads only what a run directory holds (see :mod:`agents.runs.log`), so it works for sim and
+Reads only what a run directory holds (see :mod:`agents.run_log.record`), so it works for sim and
 hardware runs alike, for old run directories, and for a run still in progress (it shows the
 executions that are complete). Per execution: the captured, rectified and overlap images,
 z, the metrics, the action (Δz and Δl per node), and a node table (connected / covered,
@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from agents.reports.html import PALETTE, Chart, Images, Series, esc, fmt, page, svg_chart
-from agents.runs.log import RunLog
+from agents.run_log.record import RunLog
 from planners.types import DrawingPlan
 from robodraw_core.errors import InputError
 

@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from agents.policy import make_policy
-    from agents.runs.loop import run_logged
+    from agents.run_log.loop import run_logged
     from robodraw.commands._env import make_env, print_progress
     from robodraw.inputs import resolve_drawing
 

@@ -26,7 +26,7 @@ def run(args: argparse.Namespace) -> int:
 
     from agents.policy import make_policy
     from agents.reports.run_page import report_or_warning
-    from agents.runs.loop import run_logged
+    from agents.run_log.loop import run_logged
     from robodraw.commands._env import make_env, print_progress
     from robodraw.inputs import resolve_drawing
     from robodraw_core.errors import InputError

@@ -7,9 +7,9 @@ from pathlib import Path
 from typing import Any
 
 from agents.policy import Policy
-from agents.runs.log import RunLog
-from robodraw_core.errors import InputError
+from agents.run_log.record import RunLog
 from planners.types import Drawing
+from robodraw_core.errors import InputError
 
 
 def run_logged(env: Any, policy: Policy, drawing: Drawing, run_dir: str | Path, seed: int,

@@ -1,0 +1,1 @@
+"""Logged runs: the run directory's record format (``record``) and the loop that writes it (``loop``)."""

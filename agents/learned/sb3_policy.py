@@ -18,28 +18,39 @@ from robodraw_core.errors import InputError, MissingExtraError
 MOVED_MODULES = {"agents.policy_net": "agents.learned.network"}
 
 
-def moved_classes(path: Path) -> dict[str, Any]:
+def saved_data(path: Path) -> dict[str, Any]:
+    """The ``data`` JSON of an SB3 model zip (its algorithm, policy class, spaces …)."""
+    import json
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as zf:
+            return json.loads(zf.read("data"))
+    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError, OSError) as exc:
+        raise InputError(f"{path}: not a Stable-Baselines3 model zip ({exc})") from None
+
+
+def moved_classes(path: Path, data: dict[str, Any] | None = None) -> dict[str, Any]:
     """SB3 ``custom_objects`` for a saved model: each saved object that names a moved module
     (:data:`MOVED_MODULES`) is unpickled with the module path mapped to its new place.
 
-    Returns {} for a model that names no moved module (SB3 then loads it as saved).
+    Returns {} for a model that names no moved module (SB3 then loads it as saved), or that
+    cannot be read (SB3's own load reports it). ``data``: the zip's, if already read.
     """
     import base64
     import binascii
     import io
-    import json
     import pickle
-    import zipfile
 
     class _Remap(pickle.Unpickler):
         def find_class(self, module: str, name: str) -> Any:
             return super().find_class(MOVED_MODULES.get(module, module), name)
 
-    try:
-        with zipfile.ZipFile(path) as zf:
-            data = json.loads(zf.read("data"))
-    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError, OSError):
-        return {}  # not a readable model: SB3's own load reports it
+    if data is None:
+        try:
+            data = saved_data(path)
+        except InputError:
+            return {}
     out: dict[str, Any] = {}
     for key, value in data.items():
         if not (isinstance(value, dict) and isinstance(value.get(":serialized:"), str)):
@@ -64,12 +75,13 @@ class SB3Policy:
             import stable_baselines3 as sb3
         except ModuleNotFoundError:
             raise MissingExtraError("stable_baselines3", "rl") from None
-        algo_name = _algo_from_zip(p)
+        data = saved_data(p)
+        algo_name = _algo(p, data)
         algo = getattr(sb3, algo_name, None)
         if algo is None:
             raise InputError(f"{p}: unknown algorithm {algo_name!r} in the saved model")
         try:
-            self.model = algo.load(str(p), device=device, custom_objects=moved_classes(p))
+            self.model = algo.load(str(p), device=device, custom_objects=moved_classes(p, data))
         except Exception as exc:  # SB3 raises many kinds for a corrupt zip
             raise InputError(f"{p}: cannot load the model ({type(exc).__name__}: {exc})") from None
         self.path = p
@@ -131,16 +143,9 @@ def _meta(path: Path) -> dict[str, Any]:
     return out if isinstance(out, dict) else {}
 
 
-def _algo_from_zip(path: Path) -> str:
-    """Read the algorithm's class name from an SB3 zip (its ``data`` JSON), default PPO."""
-    import json
-    import zipfile
-
-    try:
-        with zipfile.ZipFile(path) as zf:
-            data = json.loads(zf.read("data"))
-    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as exc:
-        raise InputError(f"{path}: not a Stable-Baselines3 model zip ({exc})") from None
+def _algo(path: Path, data: dict[str, Any]) -> str:
+    """The algorithm's class name: ``model.json``'s, else guessed from the saved policy class
+    in the zip's ``data`` (default PPO)."""
     policy_class = data.get("policy_class", {}).get(":serialized:", "")
     algo = _meta(path).get("algo")
     if algo:

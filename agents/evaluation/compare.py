@@ -405,10 +405,8 @@ def plot(doc: dict[str, Any], path: Path) -> Path:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), dpi=100)
     for ax, (key, label) in zip(axes, (("f1", "F1"), ("junction_fraction", "junctions connected (fraction)"))):
         for k, p in enumerate(doc["policies"]):
-            if not any(e.get("per_iteration") for e in p["episodes"]):
-                continue
             curve = quality_curve(p["episodes"], key)
-            if curve is None:
+            if curve is None:  # no per-iteration record
                 continue
             xs, mean, lo, hi = curve
             colour = f"C{k % 10}"

@@ -1,8 +1,24 @@
 """Regenerate the bundled drawings in ``robodraw_env/data/drawings`` (see its README).
 
-A thesis-like line drawing (580 × 580 px = 17.4 × 17.4 cm at 0.3 mm/px, case 1 of the
-thesis): uniform thin lines with crosses, T, Y and L junctions, curves and a closed loop.
-Deterministic; run ``python benchmarks/make_bundled_drawing.py`` to rewrite the PNG.
+The thesis's three case studies at the thesis's physical sizes and pixel scales (§5.3):
+
+* case 1, ``pavilion.png``: a thesis-like line drawing, 580 × 580 px = 17.4 × 17.4 cm at
+  0.3 mm/px (Fig 4.2 is 580 px for 17.4 cm): crosses, T, Y and L junctions, curves, a loop;
+* case 2, ``qinqing.png``: 親情 in a column, the thesis's 274 × 679 px reference rectangle
+  (its four vertices (10,10)–(284,689)) for 3.29 × 8.15 cm, i.e. 0.12 mm/px, with the
+  thesis's 10 px margin: 294 × 699 px (Fig 3.19);
+* case 3, ``tiger.png``: 虎 spread over the thesis's 967 × 464 px rectangle ((10,10)–(977,474))
+  for 16.4 × 7.89 cm, 0.17 mm/px: 987 × 484 px (Fig 3.18, a landscape character painting).
+
+Line widths. The thesis's figures are not reproduced in its text, so the widths come from its
+numbers: the thickness criterion is a ratio of executed to original ink, met at the depth
+where the brush's line reaches a given share of the original's width, so the cases' widths
+stand in the ratio of the brush's width at their accepted depths. Fig 4.14 gives ≈1.2 mm at
+z = −0.9 and ≈2.1 mm at −1.8 mm (linear: 1.5 mm at −1.2 mm); case 1 keeps the pavilion's
+1.5 mm (5 px), so case 2 (accepted at −1.2 mm) is 1.5 × 1.5 / 2.1 = 1.07 mm = 9 px at
+0.12 mm/px and case 3 (accepted at −0.9 mm) 1.5 × 1.2 / 2.1 = 0.86 mm = 5 px at 0.17 mm/px.
+
+Deterministic; run ``python benchmarks/make_bundled_drawing.py`` to rewrite the PNGs.
 """
 
 from __future__ import annotations
@@ -58,12 +74,40 @@ def draw() -> np.ndarray:
     return img
 
 
-def kanji_pictures() -> dict[str, np.ndarray]:
-    """親情 (two 290 px characters in a column) and 虎 (580 px), as 5 px lines."""
-    from planners.ground_truth import kanji_drawing
+MARGIN = 10  # px: the thesis's reference vertices sit 10 px in from the picture's corner
+CASE2_BOX, CASE2_WIDTH = (274, 679), 9  # px at 0.12 mm/px (module docstring)
+CASE3_BOX, CASE3_WIDTH = (967, 464), 5  # px at 0.17 mm/px
 
-    qinqing = np.vstack([kanji_drawing(c, 290, float(WIDTH)).gray for c in "親情"])
-    return {"qinqing": qinqing, "tiger": kanji_drawing("虎", SIZE, float(WIDTH)).gray}
+
+def _char_in_box(char: str, x0: float, y0: float, w: float, h: float,
+                 inset: float = 0.04) -> list[np.ndarray]:
+    """A KanjiVG character's centrelines stretched to fill the box (less ``inset`` a side):
+    seal script is taller than wide, the tiger painting twice as wide as tall."""
+    from planners.ground_truth import densify, kanji_strokes
+
+    out = []
+    for s in kanji_strokes(char, 1000, margin=0.0):
+        p = s / 1000.0
+        out.append(densify(np.stack([x0 + w * (inset + (1 - 2 * inset) * p[:, 0]),
+                                     y0 + h * (inset + (1 - 2 * inset) * p[:, 1])], axis=1)))
+    return out
+
+
+def _case_picture(chars: str, box: tuple[int, int], width: int) -> np.ndarray:
+    from planners.ground_truth import render, snap_touching_ends
+
+    bw, bh = box
+    ch = bh / len(chars)  # characters in a column
+    strokes = [s for i, c in enumerate(chars)
+               for s in _char_in_box(c, MARGIN, MARGIN + i * ch, bw, ch)]
+    strokes = snap_touching_ends(strokes, float(width))
+    return render(strokes, (bh + 2 * MARGIN, bw + 2 * MARGIN), float(width))
+
+
+def kanji_pictures() -> dict[str, np.ndarray]:
+    """親情 (case 2) and 虎 (case 3) at the thesis's pixel sizes, as uniform lines."""
+    return {"qinqing": _case_picture("親情", CASE2_BOX, CASE2_WIDTH),
+            "tiger": _case_picture("虎", CASE3_BOX, CASE3_WIDTH)}
 
 
 if __name__ == "__main__":

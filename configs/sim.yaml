@@ -4,23 +4,28 @@
 # a file with everything under one "sim:" key is accepted by load_sim_config too).
 # Units: mm, s, g, N. Defaults reproduce the thesis's failures (chapter 5): at z = 0 the trace
 # breaks on uneven paper; lines reach ~1.2-2.1 mm between z = -0.9 and -1.8 mm (Fig 4.14);
-# the tip stops short of stroke ends by 1.2 mm + 1.5 mm per mm of depth (offset effect, Fig 5.3).
+# the tip stops short of stroke ends by 0.6 mm + 0.48 mm per mm of depth (offset effect, Fig 5.3),
+# fitted with the rest of the friction to the thesis's three case studies (README, docs/fits/).
 render_camera: true        # false = fast training: ink in the reference frame, H_true = I
 canvas_px_per_mm: null     # ink canvas resolution; null = the plan's px_per_mm
 supersample: 2             # draw ink this many times finer, area-average (anti-aliasing)
 brush:
   feed_mm_s: 20.0          # holder speed along the path
+  feed_px_s: 0.0           # > 0: speed in drawing pixels/s instead (a robot streaming points at a fixed rate)
   accel_mm_s2: 100.0       # acceleration limit: ramps at stroke ends, slower in bends (0: constant feed)
   mass_g: 3.0              # effective moving mass of the bristle tip
   stiffness_N_m: 20.0      # lateral bristle stiffness k (spring holder -> tip)
   damping_Ns_m: 0.05       # internal bristle damping c (settling time c/k = 21 ms)
-  friction_coeff: 0.35     # paper friction mu on the tip
-  normal_stiffness_N_mm: 0.05  # normal force per mm of depth (k_n)
-  preload_N: 0.145         # hair tips' contact force at first touch (N0)
+  # friction_coeff, normal_stiffness_N_mm, preload_N, drag_Ns_m_per_mm: fitted jointly to the
+  # thesis's three case studies (benchmarks/fit_thesis_cases.py, docs/fits/tuft_thesis_cases.json)
+  friction_coeff: 0.35303  # paper friction mu on the tip
+  normal_stiffness_N_mm: 0.02732  # normal force per mm of depth (k_n)
+  preload_N: 0.03395       # hair tips' contact force at first touch (N0)
   # friction = mu (N0 + k_n p) while touching (p = depth below the local paper surface)
-  drag_Ns_m_per_mm: 0.5    # viscous paper drag per mm of depth (c_v): lag grows with speed
-  # end offset = mu (N0 + k_n p) / k = 1.17 mm + 1.46 mm per mm of depth; steady lag adds c_v p v / k
+  drag_Ns_m_per_mm: 0.57699  # viscous paper drag per mm of depth (c_v): lag grows with speed
+  # end offset = mu (N0 + k_n p) / k = 0.60 mm + 0.48 mm per mm of depth; steady lag adds c_v p v / k
   touch_mm: 0.05           # hair tips reach this far below z = 0: a hairline on flat paper
+  dwell_s: 0.15            # the holder waits, pressed, at a stroke end before lifting (0: lift at once)
   approach_mm: 0.8         # pen-down ramp: the brush arrives this high above the surface ...
   descent_mm: 4.0          # ... and reaches its z this far into the stroke (0: plunge)
   width_tip_mm: 0.3        # line width at first contact
@@ -37,7 +42,7 @@ brush:
   lean_mm_per_mm: 0.25     # pressed hairs splay this far off the ferrule axis per mm of depth
   lean_dir_rad: 1.5708     # splay direction (drawn per episode when randomised)
   engine: tuft             # tuft (pymunk chain, default) | fast (surrogate, training) | pymunk (one-body reference)
-  surrogate_friction_x: 1.0    # fast engine's constants, fitted to the tuft (robodraw_env/sim/surrogate.py)
+  surrogate_friction_x: 1.15   # fast engine's constants, fitted to the tuft (robodraw_env/sim/surrogate.py)
   surrogate_elongation: 0.13
   step_mm: 0.3             # integration spacing along the path (dt = step / feed)
   pymunk_dt_s: 0.0005      # pymunk engine's sub-step

@@ -21,6 +21,9 @@ from planners.types import Drawing
 from robodraw_core.errors import InputError
 
 DEFAULT_PX_PER_MM = 1.0 / 0.3
+# the bundled drawings are the thesis's three case studies at its own scales (§5.3; how the
+# sizes follow from its reference vertices: benchmarks/make_bundled_drawing.py)
+BUNDLED_MM_PER_PX: dict[str, float] = {"pavilion": 0.3, "qinqing": 81.5 / 679, "tiger": 164.0 / 967}
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 
 
@@ -40,10 +43,24 @@ def bundled_drawing_path(name: str = "pavilion") -> Path:
     return p
 
 
-def load_image_drawing(path: str | Path, px_per_mm: float = DEFAULT_PX_PER_MM) -> Drawing:
-    """Load an image as a Drawing through the planners' validating loader."""
+def bundled_px_per_mm(path: str | Path) -> float | None:
+    """The scale of a bundled drawing (``None`` for any other file)."""
+    p = Path(path)
+    try:
+        bundled = p.resolve().parent == bundled_drawing_path().resolve().parent
+    except OSError:
+        return None
+    mm = BUNDLED_MM_PER_PX.get(p.stem) if bundled else None
+    return None if mm is None else 1.0 / mm
+
+
+def load_image_drawing(path: str | Path, px_per_mm: float | None = None) -> Drawing:
+    """Load an image as a Drawing through the planners' validating loader, at ``px_per_mm``
+    (default: a bundled drawing's own scale, else 0.3 mm/px)."""
     from planners.drawing_io import load_drawing
 
+    if px_per_mm is None:
+        px_per_mm = bundled_px_per_mm(path) or DEFAULT_PX_PER_MM
     return load_drawing(path, px_per_mm=px_per_mm)
 
 
@@ -362,7 +379,7 @@ class SyntheticCorpus(Corpus):
 class FileCorpus(Corpus):
     """Images from a list of files or a directory (sorted, so sampling is reproducible)."""
 
-    def __init__(self, paths: Sequence[str | Path] | str | Path, px_per_mm: float = DEFAULT_PX_PER_MM,
+    def __init__(self, paths: Sequence[str | Path] | str | Path, px_per_mm: float | None = None,
                  size: int | None = None, split: str = "all") -> None:
         if isinstance(paths, (str, Path)):
             p = Path(paths)

@@ -6,6 +6,7 @@ import numpy as np
 
 from planners.types import DrawingPlan, Stroke
 from robodraw_env.sim.bench import synthetic_plan
+from robodraw_env.sim.config import BrushConfig
 
 PPM = 1.0 / 0.3  # px per mm, the thesis's case 1
 
@@ -26,3 +27,9 @@ def random_plan(rng: np.random.Generator, n: int = 30, size: int = 580,
                 z: float = -1.2) -> DrawingPlan:
     """``n`` gently curved strokes of 40-200 px inside a ``size``² image (the bench's plan)."""
     return synthetic_plan(rng, n=n, size=size, z_mm=z)
+
+
+# a brush whose offset effect is stronger than the fitted default's (the friction before the
+# fit to the thesis's cases): a T drawn toward its bar on flat paper stays open at −0.9 mm
+STRONG_OFFSET = BrushConfig(friction_coeff=0.35, preload_N=0.145, normal_stiffness_N_mm=0.05,
+                            drag_Ns_m_per_mm=0.5)

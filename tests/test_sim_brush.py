@@ -9,7 +9,7 @@ from scipy import ndimage
 
 from robodraw_env.sim import BrushConfig, PaperConfig, RandomizeConfig, SimConfig, SimExecutor
 from robodraw_env.sim.brush import BrushParams, simulate_fast, simulate_pymunk
-from tests.sim_helpers import PPM, line, plan_of
+from tests.sim_helpers import PPM, STRONG_OFFSET, line, plan_of
 
 FLAT = SimConfig(paper=PaperConfig(height_std_mm=0.0, sheet_std_mm=0.0, tilt_mm_per_100mm=0.0),
                  randomize=RandomizeConfig(enabled=False), render_camera=False)
@@ -89,14 +89,15 @@ def test_t_junction_opens_when_drawn_toward_and_elongation_closes_it() -> None:
     through = line(0, (20, 60), (180, 60), -1.2)
     toward = line(1, (100, 180), (100, 60), -1.2)  # ends on the through-stroke's centreline
     away = toward.reversed()  # starts there instead
-    assert _components(_execute(FLAT, plan_of([through, toward])).ink) == 2
-    assert _components(_execute(FLAT, plan_of([through, away])).ink) == 1
+    strong = replace(FLAT, brush=STRONG_OFFSET)
+    assert _components(_execute(strong, plan_of([through, toward])).ink) == 2
+    assert _components(_execute(strong, plan_of([through, away])).ink) == 1
     # the thesis's correction: elongate the open end along its outward tangent, 3 px a time
     plan = plan_of([through, toward])
     needed = None
     for k in range(1, 5):
         plan.elongate(1, "end", 3.0)
-        if _components(_execute(FLAT, plan).ink) == 1:
+        if _components(_execute(strong, plan).ink) == 1:
             needed = k
             break
     assert needed is not None and 1 <= needed <= 3, needed
@@ -137,7 +138,8 @@ def test_executor_with_the_pymunk_engine_draws_the_same_ink() -> None:
     plan = plan_of([line(0, (20, 60), (120, 60), -1.0), line(1, (70, 140), (70, 60), -1.0)],
                    shape=(160, 140))
     # the one-body reference integrates the fast engine's equations (no hair splay)
-    one_body = replace(FLAT.brush, lean_mm_per_mm=0.0, surrogate_elongation=FLAT.brush.drag_elongation)
+    one_body = replace(FLAT.brush, lean_mm_per_mm=0.0, surrogate_elongation=FLAT.brush.drag_elongation,
+                       surrogate_friction_x=1.0)
     fast = _execute(replace(FLAT, brush=replace(one_body, engine="fast")), plan)
     ref = _execute(replace(FLAT, brush=replace(one_body, engine="pymunk")), plan)
     a, b = fast.ink > 0.5, ref.ink > 0.5

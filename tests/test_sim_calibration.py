@@ -16,8 +16,12 @@ from robodraw_env.sim.fit import fit_calibration
 from tests.test_sim_brush import FLAT
 
 # the one-body model the fit inverts: the fast engine without hair splay or pen-down ramp
-TRUE = BrushConfig(friction_coeff=0.45, preload_N=0.06, width_per_mm=1.1, width_tip_mm=0.2,
+# k_n is a configured constant the fit divides by (not fitted); 0.05 N/mm makes the offset's
+# growth with depth several grid steps of the sheet's measurement
+TRUE = BrushConfig(friction_coeff=0.45, preload_N=0.06, normal_stiffness_N_mm=0.05,
+                   width_per_mm=1.1, width_tip_mm=0.2,
                    engine="fast", lean_mm_per_mm=0.0, surrogate_elongation=0.35, descent_mm=0.0,
+                   surrogate_friction_x=1.0,
                    accel_mm_s2=0.0)
 
 
@@ -38,7 +42,7 @@ def test_calibration_through_the_camera_measures_width_and_offset_growing_with_d
 def test_fit_recovers_known_width_law_and_friction_from_a_calibration_sheet() -> None:
     r = calibrate(SimExecutor(replace(FLAT, brush=TRUE)), np.random.default_rng(0),
                   method="oracle")
-    fit = fit_calibration(r)
+    fit = fit_calibration(r, base=replace(BrushConfig(), normal_stiffness_N_mm=0.05))
     assert fit.width_per_mm == pytest.approx(TRUE.width_per_mm, rel=0.1)
     assert fit.friction_coeff == pytest.approx(TRUE.friction_coeff, rel=0.1)
     assert fit.preload_N == pytest.approx(TRUE.preload_N, rel=0.25)

@@ -17,6 +17,7 @@ from robodraw_env.sim.sim_executor import SimExecutor
 from robodraw_env.sim.surrogate import compare
 from robodraw_env.sim.tuft import contact_points, simulate_tuft
 from robodraw_env.vision.assess import assess
+from tests.sim_helpers import STRONG_OFFSET
 
 FLAT = SimConfig(paper=PaperConfig(height_std_mm=0.0, sheet_std_mm=0.0, tilt_mm_per_100mm=0.0),
                  randomize=RandomizeConfig(enabled=False), render_camera=False)
@@ -35,8 +36,9 @@ def _front_gap(depth: float, brush: BrushConfig | None = None) -> tuple[float, f
 
 def test_offset_effect_emerges_and_grows_with_depth() -> None:
     gaps, lags = zip(*(_front_gap(d) for d in (0.35, 0.95, 1.85)))
-    # ink stops short of the end by millimetres, more so the harder the brush is pressed
-    assert 1.0 < gaps[0] < gaps[1] < gaps[2] < 6.0
+    # ink stops short of the end, more so the harder the brush is pressed (the fitted brush:
+    # ≈0.4 mm at a light touch to ≈1 mm at −1.8 mm, docs/fits/tuft_thesis_cases.json)
+    assert 0.2 < gaps[0] < gaps[1] < gaps[2] < 6.0 and gaps[2] > 2 * gaps[0]
     assert lags[0] < lags[1] < lags[2]
 
 
@@ -87,7 +89,7 @@ def _target() -> np.ndarray:
 
 
 def test_a_t_junction_stays_open_until_the_stem_is_elongated() -> None:
-    ex = SimExecutor(FLAT)
+    ex = SimExecutor(replace(FLAT, brush=STRONG_OFFSET))
     ex.reset(np.random.default_rng(0))
     target = _target()
     open_ = assess(target, ex.execute(_t_plan(-0.9), np.random.default_rng(1)).ink > 0.5,

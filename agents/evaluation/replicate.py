@@ -1,11 +1,13 @@
-"""Thesis case 1 (§5.3) replicated in the sim: the rule at the thesis's settings, per execution.
+"""The thesis's case studies (§5.3) replicated in the sim: the rule at the thesis's steps.
 
-The thesis's robot drew its 26-junction line drawing with Δz = −0.3 mm and Δl = 3 px and
-connected 0 junctions at the 2nd execution, 11 at the 3rd, 25 at the 4th (junction 8, connected
-before, reopened: pressing harder strengthens the offset effect), all 26 at the 5th, and was
-accepted at the 7th (z = −1.8 mm). ``replicate`` runs the same rule on a drawing over several
-seeds (a fresh brush, paper and camera pose each) and reports the same sequence as fractions,
-with the median over seeds and whether any junction reopened.
+The thesis's robot drew case 1, its 26-junction line drawing, with Δz = −0.3 mm and Δl = 3 px
+and connected 0 junctions at the 2nd execution, 11 at the 3rd, 25 at the 4th (junction 8,
+connected before, reopened: pressing harder strengthens the offset effect), all 26 at the 5th,
+and was accepted at the 7th (z = −1.8 mm); case 2 (親情, −0.4 mm / 4 px) and case 3 (虎,
+−0.3 mm / 3 px) were accepted at the 4th (z = −1.2 and −0.9 mm). ``replicate`` runs the same
+rule on a case's drawing over several seeds (a fresh brush, paper and camera pose each) and
+reports the junctions connected and z per execution and the execution of acceptance, with
+the median and spread over seeds, beside the thesis's numbers (``thesis_cases.CASES``).
 """
 
 from __future__ import annotations
@@ -15,10 +17,7 @@ from typing import Any
 
 import numpy as np
 
-# thesis case 1: connected junctions / 26 at executions 1..7, z per execution, accepted at 7
-THESIS_CONNECTED = (None, 0 / 26, 11 / 26, 25 / 26, 26 / 26, 26 / 26, 26 / 26)
-THESIS_Z = (0.0, -0.3, -0.6, -0.9, -1.2, -1.5, -1.8)
-THESIS_ACCEPTED_AT = 7
+from agents.evaluation.thesis_cases import CASES, ThesisCase
 
 
 @dataclass
@@ -85,55 +84,127 @@ def run_case(drawing: Any, seeds: list[int], env_id: str = "robodraw/Draw-v0",
     return traces
 
 
-def summarize(traces: list[EpisodeTrace], n_exec: int = 8) -> dict[str, Any]:
-    """Median connected fraction per execution (an episode that ended carries its last value
-    on), median execution of acceptance, and which seeds had a junction reopen."""
+def _at(values: list[float], k: int) -> float:
+    """The value at execution k + 1; an episode that ended carries its last value on."""
+    return values[min(k, len(values) - 1)]
+
+
+def summarize(traces: list[EpisodeTrace], n_exec: int = 8,
+              case: ThesisCase | None = None) -> dict[str, Any]:
+    """Median (and range) over seeds of the connected fraction, z and O_r/R_o per execution,
+    the execution of acceptance and z there, and which seeds had a junction reopen; beside
+    the thesis's numbers of ``case`` (default: case 1)."""
+    case = case or CASES[1]
     table = []
     for k in range(n_exec):
-        vals = [t.connected[min(k, len(t.connected) - 1)] for t in traces if t.connected]
-        z = [t.z[min(k, len(t.z) - 1)] for t in traces if t.z]
-        th = [t.thickness[min(k, len(t.thickness) - 1)] for t in traces if t.thickness]
+        vals = [_at(t.connected, k) for t in traces if t.connected]
+        z = [_at(t.z, k) for t in traces if t.z]
+        th = [_at(t.thickness, k) for t in traces if t.thickness]
+        thesis = case.connected[k] if k < len(case.connected) else 1.0
         table.append({"execution": k + 1,
                       "connected_median": float(np.median(vals)) if vals else None,
                       "connected_min": float(np.min(vals)) if vals else None,
                       "connected_max": float(np.max(vals)) if vals else None,
                       "z_median": float(np.median(z)) if z else None,
                       "thickness_median": float(np.median(th)) if th else None,
-                      "thesis_connected": (THESIS_CONNECTED[k] if k < len(THESIS_CONNECTED)
-                                           else 1.0)})
+                      "thesis_connected": thesis,
+                      "thesis_z": round(k * case.dz_step_mm, 3) if k < case.accepted_at else None})
     acc = [t.accepted_at for t in traces]
     acc_ok = [a for a in acc if a is not None]
-    return {"per_execution": table,
+    z_acc = [t.z[t.accepted_at - 1] for t in traces if t.accepted_at is not None]
+    return {"case": case.number, "per_execution": table,
             "accepted_median": float(np.median(acc_ok)) if acc_ok else None,
+            "accepted_range": [min(acc_ok), max(acc_ok)] if acc_ok else None,
             "accepted_fraction": len(acc_ok) / max(len(acc), 1),
             "accepted_at": acc,
+            "z_accepted_median": float(np.median(z_acc)) if z_acc else None,
+            "z_accepted_range": [float(min(z_acc)), float(max(z_acc))] if z_acc else None,
             "reopened_seeds": [t.seed for t in traces if any(t.reopened)],
-            "thesis_accepted_at": THESIS_ACCEPTED_AT}
+            "thesis_accepted_at": case.accepted_at,
+            "thesis_z_accepted_mm": case.z_accepted_mm,
+            "thesis_account": list(case.account)}
 
 
 def targets_met(summary: dict[str, Any]) -> dict[str, bool]:
-    """Whether the sim's defaults fail like the thesis's robot on case 1 (medians over seeds):
-    junctions still open at the 2nd execution, most connected by the 4th, all by the 5th–6th,
-    accepted at the 6th–8th, and a junction that reopens as the brush presses deeper."""
-    c = {row["execution"]: row["connected_median"] for row in summary["per_execution"]}
-    acc = summary["accepted_median"]
-    return {"exec2<=0.25": c.get(2, 1.0) <= 0.25,
-            "exec3_in_0.25-0.7": 0.25 <= c.get(3, 0.0) <= 0.7,
-            "exec4>=0.8": c.get(4, 0.0) >= 0.8,
-            "all_by_5_or_6": max(c.get(5, 0.0), c.get(6, 0.0)) >= 1.0 - 1e-9,
-            "accepted_6_to_8": acc is not None and 6 <= acc <= 8,
-            "a_junction_reopens": bool(summary["reopened_seeds"])}
+    """The issue's targets for a case (medians over seeds): accepted within one execution of
+    the thesis and z there within 0.3 mm of the thesis's. Case 1 also fails like the thesis's
+    robot on the way: junctions still open at the 2nd execution, most connected by the 4th,
+    all by the 5th–6th, and a junction that reopens as the brush presses deeper."""
+    n = summary.get("case", 1)
+    acc, z = summary["accepted_median"], summary["z_accepted_median"]
+    out = {f"accepted_{summary['thesis_accepted_at']}±1":
+           acc is not None and abs(acc - summary["thesis_accepted_at"]) <= 1,
+           f"z_at_acceptance_{summary['thesis_z_accepted_mm']:+.1f}±0.3":
+           z is not None and abs(z - summary["thesis_z_accepted_mm"]) <= 0.3 + 1e-9}
+    if n == 1:
+        c = {row["execution"]: row["connected_median"] for row in summary["per_execution"]}
+        out.update({"exec2<=0.25": c.get(2, 1.0) <= 0.25,
+                    "exec3_in_0.25-0.7": 0.25 <= c.get(3, 0.0) <= 0.7,
+                    "exec4>=0.8": c.get(4, 0.0) >= 0.8,
+                    "all_by_5_or_6": max(c.get(5, 0.0), c.get(6, 0.0)) >= 1.0 - 1e-9,
+                    "a_junction_reopens": bool(summary["reopened_seeds"])})
+    return out
 
 
 def format_table(summary: dict[str, Any], title: str) -> str:
-    rows = [f"{title}", "  exec   thesis  sim median [min–max]   z median  O_r/R_o"]
+    rows = [f"{title}",
+            "  exec   thesis  sim median [min–max]   z thesis  z median  O_r/R_o"]
     for r in summary["per_execution"]:
         th = r["thesis_connected"]
         ths = "   —  " if th is None else f"{th:6.2f}"
+        tz = "    —  " if r["thesis_z"] is None else f"{r['thesis_z']:+7.2f}"
         rows.append(f"  {r['execution']:4d}   {ths}  {r['connected_median']:6.2f} "
-                    f"[{r['connected_min']:.2f}–{r['connected_max']:.2f}]     "
-                    f"{r['z_median']:+6.2f}   {r['thickness_median']:5.2f}")
-    rows.append(f"  accepted at (median) {summary['accepted_median']} (thesis 7); "
+                    f"[{r['connected_min']:.2f}–{r['connected_max']:.2f}]     {tz}   "
+                    f"{r['z_median']:+6.2f}    {r['thickness_median']:5.2f}")
+    rng = summary["accepted_range"]
+    zr = summary["z_accepted_range"]
+    rows.append(f"  accepted at (median) {summary['accepted_median']} "
+                f"[{rng[0] if rng else '—'}–{rng[1] if rng else '—'}] "
+                f"(thesis {summary['thesis_accepted_at']}); "
                 f"accepted in {summary['accepted_fraction']:.0%}; per seed {summary['accepted_at']}")
+    zs = "—" if summary["z_accepted_median"] is None else f"{summary['z_accepted_median']:+.2f}"
+    zrs = "" if not zr else f" [{zr[0]:+.2f}–{zr[1]:+.2f}]"
+    rows.append(f"  z at acceptance (median) {zs} mm{zrs} "
+                f"(thesis {summary['thesis_z_accepted_mm']:+.2f} mm)")
     rows.append(f"  seeds with a junction that reopened: {summary['reopened_seeds']}")
     return "\n".join(rows)
+
+
+def plot_cases(summaries: list[dict[str, Any]], path: str) -> None:
+    """One column per case: the connected fraction (sim median and range, thesis points) and
+    z per execution (sim median, thesis), the thesis's execution of acceptance marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(summaries), figsize=(4.2 * len(summaries), 6.0),
+                             squeeze=False, sharex="col")
+    for col, s in enumerate(summaries):
+        rows = s["per_execution"]
+        k = [r["execution"] for r in rows]
+        ax = axes[0][col]
+        ax.fill_between(k, [r["connected_min"] for r in rows], [r["connected_max"] for r in rows],
+                        alpha=0.25, label="sim range")
+        ax.plot(k, [r["connected_median"] for r in rows], "o-", label="sim median")
+        tk = [(r["execution"], r["thesis_connected"]) for r in rows
+              if r["thesis_connected"] is not None and r["execution"] <= s["thesis_accepted_at"]]
+        if tk:
+            ax.plot(*zip(*tk), "ks", label="thesis")
+        ax.axvline(s["thesis_accepted_at"], color="k", ls=":", lw=1)
+        if s["accepted_median"] is not None:
+            ax.axvline(s["accepted_median"], color="C0", ls="--", lw=1)
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_title(f"case {s['case']}")
+        ax.set_ylabel("junctions connected")
+        ax.legend(fontsize=7, loc="lower right")
+        az = axes[1][col]
+        az.plot(k, [r["z_median"] for r in rows], "o-", label="sim median")
+        tz = [(r["execution"], r["thesis_z"]) for r in rows if r["thesis_z"] is not None]
+        az.plot(*zip(*tz), "ks", label="thesis")
+        az.set_ylabel("z (mm)")
+        az.set_xlabel("execution (dotted: thesis accepts, dashed: sim median)", fontsize=8)
+        az.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,4 +1,5 @@
-"""``robodraw replicate``: thesis case 1 (§5.3) — the rule at Δz = −0.3 mm, Δl = 3 px, per execution."""
+"""``robodraw replicate``: the thesis's case studies (§5.3) — the rule at each case's steps,
+per execution, beside the thesis's numbers."""
 
 from __future__ import annotations
 
@@ -6,45 +7,104 @@ import argparse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("replicate", help="thesis case 1: junctions connected per execution vs the thesis")
-    p.add_argument("drawing", nargs="?", default="pavilion",
-                   help="image path, bundled name (default: pavilion, the case-1 stand-in), or "
-                        "synthetic:ID[:WIDTH_PX] for a generated drawing")
+    p = sub.add_parser("replicate", help="the thesis's case studies: junctions, z and acceptance "
+                                         "per execution vs the thesis")
+    p.add_argument("drawing", nargs="?", default=None,
+                   help="run the case's rule on this drawing instead of the case's own: an image "
+                        "path, a bundled name, or synthetic:ID[:WIDTH_PX] for a generated drawing")
+    p.add_argument("--case", default=None, choices=("1", "2", "3", "all"),
+                   help="thesis case study (default 1; all = the three)")
     p.add_argument("--seeds", type=int, default=8, help="episodes (seeds 0..N-1)")
+    p.add_argument("--max-iterations", type=int, default=10, help="executions per episode")
     p.add_argument("--env-id", default="robodraw/Draw-v0")
+    p.add_argument("--plot", default=None, help="write the per-execution figure (PNG) here")
+    p.add_argument("--unseen", action="store_true",
+                   help="instead: the rule at the cases' steps on dense characters no fit saw, "
+                        "small (like case 2) and large (like case 1)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
+
+
+def _drawing(arg: str):  # noqa: ANN202
+    from robodraw.inputs import resolve_drawing
+    from robodraw_core.errors import InputError
+
+    if not arg.startswith("synthetic:"):
+        return resolve_drawing(arg)
+    from robodraw_env.corpus import SyntheticSpec, drawing_by_id
+
+    parts = arg.split(":")
+    try:
+        did = int(parts[1])
+        width = int(parts[2]) if len(parts) > 2 else 5
+    except (IndexError, ValueError):
+        raise InputError(f"drawing: expected synthetic:ID[:WIDTH_PX], got {arg!r}") from None
+    return drawing_by_id(did, SyntheticSpec(line_width_px=width))
 
 
 def run(args: argparse.Namespace) -> int:
     import json
 
-    from agents.evaluation.replicate import format_table, run_case, summarize, targets_met
-    from robodraw.inputs import resolve_drawing
+    from agents.evaluation.replicate import (
+        format_table,
+        plot_cases,
+        run_case,
+        summarize,
+        targets_met,
+    )
+    from agents.evaluation.thesis_cases import CASES
     from robodraw_core.errors import InputError
 
     if args.seeds < 1:
         raise InputError(f"--seeds must be >= 1, got {args.seeds}")
-    if str(args.drawing).startswith("synthetic:"):
-        from robodraw_env.corpus import SyntheticSpec, drawing_by_id
-
-        parts = str(args.drawing).split(":")
-        try:
-            did = int(parts[1])
-            width = int(parts[2]) if len(parts) > 2 else 5
-        except (IndexError, ValueError):
-            raise InputError(f"drawing: expected synthetic:ID[:WIDTH_PX], got {args.drawing!r}") from None
-        drawing = drawing_by_id(did, SyntheticSpec(line_width_px=width))
-    else:
-        drawing = resolve_drawing(args.drawing)
-    traces = run_case(drawing, list(range(args.seeds)), env_id=args.env_id)
-    summary = summarize(traces)
-    met = targets_met(summary)
+    if args.max_iterations < 1:
+        raise InputError(f"--max-iterations must be >= 1, got {args.max_iterations}")
+    if args.unseen:
+        return _unseen(args)
+    numbers = sorted(CASES) if args.case == "all" else [int(args.case or 1)]
+    if args.drawing is not None and len(numbers) > 1:
+        raise InputError("a drawing goes with one case's steps: give --case 1, 2 or 3")
+    seeds = list(range(args.seeds))
+    out, summaries = [], []
+    for n in numbers:
+        c = CASES[n]
+        drawing = _drawing(args.drawing) if args.drawing is not None else c.load()
+        traces = run_case(drawing, seeds, env_id=args.env_id, max_iterations=args.max_iterations,
+                          dz_step_mm=c.dz_step_mm, dl_step_px=c.dl_step_px)
+        summary = summarize(traces, n_exec=args.max_iterations, case=c)
+        summaries.append(summary)
+        met = targets_met(summary)
+        name = args.drawing or c.drawing
+        out.append({"case": n, "drawing": str(name), "summary": summary, "targets": met,
+                    "episodes": [t.to_dict() for t in traces]})
+        if not args.json:
+            print(format_table(summary, f"thesis case {n} ({c.title}) on {name}, rule "
+                                        f"({c.dz_step_mm:+.1f} mm, {c.dl_step_px:g} px), "
+                                        f"{args.seeds} seeds; connected junction fraction"))
+            print("  targets: " + ", ".join(f"{k} {'ok' if v else 'MISSED'}"
+                                            for k, v in met.items()))
+    if args.plot:
+        plot_cases(summaries, args.plot)
     if args.json:
-        print(json.dumps({"drawing": str(args.drawing), "summary": summary, "targets": met,
-                          "episodes": [t.to_dict() for t in traces]}))
-    else:
-        print(format_table(summary, f"thesis case 1 on {args.drawing}, rule (-0.3 mm, 3 px), "
-                                    f"{args.seeds} seeds; connected junction fraction"))
-        print("  targets: " + ", ".join(f"{k} {'ok' if v else 'MISSED'}" for k, v in met.items()))
+        print(json.dumps(out[0] if len(out) == 1 else {"cases": out}))
+    return 0
+
+
+def _unseen(args: argparse.Namespace) -> int:
+    import json
+
+    from agents.evaluation.case_transfer import run_unseen
+
+    r = run_unseen(seeds=list(range(args.seeds)), max_iterations=args.max_iterations)
+    if args.json:
+        print(json.dumps(r))
+        return 0
+    print(f"the rule on {len(r['chars'])} dense characters no fit saw ({r['chars']}), "
+          f"seeds 0..{args.seeds - 1}")
+    for name, s in {**r["scales"], "overall": r["overall"]}.items():
+        acc = "—" if s["accepted_median"] is None else f"{s['accepted_median']:g}"
+        z = "—" if s["z_accepted_median"] is None else f"{s['z_accepted_median']:+.2f} mm"
+        print(f"  {name:8s} accepted {s['accepted']}/{s['episodes']} "
+              f"({s['accepted_fraction']:.0%}) within {args.max_iterations}; median at {acc}, "
+              f"z {z}; connected per execution {s['connected_median']}")
     return 0

@@ -32,15 +32,22 @@ class BrushConfig:
     """
 
     feed_mm_s: float = field(default=20.0, metadata=_r(0.5, 500.0))
+    # > 0: the holder's speed in drawing pixels per second instead (feed_mm_s then only sets
+    # the episode's random speed factor's centre): a robot that streams the drawing's points
+    # at a fixed rate moves faster over a coarser drawing (robodraw_env.sim.sim_executor)
+    feed_px_s: float = field(default=0.0, metadata=_r(0.0, 5000.0))
     accel_mm_s2: float = field(default=100.0, metadata=_r(0.0, 1e5))  # 0: constant feed
     mass_g: float = field(default=3.0, metadata=_r(1e-3, 100.0))
     stiffness_N_m: float = field(default=20.0, metadata=_r(0.1, 1e4))
     damping_Ns_m: float = field(default=0.05, metadata=_r(0.0, 1e3))
-    friction_coeff: float = field(default=0.35, metadata=_r(0.0, 5.0))
-    normal_stiffness_N_mm: float = field(default=0.05, metadata=_r(0.0, 100.0))
-    preload_N: float = field(default=0.145, metadata=_r(0.0, 100.0))
-    drag_Ns_m_per_mm: float = field(default=0.5, metadata=_r(0.0, 1e3))
+    friction_coeff: float = field(default=0.35303, metadata=_r(0.0, 5.0))
+    normal_stiffness_N_mm: float = field(default=0.02732, metadata=_r(0.0, 100.0))
+    preload_N: float = field(default=0.03395, metadata=_r(0.0, 100.0))
+    drag_Ns_m_per_mm: float = field(default=0.57699, metadata=_r(0.0, 1e3))
     touch_mm: float = field(default=0.05, metadata=_r(0.0, 5.0))
+    # the holder dwells, pressed, this long at a stroke end before lifting: the tip's lag
+    # relaxes to the static offset (0: lift at once, the moving lag stays in the ink)
+    dwell_s: float = field(default=0.15, metadata=_r(0.0, 5.0))
     approach_mm: float = field(default=0.8, metadata=_r(0.0, 20.0))  # pen-down ramp starts this high
     descent_mm: float = field(default=4.0, metadata=_r(0.0, 50.0))  # ... and reaches z this far in (0: plunge)
     width_tip_mm: float = field(default=0.3, metadata=_r(0.0, 10.0))
@@ -58,7 +65,7 @@ class BrushConfig:
     lean_dir_rad: float = field(default=1.5708, metadata=_r(-7.0, 7.0))  # drawn per episode when randomised
     engine: Literal["tuft", "fast", "pymunk"] = "tuft"
     # the fast engine's constants, fitted to the tuft (robodraw_env.sim.surrogate)
-    surrogate_friction_x: float = field(default=1.0, metadata=_r(0.05, 20.0))
+    surrogate_friction_x: float = field(default=1.15, metadata=_r(0.05, 20.0))
     surrogate_elongation: float = field(default=0.13, metadata=_r(0.0, 5.0))
     step_mm: float = field(default=0.3, metadata=_r(0.01, 5.0))
     pymunk_dt_s: float = field(default=0.0005, metadata=_r(1e-5, 0.1))

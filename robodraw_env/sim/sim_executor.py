@@ -26,7 +26,7 @@ from robodraw_env.sim.camera import (
     make_pose,
 )
 from robodraw_env.sim.canvas import CanvasGeometry, deposit, downsample
-from robodraw_env.sim.config import SimConfig
+from robodraw_env.sim.config import BrushConfig, SimConfig
 from robodraw_env.sim.footprint import footprint_shapes, swept_halfwidth
 from robodraw_env.sim.motion import time_parametrize
 from robodraw_env.sim.paper import HeightField, smooth_field
@@ -35,7 +35,6 @@ from robodraw_env.vision.layout import SheetLayout
 from robodraw_env.vision.lens import distortion_maps
 from robodraw_env.vision.marks import render_marks
 
-SETTLE_S = 0.15  # the holder dwells, pressed, at a stroke end before lifting
 DISTANCE_MM = 550.0  # camera to sheet centre (sets the perspective strength, see camera.py)
 
 
@@ -175,18 +174,18 @@ class SimExecutor:
             raise InputError(f"plan: bad image_shape {plan.image_shape} / px_per_mm "
                              f"{plan.px_per_mm}")
         cfg = self.config
-        bp = self.episode.brush
         ppm = plan.px_per_mm
+        bp = feed_for_scale(self.episode.brush, cfg.brush, ppm)
         layout = self.layout_for(plan)
         paper = self._paper(layout, rng)
 
         # holder paths in mm at the integration spacing; depth below the local paper surface
         dt = cfg.brush.step_mm / bp.feed_mm_s
-        settle = max(1, int(round(SETTLE_S / dt)))
+        settle = max(1, int(round(cfg.brush.dwell_s / dt)))
         holders, zs, rots, pitches = _holder_paths(plan, bp, dt)
         depths = _depths(holders, zs, paper, cfg.brush.touch_mm, cfg.brush.approach_mm,
                          cfg.brush.descent_mm)
-        tips, tuft, ink_params = self._dynamics(holders, depths, dt, settle)
+        tips, tuft, ink_params = self._dynamics(holders, depths, dt, settle, bp)
         t_dyn = time.perf_counter()
 
         ink = self._ink(plan, holders, depths, tips, tuft, rots, pitches, ink_params)
@@ -208,11 +207,10 @@ class SimExecutor:
         return Execution(captured=captured, layout=layout, H_true=H_true, ink=ink, info=info)
 
     def _dynamics(self, holders: list[np.ndarray], depths: list[np.ndarray], dt: float,
-                  settle: int) -> tuple[list[np.ndarray], TuftResult | None, BrushParams]:
+                  settle: int, bp: BrushParams
+                  ) -> tuple[list[np.ndarray], TuftResult | None, BrushParams]:
         """Contact paths of every stroke from the configured engine: the tips, the tuft's
         chain (``tuft`` engine only) and the brush parameters the ink is laid with."""
-        assert self.episode is not None
-        bp = self.episode.brush
         engine = self.config.brush.engine
         lean = None
         if bp.lean_mm_per_mm > 0 and engine != "pymunk":
@@ -386,6 +384,18 @@ class SimExecutor:
                          self._cache[("maps", pose.size)])
         H_true = np.linalg.inv(M)
         return img, H_true / H_true[2, 2], pose
+
+
+def feed_for_scale(bp: BrushParams, brush: BrushConfig, px_per_mm: float) -> BrushParams:
+    """The episode's brush at the speed it moves over a drawing of this scale.
+
+    ``brush.feed_px_s > 0`` is a robot that plays the drawing's points at a fixed rate (the
+    thesis's robot streamed its skeleton pixels): its speed in mm/s is then proportional to
+    the drawing's mm per pixel, and so is the lag it leaves at stroke ends. The episode's
+    random speed factor (``randomize.feed_rel``) is kept."""
+    if brush.feed_px_s <= 0:
+        return bp
+    return replace(bp, feed_mm_s=bp.feed_mm_s * brush.feed_px_s / (px_per_mm * brush.feed_mm_s))
 
 
 def _holder_paths(plan: DrawingPlan, bp: BrushParams, dt: float

@@ -106,3 +106,15 @@ def test_replicate_case_2_reports_the_thesis_numbers_beside_its_own(capsys, tmp_
 def test_replicate_rejects_a_drawing_with_every_case(capsys) -> None:
     assert main(["replicate", "pavilion", "--case", "all", "--seeds", "1"]) != 0
     assert "a drawing goes with one case's steps" in capsys.readouterr().err
+
+
+def test_the_transfer_check_uses_test_split_characters_at_the_cases_scales() -> None:
+    from agents.evaluation.case_transfer import SCALES, UNSEEN_CHARS, unseen_drawing
+    from robodraw_env.splits import in_split
+
+    assert all(in_split(c, "test") for c in UNSEEN_CHARS)
+    assert not set(UNSEEN_CHARS) & set("親情虎")  # none of the fitted cases' characters
+    small = unseen_drawing(UNSEEN_CHARS[0], SCALES["small"])
+    assert 1 / small.px_per_mm == pytest.approx(0.12)
+    assert small.shape[0] / small.px_per_mm == pytest.approx(40.8)  # a 4 cm character
+    assert SCALES["small"].case == 2 and SCALES["large"].case == 1

@@ -621,6 +621,8 @@ class GrblDriver:
                              hold_wait_s, "the feed hold to complete")
         n_alarms = len(self.alarms)
         self._write_raw(REALTIME_RESET)
+        if self.envelope is not None:
+            self.envelope.reset_modal()  # the reset sets G0 and forgets the feed rate
         deadline = time.monotonic() + 2.0
         while time.monotonic() < deadline:
             line = self._readline(deadline)

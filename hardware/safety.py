@@ -25,6 +25,9 @@ from robodraw_core.errors import InputError
 _UNITS = {"X": "mm", "Y": "mm", "Z": "mm", "A": "deg", "B": "deg"}
 
 
+_MOTION_MODES = ("G0", "G1", "G2", "G3")
+
+
 class SafetyEnvelope:
     """Axis ranges, the depth limit below the paper and feed limits of one robot."""
 
@@ -38,6 +41,13 @@ class SafetyEnvelope:
             lo[2] = depth_floor
         self.lo = dict(zip(AXES, lo))
         self.hi = dict(zip(AXES, hi))
+        self.reset_modal()
+
+    def reset_modal(self) -> None:
+        """Forget the motion mode and feed rate raw lines have set: the controller's state after
+        power-up or a soft reset (grbl/grblHAL: G0, and no feed rate until an F word)."""
+        self._motion = "G0"
+        self._feed: float | None = None
 
     @classmethod
     def from_profile(cls, profile: HardwareProfile) -> SafetyEnvelope:
@@ -71,26 +81,41 @@ class SafetyEnvelope:
 
     # --- single commands ------------------------------------------------------------------
     def check(self, command: ProgramLine | str) -> None:
-        """Refuse one command: a :class:`ProgramLine` (full target) or a raw G-code line."""
+        """Refuse one command: a :class:`ProgramLine` (full target) or a raw G-code line.
+
+        A raw line is judged like the controller will run it: axis words without a motion
+        code continue the last motion mode, and a feed move without F uses the last F a line
+        set — with none set, grblHAL answers ``error:22`` to it and every later motion, so it
+        is refused here."""
         if isinstance(command, ProgramLine):
-            if not command.is_motion:
-                return
-            assert command.target is not None
-            for axis, v in zip(AXES, command.target):
-                if axis in "XYZ" and math.isnan(v):
-                    continue  # not commanded yet: this line does not move that axis
-                bad = self.axis_violation(axis, v)
-                if bad:
-                    raise SafetyError(f"refused {command.where()} {command.text!r}: {bad}")
-            if not command.rapid:
-                xy = True  # a Z-only plunge/lift gets the Z limit; anything else the X/Y one
-                if command.start is not None:
-                    d = [abs(a - b) > 1e-9 for a, b in zip(command.start, command.target)]
-                    xy = not (d[2] and not (d[0] or d[1]))
-                bad = self._feed_violation(command.feed, xy)
-                if bad:
-                    raise SafetyError(f"refused {command.where()} {command.text!r}: {bad}")
+            self._check_program_line(command)
+            if command.is_motion:
+                self._motion = "G0" if command.rapid else "G1"
+                if command.feed is not None:
+                    self._feed = float(command.feed)
             return
+        self._check_raw(command)
+
+    def _check_program_line(self, command: ProgramLine) -> None:
+        if not command.is_motion:
+            return
+        assert command.target is not None
+        for axis, v in zip(AXES, command.target):
+            if axis in "XYZ" and math.isnan(v):
+                continue  # not commanded yet: this line does not move that axis
+            bad = self.axis_violation(axis, v)
+            if bad:
+                raise SafetyError(f"refused {command.where()} {command.text!r}: {bad}")
+        if not command.rapid:
+            xy = True  # a Z-only plunge/lift gets the Z limit; anything else the X/Y one
+            if command.start is not None:
+                d = [abs(a - b) > 1e-9 for a, b in zip(command.start, command.target)]
+                xy = not (d[2] and not (d[0] or d[1]))
+            bad = self._feed_violation(command.feed, xy)
+            if bad:
+                raise SafetyError(f"refused {command.where()} {command.text!r}: {bad}")
+
+    def _check_raw(self, command: str) -> None:
         try:
             block = parse_block(command)
         except InputError as exc:
@@ -102,11 +127,26 @@ class SafetyEnvelope:
                 bad = self.axis_violation(axis, block.words[axis])
                 if bad:
                     raise SafetyError(f"refused {command!r}: {bad}")
-        if "F" in block.words and "G0" not in block.codes:
-            xy = "X" in block.words or "Y" in block.words
+        modes = [c for c in block.codes if c in _MOTION_MODES]
+        motion = modes[-1] if modes else self._motion
+        feed = block.words.get("F", self._feed)
+        xy = "X" in block.words or "Y" in block.words
+        if motion != "G0" and any(a in block.words for a in AXES):
+            if feed is None:
+                raise SafetyError(f"refused {command!r}: {motion} without a feed rate (F), and no "
+                                  "earlier line set one (the controller would answer error:22)")
+            bad = self._feed_violation(feed, xy)
+            if bad:
+                raise SafetyError(f"refused {command!r}: {bad}"
+                                  + ("" if "F" in block.words else " (the feed set by an earlier line)"))
+        elif "F" in block.words and "G0" not in block.codes:
             bad = self._feed_violation(block.words["F"], xy)
             if bad:
                 raise SafetyError(f"refused {command!r}: {bad}")
+        if modes:
+            self._motion = motion  # modal: later lines with axis words only move this way
+        if "F" in block.words:
+            self._feed = float(block.words["F"])
 
     def check_program(self, lines: Iterable[ProgramLine]) -> int:
         """Check every motion line; returns how many there are. Raises on the first bad one."""

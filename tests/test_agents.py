@@ -107,3 +107,28 @@ def test_episode_figures_are_consistent():
     assert row["per_iteration"][-1]["iou"] == row["final_iou"]
     if row["terminated"]:
         assert row["reason"] == "accepted" and row["per_iteration"][-1]["accepted"]
+
+
+def _obs_with(**globals_: float) -> dict[str, np.ndarray]:
+    from robodraw_env.env import GLOBAL_FEATURES, NODE_FEATURES
+
+    g = np.zeros(len(GLOBAL_FEATURES), np.float32)
+    for k, v in globals_.items():
+        g[GLOBAL_FEATURES.index(k)] = v
+    return {"globals": g, "nodes": np.zeros((4, len(NODE_FEATURES)), np.float32)}
+
+
+@pytest.mark.parametrize("gain", [0.5, 1.0])
+def test_proportional_dz_follows_its_formula_and_scales_with_the_gain(gain: float) -> None:
+    """Δz = gain · (target ratio − measured ratio) / slope, without calibration on the first
+    step (slope = ratio_per_mm), clipped into the action by dz_max_mm."""
+    from agents.proportional import ProportionalPolicy
+
+    p = ProportionalPolicy(dz_max_mm=2.0, z_min_mm=-3.0, z_max_mm=0.5, gain=gain,
+                           target_width_ratio=1.1, ratio_per_mm=-0.8, calibration=None)
+    p.reset()
+    ratio = 0.5  # strokes half the target's width, neither flagged thin nor thick
+    obs = _obs_with(z=(-0.9 + 3.0) / 3.5, width_ratio=ratio / 2.0)
+    dz = float(p.predict(obs)[0]) * p.dz_max_mm
+    assert dz == pytest.approx(gain * (1.1 - ratio) / -0.8, abs=1e-5)  # −0.375 / −0.75 mm
+    assert dz < 0  # thinner than wanted: deeper

@@ -116,3 +116,56 @@ def test_a_travel_move_that_stays_put_is_not_a_plunge() -> None:
     env = SafetyEnvelope.from_profile(HardwareProfile())
     lines = parse_program("G0 Z5\nG1 X10 Y10 F6000\nG1 X10 Y10 F6000\nG1 Z-1 F300\n", (0, 0, 10, 0, 0))
     assert env.check_program(lines) == 4
+
+
+def _plan_ranges(plan, prof: HardwareProfile) -> dict[str, tuple[float, float]]:  # noqa: ANN001
+    pts = np.vstack([t.points for t in plan.trajectories()])
+    x, y = px_to_machine(pts, plan, prof)
+    z = np.concatenate([np.asarray(t.z_mm, float) for t in plan.trajectories()])
+    z = z + prof.motion.pen_down_z_mm
+    a = np.concatenate([np.asarray(t.rotation_deg, float) for t in plan.trajectories()])
+    return {"X": (x.min(), x.max()), "Y": (y.min(), y.max()), "Z": (z.min(), z.max()),
+            "A": (a.min(), a.max()), "B": (0.0, 0.0)}
+
+
+@pytest.mark.parametrize("axis", ["X", "Y", "Z", "A", "B"])
+@pytest.mark.parametrize("low", [True, False])
+def test_every_axis_and_both_bounds_refuse_plans_and_raw_lines(axis: str, low: bool) -> None:
+    prof = HardwareProfile()
+    plan = small_plan(z=-1.0, rotation=10.0)
+    lo, hi = _plan_ranges(plan, prof)[axis]
+    base = getattr(prof.safety, axis.lower())
+    # a range that leaves the plan's extreme on this side 0.5 units outside
+    rng = AxisRange(lo + 0.5, max(hi, lo + 0.5) + 10.0) if low else \
+        AxisRange(min(lo, hi - 0.5) - 10.0, hi - 0.5)
+    safety = replace(prof.safety, **{axis.lower(): rng}, max_depth_mm=50.0)
+    env = SafetyEnvelope(safety, prof.motion.pen_down_z_mm)
+    side = "below" if low else "above"
+    with pytest.raises(SafetyError, match=f"axis {axis} .* {side} safety.{axis.lower()}."
+                                          f"{'min' if low else 'max'}"):
+        env.check_plan(plan, prof)
+    # the same limit holds for a raw line, one unit beyond it
+    beyond = (rng.min - 1.0) if low else (rng.max + 1.0)
+    with pytest.raises(SafetyError, match=f"axis {axis} = .* is {side}"):
+        env.check(f"G1 {axis}{beyond:.3f} F100")
+    inside = 0.5 * (rng.min + rng.max)
+    env.check(f"G1 {axis}{inside:.3f} F100")  # and a line inside passes
+    assert base  # the profile's own range is untouched
+
+
+def test_a_raw_feed_move_needs_a_feed_rate_set_by_it_or_an_earlier_line() -> None:
+    env = SafetyEnvelope.from_profile(HardwareProfile())
+    with pytest.raises(SafetyError, match="G1 without a feed rate .* error:22"):
+        env.check("G1 X10 Y10")  # grblHAL: error:22, and every later motion too
+    env.check("G0 X5 Y5")  # a rapid needs none
+    env.check("G1 X10 Y10 F1200")
+    env.check("G1 X12 Y10")  # the modal feed 1200
+    env.check("X14 Y10")  # modal G1 at the modal feed
+    with pytest.raises(SafetyError, match="max_feed_z_mm_min .* earlier line"):
+        env.check("G1 Z-1")  # a plunge at the modal 1200 mm/min exceeds the Z limit 1000
+    env.reset_modal()  # a soft reset forgets both
+    with pytest.raises(SafetyError, match="error:22"):
+        env.check("G1 X10")
+    env.check("G0 X1")
+    with pytest.raises(SafetyError, match="error:22"):
+        env.check("G2 X10 Y10 I1 J0")

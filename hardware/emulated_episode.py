@@ -54,7 +54,7 @@ def run_episode(drawing: str = "tiger", time_scale: float = 1.0, max_iterations:
         t0 = time.perf_counter()
         _, info = env.reset(seed=seed, options={"drawing": d})
         results.append(_result(u.last_execution))
-        truncated = terminated = False
+        terminated, truncated = bool(info.get("terminated")), bool(info.get("truncated"))
         while not (truncated or terminated):
             _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
             results.append(_result(u.last_execution))

@@ -195,6 +195,13 @@ class RoboDrawEnv(gym.Env):
         obs = self.observation_type.observe(self._episode)
         info = self._info(execution)
         self._episode.quality = self.task.quality(self._episode.assessment)
+        # the first execution may already end the episode (accepted, aborted, a budget of 1):
+        # reset cannot return terminated/truncated, so its info says so
+        terminated, truncated, reason = self.task.end(self._episode.assessment, execution,
+                                                      self._episode.executions)
+        info["terminated"], info["truncated"] = terminated, truncated
+        if reason:
+            info["reason"] = reason
         return obs, info
 
     def _calibrate_start(self, drawing: Drawing) -> dict[str, Any]:
@@ -277,16 +284,12 @@ class RoboDrawEnv(gym.Env):
         execution = self._execute()
         ep = self.episode
         quality = self.task.quality(ep.assessment)
-        terminated = self.task.accepted(ep.assessment, execution)
+        terminated, truncated, reason = self.task.end(ep.assessment, execution, ep.executions)
         reward = self.task.reward(quality, ep.quality, terminated)
         ep.quality = quality
         info = self._info(execution)
-        reason = self.task.truncation(execution, terminated, ep.executions)
-        truncated = reason is not None
-        if reason is not None:
+        if reason:
             info["reason"] = reason
-        if terminated:
-            info["reason"] = "accepted"
         return self.observation_type.observe(ep), float(reward), terminated, truncated, info
 
     def apply_correction(self, dz_mm: float, dl_px: np.ndarray) -> None:

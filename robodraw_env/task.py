@@ -77,6 +77,14 @@ class DrawingTask:
         r = self.config.reward
         return quality - previous - r.execution_cost + (r.accept_bonus if terminated else 0.0)
 
+    def end(self, a: Any, execution: Execution, executions: int) -> tuple[bool, bool, str]:
+        """How the episode stands after an execution — the one place that decides it, for
+        the first execution (inside ``reset``) as for every later one: (terminated,
+        truncated, reason), reason ``"accepted"``, the truncation's, or ``""`` while it goes on."""
+        terminated = self.accepted(a, execution)
+        why = self.truncation(execution, terminated, executions)
+        return terminated, why is not None, "accepted" if terminated else (why or "")
+
     def truncation(self, execution: Execution, terminated: bool, executions: int) -> str | None:
         """Why the episode is truncated after this execution (``None``: it is not)."""
         if execution.aborted:

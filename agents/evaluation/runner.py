@@ -26,7 +26,8 @@ def run_episode(env: Any, policy: Policy, seed: int, drawing: Drawing | None = N
     if on_step:
         on_step(info["executions"], obs, info)
     per_iter = [_figures(info, 0.0)]
-    terminated = truncated = False
+    # the first execution can end the episode already (accepted, or the executor aborted)
+    terminated, truncated = bool(info.get("terminated")), bool(info.get("truncated"))
     total = 0.0
     reason = str(info.get("reason", ""))
     while not (terminated or truncated):

@@ -38,8 +38,11 @@ def run_logged(env: Any, policy: Policy, drawing: Drawing, run_dir: str | Path, 
         obs, info = env.reset(seed=seed, options={"drawing": drawing, "resume": state})
     if progress:
         progress(info)
-    truncated = info["executions"] >= u.config.max_iterations
-    terminated = state is not None and log.entries()[-1].get("reason") == "accepted"
+    if state is None:  # the first execution may end the run: accepted, aborted, budget 1
+        terminated, truncated = bool(info.get("terminated")), bool(info.get("truncated"))
+    else:
+        terminated = log.entries()[-1].get("reason") == "accepted"
+        truncated = info["executions"] >= u.config.max_iterations
     while not (terminated or truncated):
         action = policy.predict(obs, deterministic=True)
         obs, _, terminated, truncated, info = env.step(action)

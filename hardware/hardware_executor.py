@@ -69,6 +69,7 @@ class HardwareExecutor:
                  on_new_sheet: Callable[[int], None] | None = None,
                  on_hold: Callable[[Status], None] | None = None) -> None:
         self.profile = profile
+        self.close_warning = ""  # set by close() when the brush could not be lifted
         self.envelope = SafetyEnvelope.from_profile(profile)
         s = profile.serial
         self.driver = driver or GrblDriver(s.port, s.baud, reply_timeout_s=s.reply_timeout_s,
@@ -333,12 +334,19 @@ class HardwareExecutor:
                          info=info)
 
     def close(self) -> None:
+        """Lift the brush if the machine is idle, then let go of the port and camera. A lift
+        that fails is said on stderr (and kept in ``close_warning``), never swallowed."""
+        self.close_warning = ""
         if self.driver.is_open:
-            with contextlib.suppress(HardwareError):
+            try:
                 st = self.driver.status()
                 if st.idle:
                     self.driver.send(lift_line(self.profile))
                     self.driver.wait_idle(30.0, "the brush to lift")
+            except HardwareError as exc:
+                self.close_warning = (f"COULD NOT LIFT THE BRUSH on closing ({exc}); the brush "
+                                      "may still be down: check the robot")
+                print(f"robodraw: {self.close_warning}", file=sys.stderr)
             self.driver.close()
         if self._camera is not None:
             self._camera.close()

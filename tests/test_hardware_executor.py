@@ -316,3 +316,24 @@ def test_frames_are_undistorted_with_the_profile_lens(frames: Path) -> None:
     got = out if out.ndim == 2 else cv2.cvtColor(out, cv2.COLOR_BGR2GRAY)
     assert np.array_equal(got, expected)
     assert not np.array_equal(got, raw)
+
+
+def test_a_lift_that_fails_on_close_is_said_not_swallowed(emulator: ProtocolEmulator, frames: Path,
+                                                          capsys) -> None:
+    from dataclasses import replace
+
+    from hardware.profile import AxisRange
+    from hardware.safety import SafetyEnvelope
+
+    ex = _executor(emulator, frames)
+    ex.reset(RNG)
+    assert not ex.execute(small_plan(), RNG).aborted
+    prof = ex.profile
+    assert prof.motion.pen_up_z_mm > 1.0
+    # from here on the lift is outside what the driver may send: closing cannot lift
+    tight = replace(prof.safety, z=AxisRange(-4.0, 1.0))
+    ex.driver.envelope = SafetyEnvelope(tight, prof.motion.pen_down_z_mm)
+    ex.close()
+    assert "COULD NOT LIFT THE BRUSH on closing" in ex.close_warning
+    assert "may still be down" in capsys.readouterr().err
+    assert not ex.driver.is_open

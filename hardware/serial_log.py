@@ -6,11 +6,16 @@ say", so with ``log_dir`` set in the profile each execution also leaves
 ``execution_NNN.nc`` (the program as sent) and ``execution_NNN.serial.jsonl`` (one JSON
 object per line: seconds since the start, ``tx``/``rx``, text; flushed as it happens, so a
 crash keeps everything up to the line in flight) and a final ``{"end": …}`` summary.
+
+A log directory that already holds executions (a resumed run, a second session on the same
+robot) is appended to: numbering continues after the highest execution there, so the files of
+an execution that faulted are never overwritten.
 """
 
 from __future__ import annotations
 
 import json
+import re
 import threading
 import time
 from pathlib import Path
@@ -27,12 +32,18 @@ class SerialLog:
         self._t0 = 0.0
         self._lock = threading.Lock()  # the e-stop may write from another thread
         self.path: Path | None = None
+        found = [int(m.group(1)) for f in self.dir.iterdir()
+                 if (m := re.fullmatch(r"execution_(\d+)\.(?:nc|serial\.jsonl)", f.name))]
+        self.offset = max(found, default=0)
+        """Executions already in the directory: this session's ``index`` 1 is file offset + 1."""
 
     def begin(self, index: int, program_text: str) -> Path:
-        """Start execution ``index`` (1-based): write its program, open its transcript."""
+        """Start this session's execution ``index`` (1-based): write its program, open its
+        transcript, after any executions the directory held already."""
         self.end()
-        (self.dir / f"execution_{index:03d}.nc").write_text(program_text, encoding="utf-8")
-        self.path = self.dir / f"execution_{index:03d}.serial.jsonl"
+        n = self.offset + index
+        (self.dir / f"execution_{n:03d}.nc").write_text(program_text, encoding="utf-8")
+        self.path = self.dir / f"execution_{n:03d}.serial.jsonl"
         self._fh = open(self.path, "w", encoding="utf-8")  # noqa: SIM115 - open across calls
         self._t0 = time.monotonic()
         return self.path

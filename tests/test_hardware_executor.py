@@ -337,3 +337,18 @@ def test_a_lift_that_fails_on_close_is_said_not_swallowed(emulator: ProtocolEmul
     assert "COULD NOT LIFT THE BRUSH on closing" in ex.close_warning
     assert "may still be down" in capsys.readouterr().err
     assert not ex.driver.is_open
+
+
+def test_a_second_session_appends_to_the_wire_log_and_keeps_the_first(tmp_path: Path) -> None:
+    from hardware.serial_log import SerialLog, read_transcript
+
+    first = SerialLog(tmp_path)
+    first.begin(1, "G0 Z5\nG1 X1 F100\n")
+    first.record("tx", "G0 Z5")
+    first.end({"aborted": True, "reason": "controller went silent"})
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    resumed = SerialLog(tmp_path)  # a resumed run: the executor counts from 1 again
+    assert resumed.begin(1, "G0 Z5\n").name == "execution_002.serial.jsonl"
+    resumed.end()
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.name in before} == before
+    assert read_transcript(tmp_path / "execution_001.serial.jsonl")[0]["text"] == "G0 Z5"

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.evaluation.replicate import connected_median, run_case
 from agents.evaluation.thesis_cases import CASES, ThesisCase
 
 
@@ -80,16 +81,9 @@ def case_sim_config(c: ThesisCase, sim_config: Any = None, z_datum_mm: float | N
 def run_thesis_case(c: ThesisCase, seeds: Sequence[int], sim_config: Any = None,
                     max_iterations: int = 10, z_datum_mm: float | None = None) -> list[Any]:
     """The rule at the case's steps on its drawing, one trace per seed."""
-    from agents.evaluation.replicate import run_case
-
-    kwargs: dict[str, Any] = {}
-    cfg = case_sim_config(c, sim_config, z_datum_mm)
-    if cfg is not None:
-        from robodraw_env.sim.sim_executor import SimExecutor
-
-        kwargs["executor"] = SimExecutor(cfg)
     return run_case(c.load(), list(seeds), max_iterations=max_iterations,
-                    dz_step_mm=c.dz_step_mm, dl_step_px=c.dl_step_px, **kwargs)
+                    dz_step_mm=c.dz_step_mm, dl_step_px=c.dl_step_px,
+                    sim_config=case_sim_config(c, sim_config, z_datum_mm))
 
 
 def case_loss(c: ThesisCase, traces: Sequence[Any], max_iterations: int = 10,
@@ -102,15 +96,14 @@ def case_loss(c: ThesisCase, traces: Sequence[Any], max_iterations: int = 10,
     one Δz step, and the connected fraction where the thesis gives it."""
     acc = np.array([t.accepted_at if t.accepted_at is not None else max_iterations + 2
                     for t in traces], float)
-    z_acc = [t.z[t.accepted_at - 1] for t in traces if t.accepted_at is not None]
+    z_acc = [t.z_accepted for t in traces if t.z_accepted is not None]
     z_term = (((np.median(z_acc) - c.z_accepted_mm) / abs(c.dz_step_mm)) ** 2
               if z_acc else 4.0)
     traj = 0.0
     for k, want in enumerate(c.connected):
         if want is None:
             continue
-        got = np.median([t.connected[min(k, len(t.connected) - 1)] for t in traces])
-        traj += junction_weight * (float(got) - want) ** 2
+        traj += junction_weight * (connected_median(traces, k) - want) ** 2
     out = {"accepted": float((np.median(acc) - c.accepted_at) ** 2
                              + 0.5 * (acc.mean() - c.accepted_at) ** 2),
            "z": float(z_term), "junctions": float(traj)}
@@ -134,10 +127,8 @@ def evaluate(values: dict[str, float], seeds: Sequence[int], cases: Sequence[int
         loss = case_loss(c, traces, max_iterations, junction_weight)
         acc = [t.accepted_at for t in traces]
         per[str(n)] = {"loss": loss, "accepted_at": acc,
-                       "z_at_acceptance": [t.z[t.accepted_at - 1] if t.accepted_at else None
-                                           for t in traces],
-                       "connected_median": [float(np.median([t.connected[min(k, len(t.connected) - 1)]
-                                                             for t in traces]))
+                       "z_at_acceptance": [t.z_accepted for t in traces],
+                       "connected_median": [connected_median(traces, k)
                                             for k in range(max_iterations)]}
     return {"values": values, "cases": per,
             "loss": float(sum(p["loss"]["total"] for p in per.values()))}

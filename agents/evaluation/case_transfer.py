@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.evaluation.replicate import connected_median, run_case
 from agents.evaluation.thesis_cases import CASES
 from planners.types import Drawing
 
@@ -52,13 +53,6 @@ def run_unseen(chars: str = UNSEEN_CHARS, scales: Sequence[str] = ("small", "lar
                sim_config: Any = None) -> dict[str, Any]:
     """Every character at every scale over ``seeds``: per scale and overall, the fraction
     accepted, the median execution of acceptance and z there, connected per execution."""
-    from agents.evaluation.replicate import run_case
-
-    kwargs: dict[str, Any] = {}
-    if sim_config is not None:
-        from robodraw_env.sim.sim_executor import SimExecutor
-
-        kwargs["executor"] = SimExecutor(sim_config)
     out: dict[str, Any] = {"chars": chars, "seeds": list(seeds), "scales": {}}
     every: list[Any] = []
     for name in scales:
@@ -67,7 +61,7 @@ def run_unseen(chars: str = UNSEEN_CHARS, scales: Sequence[str] = ("small", "lar
         traces = []
         for ch in chars:
             tr = run_case(unseen_drawing(ch, sc), list(seeds), max_iterations=max_iterations,
-                          dz_step_mm=c.dz_step_mm, dl_step_px=c.dl_step_px, **kwargs)
+                          dz_step_mm=c.dz_step_mm, dl_step_px=c.dl_step_px, sim_config=sim_config)
             for t in tr:
                 t.brush = f"{ch} {t.brush}"
             traces += tr
@@ -79,12 +73,11 @@ def run_unseen(chars: str = UNSEEN_CHARS, scales: Sequence[str] = ("small", "lar
     return out
 
 
-def _figures(traces: Sequence[Any], max_iterations: int) -> dict[str, Any]:
+def _figures(traces: list[Any], max_iterations: int) -> dict[str, Any]:
     acc = [t.accepted_at for t in traces]
     ok = [a for a in acc if a is not None]
-    z = [t.z[t.accepted_at - 1] for t in traces if t.accepted_at is not None]
-    conn = [float(np.median([t.connected[min(k, len(t.connected) - 1)] for t in traces]))
-            for k in range(max_iterations)]
+    z = [t.z_accepted for t in traces if t.z_accepted is not None]
+    conn = [connected_median(traces, k) for k in range(max_iterations)]
     return {"episodes": len(acc), "accepted": len(ok),
             "accepted_fraction": len(ok) / max(len(acc), 1),
             "accepted_median": float(np.median(ok)) if ok else None,

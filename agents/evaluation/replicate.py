@@ -32,6 +32,11 @@ class EpisodeTrace:
     brush: str = ""
     paper: str = ""
 
+    @property
+    def z_accepted(self) -> float | None:
+        """z of the accepted execution (``None``: never accepted)."""
+        return None if self.accepted_at is None else self.z[self.accepted_at - 1]
+
     def to_dict(self) -> dict[str, Any]:
         return {"seed": self.seed, "connected": [round(c, 4) for c in self.connected],
                 "thickness": [round(t, 4) for t in self.thickness],
@@ -42,13 +47,19 @@ class EpisodeTrace:
 
 def run_case(drawing: Any, seeds: list[int], env_id: str = "robodraw/Draw-v0",
              max_iterations: int = 10, dz_step_mm: float = -0.3, dl_step_px: float = 3.0,
-             **env_kwargs: Any) -> list[EpisodeTrace]:
-    """The thesis's rule (Δz, Δl) on ``drawing`` for each seed; one trace per episode."""
+             sim_config: Any = None, **env_kwargs: Any) -> list[EpisodeTrace]:
+    """The thesis's rule (Δz, Δl) on ``drawing`` for each seed; one trace per episode.
+    ``sim_config`` (a ``SimConfig``) replaces the env's simulator settings."""
     import gymnasium as gym
 
     import robodraw_env  # noqa: F401  (registers the ids)
     from agents.evaluation.runner import run_episode
     from agents.rule import RulePolicy
+
+    if sim_config is not None:
+        from robodraw_env.sim.sim_executor import SimExecutor
+
+        env_kwargs["executor"] = SimExecutor(sim_config)
 
     env = gym.make(env_id, max_iterations=max_iterations, **env_kwargs)
     u = env.unwrapped
@@ -89,6 +100,11 @@ def _at(values: list[float], k: int) -> float:
     return values[min(k, len(values) - 1)]
 
 
+def connected_median(traces: list[EpisodeTrace], k: int) -> float:
+    """Median over episodes of the connected fraction at execution k + 1 (carried on)."""
+    return float(np.median([_at(t.connected, k) for t in traces]))
+
+
 def summarize(traces: list[EpisodeTrace], n_exec: int = 8,
               case: ThesisCase | None = None) -> dict[str, Any]:
     """Median (and range) over seeds of the connected fraction, z and O_r/R_o per execution,
@@ -111,7 +127,7 @@ def summarize(traces: list[EpisodeTrace], n_exec: int = 8,
                       "thesis_z": round(k * case.dz_step_mm, 3) if k < case.accepted_at else None})
     acc = [t.accepted_at for t in traces]
     acc_ok = [a for a in acc if a is not None]
-    z_acc = [t.z[t.accepted_at - 1] for t in traces if t.accepted_at is not None]
+    z_acc = [t.z_accepted for t in traces if t.z_accepted is not None]
     return {"case": case.number, "per_execution": table,
             "accepted_median": float(np.median(acc_ok)) if acc_ok else None,
             "accepted_range": [min(acc_ok), max(acc_ok)] if acc_ok else None,

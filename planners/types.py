@@ -65,6 +65,13 @@ class Stroke:
     ``end_node`` are the ids of the nodes (junctions or free ends) at its two ends.
     ``start_tangent``/``end_tangent`` are unit vectors pointing *outward* from the stroke at
     each end, estimated from a Bezier fit (thesis §3.4): elongation follows them (§5.2B).
+
+    Stroke-level corrections (the faithful task): ``dz_mm`` is added to this stroke's depth
+    on top of the plan's global z; ``lateral_mm`` is a displacement of the path normal to it
+    (mm, positive along ``(-t_y, t_x)``: to the right of the drawing direction as seen on
+    the page, whose y axis points down; see :func:`path_normals`) at K stations along the stroke (station k at ``(k + 0.5) / K`` of
+    :func:`station_coordinate`: arc length with bends weighted up), interpolated smoothly
+    between them (see :func:`lateral_profile`).
     """
 
     id: int
@@ -78,9 +85,16 @@ class Stroke:
     width_px: float = 0.0
     start_tangent: np.ndarray | None = None
     end_tangent: np.ndarray | None = None
+    dz_mm: float = 0.0
+    lateral_mm: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.points = _arr(self.points, (2,))
+        self.dz_mm = float(self.dz_mm)
+        if self.lateral_mm is not None:
+            self.lateral_mm = _arr(self.lateral_mm).reshape(-1)
+            if not np.all(np.isfinite(self.lateral_mm)):
+                raise ValueError(f"stroke {self.id}: lateral_mm must be finite")
         if len(self.points) < 1:
             raise ValueError(f"stroke {self.id}: needs at least one point")
         if not np.isscalar(self.z_mm):
@@ -149,6 +163,9 @@ class Stroke:
             width_px=self.width_px,
             start_tangent=self.end_tangent,
             end_tangent=self.start_tangent,
+            dz_mm=self.dz_mm,
+            # the stations run the other way, and the left normal flips with the direction
+            lateral_mm=None if self.lateral_mm is None else -self.lateral_mm[::-1].copy(),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -161,10 +178,12 @@ class Stroke:
             "closed": self.closed,
             "width_px": round(float(self.width_px), 3),
         }
-        for name in ("rotation_deg", "pitch_deg", "start_tangent", "end_tangent"):
+        for name in ("rotation_deg", "pitch_deg", "start_tangent", "end_tangent", "lateral_mm"):
             v = getattr(self, name)
             if v is not None:
                 d[name] = np.round(v, 5).tolist()
+        if self.dz_mm:
+            d["dz_mm"] = round(self.dz_mm, 5)
         return d
 
     @classmethod
@@ -181,6 +200,8 @@ class Stroke:
             width_px=float(d.get("width_px", 0.0)),
             start_tangent=d.get("start_tangent"),
             end_tangent=d.get("end_tangent"),
+            dz_mm=float(d.get("dz_mm", 0.0)),
+            lateral_mm=d.get("lateral_mm"),
         )
 
 
@@ -215,6 +236,91 @@ class Junction:
     def from_dict(cls, d: dict[str, Any]) -> Junction:
         return cls(id=int(d["id"]), xy=d["xy"], radius=float(d["radius"]),
                    kind=d.get("kind", "junction"), ends=[tuple(x) for x in d.get("ends", [])])
+
+
+def arc_length(points: np.ndarray) -> np.ndarray:
+    """Cumulative arc length (px) at each point of a polyline, 0 at its start."""
+    pts = np.asarray(points, float)
+    if len(pts) < 2:
+        return np.zeros(len(pts))
+    return np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))]
+
+
+def path_normals(points: np.ndarray, span_px: float = 3.0) -> np.ndarray:
+    """Unit normals ``(-t_y, t_x)`` of a polyline (the tangent turned +90°: with the image's
+    y axis down, to the right of the drawing direction as seen on the page), the tangent
+    taken over ±``span_px`` of arc (a pixel-stepped skeleton's direction jumps by 45°)."""
+    pts = np.asarray(points, float)
+    s = arc_length(pts)
+    if len(pts) < 2 or s[-1] <= 0:
+        return np.tile([0.0, 1.0], (len(pts), 1))
+    lo = np.searchsorted(s, s - span_px, side="left")
+    hi = np.minimum(np.searchsorted(s, s + span_px, side="right") - 1, len(pts) - 1)
+    t = pts[hi] - pts[lo]
+    n = np.linalg.norm(t, axis=1, keepdims=True)
+    t = np.where(n > 1e-9, t / np.maximum(n, 1e-9), [1.0, 0.0])
+    return np.stack([-t[:, 1], t[:, 0]], axis=1)
+
+
+def lateral_profile(stations: np.ndarray, s_frac: np.ndarray) -> np.ndarray:
+    """The displacement at arc fractions ``s_frac`` (0..1) of a stroke whose K station values
+    sit at ``(k + 0.5) / K``: smoothstep between neighbouring stations (continuous, with a
+    continuous slope), held flat beyond the first and last (a correction is a smooth
+    bend of the path, never a kink)."""
+    u = np.asarray(stations, float).reshape(-1)
+    k = len(u)
+    f = np.asarray(s_frac, float)
+    if k == 0:
+        return np.zeros_like(f)
+    if k == 1:
+        return np.full_like(f, u[0])
+    x = np.clip(f * k - 0.5, 0.0, k - 1.0)
+    i = np.minimum(np.floor(x).astype(int), k - 2)
+    t = x - i
+    w = t * t * (3.0 - 2.0 * t)
+    return u[i] * (1.0 - w) + u[i + 1] * w
+
+
+def _trim_mask(points: np.ndarray, start_px: float, end_px: float) -> np.ndarray:
+    """Which points remain when ``start_px`` / ``end_px`` of arc are cut off the two ends (at
+    least the two points around the middle of the remaining arc stay)."""
+    s = arc_length(points)
+    total = float(s[-1]) if len(s) else 0.0
+    lo, hi = start_px, total - end_px
+    if hi - lo < 2.0:  # never trimmed away: keep 2 px around the midpoint of what is asked
+        mid = 0.5 * (lo + hi)
+        lo, hi = mid - 1.0, mid + 1.0
+    keep = (s >= lo - 1e-9) & (s <= hi + 1e-9)
+    if keep.sum() < 2:
+        i = int(np.clip(np.searchsorted(s, 0.5 * (lo + hi)), 1, len(s) - 1))
+        keep[:] = False
+        keep[i - 1:i + 1] = True
+    return keep
+
+
+def station_coordinate(points: np.ndarray) -> np.ndarray:
+    """Where each point lies in station units, 0 at the start and 1 at the end: arc length
+    plus the turning of the stroke (``L / π`` px per radian), so that a bend — where a brush
+    cuts inside and a correction is needed — gets stations of its own while a straight run
+    shares few. The measurement and the plan use the same coordinate, so the offset at
+    station k is applied where the deviation at station k was measured."""
+    pts = np.asarray(points, float)
+    s = arc_length(pts)
+    total = float(s[-1]) if len(s) else 0.0
+    if len(pts) < 3 or total <= 0:
+        return s / total if total > 0 else np.zeros(len(pts))
+    n = path_normals(pts, span_px=3.0)
+    ang = np.unwrap(np.arctan2(n[:, 1], n[:, 0]))
+    turn = np.r_[0.0, np.cumsum(np.abs(np.diff(ang)))]
+    u = s + (total / np.pi) * turn
+    return u / u[-1]
+
+
+def offset_path(points: np.ndarray, stations_px: np.ndarray) -> np.ndarray:
+    """``points`` displaced along their normals (:func:`path_normals`) by the station profile (px)."""
+    pts = np.asarray(points, float)
+    return pts + path_normals(pts) * lateral_profile(stations_px,
+                                                     station_coordinate(pts))[:, None]
 
 
 @dataclass
@@ -264,9 +370,13 @@ class DrawingPlan:
         return (w / self.px_per_mm, h / self.px_per_mm)
 
     # --- corrections -----------------------------------------------------------------------
-    def elongate(self, sid: int, which: EndName, dl_px: float) -> None:
+    def elongate(self, sid: int, which: EndName, dl_px: float, floor_px: float = 0.0) -> None:
+        """Extend (or, down to ``floor_px`` < 0, trim) a stroke end by ``dl_px``. The thesis
+        only elongates (floor 0: never shorter than planned); the faithful task may trim an end
+        that the brush carries past its tip."""
         key = (int(sid), which)
-        self.elongation_px[key] = max(0.0, self.elongation_px.get(key, 0.0) + float(dl_px))
+        self.elongation_px[key] = max(min(0.0, float(floor_px)),
+                                      self.elongation_px.get(key, 0.0) + float(dl_px))
 
     def elongate_node(self, jid: int, dl_px: float) -> None:
         """Elongate every stroke end that meets at node ``jid`` by ``dl_px``."""
@@ -285,17 +395,26 @@ class DrawingPlan:
         return total
 
     def trajectories(self) -> list[TrajectoryStroke]:
-        """Executable polylines: elongations applied along the outward tangents, z offset added."""
+        """Executable polylines: lateral offsets displace the path, elongations extend it along
+        the outward tangents, the global z offset and each stroke's own Δz are added."""
         out: list[TrajectoryStroke] = []
         for s in self.strokes:
             pts = s.points
-            z = s.z_per_point() + self.z_offset_mm
+            if s.lateral_mm is not None and np.any(s.lateral_mm) and len(pts) >= 2:
+                pts = offset_path(pts, s.lateral_mm * self.px_per_mm)
+            z = s.z_per_point() + self.z_offset_mm + s.dz_mm
             rot, pitch = s.rotation_deg, s.pitch_deg
             l0 = self.elongation_px.get((s.id, "start"), 0.0)
             l1 = self.elongation_px.get((s.id, "end"), 0.0)
+            if not s.closed and (l0 < 0 or l1 < 0):  # trimmed ends (never below 2 px left)
+                keep = _trim_mask(pts, max(-l0, 0.0), max(-l1, 0.0))
+                pts = pts[keep]
+                z = z[keep]
+                rot = None if rot is None else rot[keep]
+                pitch = None if pitch is None else pitch[keep]
             if not s.closed and (l0 > 0 or l1 > 0):
-                pre = [s.start + s.outward_tangent("start") * l0] if l0 > 0 else []
-                post = [s.end + s.outward_tangent("end") * l1] if l1 > 0 else []
+                pre = [pts[0] + s.outward_tangent("start") * l0] if l0 > 0 else []
+                post = [pts[-1] + s.outward_tangent("end") * l1] if l1 > 0 else []
                 pts = np.vstack(pre + [pts] + post)
                 z = np.concatenate([z[:1]] * len(pre) + [z] + [z[-1:]] * len(post))
                 if rot is not None:

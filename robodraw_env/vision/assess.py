@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from typing import Literal
 
 import cv2
 import numpy as np
@@ -20,6 +21,12 @@ from skimage.morphology import skeletonize
 
 from planners.types import DrawingPlan, Stroke
 from robodraw_core.errors import InputError
+from robodraw_env.vision.strokes import (
+    EndError,
+    StrokeMeasure,
+    StrokeMeasureConfig,
+    measure_strokes,
+)
 
 EndKey = tuple[int, str]
 
@@ -43,6 +50,18 @@ class AssessConfig:
     check_all_arms: bool = True  # also require every stroke meeting there to be linked in the disc
     arm_margin_px: float = field(default=2.0, metadata={"range": (0.0, 50.0)})  # arms sampled this far out of the disc
     end_tolerance_px: float = field(default=1.5, metadata={"range": (0.0, 50.0)})  # an end is covered within this
+    # --- the faithful acceptance ("looks like the target"): judged per stroke and per end
+    acceptance: Literal["thesis", "faithful"] = "thesis"
+    measure_strokes: bool = True  # per-stroke measures (needed by faithful and strokes)
+    stations: int = field(default=6, metadata={"range": (1, 32)})
+    tolerance_mm: float = field(default=0.3, metadata={"range": (0.0, 10.0)})  # tolerant F1: one camera px
+    end_short_mm: float = field(default=1.0, metadata={"range": (0.0, 20.0)})  # a free end reached within this
+    end_over_mm: float = field(default=1.0, metadata={"range": (0.0, 20.0)})  # ... and not overshot by more
+    width_tolerance: float = field(default=0.15, metadata={"range": (0.0, 10.0)})  # stroke width within ±15 % ...
+    width_tolerance_mm: float = field(default=0.3, metadata={"range": (0.0, 10.0)})  # ... or one camera px
+    centreline_mm: float = field(default=0.5, metadata={"range": (0.0, 20.0)})  # p95 deviation within this ...
+    centreline_width_frac: float = field(default=0.25, metadata={"range": (0.0, 10.0)})  # ... or width/4
+    min_coverage: float = field(default=0.95, metadata={"range": (0.0, 1.0)})  # of a stroke's sections inked
 
 
 @dataclass
@@ -61,6 +80,38 @@ class Assessment:
     target_width_px: float
     accepted: bool
     reasons: list[str] = field(default_factory=list)  # why not accepted (empty when accepted)
+    f1_tolerant: float = 0.0  # F1 with ink matched within ``tolerance_mm`` (BSDS boundary style)
+    strokes: dict[int, StrokeMeasure] = field(default_factory=dict)
+    ends: dict[EndKey, EndError] = field(default_factory=dict)  # free ends vs the target's tip
+    faithful: bool = False  # the faithful criterion holds (whichever one accepts)
+    faithful_reasons: list[str] = field(default_factory=list)
+
+    def stroke_summary(self, px_per_mm: float, short_mm: float = 1.0, over_mm: float = 1.0
+                       ) -> dict[str, float | int | None]:
+        """Whole-drawing figures of the per-stroke measures (mm): what the compare report
+        shows. ``ends_reached``: free ends within ``short_mm`` of the target's tip and not
+        past it by more than ``over_mm``; width error: mean |executed / target − 1| over
+        strokes; centreline: the worst stroke's 95th percentile and the mean deviation."""
+        ms = [m for m in self.strokes.values() if m.measured]
+        ends = list(self.ends.values())
+        reached = sum(e.short_px <= short_mm * px_per_mm and e.over_px <= over_mm * px_per_mm
+                      for e in ends)
+        out: dict[str, float | int | None] = {
+            "strokes_measured": len(ms),
+            "width_error": (float(np.mean([abs(m.width_ratio - 1.0) for m in ms]))
+                            if ms else None),
+            "centreline_p95_mm": (float(np.max([m.deviation_p95_px for m in ms])) / px_per_mm
+                                  if ms else None),
+            "centreline_mean_mm": (float(np.mean([m.deviation_mean_px for m in ms])) / px_per_mm
+                                   if ms else None),
+            "ends_free": len(ends),
+            "ends_reached": int(reached),
+            "end_short_mm": (float(np.max([e.short_px for e in ends])) / px_per_mm
+                             if ends else None),
+            "end_over_mm": (float(np.max([e.over_px for e in ends])) / px_per_mm
+                            if ends else None),
+        }
+        return out
 
     @property
     def n_connected(self) -> int:
@@ -79,6 +130,11 @@ class Assessment:
             "end_gap_px": {k(e): round(float(v), 3) for e, v in self.end_gap_px.items()},
             "width_px": float(self.width_px), "target_width_px": float(self.target_width_px),
             "accepted": bool(self.accepted), "reasons": list(self.reasons),
+            "f1_tolerant": float(self.f1_tolerant), "faithful": bool(self.faithful),
+            "faithful_reasons": list(self.faithful_reasons),
+            "strokes": [m.to_dict() for m in self.strokes.values()],
+            "ends": {k(e): {"short_px": round(v.short_px, 3), "over_px": round(v.over_px, 3)}
+                     for e, v in self.ends.items()},
         }
 
 
@@ -95,8 +151,29 @@ def branch_points(skel: np.ndarray) -> np.ndarray:
     crossings = np.zeros((h, w), np.uint8)
     for a, b in zip(ring, ring[1:] + ring[:1]):
         crossings += (a == 0) & (b == 1)
-    # a pixel with many neighbours but few crossings is a blob corner, not a branch
-    return skel & (crossings >= 3)
+    # a pixel with many neighbours but few crossings is a blob corner, not a branch ...
+    out = skel & (crossings >= 3)
+    # ... except where four arms meet in a 2 × 2 block of skeleton (a thick X thins to one):
+    # no pixel of the block has three crossings, the block's own 12-pixel ring has
+    b = s[1:-1, 1:-1].astype(bool)
+    block = b[:-1, :-1] & b[:-1, 1:] & b[1:, :-1] & b[1:, 1:]
+    if block.any():
+        p2 = np.pad(skel.astype(np.uint8), 2)
+        ring12 = ((0, 0), (0, 1), (0, 2), (0, 3), (1, 3), (2, 3), (3, 3), (3, 2), (3, 1),
+                  (3, 0), (2, 0), (1, 0))
+        # block at (y, x) covers skel[y:y+2, x:x+2]; its ring starts at p2 offset (y+1, x+1)
+        hb, wb = block.shape
+        vals = [p2[1 + dy:1 + dy + hb, 1 + dx:1 + dx + wb] for dy, dx in ring12]
+        cross = np.zeros((hb, wb), np.uint8)
+        for a, c in zip(vals, vals[1:] + vals[:1]):
+            cross += (a == 0) & (c == 1)
+        hit = block & (cross >= 3)
+        if hit.any():
+            ys, xs = np.nonzero(hit)
+            for dy in (0, 1):
+                for dx in (0, 1):
+                    out[ys + dy, xs + dx] = True
+    return out
 
 
 def _widths(mask: np.ndarray, skel: np.ndarray) -> float:
@@ -127,6 +204,7 @@ def _skeleton(mask: np.ndarray) -> np.ndarray:
 class _TargetInfo:
     n_ink: int
     width_px: float
+    dist: np.ndarray | None = None  # px from the nearest target ink (for the tolerant F1)
 
 
 _CACHE: OrderedDict[bytes, _TargetInfo] = OrderedDict()
@@ -353,6 +431,16 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
             gaps[(sid, which)] = (0.0 if connected.get(j.id, True)
                                   else _junction_end_gap(ex, st, which, jreach))
 
+    tol_px = max(cfg.tolerance_mm * float(plan.px_per_mm), 0.0)
+    if info.dist is None:
+        info.dist = _distance_to(tg)
+    f1_tol = tolerant_f1(tg, ex, tol_px, info.dist)
+    strokes: dict[int, StrokeMeasure] = {}
+    ends: dict[EndKey, EndError] = {}
+    if cfg.measure_strokes or cfg.acceptance == "faithful":
+        strokes, ends = measure_strokes(tg, ex, plan, info.width_px,
+                                        StrokeMeasureConfig(stations=cfg.stations))
+
     reasons = []
     if too_thin:
         reasons.append(f"too thin: O_r/R_o = {ratio:.3f} < {cfg.thickness_threshold}")
@@ -368,7 +456,88 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
         open_e = [f"{k[0]}:{k[1]}" for k, ok in covered.items() if not ok]
         if open_e:
             reasons.append(f"{len(open_e)} stroke ends not covered: {open_e}")
-    return Assessment(O_r=O_r, R_o=R_o, iou=float(iou), f1=float(f1), thickness_ratio=float(ratio),
-                      too_thin=bool(too_thin), too_thick=bool(too_thick), junction_connected=connected,
-                      end_covered=covered, end_gap_px=gaps, width_px=width_px,
-                      target_width_px=info.width_px, accepted=not reasons, reasons=reasons)
+    a = Assessment(O_r=O_r, R_o=R_o, iou=float(iou), f1=float(f1), thickness_ratio=float(ratio),
+                   too_thin=bool(too_thin), too_thick=bool(too_thick), junction_connected=connected,
+                   end_covered=covered, end_gap_px=gaps, width_px=width_px,
+                   target_width_px=info.width_px, accepted=not reasons, reasons=reasons,
+                   f1_tolerant=f1_tol, strokes=strokes, ends=ends)
+    if strokes or cfg.acceptance == "faithful":
+        a.faithful_reasons = faithful_check(a, plan, cfg)
+        a.faithful = not a.faithful_reasons
+    if cfg.acceptance == "faithful":
+        a.accepted, a.reasons = a.faithful, list(a.faithful_reasons)
+    return a
+
+
+def _distance_to(mask: np.ndarray) -> np.ndarray:
+    """Euclidean distance (px) of every pixel to the nearest pixel of ``mask``."""
+    if not mask.any():
+        return np.full(mask.shape, np.inf, np.float32)
+    return cv2.distanceTransform((~mask).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+
+
+def tolerant_f1(target: np.ndarray, executed: np.ndarray, tol_px: float,
+                target_dist: np.ndarray | None = None) -> float:
+    """F1 where ink counts as matched within ``tol_px`` of the other's ink (the BSDS
+    boundary F-measure's tolerance): precision = executed ink near target ink, recall =
+    target ink near executed ink."""
+    n_t, n_e = int(np.count_nonzero(target)), int(np.count_nonzero(executed))
+    if n_t == 0 and n_e == 0:
+        return 1.0
+    if n_t == 0 or n_e == 0:
+        return 0.0
+    dt = _distance_to(target) if target_dist is None else target_dist
+    de = _distance_to(executed)
+    p = float(np.count_nonzero(dt[executed] <= tol_px + 1e-6)) / n_e
+    r = float(np.count_nonzero(de[target] <= tol_px + 1e-6)) / n_t
+    return 2 * p * r / (p + r) if p + r > 0 else 0.0
+
+
+def faithful_check(a: Assessment, plan: DrawingPlan, cfg: AssessConfig) -> list[str]:
+    """Why the execution does not look like the target (empty: it does): every junction
+    connected, every free end reached and not overshot, every stroke inked along its length,
+    as wide as its target and drawn on its centreline."""
+    ppm = float(plan.px_per_mm)
+    out: list[str] = []
+    open_j = [jid for jid, ok in a.junction_connected.items() if not ok]
+    if open_j:
+        out.append(f"{len(open_j)} of {len(a.junction_connected)} junctions not connected")
+    short = [f"{k[0]}:{k[1]}" for k, e in a.ends.items() if e.short_px > cfg.end_short_mm * ppm]
+    if short:
+        out.append(f"{len(short)} free ends short by more than {cfg.end_short_mm:g} mm: {short}")
+    over = [f"{k[0]}:{k[1]}" for k, e in a.ends.items() if e.over_px > cfg.end_over_mm * ppm]
+    if over:
+        out.append(f"{len(over)} free ends overshot by more than {cfg.end_over_mm:g} mm: {over}")
+    broken, wide, thin, off = [], [], [], []
+    for sid, m in a.strokes.items():
+        if not m.measured:
+            continue
+        if m.coverage < cfg.min_coverage:
+            broken.append(sid)
+            continue
+        tol = width_tolerance_px(m.target_width_px, ppm, cfg)
+        if m.width_px > m.target_width_px + tol:
+            wide.append(sid)
+        elif m.width_px < m.target_width_px - tol:
+            thin.append(sid)
+        if m.deviation_p95_px > centreline_limit_px(m.target_width_px, ppm, cfg):
+            off.append(sid)
+    for what, ids in ((f"broken (inked along less than {cfg.min_coverage:.0%} of their length)",
+                       broken), ("too thin", thin), ("too wide", wide),
+                      (f"off their centreline (95th percentile beyond {cfg.centreline_mm:g} mm "
+                       "or a quarter of the width)", off)):
+        if ids:
+            out.append(f"{len(ids)} strokes {what}: {ids}")
+    if a.iou < cfg.min_iou:
+        out.append(f"IoU {a.iou:.3f} < {cfg.min_iou}")
+    return out
+
+
+def centreline_limit_px(target_width_px: float, px_per_mm: float, cfg: AssessConfig) -> float:
+    """How far (px, 95th percentile) a stroke may be drawn from its target centreline."""
+    return max(cfg.centreline_mm * px_per_mm, cfg.centreline_width_frac * target_width_px)
+
+
+def width_tolerance_px(target_width_px: float, px_per_mm: float, cfg: AssessConfig) -> float:
+    """How far (px) a stroke's median width may be from its target's."""
+    return max(cfg.width_tolerance * target_width_px, cfg.width_tolerance_mm * px_per_mm)

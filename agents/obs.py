@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from robodraw_env.env import GLOBAL_FEATURES, NODE_FEATURES
+from robodraw_env.observation import stations_of, stroke_features
 
 _N = {name: i for i, name in enumerate(NODE_FEATURES)}
 _G = {name: i for i, name in enumerate(GLOBAL_FEATURES)}
@@ -22,3 +23,30 @@ def unsquash(y: float) -> float:
     """Inverse of the env's x / (1 + x) squashing."""
     y = min(max(y, 0.0), 1.0 - 1e-6)
     return y / (1.0 - y)
+
+
+def stroke_col(obs: dict[str, np.ndarray], name: str) -> np.ndarray:
+    """A column of the per-stroke table (``DrawFaithful-v0``), by name."""
+    table = np.asarray(obs["strokes"], np.float64)
+    names = stroke_features(stations_of(table.shape[1]))
+    return table[:, names.index(name)]
+
+
+def stroke_stations(obs: dict[str, np.ndarray], prefix: str) -> np.ndarray:
+    """(s_max, K) of the per-stroke table's station columns ``lateral`` or ``offset``."""
+    table = np.asarray(obs["strokes"], np.float64)
+    k = stations_of(table.shape[1])
+    names = stroke_features(k)
+    first = names.index(f"{prefix}_0")
+    return table[:, first:first + k]
+
+
+def with_stroke_tail(action: np.ndarray, obs: dict[str, np.ndarray]) -> np.ndarray:
+    """``action`` (Δz, Δl per node) padded with zero stroke-level corrections where the env
+    has them (``action="strokes"``): a corrector that only uses the thesis's levers acts on
+    the faithful task unchanged."""
+    if "strokes" not in obs:
+        return action
+    table = np.asarray(obs["strokes"])
+    tail = np.zeros(table.shape[0] * (1 + stations_of(table.shape[1])), action.dtype)
+    return np.concatenate([action, tail])

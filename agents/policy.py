@@ -23,10 +23,14 @@ class Policy(Protocol):
 
 
 def make_policy(spec: str, env: Any) -> Policy:
-    """``"rule"``, ``"proportional"`` or a path to a saved SB3 model, for ``env``."""
+    """``"rule"``, ``"proportional"`` (``-tuned``: the validation split's settings), ``"ilc"``
+    (iterative learning control, :mod:`agents.ilc`) or a path to a saved SB3 model, for ``env``."""
+    from agents.ilc import ILCPolicy
     from agents.proportional import ProportionalPolicy
     from agents.rule import RulePolicy
 
+    if spec == "ilc":
+        return ILCPolicy.for_env(env)
     if spec == "rule":
         return RulePolicy.for_env(env)
     if spec == "proportional":
@@ -42,7 +46,7 @@ def make_policy(spec: str, env: Any) -> Policy:
         pol.check_spaces(env)
         return pol
     raise InputError(f"--policy: expected 'rule', 'proportional', 'rule-tuned', "
-                     f"'proportional-tuned' or a model .zip, got {spec!r}")
+                     f"'proportional-tuned', 'ilc' or a model .zip, got {spec!r}")
 
 
 def tuned_settings(name: str, z_start: str) -> dict[str, Any]:

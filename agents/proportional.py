@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.obs import glob, node_col
+from agents.obs import glob, node_col, with_stroke_tail
 from configs import CONFIG_DIR
 from robodraw_core.errors import InputError
 from robodraw_env.env import TARGET_WIDTH_SCALE_MM
@@ -116,4 +116,4 @@ class ProportionalPolicy:
         gap_px = node_col(obs, "gap") * 2.0 * self.dl_max_px
         dl = np.maximum(gap_px + self.gap_margin_px, self.min_dl_px)
         action[1:][present & bad] = (dl / self.dl_max_px)[present & bad]
-        return np.clip(action, -1.0, 1.0)
+        return with_stroke_tail(np.clip(action, -1.0, 1.0), obs)

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.obs import glob, node_col
+from agents.obs import glob, node_col, with_stroke_tail
 
 
 @dataclass
@@ -49,4 +49,4 @@ class RulePolicy:
         all_connected = glob(obs, "connected") >= 1.0 - 1e-6
         elongate = present & bad & (~is_end | all_connected | (not self.ends_after_junctions))
         action[1:][elongate] = self.dl_step_px / self.dl_max_px
-        return np.clip(action, -1.0, 1.0)
+        return with_stroke_tail(np.clip(action, -1.0, 1.0), obs)

@@ -14,6 +14,7 @@ z_start: fixed             # fixed (z_initial_mm, thesis) | calibrated (brush wi
 z_min_mm: -4.0
 z_max_mm: 0.5
 max_elongation_px: 30.0
+max_shortening_px: 0.0     # how far an end may be trimmed (DrawFaithful-v0: 10 px; the thesis never trims)
 obs_size: 128
 rectification: oracle_h    # oracle | oracle_h | vision
 thickness_threshold: 0.3   # press more while O_r / R_o < 0.3 (docs/thesis-errata.md §1)
@@ -22,6 +23,25 @@ min_iou: 0.45
 require_ends_covered: false  # thesis §5.2: thickness + junctions; ends are elongated but not required
 render_camera: true
 randomize: true
+# --- the faithful task (robodraw/DrawFaithful-v0 sets acceptance: faithful, action: strokes)
+acceptance: thesis           # thesis (§5.2: thickness + junctions) | faithful (per stroke and end, below)
+action: junctions            # junctions (Δz, Δl per node) | strokes (+ per stroke: Δz and K lateral offsets)
+stroke_metrics: true         # measure every stroke (info, compare); DrawTrain-v0 turns it off for speed
+s_max: 40                    # stroke slots (action: strokes); more strokes keep only the global corrections
+stations: 8                  # K lateral stations per stroke (bends weighted up: planners.types.station_coordinate)
+dz_stroke_max_mm: 1.0        # per-stroke Δz per step
+dz_stroke_range_mm: 2.0      # |per-stroke Δz| at most
+lateral_max_mm: 2.0          # lateral offset change per step: the sim's worst deviation in one step
+lateral_range_mm: 3.0        # |lateral offset| at most
+faithful:
+  end_short_mm: 1.0          # a free end reached within 1 mm of the target's tip ...
+  end_over_mm: 1.0           # ... and not past it by more than 1 mm
+  width_tolerance: 0.15      # each stroke's median width within ±15 % of the target's ...
+  width_tolerance_mm: 0.3    # ... or one camera pixel (0.3 mm at 580 px), whichever is larger
+  centreline_mm: 0.5         # 95th percentile of the centreline's deviation within 0.5 mm ...
+  centreline_width_frac: 0.25  # ... or a quarter of the line width for wide lines
+  min_coverage: 0.95         # a stroke inked along at least 95 % of its measurable length
+  tolerance_mm: 0.3          # tolerant F1: ink matched within one camera pixel (BSDS-style)
 reward:
   metric: f1
   w_overlap: 1.0

@@ -19,9 +19,14 @@ ENV_VARIANTS: dict[str, dict[str, Any]] = {
     "robodraw/Draw-v0": {},
     # training configuration: a 192 px canvas (same 0.3 mm/px scale), no camera, oracle ink
     "robodraw/DrawTrain-v0": {"canvas_px": 192, "obs_size": 64, "j_max": 24,
+                              "stroke_metrics": False,
                               "rectification": "oracle", "render_camera": False},
     # the full vision pipeline at 580 × 580: markers → refinement once per episode
     "robodraw/DrawFull-v0": {"rectification": "vision"},
+    # the faithful task: accepted only when it looks like the target (every stroke on its
+    # centreline, as wide as its target, every end reached), with stroke-level corrections
+    "robodraw/DrawFaithful-v0": {"acceptance": "faithful", "action": "strokes",
+                                 "max_shortening_px": 10.0},
 }
 ENV_IDS: tuple[str, ...] = tuple(ENV_VARIANTS)
 

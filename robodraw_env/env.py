@@ -50,8 +50,17 @@ class RoboDrawEnv(gym.Env):
     ``Box(-1, 1, (1 + j_max,), float32)``. Element 0 is Δz (scaled by ``dz_max_mm``;
     negative presses deeper). Elements 1.. are Δl per node slot (scaled by ``dl_max_px``):
     every stroke end at the slot's node(s) is elongated along its outward Bezier tangent
-    (thesis §5.2B); negative values shorten, never below the planned length. Slots beyond the
+    (thesis §5.2B); negative values shorten, never below the planned length (less
+    ``max_shortening_px``, 0 on the thesis's task: the faithful task may trim an end the
+    brush carries past its tip). Slots beyond the
     plan's nodes are ignored.
+
+    With ``action="strokes"`` (``DrawFaithful-v0``) ``s_max × (1 + stations)`` more elements
+    follow: per stroke slot, a Δz of that stroke's own depth (scaled by
+    ``dz_stroke_max_mm``, on top of the global z) and a change of its lateral offset at the K
+    stations (scaled by ``lateral_max_mm``; a smooth displacement of the path normal to it).
+    Both accumulate in the plan (mm), within ``dz_stroke_range_mm`` and ``lateral_range_mm``,
+    so they reach G-code and the robot unchanged.
 
     ## Observation
     A ``Dict`` ("the rectified overlap"):
@@ -64,6 +73,13 @@ class RoboDrawEnv(gym.Env):
       F1, z in [z_min, z_max] → [0, 1], iteration fraction, executed/target width / 2,
       connected-junction fraction, covered-end fraction, the thickness threshold squashed,
       the target's line width / 5 mm, and z and the width ratio of the execution before.
+    - ``strokes`` (``action="strokes"`` only): float32 ``(s_max, 13 + 2K)``, one row per
+      stroke slot: present, measured, length / image diagonal, coverage, executed/target
+      width / 2, target width / 5 mm, own Δz, p95 centreline deviation / (2 lateral_max),
+      start and end error (0.5 ± mm / 10: past the tip positive), the node slots at its two
+      ends ((slot + 1) / (j_max + 1), 0: none), mm per image px, the measured signed lateral
+      deviation at each station (0.5 ± mm / (2 lateral_max)) and the offset applied there
+      (0.5 ± mm / (2 lateral_range)). Column names: ``observation.stroke_features(K)``.
 
     ## Rewards
     Quality gain of this execution over the previous one minus ``reward.execution_cost``
@@ -77,7 +93,12 @@ class RoboDrawEnv(gym.Env):
     parameters from ``np_random`` and executes the preliminary scheme at ``z_initial_mm``.
 
     ## Episode End
-    Terminated when the execution is accepted: O_r/R_o inside [``thickness_threshold``,
+    With ``acceptance="faithful"`` it is accepted only when it looks like the target, judged
+    per stroke and end (``config.faithful``): every junction connected, every free end
+    reached within 1 mm and not overshot by more, every stroke inked along its length, its
+    median width within ±15 % (or one camera pixel) of the target's, its centreline within
+    0.5 mm (95th percentile, or a quarter of the width).
+    Otherwise (the thesis's task) terminated when accepted: O_r/R_o inside [``thickness_threshold``,
     ``thickness_upper``], every junction connected, every end covered (if required) and
     IoU ≥ ``min_iou`` (docs/thesis-errata.md §2: no winning by smearing ink). Truncated at
     ``max_iterations`` executions, or when the executor aborts (e-stop, safety refusal,
@@ -111,7 +132,10 @@ class RoboDrawEnv(gym.Env):
         self._executor = executor
         self.task = DrawingTask(config)
         self.observation_type = OverlapObservation(config)
-        self.action_space = spaces.Box(-1.0, 1.0, (1 + config.j_max,), np.float32)
+        n_act = 1 + config.j_max
+        if config.action == "strokes":
+            n_act += config.s_max * (1 + config.stations)
+        self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)
         self.observation_space = self.observation_type.space()
         self._plans: OrderedDict[str, DrawingPlan] = OrderedDict()
         self._episode: Episode | None = None
@@ -188,7 +212,8 @@ class RoboDrawEnv(gym.Env):
         if self.config.z_start == "calibrated":
             calibration = self._calibrate_start(drawing)
             plan.z_offset_mm = calibration["z_start_mm"]
-        self._episode = Episode(drawing=drawing, plan=plan, slots=slots, calibration=calibration)
+        self._episode = Episode(drawing=drawing, plan=plan, slots=slots, calibration=calibration,
+                                stroke_slots=self._stroke_slots(plan))
         if options.get("resume") is not None:
             return self._resume(options["resume"])
         execution = self._execute()
@@ -203,6 +228,18 @@ class RoboDrawEnv(gym.Env):
         if reason:
             info["reason"] = reason
         return obs, info
+
+    def _stroke_slots(self, plan: DrawingPlan) -> list[int]:
+        """The strokes that stroke-level corrections reach: the first ``s_max`` in execution
+        order (``node_overflow="error"`` refuses a drawing with more; otherwise the rest keep
+        only the global and junction corrections, and ``info`` says how many)."""
+        c = self.config
+        if c.action != "strokes":
+            return []
+        if len(plan.strokes) > c.s_max and c.node_overflow == "error":
+            raise InputError(f"drawing has {len(plan.strokes)} strokes, more than the "
+                             f"{c.s_max} stroke slots (s_max)")
+        return [s.id for s in plan.strokes[: c.s_max]]
 
     def _calibrate_start(self, drawing: Drawing) -> dict[str, Any]:
         """The preliminary depth from the brush's calibration curve (thesis Fig 4.14): draw the
@@ -280,7 +317,12 @@ class RoboDrawEnv(gym.Env):
         if not np.all(np.isfinite(a)):
             raise ValueError("action contains NaN or inf")
         a = np.clip(a, -1.0, 1.0)
-        self.apply_correction(float(a[0]) * self.config.dz_max_mm, a[1:] * self.config.dl_max_px)
+        c = self.config
+        self.apply_correction(float(a[0]) * c.dz_max_mm, a[1:1 + c.j_max] * c.dl_max_px)
+        if c.action == "strokes":
+            tail = a[1 + c.j_max:].reshape(c.s_max, 1 + c.stations)
+            self.apply_stroke_correction(tail[:, 0] * c.dz_stroke_max_mm,
+                                         tail[:, 1:] * c.lateral_max_mm)
         execution = self._execute()
         ep = self.episode
         quality = self.task.quality(ep.assessment)
@@ -304,9 +346,28 @@ class RoboDrawEnv(gym.Env):
                 continue
             for jid in slot:
                 for sid, which in plan.junction_by_id(jid).ends:
-                    plan.elongate(sid, which, dl)
+                    plan.elongate(sid, which, dl, floor_px=-c.max_shortening_px)
                     key = (sid, which)
                     plan.elongation_px[key] = min(plan.elongation_px[key], c.max_elongation_px)
+
+    def apply_stroke_correction(self, dz_mm: np.ndarray, lateral_mm: np.ndarray) -> None:
+        """Add Δz (mm) and a lateral offset change at the K stations (mm) to each slotted
+        stroke, within ``dz_stroke_range_mm`` / ``lateral_range_mm`` and keeping every
+        stroke's depth (global + own) inside [z_min, z_max]."""
+        ep = self.episode
+        plan = ep.plan
+        c = self.config
+        dz_mm = np.asarray(dz_mm, float).reshape(-1)
+        lateral_mm = np.asarray(lateral_mm, float).reshape(len(dz_mm), -1)
+        for sid, dz, du in zip(ep.stroke_slots, dz_mm, lateral_mm):
+            st = plan.stroke_by_id(sid)
+            st.dz_mm = float(np.clip(st.dz_mm + dz, -c.dz_stroke_range_mm, c.dz_stroke_range_mm))
+            if np.any(du) or st.lateral_mm is not None:
+                cur = np.zeros(c.stations) if st.lateral_mm is None else st.lateral_mm
+                st.lateral_mm = np.clip(cur + du, -c.lateral_range_mm, c.lateral_range_mm)
+        for st in plan.strokes:  # the global z may have moved: no stroke leaves the z range
+            st.dz_mm = float(np.clip(st.dz_mm, c.z_min_mm - plan.z_offset_mm,
+                                     c.z_max_mm - plan.z_offset_mm))
 
     def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array" or self._episode is None:
@@ -406,6 +467,9 @@ class RoboDrawEnv(gym.Env):
             info["unfixable"] = unfixable
         if execution.aborted:
             info["aborted"] = execution.reason
+        if self.config.action == "strokes":
+            info["strokes_total"] = len(ep.plan.strokes)
+            info["strokes_unslotted"] = len(ep.plan.strokes) - len(ep.stroke_slots)
         return info
 
     # --- state for run logs / resume -------------------------------------------------------

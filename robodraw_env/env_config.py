@@ -10,6 +10,24 @@ QualityMetric = Literal["f1", "iou"]
 OverflowPolicy = Literal["merge", "error"]
 Split = Literal["all", "train", "val", "test"]
 ZStart = Literal["fixed", "calibrated"]
+Acceptance = Literal["thesis", "faithful"]
+ActionMode = Literal["junctions", "strokes"]
+
+
+@dataclass(frozen=True)
+class FaithfulConfig:
+    """The faithful acceptance ("looks like the target"), judged per stroke and per end in the
+    rectified image. One camera pixel (0.3 mm at 580 px) bounds what can be told apart, so the
+    width and the tolerant F1 are never judged finer than that."""
+
+    end_short_mm: float = field(default=1.0, metadata={"range": (0.0, 20.0)})  # free end reached within
+    end_over_mm: float = field(default=1.0, metadata={"range": (0.0, 20.0)})  # ... and not overshot by more
+    width_tolerance: float = field(default=0.15, metadata={"range": (0.0, 10.0)})  # median width within ±15 % ...
+    width_tolerance_mm: float = field(default=0.3, metadata={"range": (0.0, 10.0)})  # ... or one camera px
+    centreline_mm: float = field(default=0.5, metadata={"range": (0.0, 20.0)})  # p95 distance within ...
+    centreline_width_frac: float = field(default=0.25, metadata={"range": (0.0, 10.0)})  # ... or width / 4
+    min_coverage: float = field(default=0.95, metadata={"range": (0.0, 1.0)})  # of a stroke's sections inked
+    tolerance_mm: float = field(default=0.3, metadata={"range": (0.0, 10.0)})  # tolerant F1's match distance
 
 
 @dataclass(frozen=True)
@@ -56,6 +74,7 @@ class EnvConfig:
     z_min_mm: float = field(default=-4.0, metadata={"range": (-20.0, 0.0)})
     z_max_mm: float = field(default=0.5, metadata={"range": (-5.0, 10.0)})
     max_elongation_px: float = field(default=30.0, metadata={"range": (0.0, 500.0)})
+    max_shortening_px: float = field(default=0.0, metadata={"range": (0.0, 500.0)})  # trim ends (0: thesis, never shorter)
     obs_size: int = field(default=128, metadata={"range": (64, 1024)})
     rectification: Rectification = "oracle_h"
     thickness_threshold: float = field(default=0.3, metadata={"range": (0.0, 100.0)})
@@ -66,6 +85,17 @@ class EnvConfig:
     randomize: bool = True
     sim_config: str = ""
     reward: RewardConfig = RewardConfig()
+    # --- the faithful task: acceptance per stroke, and stroke-level corrections
+    acceptance: Acceptance = "thesis"  # thesis (§5.2, Draw-v0) | faithful (per stroke and end)
+    action: ActionMode = "junctions"  # junctions (Δz, Δl per node) | strokes (+ Δz and offsets per stroke)
+    stroke_metrics: bool = True  # measure every stroke (info, compare); off for the fast training env
+    s_max: int = field(default=40, metadata={"range": (1, 1024)})  # stroke slots (action: strokes)
+    stations: int = field(default=8, metadata={"range": (1, 16)})  # K lateral stations per stroke
+    dz_stroke_max_mm: float = field(default=1.0, metadata={"range": (0.01, 10.0)})  # per-stroke Δz per step
+    dz_stroke_range_mm: float = field(default=2.0, metadata={"range": (0.0, 10.0)})  # |stroke Δz| at most
+    lateral_max_mm: float = field(default=2.0, metadata={"range": (0.01, 10.0)})  # offset per step (the sim's worst deviation)
+    lateral_range_mm: float = field(default=3.0, metadata={"range": (0.0, 20.0)})  # |offset| at most
+    faithful: FaithfulConfig = FaithfulConfig()
 
     def __post_init__(self) -> None:
         from robodraw_core.errors import ConfigError

@@ -20,12 +20,14 @@ class Episode:
     camera does not move within an episode) and ``rectification`` the result that found it.
     ``history`` holds (z mm, executed/target width) per assessed execution: the observation's
     "execution before" needs the previous one. ``calibration`` is the start-depth calibration,
-    when ``z_start="calibrated"``.
+    when ``z_start="calibrated"``. ``stroke_slots`` are the strokes that stroke-level
+    corrections reach (the first ``s_max`` in execution order).
     """
 
     drawing: Drawing
     plan: DrawingPlan
     slots: list[list[int]]
+    stroke_slots: list[int] = field(default_factory=list)  # stroke id per stroke slot
     calibration: dict[str, Any] | None = None
     H: np.ndarray | None = None
     rectification: Any = None

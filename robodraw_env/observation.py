@@ -20,6 +20,24 @@ GLOBAL_FEATURES = ("thickness", "too_thin", "too_thick", "iou", "f1", "z", "iter
                    "width_ratio", "connected", "covered", "threshold", "target_width",
                    "prev_z", "prev_width_ratio")
 TARGET_WIDTH_SCALE_MM = 5.0
+#: stroke-end errors (mm, past the tip positive) are mapped 0.5 ± error / (2 × this)
+END_SCALE_MM = 5.0
+#: the per-stroke table's columns before the K stations' lateral deviations and offsets
+STROKE_BASE_FEATURES = ("present", "measured", "length", "coverage", "width_ratio",
+                        "target_width", "dz", "deviation", "start_error", "end_error",
+                        "start_slot", "end_slot", "mm_per_px")
+
+
+def stroke_features(stations: int) -> tuple[str, ...]:
+    """The per-stroke table's columns for K stations: the base columns, the measured lateral
+    deviation at each station (``lateral_k``), then the offset applied there (``offset_k``)."""
+    return (*STROKE_BASE_FEATURES, *(f"lateral_{k}" for k in range(stations)),
+            *(f"offset_{k}" for k in range(stations)))
+
+
+def stations_of(n_features: int) -> int:
+    """K from the width of a strokes table."""
+    return (n_features - len(STROKE_BASE_FEATURES)) // 2
 
 
 def _squash(x: float) -> float:
@@ -36,18 +54,67 @@ class OverlapObservation:
 
     def space(self) -> spaces.Dict:
         """The observation space: everything in [0, 255] (overlap) or [0, 1] (the rest)."""
-        j, s = self.config.j_max, self.config.obs_size
-        return spaces.Dict({
+        c = self.config
+        j, s = c.j_max, c.obs_size
+        d = {
             "overlap": spaces.Box(0, 255, (3, s, s), np.uint8),
             "nodes": spaces.Box(0.0, 1.0, (j, len(NODE_FEATURES)), np.float32),
             "globals": spaces.Box(0.0, 1.0, (len(GLOBAL_FEATURES),), np.float32),
-        })
+        }
+        if c.action == "strokes":
+            d["strokes"] = spaces.Box(0.0, 1.0, (c.s_max, len(stroke_features(c.stations))),
+                                      np.float32)
+        return spaces.Dict(d)
 
     def observe(self, ep: Episode) -> dict[str, np.ndarray]:
         """The episode's current assessment as an observation."""
         status = ep.node_status()
-        return {"overlap": self.overlap_channels(ep, status),
-                "nodes": self.nodes_table(ep, status), "globals": self.global_features(ep)}
+        obs = {"overlap": self.overlap_channels(ep, status),
+               "nodes": self.nodes_table(ep, status), "globals": self.global_features(ep)}
+        if self.config.action == "strokes":
+            obs["strokes"] = self.strokes_table(ep)
+        return obs
+
+    def strokes_table(self, ep: Episode) -> np.ndarray:
+        """One row per stroke slot (HighwayEnv style, ``present`` first); absent slots are
+        zeros. Signed figures (offsets, end errors, Δz) are centred on 0.5."""
+        c = self.config
+        k = c.stations
+        plan: DrawingPlan = ep.plan
+        a = ep.assessment
+        ppm = float(plan.px_per_mm)
+        diag = float(np.hypot(*plan.image_shape))
+        out = np.zeros((c.s_max, len(stroke_features(k))), np.float64)
+        slot_of = {jid: i for i, slot in enumerate(ep.slots) for jid in slot}
+        for row, sid in enumerate(ep.stroke_slots):
+            st = plan.stroke_by_id(sid)
+            m = a.strokes.get(sid)
+            lat = (np.zeros(k) if m is None or not m.measured
+                   else np.nan_to_num(m.lateral_px / ppm, nan=0.0))
+            off = np.zeros(k) if st.lateral_mm is None else st.lateral_mm
+            errs = []
+            for which in ("start", "end"):
+                e = a.ends.get((sid, which))
+                if e is not None:
+                    errs.append(e.signed_px / ppm)
+                else:  # an end at a junction: the gap the thesis's assessment measured there
+                    errs.append(-float(a.end_gap_px.get((sid, which), 0.0)) / ppm)
+            measured = m is not None and m.measured
+            out[row] = (
+                1.0, float(measured), st.length_px / max(diag, 1.0),
+                m.coverage if measured else 0.0,
+                (m.width_ratio / 2.0) if measured else 0.0,
+                (m.target_width_px / ppm / TARGET_WIDTH_SCALE_MM) if measured else 0.0,
+                0.5 + st.dz_mm / (2.0 * max(c.dz_stroke_range_mm, 1e-9)),
+                (m.deviation_p95_px / ppm / (2.0 * c.lateral_max_mm)) if measured else 0.0,
+                0.5 + errs[0] / (2.0 * END_SCALE_MM), 0.5 + errs[1] / (2.0 * END_SCALE_MM),
+                *((slot_of[n] + 1.0) / (c.j_max + 1.0) if n in slot_of else 0.0
+                  for n in (st.start_node, st.end_node)),
+                1.0 / ppm,
+                *(0.5 + lat / (2.0 * c.lateral_max_mm)),
+                *(0.5 + off / (2.0 * max(c.lateral_range_mm, 1e-9))),
+            )
+        return np.clip(out, 0.0, 1.0).astype(np.float32)
 
     def nodes_table(self, ep: Episode, status: NodeStatus) -> np.ndarray:
         """One row per node slot (a slot's merged nodes averaged); absent slots are zeros."""

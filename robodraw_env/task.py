@@ -45,10 +45,17 @@ class DrawingTask:
         from robodraw_env.vision.assess import AssessConfig
 
         self.config = config
+        f = config.faithful
         self.assess_config = AssessConfig(
             thickness_threshold=config.thickness_threshold,
             thickness_upper=config.thickness_upper, min_iou=config.min_iou,
-            require_ends_covered=config.require_ends_covered)
+            require_ends_covered=config.require_ends_covered,
+            acceptance=config.acceptance,
+            measure_strokes=config.stroke_metrics or config.action == "strokes",
+            stations=config.stations, tolerance_mm=f.tolerance_mm, end_short_mm=f.end_short_mm,
+            end_over_mm=f.end_over_mm, width_tolerance=f.width_tolerance,
+            width_tolerance_mm=f.width_tolerance_mm, centreline_mm=f.centreline_mm,
+            centreline_width_frac=f.centreline_width_frac, min_coverage=f.min_coverage)
 
     def assess(self, target: np.ndarray, executed: np.ndarray, plan: DrawingPlan) -> Any:
         """The assessment of ``executed`` ink (rectified into the target's frame)."""
@@ -97,12 +104,14 @@ class DrawingTask:
                 executions: int) -> dict[str, Any]:
         """The assessment as ``info`` reports it."""
         n_nodes = len(plan.junctions)
-        return {
+        out = {
             "executions": executions,
             "z_mm": plan.z_offset_mm,
             "accepted": bool(a.accepted),
             "iou": float(a.iou),
             "f1": float(a.f1),
+            "f1_tolerant": float(a.f1_tolerant),
+            "faithful": bool(a.faithful) if a.strokes else None,
             "thickness_ratio": float(a.thickness_ratio),
             "junctions_connected": int(sum(a.junction_connected.values())),
             "junctions_total": len(a.junction_connected),
@@ -115,6 +124,11 @@ class DrawingTask:
             "nodes_merged": n_nodes - n_slots,
             "assessment": a.to_dict(),
         }
+        if a.strokes:  # the per-stroke figures: ends, widths, centrelines (mm)
+            out["faithful_reasons"] = list(a.faithful_reasons)
+            f = self.config.faithful
+            out.update(a.stroke_summary(plan.px_per_mm, f.end_short_mm, f.end_over_mm))
+        return out
 
     def unfixable(self, plan: DrawingPlan, a: Any) -> list[dict[str, Any]]:
         """The open junctions elongation cannot close: no stroke ends there (a crossing), or

@@ -77,3 +77,68 @@ def test_run_exits_non_zero_with_the_reason_when_the_episode_aborts(tmp_path: Pa
         err = capsys.readouterr().err
         assert code == 2 and "reports axes XYZ" in err and "serial.axes: XYZ" in err
         assert emu.motion_lines() == []
+
+
+def test_ilc_on_the_faithful_task_runs_on_the_emulator_and_its_corrections_reach_the_gcode(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``robodraw run tiger --backend hardware --policy ilc --env-id robodraw/DrawFaithful-v0
+    --max-iterations 3`` with the example profile (port, camera and wire-log folder changed):
+    the camera shows the tiger drawn 4 px off and thin, so ILC moves every stroke's path and
+    presses deeper — and the 3rd execution's program carries both."""
+    import re
+
+    import gymnasium as gym
+    import yaml
+
+    import robodraw_env  # noqa: F401
+    from hardware.emulated_episode import EXAMPLE_PROFILE
+    from hardware.hardware_executor import HardwareExecutor
+    from hardware.profile import load_profile
+    from hardware.sheet import render_sheet
+    from robodraw_env.corpus import bundled_drawing_path, load_image_drawing
+
+    d = load_image_drawing(bundled_drawing_path("tiger"))
+    frames, wire = tmp_path / "frames", tmp_path / "wire"
+    frames.mkdir()
+    with emulator(time_scale=0.01) as emu:
+        doc = yaml.safe_load(EXAMPLE_PROFILE.read_text())
+        doc["serial"].update(port=emu.port, reply_timeout_s=2.0, connect_timeout_s=1.0)
+        doc["camera"] = {"kind": "folder", "source": str(frames)}
+        doc["log_dir"] = str(wire)
+        prof = tmp_path / "robot.yaml"
+        prof.write_text(yaml.safe_dump(doc))
+        probe = gym.make("robodraw/DrawFaithful-v0").unwrapped
+        layout = HardwareExecutor(load_profile(prof)).layout_for(probe.plan_for(d))
+        probe.close()
+        ink = cv2.erode(d.ink.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+        ink = np.roll(ink, 4, axis=0)  # 4 px (0.7 mm) down the page
+        for k in range(3):  # one photo per execution: the camera sees the same sheet
+            cv2.imwrite(str(frames / f"f{k:03d}.png"), render_sheet(layout, ink=ink))
+        code = main(["run", "tiger", "--backend", "hardware", "--hardware-profile", str(prof),
+                     "--policy", "ilc", "--env-id", "robodraw/DrawFaithful-v0",
+                     "--max-iterations", "3", "--out", str(tmp_path / "run")])
+        err = capsys.readouterr().err
+        assert code == 0, err
+    programs = sorted(wire.glob("execution_*.nc"))
+    assert [p.name for p in programs] == [f"execution_00{k}.nc" for k in (1, 2, 3)]
+
+    def moves(p: Path) -> list[tuple[float, float, float]]:
+        out, z = [], 0.0
+        for line in p.read_text().splitlines():
+            w = dict(re.findall(r"([XYZ])(-?\d+\.?\d*)", line))
+            z = float(w.get("Z", z))
+            if line.startswith("G53 G1") and "X" in w and "Y" in w:
+                out.append((float(w["X"]), float(w["Y"]), z))
+        return out
+
+    first, third = np.array(moves(programs[0])), np.array(moves(programs[2]))
+    assert len(first) > 100 and len(third) > 100
+    # per-stroke depths: the third execution presses deeper, and not every stroke alike
+    assert third[:, 2].min() < first[:, 2].min() - 0.1
+    assert len(np.unique(np.round(third[:, 2], 2))) > len(np.unique(np.round(first[:, 2], 2)))
+    # lateral offsets: the path itself moved (not only its ends): the drawn points are not
+    # the first execution's points
+    from scipy.spatial import cKDTree
+
+    dist, _ = cKDTree(first[:, :2]).query(third[:, :2])
+    assert np.median(dist) > 0.2  # mm

@@ -367,10 +367,16 @@ TABLE_COLUMNS: tuple[tuple[str, str, int], ...] = (
     ("success_rate", "success", 2),
     ("median_iterations", "median exec", 1),
     ("mean_final_f1", "F1", 3),
+    ("mean_final_f1_tolerant", "F1 0.3 mm", 3),
     ("mean_final_iou", "IoU", 3),
     ("mean_junction_fraction", "junctions", 2),
     ("mean_end_fraction", "ends", 2),
     ("mean_ink_outside", "ink outside", 3),
+    ("mean_end_reached_fraction", "ends reached", 2),
+    ("mean_end_over_mm", "overshoot mm", 2),
+    ("mean_width_error", "width err", 3),
+    ("mean_centreline_mean_mm", "centreline mm", 3),
+    ("mean_centreline_p95_mm", "worst p95 mm", 2),
 )
 
 

@@ -57,12 +57,34 @@ def run_episode(env: Any, policy: Policy, seed: int, drawing: Drawing | None = N
         "end_fraction": _fraction(info["ends_covered"], info["ends_total"]),
         "ink_outside": _float_or_none(info.get("ink_outside")),
         "z_mm": info["z_mm"],
+        # why the last execution was not accepted (empty when it was)
+        "final_reasons": list(info.get("assessment", {}).get("reasons", [])),
+        **_stroke_figures(info),
         "return": total,
         "per_iteration": per_iter,
     }
     if "unfixable" in info:
         row["unfixable"] = jsonable(info["unfixable"])
     return row
+
+
+#: the per-stroke figures of an execution's ``info`` (envs that measure strokes)
+STROKE_FIGURES = ("faithful", "width_error", "centreline_p95_mm", "centreline_mean_mm",
+                  "end_short_mm", "end_over_mm")
+
+
+def _stroke_figures(info: dict[str, Any]) -> dict[str, Any]:
+    """The final execution's tolerant F1 and per-stroke figures (None where not measured):
+    ends reached, overshoot, width error, centreline deviation."""
+    out: dict[str, Any] = {"final_f1_tolerant": _float_or_none(info.get("f1_tolerant"))}
+    for k in STROKE_FIGURES:
+        v = info.get(k)
+        out[k] = None if v is None else (bool(v) if k == "faithful" else float(v))
+    if "ends_free" in info:
+        out["ends_reached"] = int(info["ends_reached"])
+        out["ends_free"] = int(info["ends_free"])
+        out["end_reached_fraction"] = _fraction(info["ends_reached"], info["ends_free"])
+    return out
 
 
 def _fraction(k: int, n: int) -> float:
@@ -78,6 +100,9 @@ def _figures(info: dict[str, Any], reward: float) -> dict[str, Any]:
     out = {k: info[k] for k in ("executions", "z_mm", "iou", "f1", "thickness_ratio",
                                 "junctions_connected", "junctions_total", "ends_covered",
                                 "ends_total", "accepted")}
+    for k in ("f1_tolerant", "width_error", "centreline_p95_mm"):
+        if info.get(k) is not None:
+            out[k] = float(info[k])
     if "ink_outside" in info:
         out["ink_outside"] = float(info["ink_outside"])
     return out | {"reward": reward}

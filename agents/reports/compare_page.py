@@ -56,6 +56,12 @@ METRICS: dict[str, tuple[str, str, int]] = {
     "mean_iterations": ("mean executions", "iterations:mean", 2),
     "mean_final_iou": ("mean final IoU", "final_iou:mean", 3),
     "mean_final_f1": ("mean final F1", "final_f1:mean", 3),
+    "mean_final_f1_tolerant": ("mean final F1 within 0.3 mm", "final_f1_tolerant:mean", 3),
+    "mean_end_reached_fraction": ("free ends reached (±1 mm)", "end_reached_fraction:mean", 2),
+    "mean_end_over_mm": ("worst overshoot at a free end (mm)", "end_over_mm:mean", 2),
+    "mean_width_error": ("mean |width / target − 1|", "width_error:mean", 3),
+    "mean_centreline_mean_mm": ("mean centreline deviation (mm)", "centreline_mean_mm:mean", 3),
+    "mean_centreline_p95_mm": ("worst stroke's p95 deviation (mm)", "centreline_p95_mm:mean", 2),
     "mean_return": ("mean return", "return:mean", 3),
 }
 

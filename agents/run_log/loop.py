@@ -55,7 +55,10 @@ def run_logged(env: Any, policy: Policy, drawing: Drawing, run_dir: str | Path, 
         "terminated": entries[-1].get("reason") == "accepted",
         "reason": entries[-1].get("reason", ""),
         "final": {k: entries[-1][k] for k in ("iou", "f1", "thickness_ratio", "junctions_connected",
-                                              "junctions_total", "ends_covered", "ends_total", "z_mm")},
+                                              "junctions_total", "ends_covered", "ends_total", "z_mm")}
+        | {k: entries[-1][k] for k in ("f1_tolerant", "faithful", "width_error",
+                                       "centreline_p95_mm", "ends_reached", "ends_free")
+           if entries[-1].get(k) is not None},
         "per_iteration": [{k: e[k] for k in ("index", "z_mm", "iou", "f1", "thickness_ratio",
                                              "junctions_connected", "junctions_total", "accepted")}
                           for e in entries],

@@ -47,7 +47,9 @@ def make_env(args: argparse.Namespace, **overrides: Any) -> Any:
 def print_progress(info: dict[str, Any]) -> None:
     import sys
 
+    tol = f" ({info['f1_tolerant']:.3f} within 0.3 mm)" if info.get("f1_tolerant") is not None else ""
     print(f"  execution {info['executions']:2d}: z = {info['z_mm']:+.2f} mm  IoU {info['iou']:.3f}  "
-          f"O_r/R_o {info['thickness_ratio']:.2f}  junctions {info['junctions_connected']}/"
-          f"{info['junctions_total']}  ends {info['ends_covered']}/{info['ends_total']}"
-          + ("  accepted" if info.get("accepted") else ""), file=sys.stderr, flush=True)
+          f"F1 {info['f1']:.3f}{tol}  O_r/R_o {info['thickness_ratio']:.2f}  junctions "
+          f"{info['junctions_connected']}/{info['junctions_total']}  ends {info['ends_covered']}/"
+          f"{info['ends_total']}" + ("  accepted" if info.get("accepted") else ""),
+          file=sys.stderr, flush=True)

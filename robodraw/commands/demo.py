@@ -9,7 +9,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the whole loop with the rule policy on the bundled drawing")
     p.add_argument("--out", default="runs/demo", help="run directory (a fresh one if it is taken)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--policy", default="rule", help="rule | proportional | PATH.zip")
+    p.add_argument("--policy", default="rule", help="rule | proportional | ilc | PATH.zip")
+    p.add_argument("--env-id", default=None,
+                   help="registered env id (default robodraw/Draw-v0, the thesis's task; "
+                        "robodraw/DrawFaithful-v0: faithful acceptance, stroke-level corrections)")
     p.add_argument("--drawing", default=None,
                    help="a bundled drawing (pavilion, qinqing, tiger) or an image path")
     p.add_argument("--full-vision", action="store_true",
@@ -50,9 +53,14 @@ def run(args: argparse.Namespace) -> int:
     from agents.run_log.loop import run_logged
     from robodraw.commands._env import make_env, print_progress
     from robodraw.inputs import resolve_drawing
+    from robodraw_core.errors import ConfigError
 
+    if args.env_id and args.full_vision:
+        raise ConfigError("--full-vision and --env-id: give one (--full-vision is "
+                          "--env-id robodraw/DrawFull-v0)")
+    env_id = args.env_id or ("robodraw/DrawFull-v0" if args.full_vision else "robodraw/Draw-v0")
     ns = argparse.Namespace(backend="sim", config=None, seed=args.seed, max_iterations=None,
-                            env_id="robodraw/DrawFull-v0" if args.full_vision else "robodraw/Draw-v0")
+                            env_id=env_id)
     drawing = resolve_drawing(args.drawing)
     out = _fresh_dir(args.out)
     env = make_env(ns)
@@ -64,7 +72,8 @@ def run(args: argparse.Namespace) -> int:
                   f"{drawing.size_mm[1]:.0f} mm), simulated brush", file=sys.stderr)
         command = ["robodraw", "demo", "--seed", str(args.seed), "--policy", args.policy,
                    *(["--drawing", args.drawing] if args.drawing else []),
-                   *(["--full-vision"] if args.full_vision else []), "--out", args.out]
+                   *(["--full-vision"] if args.full_vision else []),
+                   *(["--env-id", args.env_id] if args.env_id else []), "--out", args.out]
         summary = run_logged(env, policy, drawing, out, args.seed,
                              meta={"policy": args.policy, "env_id": ns.env_id, "backend": "sim",
                                    "command": command},
@@ -79,9 +88,11 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         verdict = "accepted" if summary["terminated"] else f"not accepted ({summary['reason']})"
-        print(f"{verdict} after {summary['iterations']} executions (final IoU "
-              f"{summary['final']['iou']:.3f}, junctions {summary['final']['junctions_connected']}/"
-              f"{summary['final']['junctions_total']})")
+        fin = summary["final"]
+        tol = (f", F1 within 0.3 mm {fin['f1_tolerant']:.3f}" if "f1_tolerant" in fin else "")
+        print(f"{verdict} after {summary['iterations']} executions (final IoU {fin['iou']:.3f}, "
+              f"F1 {fin['f1']:.3f}{tol}, junctions {fin['junctions_connected']}/"
+              f"{fin['junctions_total']})")
         print(f"montage: {summary.get('montage')}")
         print(f"report (open in a browser): {summary['report']}")
         print(f"plan preview (stroke order, junctions): {summary['preview']}")

@@ -66,6 +66,10 @@ class ILCPolicy:
     broken_coverage: float = 0.9  # a stroke inked along less than this is broken
     broken_width_error: float = 0.3  # ... and waits for depth while the drawing is this much too thin
     over_deadband_mm: float = 0.3  # a free end this far past its tip is shortened
+    learn_min_width_mm: float = 0.1  # k is learned only from executions at least this wide
+    thin_min_dz_mm: float = -0.1  # thesis task: while "too thin", at least this step deeper
+    junctions_width_ratio: float = 1.0  # thesis task: the width aimed at, × the target's
+    junctions_gain_width: float = 1.0  # thesis task: the width gain
     min_slope_mm_per_mm: float = 0.15  # |dw/dz| floor: a flat calibration must not blow Δz up
     calibration: tuple[np.ndarray, np.ndarray] | None = None
     _prev: tuple[float, float] | None = field(default=None, repr=False)
@@ -94,7 +98,8 @@ class ILCPolicy:
         (``k_rate`` of the new one), and only from a clear, physical answer (deeper gave wider)."""
         if self._prev is not None:
             z0, w0 = self._prev
-            if abs(z - z0) > 0.1 and min(width_mm, w0) > 0.1 and abs(width_mm - w0) > 0.05:
+            if (abs(z - z0) > 0.1 and min(width_mm, w0) > self.learn_min_width_mm
+                    and abs(width_mm - w0) > 0.05):
                 predicted = float(self.depth_for_width(width_mm) - self.depth_for_width(w0))
                 k = predicted / (z - z0)
                 if k > 0:
@@ -197,17 +202,22 @@ class ILCPolicy:
 
     def _global_dz(self, z: float, ratio: float, target_mm: float,
                    obs: dict[str, np.ndarray], guards: bool = True) -> float:
-        """Δz from the whole drawing's width (the thesis's task: the only depth lever; there
-        ``guards`` keeps the step in the direction the thesis's thickness check asks)."""
+        """Δz from the whole drawing's width. On the thesis's task (``guards``) it is the only
+        depth lever and the aim is the thesis's criterion: a width of
+        ``junctions_width_ratio`` × the target's (ink a little wider than the target covers it
+        where the brush's lean puts it beside), with the step kept in the direction the
+        thickness check asks; on the faithful task the aim is the target's width."""
         if ratio < 0.05 or target_mm <= 0:
             return self.broken_dz_mm
-        err = 1.0 - ratio
+        aim = self.junctions_width_ratio if guards else 1.0
+        err = aim - ratio
+        gain = self.junctions_gain_width / self.gain_width if guards else 1.0
         dz = 0.0 if abs(err) < self.width_deadband else float(
-            self.depth_step(np.array(ratio * target_mm), np.array(target_mm)))
+            gain * self.depth_step(np.array(ratio * target_mm), np.array(aim * target_mm)))
         if guards and glob(obs, "too_thin") > 0.5:
-            dz = min(dz, -0.1)
+            dz = min(dz, self.thin_min_dz_mm)
         elif guards and glob(obs, "too_thick") > 0.5:
-            dz = max(dz, 0.1)
+            dz = max(dz, -self.thin_min_dz_mm)
         return dz
 
     def _dl(self, obs: dict[str, np.ndarray]) -> np.ndarray:

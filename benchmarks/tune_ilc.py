@@ -89,7 +89,9 @@ def main() -> None:
     seeds = list(range(args.seed, args.seed + args.episodes))
     base = _parse_sets(args.set)
     if args.mode == "grid":
-        grid = {"depth_scaled_offsets": [False, True], "k_rate": [0.5, 0.75]}
+        grid = ({"junctions_width_ratio": [1.0, 1.1, 1.25], "junctions_gain_width": [0.7, 1.0]}
+                if args.env_id != "robodraw/DrawFaithful-v0" else
+                {"depth_scaled_offsets": [False, True], "k_rate": [0.5, 0.75]})
         settings = [base | dict(zip(grid, v)) for v in itertools.product(*grid.values())]
     else:
         settings = [base]

@@ -6,6 +6,11 @@ per episode, then warp + binarise + assess every step), counted over whole episo
 their end (acceptance or the iteration budget): reset
 (the full vision pipeline) amortised over the episode's steps. ``*_steps_only`` leave the
 reset out; ``env_reset_s_*`` is the once-per-episode cost alone. Medians over episodes.
+
+``assess_ms_thesis`` / ``assess_ms_faithful``: one assessment of the bundled pavilion (580 px)
+without and with the per-stroke measures (lateral deviation, widths, free ends) that the
+faithful task and the compare report use; medians of alternated runs in one process, and
+their ratio (``assess_faithful_over_thesis``), which carries across machines.
 """
 
 from __future__ import annotations
@@ -43,13 +48,42 @@ def _steps_per_s(env_id: str, episodes: int, steps: int, seed: int = 0) -> tuple
     return float(np.median(whole)), float(np.median(rates)), float(np.median(resets))
 
 
+def _assess_ms(repeats: int) -> tuple[float, float]:
+    import cv2
+    import gymnasium as gym
+
+    import robodraw_env  # noqa: F401
+    from robodraw_env.corpus import bundled_drawing_path, load_image_drawing
+    from robodraw_env.vision.assess import AssessConfig, assess
+
+    d = load_image_drawing(bundled_drawing_path("pavilion"))
+    env = gym.make("robodraw/Draw-v0").unwrapped
+    plan = env.plan_for(d)
+    env.close()
+    # an execution a little thin and off: every measure has work to do
+    executed = np.roll(cv2.erode(d.ink.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0, 1, 0)
+    cfgs = (AssessConfig(measure_strokes=False), AssessConfig(acceptance="faithful"))
+    times: tuple[list[float], list[float]] = ([], [])
+    assess(d.ink, executed, plan, cfgs[0])  # warm the per-target cache
+    for _ in range(repeats):
+        for k, cfg in enumerate(cfgs):
+            t0 = time.perf_counter()
+            assess(d.ink, executed, plan, cfg)
+            times[k].append(time.perf_counter() - t0)
+    return float(np.median(times[0])) * 1e3, float(np.median(times[1])) * 1e3
+
+
 def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     eps = 2 if quick else 5
     # every episode runs to its end (acceptance or the iteration budget, 10 by default), so
     # the reset is amortised over as many steps as a real episode has
     train, train_steps, train_reset = _steps_per_s("robodraw/DrawTrain-v0", eps, 1000)
     full, full_steps, full_reset = _steps_per_s("robodraw/DrawFull-v0", max(1, eps // 2), 1000)
+    thesis_ms, faithful_ms = _assess_ms(3 if quick else 9)
     return {
+        "assess_ms_thesis": round(thesis_ms, 1),
+        "assess_ms_faithful": round(faithful_ms, 1),
+        "assess_faithful_over_thesis": round(faithful_ms / thesis_ms, 2),
         "env_steps_per_s_train": round(train, 1),
         "env_steps_per_s_train_steps_only": round(train_steps, 1),
         "env_reset_s_train": round(train_reset, 4),

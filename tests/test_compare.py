@@ -261,3 +261,26 @@ def test_ray_fanout_matches_the_in_process_run(tmp_path, capsys, ray_cluster):
         outs.append(capsys.readouterr().out.strip().splitlines()[-1])
     assert outs[0] == outs[1]
     assert json.loads(outs[0])["ci"]["success_rate"] is not None
+
+
+def test_compare_on_the_faithful_task_reports_the_per_stroke_figures_for_every_policy(tmp_path, capsys,
+                                                                                   drawing_dir):
+    kw = json.dumps({"rectification": "oracle", "render_camera": False})
+    out = tmp_path / "f"
+    assert main(["compare", "--env-id", "robodraw/DrawFaithful-v0", "--env-kwargs", kw,
+                 "--policies", "ilc,rule", "--drawings", str(drawing_dir), "--episodes", "2",
+                 "--max-iterations", "3", "--out", str(out)]) == 0
+    table = capsys.readouterr().out
+    for col in ("F1 0.3 mm", "ends reached", "overshoot mm", "width err", "centreline mm"):
+        assert col in table
+    doc = json.loads((out / "compare.json").read_text())
+    for p in doc["policies"]:
+        for e in p["episodes"]:
+            for k in ("final_f1_tolerant", "end_reached_fraction", "end_over_mm", "width_error",
+                      "centreline_mean_mm", "centreline_p95_mm", "faithful"):
+                assert e[k] is not None, (p["name"], k)
+            assert e["final_f1_tolerant"] >= e["final_f1"]
+        assert p["summary"]["mean_width_error"]["value"] is not None
+    assert main(["report", str(out / "compare.json")]) == 0
+    html = (out / "compare.html").read_text()
+    assert "free ends reached" in html and "centreline deviation" in html

@@ -302,3 +302,42 @@ def test_an_end_is_trimmed_only_where_the_task_allows_it():
     assert tr.points[-1, 0] == pytest.approx(160.0) and tr.points[0, 0] == pytest.approx(30.0)
     plan.elongate(0, "start", -500.0, floor_px=-500.0)  # never trimmed away
     assert len(plan.trajectories()[0].points) >= 2
+
+
+def test_the_demo_execution_the_thesis_accepts_is_refused_by_the_faithful_criterion():
+    """The rule on the bundled pavilion (``robodraw demo``): the execution the thesis's criterion
+    accepts still has strokes drawn beside or thinner than their targets."""
+    from agents.policy import make_policy
+    from robodraw_env.corpus import bundled_drawing_path, load_image_drawing
+
+    env = gym.make("robodraw/Draw-v0")
+    pol = make_policy("rule", env)
+    pol.reset()
+    obs, info = env.reset(seed=0, options={"drawing": load_image_drawing(
+        bundled_drawing_path("pavilion"))})
+    term = trunc = False
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol.predict(obs))
+    assert term and info["accepted"], info["reason"]
+    assert info["faithful"] is False and info["faithful_reasons"]
+    u = env.unwrapped
+    again = assess(u.episode.drawing.ink, u.episode.rectified, u.plan,
+                   AssessConfig(acceptance="faithful"))
+    assert not again.accepted and again.reasons == info["faithful_reasons"]
+    env.close()
+
+
+def test_ink_of_a_stroke_beyond_the_tip_is_not_overshoot():
+    plan = _line_plan()
+    st = plan.strokes[0]
+    other = np.array([[195.0, 20.0], [195.0, 100.0]])  # a vertical stroke 16 px past the tip
+    target = _draw(plan.image_shape, [st.points, other], 7)
+    _, e = measure_strokes(target, target.copy(), plan, 7.0)
+    assert e[(0, "end")].over_px <= 1.0
+    # the execution runs on into the other stroke: what it overshoots is bounded by it
+    bridge = _draw(plan.image_shape, [np.vstack([st.points, [[195.0, 60.0]]]), other], 7)
+    _, e3 = measure_strokes(target, bridge, plan, 7.0)
+    assert e3[(0, "end")].over_px < 12.0
+    over = _draw(plan.image_shape, [np.vstack([st.points, [[176.0, 60.0]]]), other], 7)
+    _, e2 = measure_strokes(target, over, plan, 7.0)
+    assert e2[(0, "end")].over_px == pytest.approx(6.0, abs=1.5)

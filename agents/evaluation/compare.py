@@ -25,7 +25,7 @@ from planners.types import Drawing
 from robodraw_core.errors import ConfigError, InputError
 
 FORMAT = "robodraw.compare/1"
-BUILTIN_POLICIES = ("rule", "proportional", "rule-tuned", "proportional-tuned")
+BUILTIN_POLICIES = ("rule", "proportional", "rule-tuned", "proportional-tuned", "ilc")
 #: fields that differ between two runs of the same comparison (everything else is identical)
 TIMING_KEYS = ("wall_s", "run")
 
@@ -105,8 +105,9 @@ def parse_policies(text: str) -> list[PolicySpec]:
         if src not in BUILTIN_POLICIES:
             p = Path(src)
             if not (src.endswith(".zip") or p.is_file()):
-                raise ConfigError(f"--policies: unknown policy {src!r}: expected 'rule', "
-                                  f"'proportional' or a path to a Stable-Baselines3 model .zip")
+                raise ConfigError(f"--policies: unknown policy {src!r}: expected one of "
+                                  f"{', '.join(BUILTIN_POLICIES)} or a path to a "
+                                  "Stable-Baselines3 model .zip")
             if not p.is_file():
                 raise InputError(f"--policies: {p}: policy file not found")
             if not name:

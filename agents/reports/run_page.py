@@ -213,6 +213,17 @@ def _metrics_table(ex: Execution) -> str:
         ("z_mm", "z (mm)", fmt(e.get("z_mm"), 2)),
         ("iou", "IoU", fmt(e.get("iou"), 4)),
         ("f1", "F1", fmt(e.get("f1"), 4)),
+        *([("f1_tolerant", "F1 within 0.3 mm", fmt(e.get("f1_tolerant"), 4))]
+          if e.get("f1_tolerant") is not None else []),
+        *([("faithful", "looks like the target (faithful criterion)",
+            fmt(bool(e.get("faithful")))
+            + "".join(f"<br><span class='sub'>{esc(r)}</span>"
+                      for r in e.get("faithful_reasons") or []))]
+          if e.get("faithful") is not None else []),
+        *([("strokes", "width error · centreline (mean / worst p95) · free ends reached",
+            f"{fmt(e.get('width_error'), 3)} · {fmt(e.get('centreline_mean_mm'), 3)} / "
+            f"{fmt(e.get('centreline_p95_mm'), 2)} mm · {fmt(e.get('ends_reached'))} / "
+            f"{fmt(e.get('ends_free'))}")] if e.get("width_error") is not None else []),
         ("thickness_ratio", "O_r / R_o", fmt(e.get("thickness_ratio"), 4)),
         ("O_r", "O_r (px, extra ink)", fmt(a.get("O_r"))),
         ("R_o", "R_o (px, missing ink)", fmt(a.get("R_o"))),
@@ -311,7 +322,9 @@ def _progress_charts(run: Run) -> str:
     g = [e.entry for e in ex]
     charts = [
         Chart("IoU and F1", [Series("IoU", x, [v.get("iou") for v in g], PALETTE[0]),
-                             Series("F1", x, [v.get("f1") for v in g], PALETTE[1], dash="4,3")],
+                             Series("F1", x, [v.get("f1") for v in g], PALETTE[1], dash="4,3")]
+              + ([Series("F1 within 0.3 mm", x, [v.get("f1_tolerant") for v in g], PALETTE[3],
+                         dash="2,2")] if any(v.get("f1_tolerant") is not None for v in g) else []),
               y_range=(0.0, 1.0), x_marks=x,
               hlines=[(float(cfg["min_iou"]), "min IoU")] if "min_iou" in cfg else []),
         Chart("thickness O_r / R_o", [Series("O_r/R_o", x, [v.get("thickness_ratio") for v in g], PALETTE[2])],

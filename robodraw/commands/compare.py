@@ -10,7 +10,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("compare", help="run several policies on the same seeded episodes; "
                        "write compare.json, a table and a quality-vs-executions plot")
     p.add_argument("--policies", default="rule,proportional",
-                   help="comma-separated: rule | proportional | PATH.zip, each optionally NAME=… "
+                   help="comma-separated: rule | proportional | rule-tuned | proportional-tuned | ilc | "
+                        "PATH.zip, each optionally NAME=… "
                         "(default: rule,proportional)")
     p.add_argument("--env-id", default="robodraw/Draw-v0", help="registered env id (variant)")
     p.add_argument("--env-kwargs", action="append", default=None, metavar="JSON",

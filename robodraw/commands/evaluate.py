@@ -9,7 +9,7 @@ from robodraw.commands._env import add_env_args
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("evaluate", help="evaluate a policy over many seeded episodes")
-    p.add_argument("--policy", default="rule", help="rule | proportional | PATH.zip")
+    p.add_argument("--policy", default="rule", help="rule | proportional | rule-tuned | proportional-tuned | ilc | PATH.zip")
     p.add_argument("--drawings", default=None,
                    help="directory of drawings (default: the env's corpus, generated from the seed)")
     p.add_argument("--episodes", type=int, default=20)
@@ -67,7 +67,11 @@ def run(args: argparse.Namespace) -> int:
               f"{band('success_rate', 2)}, median executions to acceptance "
               f"{result['median_iterations']}{band('median_iterations', 1)}, mean final IoU "
               f"{result['mean_final_iou']:.3f}{band('mean_final_iou', 3)}, F1 "
-              f"{result['mean_final_f1']:.3f}{band('mean_final_f1', 3)} (95 % CIs)")
+              f"{result['mean_final_f1']:.3f}{band('mean_final_f1', 3)}"
+              + (f", F1 within 0.3 mm {result['mean_final_f1_tolerant']:.3f}"
+                 f"{band('mean_final_f1_tolerant', 3)}"
+                 if result.get("mean_final_f1_tolerant") is not None else "")
+              + " (95 % CIs)")
     return 0
 
 

@@ -216,8 +216,12 @@ def end_error(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: s
     # past the tip: the executed ink continuing outward from the tip without a break
     beyond = _corridor(executed, ray, nr, 0.5 * wt)
     i0 = max(k - 1, 0)
+    # where the target has ink again further out (another stroke), ink there is that
+    # stroke's: the overshoot is counted up to half a width before it
+    again = np.flatnonzero(_corridor(target, ray, nr, 0.5 * wt)[k:])
+    limit = len(steps) if len(again) == 0 else max(i0 + 1, k + int(again[0]) - int(wt))
     if beyond[i0]:
-        run = beyond[i0:]
+        run = beyond[i0:limit]
         stop = int(np.argmin(run)) if not run.all() else len(run)
         return EndError(short_px=0.0, over_px=max(0.0, float(steps[i0 + stop - 1]) - tip))
     # short of it: from the tip inward along the stroke to the first executed ink

@@ -142,7 +142,12 @@ def _rows(seed: int = 0, n: int = 12) -> list[dict]:
                      "final_iou": float(rng.uniform(0.4, 0.8)), "final_f1": float(rng.uniform(0.5, 0.9)),
                      "junction_fraction": float(rng.uniform(0.5, 1)), "end_fraction": 1.0,
                      "ink_outside": float(rng.uniform(0, 0.3)), "return": float(rng.normal()),
-                     "per_iteration": []})
+                     "final_f1_tolerant": float(rng.uniform(0.8, 1.0)), "faithful": ok,
+                     "width_error": float(rng.uniform(0, 0.3)),
+                     "centreline_mean_mm": float(rng.uniform(0, 0.5)),
+                     "centreline_p95_mm": float(rng.uniform(0.2, 2.0)),
+                     "end_reached_fraction": float(rng.uniform(0.5, 1)),
+                     "end_over_mm": float(rng.uniform(0, 3)), "per_iteration": []})
     return rows
 
 

@@ -27,6 +27,7 @@ class EpisodeTrace:
     thickness: list[float] = field(default_factory=list)
     z: list[float] = field(default_factory=list)
     f1: list[float] = field(default_factory=list)
+    f1_tolerant: list[float] = field(default_factory=list)  # ink matched within 0.3 mm
     reopened: list[list[int]] = field(default_factory=list)  # junction ids per execution
     accepted_at: int | None = None
     brush: str = ""
@@ -41,6 +42,7 @@ class EpisodeTrace:
         return {"seed": self.seed, "connected": [round(c, 4) for c in self.connected],
                 "thickness": [round(t, 4) for t in self.thickness],
                 "z": [round(v, 3) for v in self.z], "f1": [round(v, 4) for v in self.f1],
+                "f1_tolerant": [round(v, 4) for v in self.f1_tolerant],
                 "reopened": self.reopened, "accepted_at": self.accepted_at,
                 "brush": self.brush, "paper": self.paper}
 
@@ -82,6 +84,7 @@ def run_case(drawing: Any, seeds: list[int], env_id: str = "robodraw/Draw-v0",
                 tr.thickness.append(float(a.thickness_ratio))
                 tr.z.append(float(u.plan.z_offset_mm))
                 tr.f1.append(float(a.f1))
+                tr.f1_tolerant.append(float(a.f1_tolerant))
                 tr.reopened.append(sorted(j for j, ok in conn.items() if prev.get(j) and not ok))
                 prev.clear()
                 prev.update(conn)

@@ -44,8 +44,8 @@ class ILCPolicy:
     z_max_mm: float = 0.5
     dz_stroke_max_mm: float = 1.0
     dz_stroke_range_mm: float = 2.0
-    lateral_max_mm: float = 2.0
-    lateral_range_mm: float = 3.0
+    lateral_max_mm: float = 3.5
+    lateral_range_mm: float = 4.0
     # learning gains and the Q-filter: chosen on the val split (benchmarks/tune_ilc.py grid,
     # 16 episodes of DrawFaithful-v0; docs/fits/ilc_tuning_val.json)
     gain_lateral: float = 0.9

@@ -18,7 +18,7 @@ KEEP_EPISODE = ("seed", "iterations", "success", "reason", "final_reasons", "fin
                 "final_f1_tolerant", "final_iou", "width_error", "centreline_mean_mm",
                 "centreline_p95_mm", "end_reached_fraction", "end_over_mm", "junction_fraction",
                 "faithful", "z_mm")
-COLUMNS = (("success_rate", "success", 2), ("median_iterations", "median exec.", 1),
+COLUMNS = (("success_rate", "success", 3), ("median_iterations", "median exec.", 1),
            ("mean_final_f1_tolerant", "F1 (0.3 mm)", 3), ("mean_final_f1", "F1 (strict)", 3),
            ("mean_end_reached_fraction", "ends reached", 2), ("mean_width_error", "width error", 3),
            ("mean_centreline_mean_mm", "centreline (mm)", 3))

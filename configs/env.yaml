@@ -31,8 +31,9 @@ s_max: 40                    # stroke slots (action: strokes); more strokes keep
 stations: 8                  # K lateral stations per stroke (bends weighted up: planners.types.station_coordinate)
 dz_stroke_max_mm: 1.0        # per-stroke Δz per step
 dz_stroke_range_mm: 2.0      # |per-stroke Δz| at most
-lateral_max_mm: 2.0          # lateral offset change per step: the sim's worst deviation in one step
-lateral_range_mm: 3.0        # |lateral offset| at most
+lateral_max_mm: 3.5          # lateral offset change per step: the sim's worst station deviation (3.5 mm;
+                             #   99 % are below 2.25 mm: the rule on 6 val episodes, strokes inked >= 95 %)
+lateral_range_mm: 4.0        # |lateral offset| at most
 faithful:
   end_short_mm: 1.0          # a free end reached within 1 mm of the target's tip ...
   end_over_mm: 1.0           # ... and not past it by more than 1 mm

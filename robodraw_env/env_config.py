@@ -93,8 +93,8 @@ class EnvConfig:
     stations: int = field(default=8, metadata={"range": (1, 16)})  # K lateral stations per stroke
     dz_stroke_max_mm: float = field(default=1.0, metadata={"range": (0.01, 10.0)})  # per-stroke Δz per step
     dz_stroke_range_mm: float = field(default=2.0, metadata={"range": (0.0, 10.0)})  # |stroke Δz| at most
-    lateral_max_mm: float = field(default=2.0, metadata={"range": (0.01, 10.0)})  # offset per step (the sim's worst deviation)
-    lateral_range_mm: float = field(default=3.0, metadata={"range": (0.0, 20.0)})  # |offset| at most
+    lateral_max_mm: float = field(default=3.5, metadata={"range": (0.01, 10.0)})  # offset per step: the sim's worst deviation
+    lateral_range_mm: float = field(default=4.0, metadata={"range": (0.0, 20.0)})  # |offset| at most
     faithful: FaithfulConfig = FaithfulConfig()
 
     def __post_init__(self) -> None:

@@ -82,6 +82,16 @@ class ProportionalPolicy:
         self._prev = None
         self._slope = 0.0  # the first step takes the calibration's slope at its depth
 
+    def get_state(self) -> dict[str, Any]:
+        """The secant memory the next step reads (for a resumed run)."""
+        return {"prev": None if self._prev is None else [float(v) for v in self._prev],
+                "slope": float(self._slope)}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        prev = state.get("prev")
+        self._prev = None if prev is None else (float(prev[0]), float(prev[1]))
+        self._slope = float(state.get("slope", 0.0))
+
     def _dz(self, obs: dict[str, np.ndarray]) -> float:
         z = self.z_min_mm + glob(obs, "z") * (self.z_max_mm - self.z_min_mm)
         ratio = 2.0 * glob(obs, "width_ratio")

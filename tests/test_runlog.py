@@ -58,3 +58,35 @@ def test_resume_refuses_another_seed(tmp_path, small_drawing):
 
     with pytest.raises(InputError, match="seed"):
         run_logged(_env(), RulePolicy(), small_drawing, tmp_path / "r", seed=2, resume=True)
+
+
+@pytest.mark.parametrize("name", ["proportional", "ilc"])
+def test_a_resumed_run_of_a_memoryful_policy_is_the_uninterrupted_run(tmp_path, small_drawing, name):
+    """The proportional corrector's secant and ILC's brush factor live in the policy: they are
+    saved with every execution and restored on resume, so the resumed run's depths and
+    actions are the uninterrupted run's."""
+    from agents.policy import make_policy
+
+    env = _env()
+    ref = run_logged(env, make_policy(name, env), small_drawing, tmp_path / "ref", seed=6)
+    assert ref["iterations"] >= 3, "too short to interrupt"
+
+    def crash_after_two(info):
+        if info["executions"] == 2:
+            raise Crash
+
+    env = _env()
+    with pytest.raises(Crash):
+        run_logged(env, make_policy(name, env), small_drawing, tmp_path / "run", seed=6,
+                   progress=crash_after_two)
+    state = json.loads((tmp_path / "run" / "iter_02" / "state.json").read_text())
+    assert "policy" in state
+    env = _env()
+    out = run_logged(env, make_policy(name, env), small_drawing, tmp_path / "run", seed=6,
+                     resume=True)
+    assert out["per_iteration"] == ref["per_iteration"]
+    actions = [json.loads(x).get("action") for x in
+               (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
+    ref_actions = [json.loads(x).get("action") for x in
+                   (tmp_path / "ref" / "log.jsonl").read_text().splitlines()]
+    assert actions == ref_actions

@@ -12,6 +12,12 @@ from planners.types import Drawing
 from robodraw_core.errors import InputError
 
 
+def _policy_state(policy: Policy) -> dict[str, Any] | None:
+    """A memoryful policy's state (``get_state``), or None for a memoryless one."""
+    get = getattr(policy, "get_state", None)
+    return get() if callable(get) else None
+
+
 def run_logged(env: Any, policy: Policy, drawing: Drawing, run_dir: str | Path, seed: int,
                meta: dict[str, Any] | None = None, resume: bool = False,
                progress: Any = None) -> dict[str, Any]:
@@ -33,9 +39,11 @@ def run_logged(env: Any, policy: Policy, drawing: Drawing, run_dir: str | Path, 
         log.start({"seed": seed, "drawing": drawing.source, **(meta or {}),
                    "env_config": asdict(u.config)}, drawing.ink)
         obs, info = env.reset(seed=seed, options={"drawing": drawing})
-        log.record(info["executions"], env, info, None)
+        log.record(info["executions"], env, info, None, _policy_state(policy))
     else:
         obs, info = env.reset(seed=seed, options={"drawing": drawing, "resume": state})
+        if state.get("policy") is not None and hasattr(policy, "set_state"):
+            policy.set_state(state["policy"])
     if progress:
         progress(info)
     if state is None:  # the first execution may end the run: accepted, aborted, budget 1
@@ -46,7 +54,7 @@ def run_logged(env: Any, policy: Policy, drawing: Drawing, run_dir: str | Path, 
     while not (terminated or truncated):
         action = policy.predict(obs, deterministic=True)
         obs, _, terminated, truncated, info = env.step(action)
-        log.record(info["executions"], env, info, action)
+        log.record(info["executions"], env, info, action, _policy_state(policy))
         if progress:
             progress(info)
     entries = log.entries()

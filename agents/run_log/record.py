@@ -57,8 +57,13 @@ class RunLog:
         (self.dir / "run.json").write_text(json.dumps(meta, indent=1, default=_json_default))
         _write_png(self.dir / "target.png", target)
 
-    def record(self, index: int, env: Any, info: dict[str, Any], action: np.ndarray | None) -> Path:
-        """Write execution ``index`` (1-based) of ``env``'s episode, atomically."""
+    def record(self, index: int, env: Any, info: dict[str, Any], action: np.ndarray | None,
+               policy_state: dict[str, Any] | None = None) -> Path:
+        """Write execution ``index`` (1-based) of ``env``'s episode, atomically.
+
+        ``policy_state``: what a memoryful policy (proportional, ILC) will read besides the
+        next observation, saved beside the env's state so a resumed run acts as the
+        uninterrupted one would."""
         u = env.unwrapped
         final = self.dir / f"iter_{index:02d}"
         tmp = self.dir / f".iter_{index:02d}.tmp"
@@ -72,7 +77,10 @@ class RunLog:
         _write_png(tmp / "rectified.png", u.episode.rectified)
         _write_png(tmp / "overlap.png", u.overlap_picture())
         (tmp / "assessment.json").write_text(json.dumps(info, default=_json_default))
-        (tmp / "state.json").write_text(json.dumps(u.get_state(), default=_json_default))
+        state = u.get_state()
+        if policy_state is not None:
+            state["policy"] = policy_state
+        (tmp / "state.json").write_text(json.dumps(state, default=_json_default))
         if hasattr(u, "node_status"):  # what the report's node table shows, as the env saw it
             nodes = {"slots": u.slots, "status": {str(k): [bool(ok), float(gap)]
                                                   for k, (ok, gap) in u.node_status().items()}}

@@ -13,7 +13,12 @@ from robodraw_core.errors import InputError
 
 @runtime_checkable
 class Policy(Protocol):
-    """Maps an env observation to an action in the env's ``Box(-1, 1)`` action space."""
+    """Maps an env observation to an action in the env's ``Box(-1, 1)`` action space.
+
+    A policy with memory across executions (the proportional corrector's secant, ILC's
+    brush factor) also has ``get_state() -> dict`` (JSON-ready) and ``set_state(dict)``: run
+    logs save it with every execution and a resumed run restores it
+    (:mod:`agents.run_log.loop`)."""
 
     def reset(self) -> None:
         """Forget per-episode memory (call at every env reset)."""

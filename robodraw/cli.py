@@ -28,6 +28,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: exit statuses: 0 done (accepted or not), 1 a check found something to fix (``hardware
+#: check``), 2 bad input or configuration, 3 the robot faulted (an execution was aborted),
+#: 130 interrupted
+EXIT_ERROR = 2
+EXIT_FAULT = 3
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     from robodraw_core.errors import RobodrawError
 
@@ -40,7 +47,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except RobodrawError as exc:
         print(f"robodraw {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_ERROR
     except KeyboardInterrupt:
         print(f"robodraw {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -68,7 +68,7 @@ def test_run_exits_non_zero_with_the_reason_when_the_episode_aborts(tmp_path: Pa
         code = main(["run", "tiger", "--backend", "hardware", "--hardware-profile", str(prof),
                      "--out", str(tmp_path / "run"), "--max-iterations", "1"])
         err = capsys.readouterr().err
-        assert code == 1, err
+        assert code == 3, err  # the exit status of a fault
         assert "execution 1 aborted: controller:" in err and "ALARM:1" in err and "re-home ($H)" in err
     with emulator(axes="XYZ") as emu:  # the 5-axis profile on a 3-axis build: refused, exit 2
         prof.write_text(f"serial: {{port: {emu.port}, reply_timeout_s: 1.0, connect_timeout_s: 0.5}}\n" + camera)

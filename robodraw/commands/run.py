@@ -50,6 +50,8 @@ def run(args: argparse.Namespace) -> int:
         last = env.unwrapped.last_execution
     finally:
         env.close()
+    # a brush that could not be lifted on closing is the warning that matters most
+    brush = str(getattr(env.unwrapped.executor, "close_warning", "") or "")
     summary["report"] = report_or_warning(out)
     reason = last.reason if last is not None and last.aborted else ""
     if reason:  # e.g. the robot stopped: say why, and fail the command
@@ -62,6 +64,9 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stdout)
         print(f"report: {summary['report']}")
     if reason:
-        print(f"robodraw run: execution {summary['iterations']} aborted: {reason}", file=sys.stderr)
-        return 1
+        from robodraw.cli import EXIT_FAULT
+
+        print(f"robodraw run: execution {summary['iterations']} aborted: {reason}"
+              + (f"; {brush}" if brush else ""), file=sys.stderr)
+        return EXIT_FAULT
     return 0

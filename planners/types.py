@@ -168,22 +168,27 @@ class Stroke:
             lateral_mm=None if self.lateral_mm is None else -self.lateral_mm[::-1].copy(),
         )
 
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self, exact: bool = False) -> dict[str, Any]:
+        """JSON-ready; rounded for a compact file unless ``exact`` (a run's resume state:
+        the restored plan must be the plan, to the last bit)."""
+        def r(a: Any, n: int) -> Any:
+            return np.asarray(a, float).tolist() if exact else np.round(a, n).tolist()
+
         d: dict[str, Any] = {
             "id": self.id,
-            "points": np.round(self.points, 3).tolist(),
-            "z_mm": self.z_mm if np.isscalar(self.z_mm) else np.round(self.z_mm, 4).tolist(),
+            "points": r(self.points, 3),
+            "z_mm": self.z_mm if np.isscalar(self.z_mm) else r(self.z_mm, 4),
             "start_node": self.start_node,
             "end_node": self.end_node,
             "closed": self.closed,
-            "width_px": round(float(self.width_px), 3),
+            "width_px": float(self.width_px) if exact else round(float(self.width_px), 3),
         }
         for name in ("rotation_deg", "pitch_deg", "start_tangent", "end_tangent", "lateral_mm"):
             v = getattr(self, name)
             if v is not None:
-                d[name] = np.round(v, 5).tolist()
+                d[name] = r(v, 5)
         if self.dz_mm:
-            d["dz_mm"] = round(self.dz_mm, 5)
+            d["dz_mm"] = float(self.dz_mm) if exact else round(self.dz_mm, 5)
         return d
 
     @classmethod
@@ -228,8 +233,10 @@ class Junction:
             if e not in ("start", "end"):
                 raise ValueError(f"junction {self.id}: stroke end must be 'start' or 'end', got {e!r}")
 
-    def to_dict(self) -> dict[str, Any]:
-        return {"id": self.id, "xy": np.round(self.xy, 3).tolist(), "radius": round(self.radius, 3),
+    def to_dict(self, exact: bool = False) -> dict[str, Any]:
+        return {"id": self.id,
+                "xy": (np.asarray(self.xy, float) if exact else np.round(self.xy, 3)).tolist(),
+                "radius": float(self.radius) if exact else round(self.radius, 3),
                 "kind": self.kind, "ends": [[s, e] for s, e in self.ends]}
 
     @classmethod
@@ -425,16 +432,19 @@ class DrawingPlan:
         return out
 
     # --- serialisation ---------------------------------------------------------------------
-    def to_dict(self) -> dict[str, Any]:
+    def to_dict(self, exact: bool = False) -> dict[str, Any]:
+        """JSON-ready (``robodraw plan --out``); ``exact`` keeps every float unrounded (what a
+        resume restores)."""
         return {
             "format": PLAN_FORMAT,
             "image_shape": list(self.image_shape),
             "px_per_mm": self.px_per_mm,
             "source": self.source,
             "z_offset_mm": self.z_offset_mm,
-            "strokes": [s.to_dict() for s in self.strokes],
-            "junctions": [j.to_dict() for j in self.junctions],
-            "elongation_px": [[sid, e, round(v, 4)] for (sid, e), v in sorted(self.elongation_px.items())],
+            "strokes": [s.to_dict(exact) for s in self.strokes],
+            "junctions": [j.to_dict(exact) for j in self.junctions],
+            "elongation_px": [[sid, e, float(v) if exact else round(v, 4)]
+                              for (sid, e), v in sorted(self.elongation_px.items())],
             "pen_up_px": round(self.pen_up_px(), 3),
             "meta": self.meta,
         }

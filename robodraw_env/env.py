@@ -275,7 +275,7 @@ class RoboDrawEnv(gym.Env):
         """
         ep = self.episode
         return {
-            "plan": ep.plan.to_dict(),
+            "plan": ep.plan.to_dict(exact=True),
             "executions": ep.executions,
             "quality": ep.quality,
             "rng_state": self.np_random.bit_generator.state,

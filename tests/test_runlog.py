@@ -90,3 +90,35 @@ def test_a_resumed_run_of_a_memoryful_policy_is_the_uninterrupted_run(tmp_path, 
     ref_actions = [json.loads(x).get("action") for x in
                    (tmp_path / "ref" / "log.jsonl").read_text().splitlines()]
     assert actions == ref_actions
+
+
+@pytest.mark.parametrize("name", ["rule", "proportional", "ilc",
+                                  "agents/learned/models/slot_ppo.zip"])
+def test_resume_after_every_execution_is_the_uninterrupted_run(tmp_path, small_drawing, name):
+    """Every shipped policy, two seeds, the run killed after each execution in turn and
+    resumed: the same depths, figures and actions as the run that was never interrupted."""
+    from agents.policy import make_policy
+
+    for seed in (0, 1):
+        env = _env()
+        ref = run_logged(env, make_policy(name, env), small_drawing, tmp_path / f"ref{seed}",
+                         seed=seed)
+        ref_lines = (tmp_path / f"ref{seed}" / "log.jsonl").read_text().splitlines()
+        ref_actions = [json.loads(x).get("action") for x in ref_lines]
+        for k in range(1, ref["iterations"]):
+            def crash_after(info, k=k):
+                if info["executions"] == k:
+                    raise Crash
+
+            run_dir = tmp_path / f"run{seed}_{k}"
+            env = _env()
+            with pytest.raises(Crash):
+                run_logged(env, make_policy(name, env), small_drawing, run_dir, seed=seed,
+                           progress=crash_after)
+            env = _env()
+            out = run_logged(env, make_policy(name, env), small_drawing, run_dir, seed=seed,
+                             resume=True)
+            assert out["per_iteration"] == ref["per_iteration"], (name, seed, k)
+            actions = [json.loads(x).get("action")
+                       for x in (run_dir / "log.jsonl").read_text().splitlines()]
+            assert actions == ref_actions, (name, seed, k)

@@ -122,3 +122,57 @@ def test_resume_after_every_execution_is_the_uninterrupted_run(tmp_path, small_d
             actions = [json.loads(x).get("action")
                        for x in (run_dir / "log.jsonl").read_text().splitlines()]
             assert actions == ref_actions, (name, seed, k)
+
+
+class _FailsAt:
+    """The env's own simulator, but execution ``at`` (1-based, counted by this object) is
+    aborted as a robot's would be: nothing drawn, a reason given."""
+
+    def __init__(self, inner, at: int) -> None:
+        self.inner, self.at, self.n = inner, at, 0
+
+    def reset(self, rng):
+        self.inner.reset(rng)
+
+    def execute(self, plan, rng):
+        from robodraw_env.executor import Execution
+
+        self.n += 1
+        ex = self.inner.execute(plan, rng)
+        if self.n == self.at:
+            return Execution(captured=ex.captured, layout=ex.layout, aborted=True,
+                             reason="controller: ALARM:1 (hard limit)", ink=ex.ink,
+                             H_true=ex.H_true)
+        return ex
+
+    def close(self):
+        self.inner.close()
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+
+@pytest.mark.parametrize("at", [1, 3])
+def test_an_aborted_execution_is_kept_and_never_acted_on(tmp_path, small_drawing, at):
+    """A fault in execution ``at`` ends the run there; a resume keeps its files under its own
+    index and continues from the last execution that was assessed (the preliminary scheme
+    when it was the first): no correction is computed from the aborted one."""
+    env = _env()
+    env.unwrapped._executor = _FailsAt(env.unwrapped.executor, at)
+    out = run_logged(env, RulePolicy(), small_drawing, tmp_path / "r", seed=2)
+    assert out["iterations"] == at and "aborted" in out["reason"]
+    faulted = tmp_path / "r" / f"iter_{at:02d}" / "assessment.json"
+    before = faulted.read_bytes()
+    ref = run_logged(_env(), RulePolicy(), small_drawing, tmp_path / "ref", seed=2)
+
+    resumed = run_logged(_env(), RulePolicy(), small_drawing, tmp_path / "r", seed=2, resume=True)
+    lines = [json.loads(x) for x in (tmp_path / "r" / "log.jsonl").read_text().splitlines()]
+    assert [x["index"] for x in lines] == list(range(1, len(lines) + 1))
+    assert faulted.read_bytes() == before  # the faulted execution's record survives
+    assert "aborted" in lines[at - 1] and all("aborted" not in x for x in lines[at:])
+    # after the aborted one the run goes on as if it had not happened: the same depths as
+    # the run without the fault, from the execution before it
+    z_after = [x["z_mm"] for x in lines[at:]]
+    z_ref = [x["z_mm"] for x in json.loads(json.dumps(ref["per_iteration"]))][at - 1:]
+    assert z_after == z_ref[:len(z_after)]
+    assert resumed["iterations"] == len(lines)

@@ -24,22 +24,30 @@ def run_logged(env: Any, policy: Policy, drawing: Drawing, run_dir: str | Path, 
     """Run until accepted or truncated, writing every execution to ``run_dir`` as it finishes.
 
     With ``resume``, an interrupted run in ``run_dir`` continues after its last complete
-    execution (same seed and drawing; nothing finished is executed again).
+    execution (same seed and drawing; nothing finished is executed again). An aborted
+    execution is never acted on: the run resumes from the last execution that was assessed
+    (or from the preliminary scheme), and the executions after it are numbered past the
+    aborted ones, whose files are kept.
     """
     log = RunLog(run_dir)
     u = env.unwrapped
     policy.reset()
     state = None
+    offset = 0  # run index − env count: the aborted executions a resume steps over
     if resume:
         old = log.meta()
         if int(old.get("seed", seed)) != seed:
             raise InputError(f"{run_dir}: was started with --seed {old.get('seed')}, not {seed}")
         state = log.resume_state()
+        offset = log.index_offset()
     if state is None:
-        log.start({"seed": seed, "drawing": drawing.source, **(meta or {}),
-                   "env_config": asdict(u.config)}, drawing.ink)
+        if offset == 0:
+            log.start({"seed": seed, "drawing": drawing.source, **(meta or {}),
+                       "env_config": asdict(u.config)}, drawing.ink)
+        # (after an aborted first execution the run starts again from the preliminary
+        # scheme; the aborted one keeps its index and files)
         obs, info = env.reset(seed=seed, options={"drawing": drawing})
-        log.record(info["executions"], env, info, None, _policy_state(policy))
+        log.record(info["executions"] + offset, env, info, None, _policy_state(policy))
     else:
         obs, info = env.reset(seed=seed, options={"drawing": drawing, "resume": state})
         if state.get("policy") is not None and hasattr(policy, "set_state"):
@@ -48,13 +56,13 @@ def run_logged(env: Any, policy: Policy, drawing: Drawing, run_dir: str | Path, 
         progress(info)
     if state is None:  # the first execution may end the run: accepted, aborted, budget 1
         terminated, truncated = bool(info.get("terminated")), bool(info.get("truncated"))
-    else:
+    else:  # resumed after the last assessed execution (the aborted ones after it are skipped)
         terminated = log.entries()[-1].get("reason") == "accepted"
         truncated = info["executions"] >= u.config.max_iterations
     while not (terminated or truncated):
         action = policy.predict(obs, deterministic=True)
         obs, _, terminated, truncated, info = env.step(action)
-        log.record(info["executions"], env, info, action, _policy_state(policy))
+        log.record(info["executions"] + offset, env, info, action, _policy_state(policy))
         if progress:
             progress(info)
     entries = log.entries()

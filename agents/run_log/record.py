@@ -90,6 +90,7 @@ class RunLog:
         os.replace(tmp, final)
         line = {k: v for k, v in info.items() if k not in ("assessment", "rectification")}
         line["index"] = index
+        line["log_offset"] = index - int(info.get("executions", index))
         if action is not None:
             line["action"] = np.asarray(action).round(4).tolist()
         with open(self.dir / "log.jsonl", "a", encoding="utf-8") as fh:
@@ -123,12 +124,31 @@ class RunLog:
                 out.append(e)
         return out
 
-    def resume_state(self) -> dict[str, Any] | None:
-        """The env state after the last complete execution, with its rectified ink."""
+    def _last_assessed(self, entries: list[dict[str, Any]]) -> int | None:
+        """Position in ``entries`` of the last execution that ran to its end (an aborted one
+        has no assessment a policy may act on)."""
+        for k in range(len(entries) - 1, -1, -1):
+            if not entries[k].get("aborted"):
+                return k
+        return None
+
+    def index_offset(self) -> int:
+        """How far the run's execution index is ahead of the env's own count on resume: every
+        aborted execution keeps its own index (and files), but the env resumes from the last
+        one that was assessed, so the executions after it are numbered past the aborted ones."""
         entries = self.entries()
-        if not entries:
+        k = self._last_assessed(entries)
+        base = int(entries[k].get("log_offset", 0)) if k is not None else 0
+        return base + len(entries) - (k + 1 if k is not None else 0)
+
+    def resume_state(self) -> dict[str, Any] | None:
+        """The env state after the last complete execution that was assessed, with its
+        rectified ink (None: there is none — the run starts again from the preliminary scheme)."""
+        entries = self.entries()
+        k = self._last_assessed(entries)
+        if k is None:
             return None
-        d = self.dir / f"iter_{int(entries[-1]['index']):02d}"
+        d = self.dir / f"iter_{int(entries[k]['index']):02d}"
         state = json.loads((d / "state.json").read_text())
         rect = cv2.imread(str(d / "rectified.png"), cv2.IMREAD_GRAYSCALE)
         if rect is None:

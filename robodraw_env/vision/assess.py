@@ -143,14 +143,22 @@ class Assessment:
 _RING = ((-1, -1), (-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1))
 
 
+def _ring_crossings(padded: np.ndarray, ring: list[tuple[int, int]], shape: tuple[int, int]
+                    ) -> np.ndarray:
+    """Per position, the 0 → 1 transitions going once round ``ring`` (offsets into
+    ``padded``, in order): the number of branches leaving there."""
+    h, w = shape
+    vals = [padded[dy:dy + h, dx:dx + w] for dy, dx in ring]
+    out = np.zeros((h, w), np.uint8)
+    for a, b in zip(vals, vals[1:] + vals[:1]):
+        out += (a == 0) & (b == 1)
+    return out
+
+
 def branch_points(skel: np.ndarray) -> np.ndarray:
     """Bool map of skeleton pixels where ≥ 3 branches leave (crossing number of the 8-ring)."""
     s = np.pad(skel.astype(np.uint8), 1)
-    h, w = skel.shape
-    ring = [s[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] for dy, dx in _RING]
-    crossings = np.zeros((h, w), np.uint8)
-    for a, b in zip(ring, ring[1:] + ring[:1]):
-        crossings += (a == 0) & (b == 1)
+    crossings = _ring_crossings(s, [(1 + dy, 1 + dx) for dy, dx in _RING], skel.shape)
     # a pixel with many neighbours but few crossings is a blob corner, not a branch ...
     out = skel & (crossings >= 3)
     # ... except where four arms meet in a 2 × 2 block of skeleton (a thick X thins to one):
@@ -162,11 +170,7 @@ def branch_points(skel: np.ndarray) -> np.ndarray:
         ring12 = ((0, 0), (0, 1), (0, 2), (0, 3), (1, 3), (2, 3), (3, 3), (3, 2), (3, 1),
                   (3, 0), (2, 0), (1, 0))
         # block at (y, x) covers skel[y:y+2, x:x+2]; its ring starts at p2 offset (y+1, x+1)
-        hb, wb = block.shape
-        vals = [p2[1 + dy:1 + dy + hb, 1 + dx:1 + dx + wb] for dy, dx in ring12]
-        cross = np.zeros((hb, wb), np.uint8)
-        for a, c in zip(vals, vals[1:] + vals[:1]):
-            cross += (a == 0) & (c == 1)
+        cross = _ring_crossings(p2, [(1 + dy, 1 + dx) for dy, dx in ring12], block.shape)
         hit = block & (cross >= 3)
         if hit.any():
             ys, xs = np.nonzero(hit)

@@ -17,6 +17,7 @@ itself: it stops and tells the operator to re-home.
 from __future__ import annotations
 
 import contextlib
+import os
 import sys
 import time
 from collections.abc import Callable
@@ -363,8 +364,15 @@ class HardwareExecutor:
         return Execution(captured=captured, layout=layout, aborted=True, reason=reason, info=info)
 
     def _lift_clause_gone(self) -> str:
-        return (f"; COULD NOT LIFT THE BRUSH: serial port {self.driver.port} is gone "
-                "(the brush may still be down: check the robot)")
+        """The connection is lost: say whether the device vanished (cable, USB) or is still
+        there with a controller that stopped answering (crashed, reset, powered off)."""
+        port = self.driver.port
+        if port and os.path.exists(port):
+            where = (f"the controller on serial port {port} stopped answering (the port is "
+                     "still there: crashed, reset or powered off?)")
+        else:
+            where = f"serial port {port} is gone"
+        return f"; COULD NOT LIFT THE BRUSH: {where} (the brush may still be down: check the robot)"
 
     def _after_stop(self) -> str:
         """Stop the machine where it is (hold, then reset), then lift when the policy allows."""

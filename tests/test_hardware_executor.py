@@ -352,3 +352,15 @@ def test_a_second_session_appends_to_the_wire_log_and_keeps_the_first(tmp_path: 
     resumed.end()
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.name in before} == before
     assert read_transcript(tmp_path / "execution_001.serial.jsonl")[0]["text"] == "G0 Z5"
+
+
+def test_a_lost_connection_says_whether_the_port_vanished_or_the_controller_went_silent(tmp_path):
+    from hardware.hardware_executor import HardwareExecutor
+    from tests.hardware_helpers import profile_for
+
+    still_there = tmp_path / "ttyFAKE"
+    still_there.write_text("")
+    ex = HardwareExecutor(profile_for(str(still_there)))
+    assert "stopped answering" in ex._lift_clause_gone() and "is gone" not in ex._lift_clause_gone()
+    ex2 = HardwareExecutor(profile_for(str(tmp_path / "ttyNONE")))
+    assert "is gone" in ex2._lift_clause_gone() and "BRUSH" in ex2._lift_clause_gone()

@@ -142,3 +142,59 @@ def test_ilc_on_the_faithful_task_runs_on_the_emulator_and_its_corrections_reach
 
     dist, _ = cKDTree(first[:, :2]).query(third[:, :2])
     assert np.median(dist) > 0.2  # mm
+
+
+def test_a_fault_in_execution_1_ends_the_run_and_a_resume_on_a_fresh_controller_completes(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A limit alarm in execution 1 of a 2-execution run: exit status 3, one (aborted)
+    execution in the run directory, its wire transcript kept; a fresh controller and
+    ``--resume`` draw the preliminary scheme again as execution 2 and go on to the budget,
+    leaving execution 1's files as they were."""
+    import gymnasium as gym
+
+    import robodraw_env  # noqa: F401
+    from hardware.emulator import Faults
+    from hardware.hardware_executor import HardwareExecutor
+    from hardware.profile import load_profile
+    from hardware.sheet import render_sheet
+    from robodraw_env.corpus import bundled_drawing_path, load_image_drawing
+
+    frames, wire, run = tmp_path / "frames", tmp_path / "wire", tmp_path / "run"
+    frames.mkdir()
+
+    def profile(port: str) -> Path:
+        p = tmp_path / "robot.yaml"
+        p.write_text(f"serial: {{port: {port}, reply_timeout_s: 1.0, connect_timeout_s: 0.5}}\n"
+                     f"camera: {{kind: folder, source: {frames}}}\nlog_dir: {wire}\n")
+        return p
+
+    d = load_image_drawing(bundled_drawing_path("tiger"))
+    probe = gym.make("robodraw/Draw-v0").unwrapped
+    layout = HardwareExecutor(load_profile(profile("/dev/null"))).layout_for(probe.plan_for(d))
+    probe.close()
+    thin = cv2.erode(d.ink.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0  # never accepted
+    for k in range(4):  # the camera's photo of each execution's sheet
+        cv2.imwrite(str(frames / f"f{k:03d}.png"), render_sheet(layout, ink=thin))
+    args = ["run", "tiger", "--backend", "hardware", "--out", str(run), "--max-iterations", "2"]
+    with emulator(faults=Faults(alarm_at_motion=3, alarm_code=1)) as emu:
+        code = main([*args, "--hardware-profile", str(profile(emu.port))])
+    err = capsys.readouterr().err
+    assert code == 3, err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("robodraw run: execution 1 aborted: controller:") and "ALARM:1" in last
+    assert "may still be down" in last  # a hard limit is not unlocked: the brush stays put
+    lines = [json.loads(x) for x in (run / "log.jsonl").read_text().splitlines()]
+    assert [x["index"] for x in lines] == [1] and "aborted" in lines[0]
+    first = {p.name: p.read_bytes() for p in wire.glob("execution_001.*")}
+    assert set(first) == {"execution_001.nc", "execution_001.serial.jsonl"}
+
+    with emulator() as emu:
+        code = main([*args, "--hardware-profile", str(profile(emu.port)), "--resume"])
+    err = capsys.readouterr().err
+    lines = [json.loads(x) for x in (run / "log.jsonl").read_text().splitlines()]
+    assert [x["index"] for x in lines] == [1, 2, 3], err
+    assert "aborted" in lines[0] and not any("aborted" in x for x in lines[1:])
+    assert lines[1]["z_mm"] == lines[0]["z_mm"]  # the preliminary scheme again, not a correction
+    assert {p.name: p.read_bytes() for p in wire.glob("execution_001.*")} == first
+    assert sorted(p.name for p in wire.glob("execution_*.nc")) == [
+        "execution_001.nc", "execution_002.nc", "execution_003.nc"]

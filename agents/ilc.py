@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.obs import glob, node_col, stroke_col, stroke_stations
+from agents.obs import gap_elongation, glob, stroke_col, stroke_stations
 from agents.proportional import DEFAULT_CALIBRATION, load_calibration
 from robodraw_env.observation import END_SCALE_MM, TARGET_WIDTH_SCALE_MM, stations_of
 
@@ -222,11 +222,8 @@ class ILCPolicy:
 
     def _dl(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         """Δl per node slot (action units): the measured gap, learned with ``gain_gap``."""
-        present = node_col(obs, "present") > 0.5
-        bad = node_col(obs, "ok") < 1.0 - 1e-6
-        gap_px = node_col(obs, "gap") * 2.0 * self.dl_max_px
-        dl = np.maximum(self.gain_gap * gap_px + self.gap_margin_px, self.min_dl_px)
-        return np.where(present & bad, dl / self.dl_max_px, 0.0)
+        return gap_elongation(obs, self.dl_max_px, self.gap_margin_px, self.min_dl_px,
+                              self.gain_gap)
 
     def _end_updates(self, obs: dict[str, np.ndarray], dl: np.ndarray) -> np.ndarray:
         """Free ends, from the per-stroke table: an end past the target's tip is shortened

@@ -50,3 +50,14 @@ def with_stroke_tail(action: np.ndarray, obs: dict[str, np.ndarray]) -> np.ndarr
     table = np.asarray(obs["strokes"])
     tail = np.zeros(table.shape[0] * (1 + stations_of(table.shape[1])), action.dtype)
     return np.concatenate([action, tail])
+
+
+def gap_elongation(obs: dict[str, np.ndarray], dl_max_px: float, margin_px: float,
+                   min_px: float, gain: float = 1.0) -> np.ndarray:
+    """Δl per node slot in action units: ``gain`` × the measured gap + ``margin_px`` (at
+    least ``min_px``) at every present node that is open or uncovered, 0 elsewhere."""
+    present = node_col(obs, "present") > 0.5
+    bad = node_col(obs, "ok") < 1.0 - 1e-6
+    gap_px = node_col(obs, "gap") * 2.0 * dl_max_px
+    dl = np.maximum(gain * gap_px + margin_px, min_px)
+    return np.where(present & bad, dl / dl_max_px, 0.0)

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.obs import glob, node_col, with_stroke_tail
+from agents.obs import gap_elongation, glob, with_stroke_tail
 from configs import CONFIG_DIR
 from robodraw_core.errors import InputError
 from robodraw_env.env import TARGET_WIDTH_SCALE_MM
@@ -121,9 +121,5 @@ class ProportionalPolicy:
         n = obs["nodes"].shape[0]
         action = np.zeros(1 + n, np.float32)
         action[0] = self._dz(obs) / self.dz_max_mm
-        present = node_col(obs, "present") > 0.5
-        bad = node_col(obs, "ok") < 1.0 - 1e-6
-        gap_px = node_col(obs, "gap") * 2.0 * self.dl_max_px
-        dl = np.maximum(gap_px + self.gap_margin_px, self.min_dl_px)
-        action[1:][present & bad] = (dl / self.dl_max_px)[present & bad]
+        action[1:] = gap_elongation(obs, self.dl_max_px, self.gap_margin_px, self.min_dl_px)
         return with_stroke_tail(np.clip(action, -1.0, 1.0), obs)

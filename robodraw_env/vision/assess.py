@@ -26,6 +26,8 @@ from robodraw_env.vision.strokes import (
     StrokeMeasure,
     StrokeMeasureConfig,
     measure_strokes,
+    resample_polyline,
+    sample_mask,
 )
 
 EndKey = tuple[int, str]
@@ -313,39 +315,17 @@ def _junction_connected(executed: np.ndarray, skel: np.ndarray, dense: dict[int,
 
 # --- stroke ends ------------------------------------------------------------------------------
 
-def _sample(mask: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    h, w = mask.shape
-    xi = np.clip(np.rint(pts[:, 0]).astype(int), 0, w - 1)
-    yi = np.clip(np.rint(pts[:, 1]).astype(int), 0, h - 1)
-    ok = (pts[:, 0] > -0.5) & (pts[:, 0] < w - 0.5) & (pts[:, 1] > -0.5) & (pts[:, 1] < h - 0.5)
-    return mask[yi, xi] & ok
-
-
-def _resample(poly: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
-    """Points every ``step`` px along ``poly`` and their arc length from its start."""
-    if len(poly) < 2:
-        return poly.copy(), np.zeros(len(poly))
-    seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
-    cum = np.r_[0.0, np.cumsum(seg)]
-    if cum[-1] <= 0:
-        return poly[:1].copy(), np.zeros(1)
-    s = np.arange(0.0, cum[-1] + 1e-9, step)
-    x = np.interp(s, cum, poly[:, 0])
-    y = np.interp(s, cum, poly[:, 1])
-    return np.stack([x, y], 1), s
-
-
 def _junction_end_gap(executed: np.ndarray, stroke: Stroke, which: str, reach: float) -> float:
     """How far (px, along the stroke) this end's own ink stops short of the ink it should
     join: walking inward from the junction, the length of the first run without executed ink
     (0 when the ink is continuous, or when the end never leaves the other strokes' ink)."""
     inward = stroke.points if which == "start" else stroke.points[::-1]
-    path, s = _resample(inward, 0.5)
+    path, s = resample_polyline(inward, 0.5)
     keep = s <= reach
     path, s = path[keep], s[keep]
     if len(path) < 2:
         return 0.0
-    on = _sample(executed, path)
+    on = sample_mask(executed, path)
     off = np.flatnonzero(~on)
     if len(off) == 0:
         return 0.0
@@ -362,13 +342,13 @@ def _end_gap(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: st
     e = stroke.start if which == "start" else stroke.end
     t = stroke.outward_tangent(which)
     ray = e[None] + np.arange(0.0, max_reach, 0.5)[:, None] * t[None]
-    on = _sample(target, ray)
+    on = sample_mask(target, ray)
     # the tip: last target-ink sample of the first run along the outward ray
     k = int(np.argmin(on)) if not on.all() else len(on)
     tip = ray[max(k - 1, 0)]
     inward = stroke.points if which == "start" else stroke.points[::-1]
-    path, s = _resample(np.vstack([tip[None], inward]), 0.5)
-    hit = np.nonzero(_sample(executed, path))[0]
+    path, s = resample_polyline(np.vstack([tip[None], inward]), 0.5)
+    hit = np.nonzero(sample_mask(executed, path))[0]
     if len(hit) == 0:
         return float(s[-1]) if len(s) else 0.0
     return float(s[hit[0]])
@@ -406,7 +386,7 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
     skel = _skeleton(ex) if n_ex else np.zeros_like(ex)
     width_px = _widths(ex, skel)
     half = 0.5 * max(width_px, info.width_px)
-    dense = {s.id: _resample(s.points, 0.5)[0] for s in plan.strokes}
+    dense = {s.id: resample_polyline(s.points, 0.5)[0] for s in plan.strokes}
     connected = {j.id: _junction_connected(ex, skel, dense, j, cfg, half, tg)
                  for j in plan.junctions if j.kind == "junction"}
 

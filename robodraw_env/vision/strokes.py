@@ -87,7 +87,7 @@ class EndError:
         return self.over_px if self.over_px > 0 else -self.short_px
 
 
-def _sample(mask: np.ndarray, pts: np.ndarray) -> np.ndarray:
+def sample_mask(mask: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """``mask`` at the nearest pixel of each point (0 / False outside the image)."""
     h, w = mask.shape
     x, y = pts[..., 0], pts[..., 1]
@@ -118,14 +118,15 @@ def _central_runs(ink: np.ndarray, offsets: np.ndarray
     return found, centre, width, clipped
 
 
-def _resample(points: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray, float]:
-    s = arc_length(points)
-    total = float(s[-1]) if len(s) else 0.0
-    if total <= 0:
-        return points[:1].copy(), np.zeros(1), 0.0
-    t = np.arange(0.0, total + 1e-9, step)
-    pts = np.stack([np.interp(t, s, points[:, 0]), np.interp(t, s, points[:, 1])], 1)
-    return pts, t, total
+def resample_polyline(poly: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points every ``step`` px along ``poly`` and their arc length from its start."""
+    if len(poly) < 2:
+        return poly.copy(), np.zeros(len(poly))
+    cum = arc_length(poly)
+    if cum[-1] <= 0:
+        return poly[:1].copy(), np.zeros(1)
+    s = np.arange(0.0, cum[-1] + 1e-9, step)
+    return np.stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])], 1), s
 
 
 def measure_stroke(combined: np.ndarray, stroke: Stroke, target_width_px: float,
@@ -134,7 +135,9 @@ def measure_stroke(combined: np.ndarray, stroke: Stroke, target_width_px: float,
     """Cross-sections of one stroke. ``combined`` is uint8, bit 0 the target's ink and bit 1
     the execution's; ``avoid`` (n, 3) the junction centres and radii to skip."""
     k = cfg.stations
-    pts, s, total = _resample(np.asarray(stroke.points, float), ALONG_STEP_PX)
+    points = np.asarray(stroke.points, float)
+    pts, s = resample_polyline(points, ALONG_STEP_PX)
+    total = float(arc_length(points)[-1])
     empty = StrokeMeasure(stroke.id, total, 0, 0.0, 0.0, 0.0, np.full(k, np.nan), 0.0, 0.0)
     if total < 2.0 or len(pts) < 3:
         return empty
@@ -143,7 +146,7 @@ def measure_stroke(combined: np.ndarray, stroke: Stroke, target_width_px: float,
     half_range = 0.5 * wt + cfg.search_mm * px_per_mm
     offsets = np.arange(-half_range, half_range + 1e-9, ACROSS_STEP_PX)
     grid = pts[:, None, :] + offsets[None, :, None] * normals[:, None, :]
-    both = _sample(combined, grid)  # one gather for both masks: bit 0 target, bit 1 executed
+    both = sample_mask(combined, grid)  # one gather for both masks: bit 0 target, bit 1 executed
     t_found, t_centre, t_width, t_clip = _central_runs((both & 1) > 0, offsets)
     e_found, e_centre, e_width, e_clip = _central_runs((both & 2) > 0, offsets)
     cap = 0.5 * wt + 1.0
@@ -195,7 +198,7 @@ def _corridor(mask: np.ndarray, path: np.ndarray, normals: np.ndarray, half: flo
     """Whether ``mask`` has ink on the section of ±``half`` px across each path point."""
     offs = np.arange(-half, half + 1e-9, ACROSS_STEP_PX)
     grid = path[:, None, :] + offs[None, :, None] * normals[:, None, :]
-    return _sample(mask, grid).any(axis=1)
+    return sample_mask(mask, grid).any(axis=1)
 
 
 def end_error(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: str,
@@ -226,7 +229,7 @@ def end_error(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: s
         return EndError(short_px=0.0, over_px=max(0.0, float(steps[i0 + stop - 1]) - tip))
     # short of it: from the tip inward along the stroke to the first executed ink
     inward = stroke.points if which == "start" else stroke.points[::-1]
-    path, _, _ = _resample(np.vstack([(e + tip * t)[None], inward]), 0.5)
+    path, _ = resample_polyline(np.vstack([(e + tip * t)[None], inward]), 0.5)
     if len(path) < 2:
         return EndError(short_px=0.0, over_px=0.0)
     on_e = _corridor(executed, path, path_normals(path, span_px=max(3.0, 0.75 * wt)), 0.5 * wt)

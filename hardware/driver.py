@@ -205,7 +205,7 @@ class GrblDriver:
             st = self._wait_state(lambda s: s.state not in ("Run", "Jog", "Home"),
                                   self.reply_timeout_s * 6, "the controller to finish its motion")
             self.drain()
-        self._command("")  # an empty line clears grblHAL's held error; its ok proves the 1:1 sync
+        self._command("")  # clears grblHAL's held error (clear_error); its reply proves the 1:1 sync
         if st.state in ("Idle", "Alarm"):
             self.read_build()
         else:
@@ -634,6 +634,16 @@ class GrblDriver:
         self.drain(quiet_s=0.1)
         new = self.alarms[n_alarms:]
         return new[-1] if new else 0
+
+    def clear_error(self) -> Reply:
+        """Clear grblHAL's held error: after ``error:N`` (its default ``COMPATIBILITY_LEVEL``
+        0) every G-code line is answered with the same error until an empty line, a ``$``
+        command or a reset. An empty line is the way that changes no state (grbl 1.1, which
+        holds no error, answers it ``ok`` too). Raises what :meth:`send` raises."""
+        reply = self._command("")
+        if reply.kind != "ok":
+            raise ControllerError(self.port, "(empty line)", reply.text, self._meaning(reply))
+        return reply
 
     def unlock(self) -> None:
         self.send("$X")

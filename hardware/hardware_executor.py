@@ -342,6 +342,7 @@ class HardwareExecutor:
             try:
                 st = self.driver.status()
                 if st.idle:
+                    self.driver.clear_error()  # a line refused earlier must not refuse the lift
                     self.driver.send(lift_line(self.profile))
                     self.driver.wait_idle(30.0, "the brush to lift")
             except HardwareError as exc:
@@ -425,6 +426,7 @@ class HardwareExecutor:
         if not d.is_open:
             return self._lift_clause_gone()
         try:
+            d.clear_error()  # a held error:N would refuse the lift too
             d.send(lift_line(self.profile))
             st = d.wait_idle(30.0, "the brush to lift")
             clause = f"; brush lifted to Z {st.mpos[2]:g} ({st.text})"

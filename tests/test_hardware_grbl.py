@@ -209,6 +209,39 @@ def test_controller_error_mid_program_is_cleared_before_the_lift(tmp_path: Path)
         ex.close()
 
 
+def test_error_22_is_held_and_the_lift_on_close_clears_it_first(tmp_path: Path) -> None:
+    # the direct API: a raw G1 without F is refused before it reaches the controller; sent
+    # anyway (the envelope bypassed), grblHAL answers error:22 and holds it for every later
+    # G-code line, the lift included, until an empty line: close() must clear it to lift
+    from hardware.faults import SafetyError
+
+    with emulator() as emu:
+        ex = _executor(emu, tmp_path)
+        ex.connect()
+        drv = ex.driver
+        drv.send("G53 G0 X100 Y100")
+        drv.send("G53 G1 Z-1 F300")  # the brush down on the paper
+        drv.wait_idle(10.0)
+        drv.envelope.reset_modal()  # as after a reset: no feed rate known to the check
+        n = len(emu.log)
+        with pytest.raises(SafetyError, match="without a feed rate"):
+            drv.send("G1 X120")
+        assert len(emu.log) == n  # nothing was written
+        envelope, drv.envelope = drv.envelope, None
+        emu.machine.modal.feed = 0.0  # a controller that never had an F word (power-up)
+        with pytest.raises(ControllerError, match=r"error:22"):
+            drv.send("G1 X120")
+        with pytest.raises(ControllerError, match=r"error:22"):
+            drv.send("G0 Z5")  # held: a good line gets the same error
+        assert emu.position[2] == -1.0
+        drv.envelope = envelope
+        ex.close()
+        assert ex.close_warning == ""
+        assert emu.position[2] == ex.profile.motion.pen_up_z_mm  # lifted after all
+        i = max(k for k, ln in enumerate(emu.log) if ln == "G0 Z5")
+        assert emu.log[i + 1] == "" and emu.log[i + 2].startswith("G53 G0 Z")  # cleared, then lifted
+
+
 def test_reset_in_motion_raises_alarm_3_and_is_not_unlocked(tmp_path: Path) -> None:
     with emulator(time_scale=0.05) as emu:
         ex = _executor(emu, tmp_path)

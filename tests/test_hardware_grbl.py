@@ -70,6 +70,40 @@ def test_late_m2_ok_is_waited_for_while_the_machine_runs(tmp_path: Path) -> None
         ex.close()
 
 
+def test_an_early_ok_to_m2_is_not_taken_for_the_end_of_the_motion(tmp_path: Path) -> None:
+    # firmware that answers M2 at once: the last ok arrives while the machine still moves, so
+    # only the status reports can tell when it is done (Idle with an empty planner)
+    lines = [f"G1 X{10 + 5 * (k % 2)} Y{5 + k} F600" for k in range(12)] + ["M2"]
+    with emulator(time_scale=0.05, planner_blocks=100, program_end_waits=False) as emu, \
+            GrblDriver(emu.port, reply_timeout_s=0.5, connect_timeout_s=0.5) as drv:
+        drv.stream(lines, deadline=time.monotonic() + 30)
+        assert emu.state == "Run" and emu.planned > 0  # every ok is in, the motion is not done
+        st = drv.wait_idle(30.0)
+        assert (emu.state, emu.planned) == ("Idle", 0) and st.idle
+        assert emu.position[:2] == (15.0, 16.0)
+
+    with emulator(time_scale=0.06, planner_blocks=100, program_end_waits=False) as emu:
+        ex = _executor(emu, tmp_path)
+        seen: list[tuple[str, int]] = []
+        capture = ex.camera.capture
+
+        def watching() -> np.ndarray:
+            seen.append((emu.state, emu.planned))
+            return capture()
+
+        ex.camera.capture = watching  # type: ignore[method-assign]
+        ex.reset(RNG)
+        result = ex.execute(small_plan(n_strokes=4), RNG)
+        assert not result.aborted, result.reason
+        got_m2 = next(t for t, ln in emu.received_at if ln.startswith("M2"))
+        ok_m2 = next(t for t, ln in emu.sent_at if t >= got_m2 and ln == "ok")
+        assert any(t > ok_m2 and ln.startswith("<Run") for t, ln in emu.sent_at)  # still moving
+        assert seen == [("Idle", 0)]  # the picture waited for the machine
+        assert (emu.state, emu.planned) == ("Idle", 0) and result.info["final_state"] == "Idle"
+        assert emu.position[2] == ex.profile.motion.pen_up_z_mm
+        ex.close()
+
+
 def test_planner_fills_and_bf_tells_when_it_is_empty() -> None:
     lines = [f"G1 X{10 + (k % 20):d} Y{5 + k % 7:d} F3000" for k in range(60)]
     with emulator(time_scale=0.05, planner_blocks=15, rx_buffer_bytes=128) as emu, \

@@ -10,7 +10,9 @@ does, point by point as grblHAL's core does it (``protocol.c``, ``gcode.c``, ``p
 * **motion timing**: every block takes the time of a rest-to-rest trapezoid at its feed
   (G0: the ``$110``+ max rates) and the ``$120``+ accelerations, scaled by ``time_scale``
   (1.0 = real time); ``M2``/``M30`` and ``G4`` wait for the planner to empty before their
-  ``ok`` (so the ``ok`` to ``M2`` comes as late as the remaining motion);
+  ``ok`` (so the ``ok`` to ``M2`` comes as late as the remaining motion;
+  ``program_end_waits=False`` answers it at once while the motion goes on, as some firmware
+  does);
 * states ``Idle``/``Run``/``Hold:1`` (decelerating)/``Hold:0``/``Alarm``/``Home``; ``!``
   holds, ``~`` resumes, ``?`` answers ``<State|MPos:…|Bf:free,rx|FS:…|WCO:…>`` (``WPos`` when
   ``$10`` bit 0 is clear; ``WCO`` only every 10th report when idle, 30th when busy, or

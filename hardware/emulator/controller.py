@@ -37,10 +37,11 @@ class ProtocolEmulator:
                  start: Pos = (0.0, 0.0, 10.0, 0.0, 0.0), faults: Faults | None = None,
                  banner: bool = True, rx_buffer_bytes: int = 128, axes: str | None = None,
                  flavour: Flavour = "grblhal", planner_blocks: int = 35, time_scale: float = 1.0,
-                 settings: dict[int, float] | None = None, status_mask: int | None = None) -> None:
+                 settings: dict[int, float] | None = None, status_mask: int | None = None,
+                 program_end_waits: bool = True) -> None:
         limits = limits or SoftLimits()
         axes = (axes or ("XYZAB" if flavour == "grblhal" else "XYZ")).upper()  # grbl 1.1: 3 axes
-        self.build = Build(axes, flavour, limits, float(time_scale))
+        self.build = Build(axes, flavour, limits, float(time_scale), program_end_waits)
         self.faults = faults or Faults()
         values = default_settings(axes, limits)
         if status_mask is not None:

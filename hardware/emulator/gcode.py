@@ -68,7 +68,8 @@ class GcodeInterpreter:
         err = self._invalid(codes, words)
         if err:
             return err
-        if any(c in SYNC for c in codes) and (len(self.planner) or self.machine.state != "Idle"):
+        sync = SYNC if self.build.program_end_waits else SYNC - {"M2", "M30"}
+        if any(c in sync for c in codes) and (len(self.planner) or self.machine.state != "Idle"):
             return WAIT  # protocol_buffer_synchronize(): wait for all motion to finish
         if "G4" in codes:
             return self._dwell(words, cur, now)

@@ -53,6 +53,11 @@ class Build:
     limits: SoftLimits
     time_scale: float
     """Machine seconds → wall seconds (1.0 = real time, 0 = motion completes at once)."""
+    program_end_waits: bool = True
+    """``M2``/``M30`` wait for the planner to empty before their ``ok`` (grbl, grblHAL: a
+    ``protocol_buffer_synchronize``). False: answered as soon as parsed while the queued
+    motion goes on, as some firmware does, so an ``ok`` to the last line says nothing about
+    the machine being done."""
 
     @property
     def banner(self) -> str:

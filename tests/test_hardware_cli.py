@@ -144,57 +144,151 @@ def test_ilc_on_the_faithful_task_runs_on_the_emulator_and_its_corrections_reach
     assert np.median(dist) > 0.2  # mm
 
 
+class _TigerRig:
+    """The bundled tiger on the emulator through ``robodraw run``: a profile on a stable port
+    name (a symlink, as udev's ``/dev/serial/by-id/…``) that can be pointed at a fresh
+    controller, a folder camera whose photos are never accepted, a wire log and a run dir."""
+
+    def __init__(self, tmp: Path, budget: int = 2) -> None:
+        import gymnasium as gym
+
+        import robodraw_env  # noqa: F401
+        from hardware.hardware_executor import HardwareExecutor
+        from hardware.profile import load_profile
+        from hardware.sheet import render_sheet
+        from robodraw_env.corpus import bundled_drawing_path, load_image_drawing
+
+        self.frames, self.wire, self.run = tmp / "frames", tmp / "wire", tmp / "run"
+        self.port = tmp / "ttyROBOT"
+        self.frames.mkdir()
+        self.profile = tmp / "robot.yaml"
+        self.profile.write_text(
+            f"serial: {{port: {self.port}, reply_timeout_s: 1.0, connect_timeout_s: 0.5}}\n"
+            f"camera: {{kind: folder, source: {self.frames}}}\nlog_dir: {self.wire}\n")
+        d = load_image_drawing(bundled_drawing_path("tiger"))
+        probe = gym.make("robodraw/Draw-v0").unwrapped
+        layout = HardwareExecutor(load_profile(self.profile)).layout_for(probe.plan_for(d))
+        probe.close()
+        thin = cv2.erode(d.ink.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0  # never accepted
+        for k in range(4):  # the camera's photo of each execution's sheet
+            cv2.imwrite(str(self.frames / f"f{k:03d}.png"), render_sheet(layout, ink=thin))
+        self.args = ["run", "tiger", "--backend", "hardware", "--out", str(self.run),
+                     "--max-iterations", str(budget), "--hardware-profile", str(self.profile)]
+
+    def plug(self, emu) -> None:
+        """Point the stable port name at this controller."""
+        self.port.unlink(missing_ok=True)
+        self.port.symlink_to(emu.port)
+
+    def lines(self) -> list[dict]:
+        return [json.loads(x) for x in (self.run / "log.jsonl").read_text().splitlines()]
+
+    def transcript(self, index: int) -> dict[str, bytes]:
+        return {p.name: p.read_bytes() for p in self.wire.glob(f"execution_{index:03d}.*")}
+
+    def assert_resumed(self, first: dict[str, bytes], err: str) -> None:
+        """After ``--resume``: the aborted execution 1 kept, the preliminary scheme drawn
+        again as execution 2, on to the budget; execution 1's wire files unchanged."""
+        lines = self.lines()
+        assert [x["index"] for x in lines] == [1, 2, 3], err
+        assert "aborted" in lines[0] and not any("aborted" in x for x in lines[1:])
+        assert lines[1]["z_mm"] == lines[0]["z_mm"]  # the preliminary scheme again, not a correction
+        assert self.transcript(1) == first
+        assert sorted(p.name for p in self.wire.glob("execution_*.nc")) == [
+            "execution_001.nc", "execution_002.nc", "execution_003.nc"]
+
+
+def _first_fault(rig: _TigerRig, err: str, code: int) -> tuple[str, dict[str, bytes]]:
+    """The faulted run's common evidence: exit 3, one aborted execution, its wire files."""
+    assert code == 3, err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("robodraw run: execution 1 aborted: "), last
+    lines = rig.lines()
+    assert [x["index"] for x in lines] == [1] and "aborted" in lines[0]
+    first = rig.transcript(1)
+    assert set(first) == {"execution_001.nc", "execution_001.serial.jsonl"}
+    return last, first
+
+
 def test_a_fault_in_execution_1_ends_the_run_and_a_resume_on_a_fresh_controller_completes(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A limit alarm in execution 1 of a 2-execution run: exit status 3, one (aborted)
     execution in the run directory, its wire transcript kept; a fresh controller and
     ``--resume`` draw the preliminary scheme again as execution 2 and go on to the budget,
     leaving execution 1's files as they were."""
-    import gymnasium as gym
-
-    import robodraw_env  # noqa: F401
     from hardware.emulator import Faults
-    from hardware.hardware_executor import HardwareExecutor
-    from hardware.profile import load_profile
-    from hardware.sheet import render_sheet
-    from robodraw_env.corpus import bundled_drawing_path, load_image_drawing
 
-    frames, wire, run = tmp_path / "frames", tmp_path / "wire", tmp_path / "run"
-    frames.mkdir()
-
-    def profile(port: str) -> Path:
-        p = tmp_path / "robot.yaml"
-        p.write_text(f"serial: {{port: {port}, reply_timeout_s: 1.0, connect_timeout_s: 0.5}}\n"
-                     f"camera: {{kind: folder, source: {frames}}}\nlog_dir: {wire}\n")
-        return p
-
-    d = load_image_drawing(bundled_drawing_path("tiger"))
-    probe = gym.make("robodraw/Draw-v0").unwrapped
-    layout = HardwareExecutor(load_profile(profile("/dev/null"))).layout_for(probe.plan_for(d))
-    probe.close()
-    thin = cv2.erode(d.ink.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0  # never accepted
-    for k in range(4):  # the camera's photo of each execution's sheet
-        cv2.imwrite(str(frames / f"f{k:03d}.png"), render_sheet(layout, ink=thin))
-    args = ["run", "tiger", "--backend", "hardware", "--out", str(run), "--max-iterations", "2"]
+    rig = _TigerRig(tmp_path)
     with emulator(faults=Faults(alarm_at_motion=3, alarm_code=1)) as emu:
-        code = main([*args, "--hardware-profile", str(profile(emu.port))])
-    err = capsys.readouterr().err
-    assert code == 3, err
-    last = err.strip().splitlines()[-1]
-    assert last.startswith("robodraw run: execution 1 aborted: controller:") and "ALARM:1" in last
+        rig.plug(emu)
+        code = main(rig.args)
+    last, first = _first_fault(rig, capsys.readouterr().err, code)
+    assert "controller:" in last and "ALARM:1" in last
     assert "may still be down" in last  # a hard limit is not unlocked: the brush stays put
-    lines = [json.loads(x) for x in (run / "log.jsonl").read_text().splitlines()]
-    assert [x["index"] for x in lines] == [1] and "aborted" in lines[0]
-    first = {p.name: p.read_bytes() for p in wire.glob("execution_001.*")}
-    assert set(first) == {"execution_001.nc", "execution_001.serial.jsonl"}
 
     with emulator() as emu:
-        code = main([*args, "--hardware-profile", str(profile(emu.port)), "--resume"])
-    err = capsys.readouterr().err
-    lines = [json.loads(x) for x in (run / "log.jsonl").read_text().splitlines()]
-    assert [x["index"] for x in lines] == [1, 2, 3], err
-    assert "aborted" in lines[0] and not any("aborted" in x for x in lines[1:])
-    assert lines[1]["z_mm"] == lines[0]["z_mm"]  # the preliminary scheme again, not a correction
-    assert {p.name: p.read_bytes() for p in wire.glob("execution_001.*")} == first
-    assert sorted(p.name for p in wire.glob("execution_*.nc")) == [
-        "execution_001.nc", "execution_002.nc", "execution_003.nc"]
+        rig.plug(emu)
+        main([*rig.args, "--resume"])
+    rig.assert_resumed(first, capsys.readouterr().err)
+
+
+def test_firmware_killed_in_execution_1_ends_the_run_and_a_power_cycled_controller_resumes(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The firmware dies mid-drawing (the port stays open, nothing answers): exit status 3,
+    the last line says the controller stopped answering on a port that is still there and
+    that the brush may still be down; after a power cycle on the same port name, ``--resume``
+    completes and execution 1's transcript is as it was."""
+    from hardware.emulator import Faults
+
+    rig = _TigerRig(tmp_path)
+    with emulator(faults=Faults(crash_at_motion=8)) as emu:
+        rig.plug(emu)
+        code = main(rig.args)
+        assert emu.crashed and not emu.vanished
+    last, first = _first_fault(rig, capsys.readouterr().err, code)
+    assert "stopped answering" in last and "still there" in last and "is gone" not in last
+    assert "COULD NOT LIFT THE BRUSH" in last and "may still be down" in last
+    sent = [json.loads(x) for x in first["execution_001.serial.jsonl"].splitlines()]
+    moves = [k for k, x in enumerate(sent) if x.get("dir") == "tx"
+             and (" G0 " in x.get("text", "") or " G1 " in x.get("text", ""))]
+    assert len(moves) == 8  # up to the line the firmware died on, which got no reply
+    assert all(x.get("dir") != "rx" for x in sent[moves[-1]:])
+    assert "connection lost" in sent[-1]["end"]["reason"]  # the transcript says how it ended
+
+    with emulator() as emu:  # the controller after a power cycle: same port name, new device
+        rig.plug(emu)
+        main([*rig.args, "--resume"])
+    rig.assert_resumed(first, capsys.readouterr().err)
+
+
+def test_a_reset_in_execution_1_is_not_unlocked_and_after_homing_the_run_resumes(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The operator's reset button mid-drawing: ALARM:3, the position is lost, so the run
+    neither unlocks nor lifts; its last line says to re-home and that the brush may be down.
+    The operator homes the machine ($H) and ``--resume`` on the same controller completes."""
+    import threading
+    import time
+
+    from hardware.driver import GrblDriver
+
+    rig = _TigerRig(tmp_path)
+    with emulator(time_scale=0.05) as emu:
+        rig.plug(emu)
+
+        def press_when_moving() -> None:
+            deadline = time.monotonic() + 60
+            while not (emu.motion_count >= 6 and emu.state == "Run") and time.monotonic() < deadline:
+                time.sleep(0.002)
+            emu.press_reset()
+
+        threading.Thread(target=press_when_moving, daemon=True).start()
+        code = main(rig.args)
+        last, first = _first_fault(rig, capsys.readouterr().err, code)
+        assert "ALARM:3" in last and "NOT unlocked" in last and "$H" in last
+        assert "may still be down" in last
+        assert emu.state == "Alarm" and "$X" not in emu.log and emu.resets_in_motion == 1
+        with GrblDriver(str(rig.port), reply_timeout_s=1.0, connect_timeout_s=0.5) as drv:
+            drv.home()  # the operator re-homes
+        assert emu.state == "Idle"
+        main([*rig.args, "--resume"])
+    rig.assert_resumed(first, capsys.readouterr().err)

@@ -30,7 +30,8 @@ does, point by point as grblHAL's core does it (``protocol.c``, ``gcode.c``, ``p
   reset while in motion (``Run`` or ``Hold:1``) raises ``ALARM:3``; after a completed feed
   hold (``Hold:0``) it does not, and the position is kept.
 
-Faults are injected by count of received motion lines (vanish, hard limit), or by flags.
+Faults are injected by count of received motion lines (vanish: the port closes; crash: the
+firmware dies with the port still open; a hard limit; an error reply), or by flags.
 
 Modules: ``machine`` (the build, travel, faults, ``$$`` defaults), ``transport`` (the pty and
 the receive buffer), ``planner`` (planner buffer and motion timing), ``state`` (run state,

@@ -65,6 +65,7 @@ class ProtocolEmulator:
         self.received_at: list[tuple[float, str]] = []
         """(monotonic time, text) of every line written back / received."""
         self.vanished = False
+        self.crashed = False
         self.resets_in_motion = 0
         self._banner = banner
         self._current: Line | None = None
@@ -189,6 +190,16 @@ class ProtocolEmulator:
         self._running = False
         self.wire.close()
 
+    def crash(self) -> None:
+        """The firmware stops now: the steppers stop where they are, the port stays open and
+        every byte sent to it is read and ignored (a power cycle is a new emulator)."""
+        with self._lock:
+            if self.planner.head_started:
+                self.machine.position = self.planner.live_position(self.machine.position)
+            self.planner.clear()
+            self._current = None
+            self.crashed = True
+
     # --- helpers for tests --------------------------------------------------------------------
     @property
     def motion_count(self) -> int:
@@ -237,7 +248,7 @@ class ProtocolEmulator:
 
     # --- the firmware's main loop -----------------------------------------------------------------
     def _write(self, text: str) -> None:
-        if not self.wire.is_open or self.faults.silent:
+        if not self.wire.is_open or self.faults.silent or self.crashed:
             return
         self.sent.append(text)
         self.sent_at.append((time.monotonic(), text))
@@ -257,6 +268,8 @@ class ProtocolEmulator:
             if data is None:
                 break
             with self._lock:
+                if self.crashed:
+                    continue  # a dead firmware: the bytes arrive and nothing happens
                 for byte in data:
                     self._receive(bytes([byte]))
                     if not self._running:
@@ -383,6 +396,9 @@ class ProtocolEmulator:
             f = self.faults
             if f.vanish_at_motion is not None and self._motion_count >= f.vanish_at_motion:
                 self.vanish()
+                return False
+            if f.crash_at_motion is not None and self._motion_count >= f.crash_at_motion:
+                self.crash()
                 return False
         self._current = cur
         return True

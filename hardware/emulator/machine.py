@@ -42,6 +42,10 @@ class Faults:
     """Seconds the parser spends on each line before answering (a slow controller)."""
     silent: bool = False
     """Never answer lines or status queries (a hung controller, a wrong port)."""
+    crash_at_motion: int | None = None
+    """The firmware dies when this motion line arrives (a crash, a watchdog, the board's
+    supply lost): motion stops where it is and nothing is answered any more, but the port
+    stays open (the USB-serial bridge is still powered), unlike ``vanish_at_motion``."""
 
 
 @dataclass

@@ -94,12 +94,16 @@ def test_a_resumed_run_of_a_memoryful_policy_is_the_uninterrupted_run(tmp_path, 
 
 @pytest.mark.parametrize("name", ["rule", "proportional", "ilc",
                                   "agents/learned/models/slot_ppo.zip"])
-def test_resume_after_every_execution_is_the_uninterrupted_run(tmp_path, small_drawing, name):
-    """Every shipped policy, two seeds, the run killed after each execution in turn and
+def test_resume_after_every_execution_is_the_uninterrupted_run(tmp_path, small_drawing, name,
+                                                              monkeypatch):
+    """Every shipped policy, eight seeds, the run killed after each execution in turn and
     resumed: the same depths, figures and actions as the run that was never interrupted."""
     from agents.policy import make_policy
+    from agents.run_log.record import RunLog
 
-    for seed in (0, 1):
+    # the end-of-run figure is drawn from the log (tested elsewhere); skip it to afford 8 seeds
+    monkeypatch.setattr(RunLog, "write_progress", lambda self, entries: self.dir / "progress.png")
+    for seed in range(8):
         env = _env()
         ref = run_logged(env, make_policy(name, env), small_drawing, tmp_path / f"ref{seed}",
                          seed=seed)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -23,8 +24,12 @@ EXAMPLE_PROFILE = Path(__file__).resolve().parents[1] / "configs" / "hardware" /
 
 
 def run_episode(drawing: str = "tiger", time_scale: float = 1.0, max_iterations: int = 3,
-                planner_blocks: int = 100, seed: int = 0) -> dict[str, Any]:
-    """Run one episode; returns per-execution results and what the emulator saw."""
+                planner_blocks: int = 100, seed: int = 0,
+                policy: Callable[[Any], Any] | None = None) -> dict[str, Any]:
+    """Run one episode; returns per-execution results and what the emulator saw.
+
+    ``policy``: builds the corrector for the env (``agents.policy.make_policy``'s result has
+    ``predict``); None sends zero corrections."""
     import cv2
     import gymnasium as gym
 
@@ -52,11 +57,16 @@ def run_episode(drawing: str = "tiger", time_scale: float = 1.0, max_iterations:
         thin = cv2.erode(d.ink.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
         cv2.imwrite(str(frames / "f000.png"), render_sheet(layout, ink=thin))
         t0 = time.perf_counter()
-        _, info = env.reset(seed=seed, options={"drawing": d})
+        corrector = policy(env) if policy is not None else None
+        obs, info = env.reset(seed=seed, options={"drawing": d})
         results.append(_result(u.last_execution))
+        actions: list[list[float]] = []
         terminated, truncated = bool(info.get("terminated")), bool(info.get("truncated"))
         while not (truncated or terminated):
-            _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
+            a = (np.zeros(env.action_space.shape, np.float32) if corrector is None
+                 else np.asarray(corrector.predict(obs, deterministic=True), np.float32))
+            actions.append([float(x) for x in a])
+            obs, _, terminated, truncated, info = env.step(a)
             results.append(_result(u.last_execution))
         seconds = time.perf_counter() - t0
         env.close()
@@ -67,6 +77,7 @@ def run_episode(drawing: str = "tiger", time_scale: float = 1.0, max_iterations:
                 if t_ok is not None:
                     m2_latency.append(t_ok - t_in)
         return {"executions": results, "seconds": seconds, "reason": info.get("reason", ""),
+                "actions": actions,
                 "m2_ok_latency_s": m2_latency,
                 "timeouts": sum(("timeout" in r["reason"]) or ("no reply" in r["reason"]) for r in results),
                 "emulator_log": list(emu.log), "targets": list(emu.targets),

@@ -60,7 +60,8 @@ def test_training_writes_tensorboard_logs_that_the_evaluation_report_plots(tmp_p
     from agents.policy import make_policy
 
     hp = tmp_path / "hp.yaml"
-    hp.write_text("robodraw/DrawTrain-v0:\n  n_envs: 1\n  policy: MultiInputPolicy\n  obs_keys: [nodes, globals]\n"
+    hp.write_text("robodraw/DrawTrain-v0:\n  n_envs: 1\n  policy: MultiInputPolicy\n  env_wrapper:\n"
+                  "    - gymnasium.wrappers.FilterObservation: {filter_keys: [nodes, globals]}\n"
                   "  n_steps: 16\n  batch_size: 16\n  n_epochs: 1\n")
     model = train("robodraw/DrawTrain-v0", tmp_path / "ppo", hp, timesteps=48, seed=0)
     assert json.loads((model.parent / "model.json").read_text())["tensorboard_log"] == "tb"

@@ -32,9 +32,13 @@ def test_hyperparams_are_checked(tmp_path):
         load_hyperparams(p, "robodraw/DrawTrain-v0")
     with pytest.raises(ConfigError, match="no hyper-parameters"):
         load_hyperparams(p, "robodraw/Draw-v0")
-    p.write_text("robodraw/DrawTrain-v0:\n  env_kwargs: {max_iterations: 3}\n  obs_keys: [globals]\n")
-    hp = load_hyperparams(p, "robodraw/DrawTrain-v0")
-    assert hp["env_kwargs"] == {"max_iterations": 3} and hp["obs_keys"] == ["globals"]
+    p.write_text("robodraw/DrawTrain-v0:\n  n_steps: 8\nrobodraw:\n  robodraw/DrawTrain-v0:\n"
+                 "    env_kwargs: {max_iterations: 3}\n")
+    hp, project = load_hyperparams(p, "robodraw/DrawTrain-v0")
+    assert hp == {"n_steps": 8} and project["env_kwargs"] == {"max_iterations": 3}
+    p.write_text("robodraw/DrawTrain-v0:\n  eval_freq: 8\n")  # a project key in the zoo's section
+    with pytest.raises(ConfigError, match="robodraw train's own keys"):
+        load_hyperparams(p, "robodraw/DrawTrain-v0")
 
 
 def test_corrupt_model_is_a_clear_error(tmp_path):
@@ -48,8 +52,9 @@ def test_slot_policy_with_behaviour_cloning_trains_and_resumes(tmp_path):
     hp = tmp_path / "slot.yaml"
     hp.write_text(
         "robodraw/DrawTrain-v0:\n  policy: SlotPolicy\n  n_envs: 1\n  n_timesteps: 64\n"
-        "  env_kwargs: {split: train}\n  bc_episodes: 3\n  bc_epochs: 2\n  n_steps: 32\n"
-        "  batch_size: 32\n  n_epochs: 1\n  checkpoint_freq: 32\n")
+        "  n_steps: 32\n  batch_size: 32\n  n_epochs: 1\nrobodraw:\n  robodraw/DrawTrain-v0:\n"
+        "    env_kwargs: {split: train}\n    bc_episodes: 3\n    bc_epochs: 2\n"
+        "    checkpoint_freq: 32\n")
     path = train("robodraw/DrawTrain-v0", tmp_path / "a", hp, seed=0)
     meta = __import__("json").loads((tmp_path / "a" / "model.json").read_text())
     assert meta["bc_samples"] >= 3 and meta["wall_s"] > 0
@@ -90,7 +95,8 @@ def test_training_is_reproducible_from_its_seed(tmp_path):
     hp = tmp_path / "slot.yaml"
     hp.write_text(
         "robodraw/DrawTrain-v0:\n  policy: SlotPolicy\n  n_envs: 1\n  n_timesteps: 64\n"
-        "  bc_episodes: 2\n  bc_epochs: 1\n  n_steps: 32\n  batch_size: 32\n  n_epochs: 1\n")
+        "  n_steps: 32\n  batch_size: 32\n  n_epochs: 1\n"
+        "robodraw:\n  robodraw/DrawTrain-v0: {bc_episodes: 2, bc_epochs: 1}\n")
     params = []
     for run in ("a", "b"):
         path = train("robodraw/DrawTrain-v0", tmp_path / run, hp, seed=5)

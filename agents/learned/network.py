@@ -6,10 +6,17 @@ same head from that slot's code and a global code — the network is equivariant
 order. The global code (Δz, the value) pools the present slots (mean and max, padding masked
 by the ``present`` column, HighwayEnv style) with the globals and a small CNN over the overlap
 picture. Works with SB3's PPO (and A2C) through :class:`SlotActorCriticPolicy`.
+
+Nothing in the weights depends on the slot count or the picture's size: the heads read the
+slot count from their input, the CNN pools adaptively, and the action's spread is one
+log-std for Δz and one shared by every Δl (not one per slot, as SB3's default). A model
+trained on one canvas acts on any (:mod:`agents.learned.scale` gives it the same mm per
+observation pixel).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -77,8 +84,8 @@ class SlotActionHead(nn.Module):
 
     def forward(self, latent: torch.Tensor) -> torch.Tensor:
         gc = latent[:, : self.glob_dim]
-        z = latent[:, self.glob_dim:].reshape(-1, self.J, self.node_dim)
-        dl = self.dl(torch.cat([z, gc[:, None, :].expand(-1, self.J, -1)], dim=-1))[..., 0]
+        z = latent[:, self.glob_dim:].reshape(latent.shape[0], -1, self.node_dim)  # any J
+        dl = self.dl(torch.cat([z, gc[:, None, :].expand(-1, z.shape[1], -1)], dim=-1))[..., 0]
         return torch.cat([self.dz(gc), dl], dim=-1)
 
 
@@ -92,8 +99,13 @@ class GlobalValueHead(nn.Module):
         return self.v(latent[:, : self.glob_dim])
 
 
+#: the action's log-std groups: Δz, and every Δl
+LOG_STD_GROUPS = 2
+
+
 class SlotActorCriticPolicy(MultiInputActorCriticPolicy):
-    """SB3 actor-critic whose heads keep the slot structure of :class:`SlotExtractor`."""
+    """SB3 actor-critic whose heads keep the slot structure of :class:`SlotExtractor`, with
+    one log-std for Δz and one shared by all Δl."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         kwargs.setdefault("features_extractor_class", SlotExtractor)
@@ -106,5 +118,26 @@ class SlotActorCriticPolicy(MultiInputActorCriticPolicy):
         fe: SlotExtractor = self.features_extractor  # type: ignore[assignment]
         self.action_net = SlotActionHead(fe.glob_dim, fe.node_dim, fe.J)
         self.value_net = GlobalValueHead(fe.glob_dim)
+        self.log_std = nn.Parameter(torch.full((LOG_STD_GROUPS,), float(self.log_std_init)))
         self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1),
                                               **self.optimizer_kwargs)
+        self.log_std_converted = False
+
+    def _get_action_dist_from_latent(self, latent_pi: torch.Tensor) -> Any:
+        mean = self.action_net(latent_pi)
+        std = torch.cat([self.log_std[:1], self.log_std[1:2].expand(mean.shape[-1] - 1)])
+        return self.action_dist.proba_distribution(mean, std)
+
+    def load_state_dict(self, state_dict: Mapping[str, Any], strict: bool = True,
+                        assign: bool = False) -> Any:
+        """Also loads a model saved with SB3's per-slot log-std (before it was shared): Δz's
+        is kept and the Δl ones are averaged. Its optimizer state no longer fits: a resumed
+        training starts a fresh optimizer (``log_std_converted``)."""
+        ls = state_dict.get("log_std")
+        if ls is not None and ls.numel() > LOG_STD_GROUPS:
+            state_dict = dict(state_dict)
+            state_dict["log_std"] = torch.stack([ls[0], ls[1:].mean()])
+            out = super().load_state_dict(state_dict, strict=strict, assign=assign)
+            self.log_std_converted = True
+            return out
+        return super().load_state_dict(state_dict, strict=strict, assign=assign)

@@ -65,7 +65,15 @@ def moved_classes(path: Path, data: dict[str, Any] | None = None) -> dict[str, A
 
 
 class SB3Policy:
-    """A saved Stable-Baselines3 model behind the :class:`Policy` protocol."""
+    """A saved Stable-Baselines3 model behind the :class:`Policy` protocol.
+
+    A model with the slot network (:mod:`agents.learned.network`) acts on any robodraw env
+    whose node features, globals and overlap channels are its own — any canvas, any slot
+    count, the faithful task included (its stroke-level part is sent as zeros): it sees the
+    env through :class:`agents.learned.scale.ScaleFreeObservation` at the mm per
+    observation pixel it was trained at. Any other model (an MLP) needs the exact spaces it
+    was trained on; it reads only the observation keys it was trained with.
+    """
 
     def __init__(self, path: str | Path, device: str = "cpu") -> None:
         p = Path(path)
@@ -79,37 +87,174 @@ class SB3Policy:
         algo_name = _algo(p, data)
         algo = getattr(sb3, algo_name, None)
         if algo is None:
+            try:
+                import sb3_contrib
+
+                algo = getattr(sb3_contrib, algo_name, None)
+            except ModuleNotFoundError:
+                algo = None
+        if algo is None:
             raise InputError(f"{p}: unknown algorithm {algo_name!r} in the saved model")
         try:
             self.model = algo.load(str(p), device=device, custom_objects=moved_classes(p, data))
         except Exception as exc:  # SB3 raises many kinds for a corrupt zip
             raise InputError(f"{p}: cannot load the model ({type(exc).__name__}: {exc})") from None
         self.path = p
-        self.obs_keys = _meta(p).get("obs_keys")
+        self.meta = _meta(p)
+        space = self.model.observation_space
+        self.obs_keys = list(getattr(space, "spaces", {}) or []) or None  # the model's own keys
+        from agents.learned.network import SlotActorCriticPolicy
+
+        self.slot_network = isinstance(self.model.policy, SlotActorCriticPolicy)
+        self.scale = model_scale(self.meta, space, p)
+        self._view: Any = None
 
     def check_spaces(self, env: Any) -> None:
-        """Refuse an env whose observation or action space differs from the model's: a model
-        trained with other node slots, image size or features would act on garbage."""
+        """Bind to ``env``, refusing one the model cannot read: for the slot network, other
+        node features, globals or overlap channels; for any other model, any other shape."""
         import gymnasium as gym
 
         obs_space = env.observation_space
-        if self.obs_keys and isinstance(obs_space, gym.spaces.Dict):
-            obs_space = gym.spaces.Dict({k: obs_space[k] for k in self.obs_keys})
-        for what, mine, theirs in (("observation", self.model.observation_space, obs_space),
-                                   ("action", self.model.action_space, env.action_space)):
-            if not _same_space(mine, theirs):
+        mine = self.model.observation_space
+        if not isinstance(obs_space, gym.spaces.Dict) or not isinstance(mine, gym.spaces.Dict):
+            self._exact(mine, obs_space, env)
+            return
+        missing = [k for k in mine.spaces if k not in obs_space.spaces]
+        if missing:
+            raise InputError(f"{self.path}: the model reads observation key(s) {missing} that "
+                             f"this env does not have (env {_describe(obs_space)})")
+        theirs = gym.spaces.Dict({k: obs_space[k] for k in mine.spaces})
+        if not self.slot_network:
+            self._exact(mine, theirs, env)
+            return
+        bad = [k for k in mine.spaces if not _same_structure(k, mine[k], theirs[k])]
+        if bad:
+            raise InputError(
+                f"{self.path}: the model reads {', '.join(bad)} with another structure: model "
+                f"{_describe(mine)}, env {_describe(theirs)} (slots and image size may differ; "
+                "node features, globals and overlap channels may not)")
+        from agents.learned.scale import ScaleFreeObservation
+
+        self._view = ScaleFreeObservation(env, self.scale.mm_per_obs_px, self.scale.min_obs_px, 0)
+
+    def _exact(self, mine: Any, theirs: Any, env: Any) -> None:
+        for what, a, b in (("observation", mine, theirs),
+                           ("action", self.model.action_space, env.action_space)):
+            if what == "action" and _is_junction_part(a, b, env):
+                continue
+            if not _same_space(a, b):
                 raise InputError(f"{self.path}: the model was trained for a different {what} "
-                                 f"space: model {_describe(mine)}, env {_describe(theirs)} "
+                                 f"space: model {_describe(a)}, env {_describe(b)} "
                                  "(same env id and j_max / obs_size / canvas as in training?)")
 
     def reset(self) -> None:
         return None
 
     def predict(self, obs: dict[str, np.ndarray], deterministic: bool = True) -> np.ndarray:
+        if self._view is not None:
+            import torch
+
+            seen = self._view.observation(obs)
+            pol = self.model.policy
+            with torch.no_grad():
+                tens = {k: torch.as_tensor(np.asarray(v)[None]) for k, v in seen.items()}
+                out = pol._predict(tens, deterministic=deterministic)  # noqa: SLF001
+            a = np.clip(out.cpu().numpy().reshape(-1), -1.0, 1.0).astype(np.float32)
+            return self._view.action(a)
         if self.obs_keys:
             obs = {k: obs[k] for k in self.obs_keys}
         action, _ = self.model.predict(obs, deterministic=deterministic)
-        return np.asarray(action, np.float32)
+        a = np.asarray(action, np.float32)
+        from agents.obs import with_stroke_tail
+
+        return with_stroke_tail(a, obs) if "strokes" not in (self.obs_keys or []) else a
+
+
+def model_scale(meta: dict[str, Any], space: Any, path: Path) -> Any:
+    """The model's :class:`ObsScale`: its record's ``obs_scale``, else the zoo's
+    ``env_wrapper`` naming :class:`ScaleFreeObservation`, else its training canvas (the env
+    id's ``canvas_px``) over the overlap size it was trained with."""
+    from agents.learned.scale import CANVAS_MM_PER_PX, ObsScale
+
+    if meta.get("obs_scale"):
+        return ObsScale.from_dict(meta["obs_scale"])
+    wrapped = _zoo_wrapper_kwargs(path)
+    if wrapped is not None:
+        return ObsScale.from_dict(wrapped)
+    overlap = getattr(space, "spaces", {}).get("overlap") if hasattr(space, "spaces") else None
+    if overlap is None:
+        return ObsScale()
+    canvas = _training_canvas(meta, path)
+    return ObsScale(canvas * CANVAS_MM_PER_PX / overlap.shape[-1])
+
+
+def _training_canvas(meta: dict[str, Any], path: Path) -> int:
+    import robodraw_env
+    from robodraw_env.env_config import EnvConfig
+
+    env_id = meta.get("env_id") or _zoo_args(path).get("env")
+    kw = {**robodraw_env.ENV_VARIANTS.get(str(env_id), {}), **(meta.get("env_kwargs") or {})}
+    return int(kw.get("canvas_px", EnvConfig().canvas_px))
+
+
+def _zoo_dir(path: Path) -> Path | None:
+    """rl-zoo3 saves ``…/<env>_<n>/<env>.zip`` and its settings in ``…/<env>_<n>/<env>/``."""
+    d = path.parent / path.stem
+    return d if (d / "config.yml").is_file() or (d / "args.yml").is_file() else None
+
+
+def _zoo_yaml(path: Path, name: str) -> Any:
+    import yaml
+
+    d = _zoo_dir(path)
+    if d is None or not (d / name).is_file():
+        return None
+    try:
+        return yaml.load((d / name).read_text(), Loader=yaml.UnsafeLoader)  # zoo writes tuples
+    except yaml.YAMLError as exc:
+        raise InputError(f"{d / name}: malformed YAML: {exc}") from None
+
+
+def _zoo_args(path: Path) -> dict[str, Any]:
+    args = _zoo_yaml(path, "args.yml")
+    return dict(args) if args else {}
+
+
+def _zoo_wrapper_kwargs(path: Path) -> dict[str, Any] | None:
+    """The kwargs of ``ScaleFreeObservation`` in a zoo run's ``config.yml``, if it names it."""
+    cfg = _zoo_yaml(path, "config.yml")
+    if not cfg:
+        return None
+    wrapper = dict(cfg).get("env_wrapper")
+    entries = wrapper if isinstance(wrapper, list) else [wrapper]
+    for e in entries:
+        if isinstance(e, dict):
+            for name, kw in e.items():
+                if str(name).endswith("ScaleFreeObservation"):
+                    return dict(kw or {})
+        elif isinstance(e, str) and e.endswith("ScaleFreeObservation"):
+            return {}
+    return None
+
+
+def _same_structure(key: str, mine: Any, theirs: Any) -> bool:
+    """What the slot network needs alike: node features, globals, overlap channels."""
+    a, b = tuple(getattr(mine, "shape", ())), tuple(getattr(theirs, "shape", ()))
+    if key == "overlap":
+        return len(a) == len(b) == 3 and a[0] == b[0]
+    if key in ("nodes", "strokes"):
+        return len(a) == len(b) == 2 and a[1] == b[1]
+    return a == b
+
+
+def _is_junction_part(model_action: Any, env_action: Any, env: Any) -> bool:
+    """A junction-level action on the faithful env (its stroke part is sent as zeros)."""
+    try:
+        j = int(env.unwrapped.config.j_max)
+    except AttributeError:
+        return False
+    return (getattr(model_action, "shape", None) == (1 + j,)
+            and getattr(env_action, "shape", (0,))[0] > 1 + j)
 
 
 def _same_space(a: Any, b: Any) -> bool:
@@ -144,10 +289,13 @@ def _meta(path: Path) -> dict[str, Any]:
 
 
 def _algo(path: Path, data: dict[str, Any]) -> str:
-    """The algorithm's class name: ``model.json``'s, else guessed from the saved policy class
-    in the zip's ``data`` (default PPO)."""
-    policy_class = data.get("policy_class", {}).get(":serialized:", "")
-    algo = _meta(path).get("algo")
+    """The algorithm's class name: ``model.json``'s, else an rl-zoo3 run's ``args.yml``,
+    else guessed from the saved policy class in the zip's ``data`` (default PPO)."""
+    algo = _meta(path).get("algo") or _zoo_args(path).get("algo")
     if algo:
         return str(algo).upper()
-    return "SAC" if "sac" in policy_class.lower() else "PPO"
+    policy_class = str(data.get("policy_class", {}).get(":serialized:", "")).lower()
+    for name in ("tqc", "sac", "td3"):
+        if name in policy_class:
+            return name.upper()
+    return "PPO"

@@ -12,25 +12,75 @@ from typing import Any
 from robodraw_core.configio import load_yaml
 from robodraw_core.errors import ConfigError, MissingExtraError
 
-ALGOS = ("PPO", "SAC", "TD3", "A2C")
-_ALLOWED = {"policy", "n_envs", "obs_keys", "env_kwargs", "n_timesteps", "policy_kwargs", "learning_rate", "n_steps",
-            "bc_episodes", "bc_epochs", "eval_env_kwargs", "eval_freq", "eval_episodes", "checkpoint_freq",
-            "batch_size", "n_epochs", "gamma", "gae_lambda", "ent_coef", "clip_range", "vf_coef",
-            "max_grad_norm", "buffer_size", "learning_starts", "tau", "train_freq", "gradient_steps"}
+ALGOS = ("PPO", "SAC", "TD3", "A2C", "TQC")
+#: keys of an env's section that rl-baselines3-zoo itself takes out before it passes the
+#: rest to the algorithm (``ExperimentManager._preprocess_hyperparams``)
+ZOO_KEYS = {"n_envs", "n_timesteps", "policy", "policy_kwargs", "normalize", "env_wrapper",
+            "vec_env_wrapper", "callback", "frame_stack", "monitor_kwargs", "noise_type",
+            "noise_std", "replay_buffer_class", "replay_buffer_kwargs"}
+#: the top-level section with ``robodraw train``'s own keys, per env id (the zoo reads only
+#: the env id's own section and ignores it)
+PROJECT_SECTION = "robodraw"
+PROJECT_KEYS = {"env_kwargs", "eval_env_kwargs", "eval_freq", "eval_episodes",
+                "checkpoint_freq", "bc_episodes", "bc_epochs", "canvas_mix", "obs_scale"}
+#: short names ``robodraw train`` also accepts for ``policy`` (the files spell the class out,
+#: as the zoo needs)
+POLICIES = {"SlotPolicy": "agents.learned.network.SlotActorCriticPolicy"}
 
 
-def load_hyperparams(path: str | Path, env_id: str) -> dict[str, Any]:
-    """The section for ``env_id`` of an rl-zoo style YAML, checked for unknown keys."""
+def algorithm_class(algo: str) -> Any:
+    """The SB3 (or sb3-contrib: TQC) class of ``algo``."""
+    algo = algo.upper()
+    if algo not in ALGOS:
+        raise ConfigError(f"--algo: expected one of {list(ALGOS)}, got {algo!r}")
+    try:
+        if algo == "TQC":
+            import sb3_contrib
+
+            return sb3_contrib.TQC
+        import stable_baselines3 as sb3
+    except ModuleNotFoundError as exc:
+        raise MissingExtraError(exc.name or "stable_baselines3", "rl") from None
+    return getattr(sb3, algo)
+
+
+def load_hyperparams(path: str | Path, env_id: str, algo: str = "PPO"
+                     ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(the zoo section for ``env_id``, ``robodraw train``'s own keys for it).
+
+    The env id's section is rl-baselines3-zoo's format (``python -m rl_zoo3.train -conf``):
+    the zoo's keys (:data:`ZOO_KEYS`) and keyword arguments of the algorithm, checked against
+    its signature. Project-only keys live under the top-level ``robodraw:`` section.
+    """
+    import inspect
+
     data = load_yaml(path)
     if env_id not in data:
-        raise ConfigError(f"{path}: no hyper-parameters for {env_id!r}; sections: {sorted(data)}")
-    hp = dict(data[env_id])
-    unknown = sorted(set(hp) - _ALLOWED)
+        raise ConfigError(f"{path}: no hyper-parameters for {env_id!r}; sections: "
+                          f"{sorted(k for k in data if k != PROJECT_SECTION)}")
+    hp = dict(data[env_id] or {})
+    cls = algorithm_class(algo)
+    accepted = set(inspect.signature(cls.__init__).parameters) - {"self", "env", "policy"}
+    misplaced = sorted(set(hp) & PROJECT_KEYS)
+    if misplaced:
+        raise ConfigError(f"{path}: {env_id}: {misplaced} are robodraw train's own keys, not the "
+                          f"zoo's: put them under '{PROJECT_SECTION}: {{{env_id}: ...}}'")
+    unknown = sorted(set(hp) - ZOO_KEYS - accepted)
     if unknown:
-        raise ConfigError(f"{path}: {env_id}: unknown key(s) {unknown}; allowed: {sorted(_ALLOWED)}")
+        raise ConfigError(f"{path}: {env_id}: unknown key(s) {unknown} for {cls.__name__}; "
+                          f"allowed: the zoo's {sorted(ZOO_KEYS)} and {cls.__name__}'s "
+                          f"{sorted(accepted)}")
     if isinstance(hp.get("policy_kwargs"), str):
         hp["policy_kwargs"] = _parse_kwargs(hp["policy_kwargs"], f"{path}: {env_id}.policy_kwargs")
-    return hp
+    section = data.get(PROJECT_SECTION) or {}
+    if not isinstance(section, dict):
+        raise ConfigError(f"{path}: '{PROJECT_SECTION}' must map env ids to settings")
+    project = dict(section.get(env_id) or {})
+    unknown = sorted(set(project) - PROJECT_KEYS)
+    if unknown:
+        raise ConfigError(f"{path}: {PROJECT_SECTION}.{env_id}: unknown key(s) {unknown}; "
+                          f"allowed: {sorted(PROJECT_KEYS)}")
+    return hp, project
 
 
 def _parse_kwargs(text: str, where: str) -> dict[str, Any]:
@@ -54,34 +104,63 @@ def _parse_kwargs(text: str, where: str) -> dict[str, Any]:
     return out
 
 
-def _keep_keys(env: Any, keys: list[str]) -> Any:
-    """Observation filter: a policy may see only some keys (e.g. without the image)."""
-    from gymnasium.wrappers import FilterObservation
+def class_by_name(name: str, where: str) -> Any:
+    """``package.module.Class`` → the class (as the zoo's ``get_class_by_name``)."""
+    import importlib
 
-    return FilterObservation(env, keys)
-
-
-POLICIES = {"SlotPolicy": "agents.learned.network:SlotActorCriticPolicy"}
+    name = POLICIES.get(name, name)
+    mod, _, cls = name.rpartition(".")
+    try:
+        return getattr(importlib.import_module(mod), cls)
+    except (ImportError, AttributeError, ValueError) as exc:
+        raise ConfigError(f"{where}: cannot import {name!r} ({exc})") from None
 
 
 def _policy_class(name: str) -> Any:
-    """SB3's policy names pass through; ``SlotPolicy`` is the project's slot-equivariant net."""
-    if name in POLICIES:
-        import importlib
-
-        mod, cls = POLICIES[name].split(":")
-        return getattr(importlib.import_module(mod), cls)
+    """SB3's names (``MultiInputPolicy``) pass through; a dotted path is imported."""
+    if name in POLICIES or "." in name:
+        return class_by_name(name, "policy")
     return name
+
+
+def env_wrappers(spec: Any, where: str = "env_wrapper") -> list[tuple[Any, dict[str, Any]]]:
+    """The zoo's ``env_wrapper``: ``module.Class``, ``{module.Class: kwargs}`` or a list."""
+    if spec is None:
+        return []
+    items = spec if isinstance(spec, list) else [spec]
+    out: list[tuple[Any, dict[str, Any]]] = []
+    for item in items:
+        if isinstance(item, str):
+            out.append((class_by_name(item, where), {}))
+        elif isinstance(item, dict) and len(item) == 1:
+            (name, kw), = item.items()
+            out.append((class_by_name(str(name), where), dict(kw or {})))
+        else:
+            raise ConfigError(f"{where}: expected 'module.Class' or {{module.Class: kwargs}}, "
+                              f"got {item!r}")
+    return out
+
+
+class _Wrapped:
+    """``make_vec_env``'s ``wrapper_class``: the zoo's wrappers in order (picklable)."""
+
+    def __init__(self, wrappers: list[tuple[Any, dict[str, Any]]]) -> None:
+        self.wrappers = wrappers
+
+    def __call__(self, env: Any) -> Any:
+        for cls, kw in self.wrappers:
+            env = cls(env, **kw)
+        return env
 
 
 @dataclass(frozen=True)
 class TrainSettings:
-    """The project's own keys of a hyper-parameter block (the rest go to the SB3 algorithm)."""
+    """What ``robodraw train`` does besides the algorithm: envs, warm start, evaluation."""
 
     n_envs: int
     n_timesteps: int
     policy: Any
-    obs_keys: list[str] | None
+    wrappers: list[tuple[Any, dict[str, Any]]]
     env_kwargs: dict[str, Any]
     bc_episodes: int
     bc_epochs: int
@@ -89,31 +168,87 @@ class TrainSettings:
     eval_freq: int
     eval_episodes: int
     checkpoint_freq: int
+    canvas_mix: list[dict[str, Any]]
+    obs_scale: dict[str, Any]
 
     @classmethod
-    def pop_from(cls, hp: dict[str, Any], timesteps: int | None,
+    def pop_from(cls, hp: dict[str, Any], project: dict[str, Any], timesteps: int | None,
                  env_kwargs: dict[str, Any] | None) -> TrainSettings:
-        """Take the project's keys out of ``hp`` (in place), leaving the algorithm's."""
+        """Take the zoo's own keys out of ``hp`` (in place), leaving the algorithm's."""
         n_envs = int(hp.pop("n_envs", 1))
         n_timesteps = int(timesteps if timesteps is not None else hp.pop("n_timesteps", 10000))
         hp.pop("n_timesteps", None)
+        for key in ("normalize", "vec_env_wrapper", "callback", "frame_stack", "monitor_kwargs"):
+            if key in hp:
+                raise ConfigError(f"{key}: a zoo option robodraw train does not support; train "
+                                  "with rl_zoo3 itself for it")
+        mix = [dict(v) for v in project.get("canvas_mix") or []]
+        wrappers = env_wrappers(hp.pop("env_wrapper", None))
+        obs_scale = dict(project.get("obs_scale") or {})
+        if mix:  # the mixture sees each canvas through ScaleFreeObservation itself
+            for c, kw in wrappers:
+                if c.__name__ == "ScaleFreeObservation":
+                    obs_scale = {**kw, **obs_scale}
+            wrappers = [(c, kw) for c, kw in wrappers if c.__name__ != "ScaleFreeObservation"]
         return cls(
             n_envs=n_envs, n_timesteps=n_timesteps,
             policy=_policy_class(hp.pop("policy", "MultiInputPolicy")),
-            obs_keys=list(hp.pop("obs_keys", [])) or None,
-            env_kwargs={**dict(hp.pop("env_kwargs", {}) or {}), **(env_kwargs or {})},
-            bc_episodes=int(hp.pop("bc_episodes", 0)),
-            bc_epochs=int(hp.pop("bc_epochs", 20)),
-            eval_env_kwargs=dict(hp.pop("eval_env_kwargs", {}) or {}),
-            eval_freq=int(hp.pop("eval_freq", 0)),
-            eval_episodes=int(hp.pop("eval_episodes", 20)),
-            checkpoint_freq=int(hp.pop("checkpoint_freq", 0)),
+            wrappers=wrappers,
+            env_kwargs={**dict(project.get("env_kwargs") or {}), **(env_kwargs or {})},
+            bc_episodes=int(project.get("bc_episodes", 0)),
+            bc_epochs=int(project.get("bc_epochs", 20)),
+            eval_env_kwargs=dict(project.get("eval_env_kwargs") or {}),
+            eval_freq=int(project.get("eval_freq", 0)),
+            eval_episodes=int(project.get("eval_episodes", 20)),
+            checkpoint_freq=int(project.get("checkpoint_freq", 0)),
+            canvas_mix=mix,
+            obs_scale=obs_scale,
         )
 
+    def obs_keys(self) -> list[str] | None:
+        """The keys a ``FilterObservation`` wrapper keeps (None: all)."""
+        for cls, kw in self.wrappers:
+            if cls.__name__ == "FilterObservation":
+                return list(kw.get("filter_keys", []))
+        return None
+
+    def scale(self) -> dict[str, Any] | None:
+        """The ``ScaleFreeObservation`` the model sees the env through, if any."""
+        for cls, kw in self.wrappers:
+            if cls.__name__ == "ScaleFreeObservation":
+                return kw
+        if self.canvas_mix:
+            return self.obs_scale
+        return None
+
+    def env_factory(self, env_id: str, extra: dict[str, Any] | None = None) -> Any:
+        """``make_vec_env``'s env: the id, or a :class:`CanvasMixture` over ``canvas_mix``."""
+        kwargs = {**self.env_kwargs, **(extra or {})}
+        if not self.canvas_mix:
+            return env_id, kwargs
+        from functools import partial
+
+        from agents.learned.scale import CanvasMixture
+
+        mm = float(self.obs_scale.get("mm_per_obs_px", 0.9))
+        return partial(CanvasMixture, env_id, self.canvas_mix, mm, **kwargs), {}
+
     def wrapper(self) -> dict[str, Any]:
-        """``make_vec_env`` keywords that keep only ``obs_keys`` of the observation."""
-        return {"wrapper_class": _keep_keys if self.obs_keys else None,
-                "wrapper_kwargs": {"keys": self.obs_keys} if self.obs_keys else None}
+        return {"wrapper_class": _Wrapped(self.wrappers) if self.wrappers else None}
+
+    def scale_record(self, env_id: str) -> dict[str, Any] | None:
+        """The :class:`ObsScale` the model was trained at, as recorded with it."""
+        if self.canvas_mix:
+            from agents.learned.scale import mixture_scale
+
+            mm = float(self.obs_scale.get("mm_per_obs_px", 0.9))
+            return mixture_scale(env_id, self.canvas_mix, mm, self.env_kwargs).to_dict()
+        kw = self.scale()
+        if kw is None:
+            return None
+        from agents.learned.scale import ObsScale
+
+        return ObsScale.from_dict(kw).to_dict()
 
 
 def _tensorboard_dir(out: Path) -> str | None:
@@ -124,6 +259,32 @@ def _tensorboard_dir(out: Path) -> str | None:
     except ModuleNotFoundError:
         return None
     return str(out / "tb")
+
+
+def make_env(st: TrainSettings, env_id: str, extra: dict[str, Any] | None = None) -> Any:
+    """One training env as ``make_vec_env`` builds it (without its Monitor)."""
+    import gymnasium as gym
+
+    import robodraw_env  # noqa: F401
+
+    factory, kwargs = st.env_factory(_make_id(env_id), extra)
+    env = gym.make(factory, **kwargs) if isinstance(factory, str) else factory()
+    return st.wrapper()["wrapper_class"](env) if st.wrappers else env
+
+
+def _make_id(env_id: str) -> str:
+    """"module:id" makes a SubprocVecEnv's child import robodraw_env (which registers them)."""
+    return env_id if ":" in env_id or not env_id.startswith("robodraw/") else f"robodraw_env:{env_id}"
+
+
+def _vec(st: TrainSettings, env_id: str, n_envs: int, seed: int, extra: dict[str, Any] | None,
+         subproc: bool) -> Any:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    factory, kwargs = st.env_factory(_make_id(env_id), extra)
+    return make_vec_env(factory, n_envs=n_envs, seed=seed, env_kwargs=kwargs,
+                        vec_env_cls=SubprocVecEnv if subproc else DummyVecEnv, **st.wrapper())
 
 
 def _callbacks(st: TrainSettings, env_id: str, seed: int, out: Path) -> list[Any]:
@@ -137,10 +298,8 @@ def _callbacks(st: TrainSettings, env_id: str, seed: int, out: Path) -> list[Any
                                             str(out / "checkpoints"), name_prefix="model"))
     if st.eval_freq:
         from stable_baselines3.common.callbacks import EvalCallback
-        from stable_baselines3.common.env_util import make_vec_env
 
-        eval_env = make_vec_env(env_id, n_envs=1, seed=seed + 10_000,
-                                env_kwargs={**st.env_kwargs, **st.eval_env_kwargs}, **st.wrapper())
+        eval_env = _vec(st, env_id, 1, seed + 10_000, st.eval_env_kwargs, subproc=False)
         callbacks.append(EvalCallback(eval_env, n_eval_episodes=st.eval_episodes,
                                       eval_freq=max(1, st.eval_freq // st.n_envs),
                                       best_model_save_path=str(out), log_path=str(out / "eval"),
@@ -148,52 +307,94 @@ def _callbacks(st: TrainSettings, env_id: str, seed: int, out: Path) -> list[Any
     return callbacks
 
 
+def _record_of(model_path: Path) -> dict[str, Any] | None:
+    """The training record beside a model (its ``model.json``; a ``best_model.zip`` shares
+    its run's), or None."""
+    for cand in (model_path.with_suffix(".json"), model_path.parent / "model.json"):
+        if cand.is_file():
+            try:
+                return dict(json.loads(cand.read_text()))
+            except (json.JSONDecodeError, TypeError, ValueError):
+                raise ConfigError(f"{cand}: malformed training record") from None
+    return None
+
+
+def _evaluations(out: Path) -> dict[str, Any] | None:
+    """The validation curve EvalCallback wrote (``eval/evaluations.npz``)."""
+    f = out / "eval" / "evaluations.npz"
+    if not f.is_file():
+        return None
+    import numpy as np
+
+    d = np.load(f)
+    ret = d["results"].mean(axis=1)
+    steps = d["ep_lengths"].mean(axis=1)
+    best = int(np.argmax(ret))
+    return {"timesteps": [int(t) for t in d["timesteps"]],
+            "val_mean_return": [round(float(r), 4) for r in ret],
+            "val_mean_executions": [round(float(x), 3) for x in steps],
+            "best_at": int(d["timesteps"][best]), "best_val_mean_return": round(float(ret[best]), 4)}
+
+
+def _machine() -> dict[str, Any]:
+    import os
+    import platform
+
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    return {"cores": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
+            "load_average_at_start": None if load is None else round(load, 2)}
+
+
 def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str = "PPO",
           timesteps: int | None = None, seed: int = 0, env_kwargs: dict[str, Any] | None = None,
-          vec: str = "dummy", resume: str | Path | None = None, progress: bool = False) -> Path:
+          vec: str = "dummy", resume: str | Path | None = None, progress: bool = False,
+          command: str | None = None) -> Path:
     """Train ``algo`` on ``env_id``; writes ``model.zip`` and ``model.json`` into ``out_dir``.
 
-    With ``eval_freq`` in the hyper-parameters an ``EvalCallback`` scores the policy on the
-    validation split (``eval_env_kwargs``) and keeps ``best_model.zip``; ``checkpoint_freq``
-    writes ``checkpoints/``; ``resume`` continues from a checkpoint's weights and step count.
+    With ``eval_freq`` an ``EvalCallback`` scores the policy on the validation split
+    (``eval_env_kwargs``) and keeps ``best_model.zip``; ``checkpoint_freq`` writes
+    ``checkpoints/``; ``resume`` continues from a model's weights and step count, with
+    ``seed`` (not the one saved in the zip: SB3 would reseed from it). ``model.json`` is the
+    whole record: settings, seed, machine, wall time, validation curve, and the records of
+    the stages it was resumed from (``stages``).
     """
-    try:
-        import stable_baselines3 as sb3
-        from stable_baselines3.common.env_util import make_vec_env
-        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
-    except ModuleNotFoundError:
-        raise MissingExtraError("stable_baselines3", "rl") from None
     import robodraw_env  # noqa: F401  (registers the ids)
 
+    cls = algorithm_class(algo)
     algo = algo.upper()
-    if algo not in ALGOS:
-        raise ConfigError(f"--algo: expected one of {list(ALGOS)}, got {algo!r}")
-    hp = load_hyperparams(hyperparams, env_id)
-    st = TrainSettings.pop_from(hp, timesteps, env_kwargs)
-    # "module:id" makes a SubprocVecEnv's child import robodraw_env (which registers the ids)
-    make_id = env_id if ":" in env_id or not env_id.startswith("robodraw/") else f"robodraw_env:{env_id}"
-    venv = make_vec_env(make_id, n_envs=st.n_envs, seed=seed, env_kwargs=st.env_kwargs,
-                        vec_env_cls=SubprocVecEnv if vec == "subproc" else DummyVecEnv,
-                        **st.wrapper())
+    hp, project = load_hyperparams(hyperparams, env_id, algo)
+    st = TrainSettings.pop_from(hp, project, timesteps, env_kwargs)
+    venv = _vec(st, env_id, st.n_envs, seed, None, subproc=vec == "subproc")
     out = Path(out_dir)
     tb_log = _tensorboard_dir(out)
     out.mkdir(parents=True, exist_ok=True)
+    machine = _machine()
     t0 = time.perf_counter()
     bc_info: dict[str, Any] = {}
+    stages: list[dict[str, Any]] = []
     if resume is not None:
         from agents.learned.sb3_policy import moved_classes
 
-        model = getattr(sb3, algo).load(str(resume), env=venv, device="cpu",
-                                        tensorboard_log=tb_log,
-                                        custom_objects=moved_classes(Path(resume)))
+        model = cls.load(str(resume), env=venv, device="cpu", tensorboard_log=tb_log,
+                         custom_objects=moved_classes(Path(resume)))
+        model.set_random_seed(seed)  # this run's seed, not the zip's
+        model.seed = seed
+        venv.seed(seed)
+        model._last_obs = None  # noqa: SLF001 - reset the envs with this seed on learn()
+        pol = model.policy
+        if getattr(pol, "log_std_converted", False):  # an old per-slot log-std: fresh optimizer
+            pol.optimizer = pol.optimizer_class(pol.parameters(), lr=model.lr_schedule(1),
+                                                **pol.optimizer_kwargs)
+        prev = _record_of(Path(resume))
+        if prev is not None:
+            stages = [*prev.pop("stages", []), {**prev, "model": str(resume)}]
     else:
-        model = getattr(sb3, algo)(st.policy, venv, seed=seed, verbose=0, device="cpu",
-                                   tensorboard_log=tb_log, **hp)
+        model = cls(st.policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=tb_log, **hp)
         if st.bc_episodes:
             from agents.learned.behaviour_cloning import behaviour_clone
 
-            bc_info = behaviour_clone(model, env_id, st.env_kwargs, st.bc_episodes, st.bc_epochs,
-                                      seed, st.obs_keys)
+            bc_info = behaviour_clone(model, lambda: make_env(st, env_id), st.bc_episodes,
+                                      st.bc_epochs, seed)
     callbacks = _callbacks(st, env_id, seed, out)
     remaining = st.n_timesteps - (model.num_timesteps if resume is not None else 0)
     model.learn(total_timesteps=max(remaining, 0), callback=callbacks or None,
@@ -201,10 +402,16 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     path = out / "model.zip"
     model.save(str(path))
     wall = time.perf_counter() - t0
-    (out / "model.json").write_text(json.dumps({
+    record = {
         "algo": algo, "env_id": env_id, "timesteps": st.n_timesteps, "seed": seed,
-        "hyperparams": str(hyperparams), "obs_keys": st.obs_keys, "env_kwargs": st.env_kwargs,
-        "tensorboard_log": "tb" if tb_log else None, "wall_s": round(wall, 1),
-        "resumed_from": None if resume is None else str(resume), **bc_info}, indent=1))
+        "hyperparams": str(hyperparams), "command": command, "obs_keys": st.obs_keys(),
+        "obs_scale": st.scale_record(env_id), "canvas_mix": st.canvas_mix or None,
+        "env_kwargs": st.env_kwargs, "tensorboard_log": "tb" if tb_log else None,
+        "wall_s": round(wall, 1), "machine": machine,
+        "resumed_from": None if resume is None else str(resume), **bc_info,
+        "validation": _evaluations(out), "stages": stages}
+    (out / "model.json").write_text(json.dumps(record, indent=1))
+    if (out / "best_model.zip").is_file():
+        (out / "best_model.json").write_text(json.dumps({**record, "shipped": "best"}, indent=1))
     venv.close()
     return path

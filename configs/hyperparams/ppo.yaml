@@ -1,9 +1,15 @@
-# PPO hyper-parameters keyed by env id (rl-baselines3-zoo style).
+# PPO hyper-parameters keyed by env id, for an MLP on the node table and globals.
+# In rl-baselines3-zoo's format: the env id's section is what `python -m rl_zoo3.train
+# --algo ppo --env ENV --gym-packages robodraw_env -conf FILE` reads (zoo keys and PPO's
+# arguments); `robodraw train --config FILE` reads it too, and takes its own settings (envs,
+# evaluation, the behaviour-cloning warm start) from the `robodraw:` section, which the zoo
+# ignores.
 robodraw/DrawTrain-v0:
   n_envs: 4
   n_timesteps: 40000
   policy: MultiInputPolicy
-  obs_keys: [nodes, globals]   # the node table and globals, no image: an MLP, ~10x faster
+  env_wrapper:  # the node table and globals, no image: an MLP, ~10x faster
+    - gymnasium.wrappers.FilterObservation: {filter_keys: [nodes, globals]}
   n_steps: 64
   batch_size: 64
   n_epochs: 5

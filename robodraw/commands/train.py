@@ -16,17 +16,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default="runs/train")
     p.add_argument("--vec", choices=("dummy", "subproc"), default="dummy",
                    help="subproc: one process per env (SubprocVecEnv, all cores)")
-    p.add_argument("--resume", default=None, help="continue from a checkpoint .zip")
+    p.add_argument("--resume", default=None, help="continue from a model or checkpoint .zip "
+                   "(with this --seed; its record joins the new one's 'stages')")
     p.add_argument("--progress", action="store_true", help="show a progress bar")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    import shlex
+    import sys
+
     from agents.learned.train import train
     from configs import CONFIG_DIR
 
     hp = args.config or CONFIG_DIR / "hyperparams" / f"{args.algo.lower()}.yaml"
+    command = shlex.join(["robodraw", *sys.argv[1:]]) if sys.argv[1:2] == ["train"] else None
     path = train(args.env_id, args.out, hp, algo=args.algo, timesteps=args.timesteps,
-                 seed=args.seed, vec=args.vec, resume=args.resume, progress=args.progress)
+                 seed=args.seed, vec=args.vec, resume=args.resume, progress=args.progress,
+                 command=command)
     print(f"saved {path}")
     return 0

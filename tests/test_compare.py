@@ -289,3 +289,22 @@ def test_compare_on_the_faithful_task_reports_the_per_stroke_figures_for_every_p
     assert main(["report", str(out / "compare.json")]) == 0
     html = (out / "compare.html").read_text()
     assert "free ends reached" in html and "centreline deviation" in html
+
+
+def test_a_paired_difference_matches_episodes_by_seed_and_its_ci_says_when_it_is_real() -> None:
+    from agents.evaluation.stats import paired_difference
+
+    rng = np.random.default_rng(0)
+    base = rng.uniform(0.7, 0.9, 40)  # what a seed's drawing allows: shared by both policies
+    a = [{"seed": s, "success": True, "iterations": 2, "final_f1": float(f + 0.01)}
+         for s, f in enumerate(base)]
+    b = [{"seed": s, "success": s % 4 != 0, "iterations": 3, "final_f1": float(f)}
+         for s, f in reversed(list(enumerate(base)))]  # another order: matched by seed
+    d = paired_difference(a, b, "mean_final_f1")
+    assert d["difference"] == pytest.approx(0.01) and d["excludes_zero"]  # tiny but paired
+    assert d["ci"][1] - d["ci"][0] < 1e-9  # the drawings' spread cancels exactly
+    s = paired_difference(a, b, "success_rate")
+    assert s["difference"] == pytest.approx(0.25) and s["excludes_zero"] and s["episodes"] == 40
+    same = paired_difference(a, a, "mean_iterations")
+    assert same["difference"] == 0.0 and not same["excludes_zero"]
+    assert paired_difference(a[:1], b, "success_rate") is None

@@ -176,3 +176,45 @@ def quality_curve(eps: Sequence[dict[str, Any]], metric: str = "iou", level: flo
     else:
         lo = hi = mean
     return xs, mean.tolist(), lo.tolist(), hi.tolist()
+
+
+#: the paired differences :func:`paired_difference` reports: name → (per-episode key, how)
+PAIRED_FIGURES: dict[str, tuple[str, str]] = {
+    "success_rate": ("success", "mean"),
+    "mean_iterations": ("iterations", "mean"),
+    "median_iterations_all": ("iterations", "median"),
+    "mean_final_f1": ("final_f1", "mean"),
+    "faithful_rate": ("faithful", "mean"),
+}
+
+
+def paired_difference(a: Sequence[dict[str, Any]], b: Sequence[dict[str, Any]], figure: str,
+                      level: float = CI_LEVEL, resamples: int = CI_RESAMPLES,
+                      seed: int = CI_SEED) -> dict[str, Any] | None:
+    """``figure`` of ``a`` minus that of ``b`` on the same episodes (matched by ``seed``),
+    with a paired percentile bootstrap CI: the episodes are resampled together, so what the
+    two policies share (the drawing, brush and paper of a seed) cancels.
+
+    None when the two share fewer than 2 episodes or neither has the figure."""
+    key, how = PAIRED_FIGURES[figure]
+    by_seed = {r.get("seed"): r for r in b}
+    pairs = [(r, by_seed[r.get("seed")]) for r in a if r.get("seed") in by_seed]
+    if len(pairs) < 2:
+        return None
+
+    def vals(rows: list[dict[str, Any]]) -> np.ndarray:
+        if key == "success":
+            return np.array([float(accepted(r)) for r in rows])
+        return figure_values(rows, key)
+
+    va, vb = vals([p[0] for p in pairs]), vals([p[1] for p in pairs])
+    if not (np.isfinite(va).any() and np.isfinite(vb).any()):
+        return None
+    ok = np.ones(len(pairs), bool)
+    diff = float(statistic(va, ok, how) - statistic(vb, ok, how))
+    idx = np.random.default_rng(seed).integers(0, len(pairs), size=(resamples, len(pairs)))
+    boots = statistic(va[idx], ok[idx], how, axis=1) - statistic(vb[idx], ok[idx], how, axis=1)
+    boots = boots[np.isfinite(boots)]
+    lo, hi = np.quantile(boots, [(1 - level) / 2, 1 - (1 - level) / 2])
+    return {"difference": diff, "ci": [float(lo), float(hi)], "episodes": len(pairs),
+            "excludes_zero": bool(lo > 0 or hi < 0), "statistic": how}

@@ -307,6 +307,12 @@ def _callbacks(st: TrainSettings, env_id: str, seed: int, out: Path) -> list[Any
     return callbacks
 
 
+#: the keys of a training record (model.json), all written by :func:`train`
+RECORD_KEYS = ("algo", "env_id", "timesteps", "seed", "hyperparams", "command", "obs_keys",
+               "obs_scale", "canvas_mix", "env_kwargs", "tensorboard_log", "wall_s", "machine",
+               "resumed_from", "bc_samples", "bc_final_mse", "validation", "stages", "shipped")
+
+
 def _record_of(model_path: Path) -> dict[str, Any] | None:
     """The training record beside a model (its ``model.json``; a ``best_model.zip`` shares
     its run's), or None."""
@@ -334,6 +340,23 @@ def _evaluations(out: Path) -> dict[str, Any] | None:
             "val_mean_return": [round(float(r), 4) for r in ret],
             "val_mean_executions": [round(float(x), 3) for x in steps],
             "best_at": int(d["timesteps"][best]), "best_val_mean_return": round(float(ret[best]), 4)}
+
+
+def _warm_start(cls: Any, resume: Path, st: TrainSettings, venv: Any, seed: int,
+                tb_log: str | None, hp: dict[str, Any], custom: dict[str, Any]) -> Any:
+    """A new model for ``venv``'s spaces with the weights and step count of ``resume``: a
+    slot network trained on other slot counts or picture sizes (nothing in its weights
+    depends on them). Its optimizer starts afresh."""
+    from agents.learned.network import SlotActorCriticPolicy
+
+    old = cls.load(str(resume), device="cpu", custom_objects=custom)
+    if not isinstance(old.policy, SlotActorCriticPolicy):
+        raise ConfigError(f"--resume {resume}: trained for other spaces, and not a slot network "
+                          "whose weights fit any slot count or picture size")
+    model = cls(st.policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=tb_log, **hp)
+    model.policy.load_state_dict(old.policy.state_dict())
+    model.num_timesteps = old.num_timesteps
+    return model
 
 
 def _machine() -> dict[str, Any]:
@@ -375,8 +398,14 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     if resume is not None:
         from agents.learned.sb3_policy import moved_classes
 
-        model = cls.load(str(resume), env=venv, device="cpu", tensorboard_log=tb_log,
-                         custom_objects=moved_classes(Path(resume)))
+        custom = moved_classes(Path(resume))
+        try:
+            model = cls.load(str(resume), env=venv, device="cpu", tensorboard_log=tb_log,
+                             custom_objects=custom)
+        except ValueError as exc:  # other spaces: a slot network's weights still fit
+            if "spaces do not match" not in str(exc):
+                raise
+            model = _warm_start(cls, Path(resume), st, venv, seed, tb_log, hp, custom)
         model.set_random_seed(seed)  # this run's seed, not the zip's
         model.seed = seed
         venv.seed(seed)
@@ -386,8 +415,10 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
             pol.optimizer = pol.optimizer_class(pol.parameters(), lr=model.lr_schedule(1),
                                                 **pol.optimizer_kwargs)
         prev = _record_of(Path(resume))
-        if prev is not None:
-            stages = [*prev.pop("stages", []), {**prev, "model": str(resume)}]
+        if prev is not None:  # only what train() writes (a hand-made note is not a record)
+            stages = [*prev.get("stages", []),
+                      {**{k: prev[k] for k in RECORD_KEYS if k in prev and k != "stages"},
+                       "model": str(resume)}]
     else:
         model = cls(st.policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=tb_log, **hp)
         if st.bc_episodes:

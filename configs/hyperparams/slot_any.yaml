@@ -1,8 +1,10 @@
 # The canvas-independent learned corrector: the slot network seeing every canvas at 0.9 mm per
 # overlap pixel (agents/learned/scale.py), fine-tuned from the 192 px model on a mixture of
-# canvases and slot counts (192 px / 24 slots, 288 / 36, 384 / 48) on the fast surrogate, train
-# split; validated on the same mixture's val split. On --resume the step count continues from
-# the resumed model's (120000), so n_timesteps is the total.
+# canvases and slot counts (192 px / 24 slots, 288 / 36) on the fast surrogate, train split;
+# validated on the same mixture's val split. On --resume the step count continues from the
+# resumed model's (70000 for the shipped 192 px model), so n_timesteps is the total: 30000 more.
+# (A 384 px variant made the mixture run at 4 steps/s on the 2 cores: episodes are 1-2
+# executions long, so the resets, which plan each new drawing, dominate.)
 # In rl-baselines3-zoo's format: the env id's section is what `python -m rl_zoo3.train
 # --algo ppo --env ENV --gym-packages robodraw_env -conf FILE` reads (zoo keys and PPO's
 # arguments: the zoo trains on one canvas through the wrapper); `robodraw train --config FILE`
@@ -11,7 +13,7 @@
 robodraw/DrawTrain-v0:
   policy: agents.learned.network.SlotActorCriticPolicy
   n_envs: 2
-  n_timesteps: 150000
+  n_timesteps: 100000
   env_wrapper:
     - agents.learned.scale.ScaleFreeObservation: {mm_per_obs_px: 0.9}
   n_steps: 256
@@ -28,7 +30,6 @@ robodraw:
     canvas_mix:
       - {canvas_px: 192, j_max: 24, obs_size: 64}
       - {canvas_px: 288, j_max: 36, obs_size: 96}
-      - {canvas_px: 384, j_max: 48, obs_size: 128}
     env_kwargs: {split: train, reward: {w_overlap: 6.0}}
     eval_env_kwargs: {split: val, reward: {w_overlap: 6.0}}
     eval_freq: 5000

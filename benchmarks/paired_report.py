@@ -17,6 +17,10 @@ from pathlib import Path
 
 from agents.evaluation.stats import PAIRED_FIGURES, paired_difference
 
+#: the summary figures a record keeps of every policy (with their CIs)
+SUMMARY_KEYS = ("success_rate", "median_iterations", "mean_iterations", "mean_final_f1",
+                "mean_final_f1_tolerant", "faithful_rate", "mean_ink_outside")
+
 
 def report(compare: dict, policy: str) -> dict:
     """{other policy (and env kwargs): {figure: paired difference}} for ``policy``."""
@@ -26,7 +30,10 @@ def report(compare: dict, policy: str) -> dict:
         raise SystemExit(f"no policy {policy!r} in the compare run; it has "
                          f"{sorted({p['name'] for p in rows})}")
     out: dict = {"policy": policy, "env_id": compare.get("env_id"), "seed": compare.get("seed"),
-                 "episodes": compare.get("episodes"), "against": []}
+                 "episodes": compare.get("episodes"), "ci": compare.get("ci"),
+                 "summaries": [{"name": p["name"], "env_kwargs": p.get("env_kwargs"),
+                                **{k: p["summary"].get(k) for k in SUMMARY_KEYS}} for p in rows],
+                 "against": []}
     for m in mine:
         for other in rows:
             if other["name"] == policy or other.get("env_kwargs") != m.get("env_kwargs"):
@@ -44,8 +51,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--policy", default="learned")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
-    rec = report(json.loads(args.compare.read_text()), args.policy)
+    compare = json.loads(args.compare.read_text())
+    rec = report(compare, args.policy)
     rec["source"] = str(args.compare)
+    rec["run"] = compare.get("run")  # the compare run's own provenance (command, commit, machine)
     for row in rec["against"]:
         cells = []
         for f, d in row["differences"].items():

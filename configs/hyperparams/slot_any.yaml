@@ -4,7 +4,8 @@
 # validated on the same mixture's val split. On --resume the step count continues from the
 # resumed model's (70000 for the shipped 192 px model), so n_timesteps is the total: 30000 more.
 # (A 384 px variant made the mixture run at 4 steps/s on the 2 cores: episodes are 1-2
-# executions long, so the resets, which plan each new drawing, dominate.)
+# executions long, so the resets, which plan each new drawing, dominate.) A small learning
+# rate: the first update at 1e-4 moved the policy by a KL of 0.07 (clip fraction 0.7).
 # In rl-baselines3-zoo's format: the env id's section is what `python -m rl_zoo3.train
 # --algo ppo --env ENV --gym-packages robodraw_env -conf FILE` reads (zoo keys and PPO's
 # arguments: the zoo trains on one canvas through the wrapper); `robodraw train --config FILE`
@@ -18,8 +19,8 @@ robodraw/DrawTrain-v0:
     - agents.learned.scale.ScaleFreeObservation: {mm_per_obs_px: 0.9}
   n_steps: 256
   batch_size: 128
-  n_epochs: 5
-  learning_rate: 0.0001
+  n_epochs: 3
+  learning_rate: 0.00003
   gamma: 0.95
   gae_lambda: 0.9
   ent_coef: 0.0

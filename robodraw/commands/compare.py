@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
+from pathlib import Path
 from typing import Any
 
 
@@ -128,6 +131,7 @@ def run(args: argparse.Namespace) -> int:
     drawings = _probe(args, policies, variants)
     entries = with_env_variants(policies, variants)
     tasks = build_tasks(entries, args.env_id, variants[0], args.episodes, args.seed, drawings)
+    load_at_start = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     t0 = time.perf_counter()
     rows = _run_tasks(args, tasks)
     out = Path(args.out)
@@ -140,7 +144,7 @@ def run(args: argparse.Namespace) -> int:
         "drawings": args.drawings,
         "run": {"runner": "ray" if args.ray is not None else "in-process",
                 **({"ray_address": args.ray} if args.ray is not None else {}),
-                "wall_s": round(time.perf_counter() - t0, 3)},
+                "wall_s": round(time.perf_counter() - t0, 3), **_provenance(load_at_start)},
     }
     doc = compare_document(entries, rows, out, meta)
     (out / "compare.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
@@ -152,3 +156,19 @@ def run(args: argparse.Namespace) -> int:
         print(f"compare: {out / 'compare.json'}, {out / 'compare.png'} "
               f"(robodraw report {out / 'compare.json'} for the page)")
     return 0
+
+
+def _provenance(load_at_start: float | None) -> dict[str, Any]:
+    """How to redo this run: the command, the commit, the machine."""
+    import shlex
+    import subprocess
+    import sys
+
+    commit = None
+    with contextlib.suppress(OSError, subprocess.SubprocessError):
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                                timeout=5, cwd=Path(__file__).resolve().parent,
+                                check=False).stdout.strip() or None
+    return {"command": shlex.join(["robodraw", *sys.argv[1:]]), "commit": commit,
+            "machine": {"cores": os.cpu_count(),
+                        "load_average_at_start": None if load_at_start is None else round(load_at_start, 2)}}

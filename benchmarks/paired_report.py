@@ -50,11 +50,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("compare", type=Path)
     ap.add_argument("--policy", default="learned")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--command", default=None,
+                    help="the compare command, for a compare.json that does not record it")
     args = ap.parse_args(argv)
     compare = json.loads(args.compare.read_text())
     rec = report(compare, args.policy)
     rec["source"] = str(args.compare)
-    rec["run"] = compare.get("run")  # the compare run's own provenance (command, commit, machine)
+    rec["run"] = dict(compare.get("run") or {})  # the compare's provenance (command, commit, machine)
+    if args.command and not rec["run"].get("command"):
+        rec["run"]["command"] = args.command
     for row in rec["against"]:
         cells = []
         for f, d in row["differences"].items():

@@ -34,7 +34,8 @@ def main() -> None:
     shutil.copy(src, out / f"{args.name}.zip")
     meta = json.loads((run / "model.json").read_text())
     meta["shipped"] = args.which
-    meta["command"] = args.command
+    if args.command:  # train() records its own command; this is for runs that predate it
+        meta["command"] = args.command
     ev = run / "eval" / "evaluations.npz"
     curve: dict[str, list] = {}
     if ev.is_file():
@@ -42,7 +43,8 @@ def main() -> None:
         curve = {"timesteps": e["timesteps"].tolist(),
                  "val_mean_return": e["results"].mean(1).round(4).tolist(),
                  "val_mean_executions": e["ep_lengths"].mean(1).round(3).tolist()}
-        meta["validation"] = curve
+        meta["validation"] = {**curve, **{k: v for k, v in (meta.get("validation") or {}).items()
+                                          if k not in curve}}
     (out / f"{args.name}.json").write_text(json.dumps(meta, indent=1))
     import matplotlib
 

@@ -148,16 +148,21 @@ def test_slot_network_is_equivariant_to_slot_order() -> None:
 
 
 def test_a_saved_model_refuses_an_env_with_other_spaces(tmp_path) -> None:
+    """An MLP is tied to the shapes it was trained on; the slot network is not (any slot
+    count), so only the MLP is refused on an env with 12 slots."""
     from stable_baselines3 import PPO
 
     from agents.learned.network import SlotActorCriticPolicy
     from agents.policy import make_policy
 
     env = gym.make("robodraw/DrawTrain-v0")
-    model = PPO(SlotActorCriticPolicy, env, n_steps=8, batch_size=8, device="cpu")
-    path = tmp_path / "m.zip"
-    model.save(str(path))
-    make_policy(str(path), env)  # the same env is accepted
     other = gym.make("robodraw/DrawTrain-v0", j_max=12)
+    slot = PPO(SlotActorCriticPolicy, env, n_steps=8, batch_size=8, device="cpu")
+    slot.save(str(tmp_path / "slot.zip"))
+    mlp = PPO("MultiInputPolicy", env, n_steps=8, batch_size=8, device="cpu")
+    mlp.save(str(tmp_path / "mlp.zip"))
+    make_policy(str(tmp_path / "mlp.zip"), env)  # the same env is accepted
     with pytest.raises(InputError, match="different observation space"):
-        make_policy(str(path), other)
+        make_policy(str(tmp_path / "mlp.zip"), other)
+    obs, _ = other.reset(seed=0)
+    assert make_policy(str(tmp_path / "slot.zip"), other).predict(obs).shape == (13,)

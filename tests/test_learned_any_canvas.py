@@ -222,3 +222,21 @@ def test_the_shipped_model_drives_a_3_execution_tiger_episode_on_the_emulator() 
     assert len(r["executions"]) == 3 and r["reason"] == "iteration budget"
     assert all(not e["aborted"] for e in r["executions"]), [e["reason"] for e in r["executions"]]
     assert len(r["actions"]) == 2 and any(abs(x) > 1e-3 for a in r["actions"] for x in a)
+
+
+def test_an_mlp_on_the_faithful_env_sends_a_zero_stroke_part(tmp_path: Path) -> None:
+    """A junction-level MLP that reads only nodes and globals, trained at Draw-v0's 48 slots,
+    acts on the faithful env (48 slots too): its action gets the zero stroke-level tail."""
+    from gymnasium.wrappers import FilterObservation
+    from stable_baselines3 import PPO
+
+    train_env = FilterObservation(gym.make("robodraw/DrawTrain-v0", canvas_px=192, j_max=48,
+                                           max_iterations=2), ["nodes", "globals"])
+    mlp = PPO("MultiInputPolicy", train_env, n_steps=8, batch_size=8, n_epochs=1, seed=0)
+    mlp.save(str(tmp_path / "mlp48.zip"))
+    env = gym.make("robodraw/DrawFaithful-v0")
+    pol = make_policy(str(tmp_path / "mlp48.zip"), env)
+    obs, _ = env.reset(seed=0)
+    a = pol.predict(obs)
+    assert a.shape == env.action_space.shape and np.all(a[49:] == 0.0)
+    env.step(a)

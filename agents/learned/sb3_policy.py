@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from robodraw_core.errors import InputError, MissingExtraError
+from robodraw_core.errors import ConfigError, InputError, MissingExtraError
 
 #: module paths that saved models may name but that have moved (old → new); a model pickles
 #: its policy class by module path, so a model trained before the move names the old one
@@ -80,21 +80,17 @@ class SB3Policy:
         if not p.is_file():
             raise InputError(f"{p}: policy file not found")
         try:
-            import stable_baselines3 as sb3
+            import stable_baselines3  # noqa: F401
         except ModuleNotFoundError:
             raise MissingExtraError("stable_baselines3", "rl") from None
         data = saved_data(p)
         algo_name = _algo(p, data)
-        algo = getattr(sb3, algo_name, None)
-        if algo is None:
-            try:
-                import sb3_contrib
+        from agents.learned.train import algorithm_class
 
-                algo = getattr(sb3_contrib, algo_name, None)
-            except ModuleNotFoundError:
-                algo = None
-        if algo is None:
-            raise InputError(f"{p}: unknown algorithm {algo_name!r} in the saved model")
+        try:
+            algo = algorithm_class(algo_name)
+        except ConfigError:
+            raise InputError(f"{p}: unknown algorithm {algo_name!r} in the saved model") from None
         try:
             self.model = algo.load(str(p), device=device, custom_objects=moved_classes(p, data))
         except Exception as exc:  # SB3 raises many kinds for a corrupt zip
@@ -161,13 +157,14 @@ class SB3Policy:
                 out = pol._predict(tens, deterministic=deterministic)  # noqa: SLF001
             a = np.clip(out.cpu().numpy().reshape(-1), -1.0, 1.0).astype(np.float32)
             return self._view.action(a)
-        if self.obs_keys:
-            obs = {k: obs[k] for k in self.obs_keys}
-        action, _ = self.model.predict(obs, deterministic=deterministic)
+        seen = {k: obs[k] for k in self.obs_keys} if self.obs_keys else obs
+        action, _ = self.model.predict(seen, deterministic=deterministic)
         a = np.asarray(action, np.float32)
+        if "strokes" in seen:  # the model acts on the stroke table itself
+            return a
         from agents.obs import with_stroke_tail
 
-        return with_stroke_tail(a, obs) if "strokes" not in (self.obs_keys or []) else a
+        return with_stroke_tail(a, obs)  # zero stroke-level part where the env has one
 
 
 def model_scale(meta: dict[str, Any], space: Any, path: Path) -> Any:
@@ -181,7 +178,7 @@ def model_scale(meta: dict[str, Any], space: Any, path: Path) -> Any:
     wrapped = _zoo_wrapper_kwargs(path)
     if wrapped is not None:
         return ObsScale.from_dict(wrapped)
-    overlap = getattr(space, "spaces", {}).get("overlap") if hasattr(space, "spaces") else None
+    overlap = (getattr(space, "spaces", None) or {}).get("overlap")
     if overlap is None:
         return ObsScale()
     canvas = _training_canvas(meta, path)

@@ -144,11 +144,9 @@ class ScaleFreeObservation(gym.Wrapper):
     def action(self, action: np.ndarray) -> np.ndarray:
         """The policy's (Δz, Δl per row) as the env's action: its own slots, zero tail."""
         a = np.asarray(action, np.float32).reshape(-1)[: 1 + self._env_slots]
-        if a.shape[0] < 1 + self._env_slots:
-            a = np.concatenate([a, np.zeros(1 + self._env_slots - a.shape[0], np.float32)])
-        if self._env_action > a.shape[0]:
-            a = np.concatenate([a, np.zeros(self._env_action - a.shape[0], np.float32)])
-        return a
+        out = np.zeros(self._env_action, np.float32)
+        out[: a.shape[0]] = a
+        return out
 
     def reset(self, **kwargs: Any) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)

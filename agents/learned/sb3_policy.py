@@ -64,6 +64,26 @@ def moved_classes(path: Path, data: dict[str, Any] | None = None) -> dict[str, A
     return out
 
 
+#: the algorithms a model may be trained or loaded with (TQC: sb3-contrib)
+ALGOS = ("PPO", "SAC", "TD3", "A2C", "TQC")
+
+
+def algorithm_class(algo: str) -> Any:
+    """The SB3 (or sb3-contrib: TQC) class of ``algo``."""
+    algo = algo.upper()
+    if algo not in ALGOS:
+        raise ConfigError(f"--algo: expected one of {list(ALGOS)}, got {algo!r}")
+    try:
+        if algo == "TQC":
+            import sb3_contrib
+
+            return sb3_contrib.TQC
+        import stable_baselines3 as sb3
+    except ModuleNotFoundError as exc:
+        raise MissingExtraError(exc.name or "stable_baselines3", "rl") from None
+    return getattr(sb3, algo)
+
+
 class SB3Policy:
     """A saved Stable-Baselines3 model behind the :class:`Policy` protocol.
 
@@ -85,8 +105,6 @@ class SB3Policy:
             raise MissingExtraError("stable_baselines3", "rl") from None
         data = saved_data(p)
         algo_name = _algo(p, data)
-        from agents.learned.train import algorithm_class
-
         try:
             algo = algorithm_class(algo_name)
         except ConfigError:

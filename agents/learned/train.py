@@ -9,10 +9,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from agents.learned.sb3_policy import ALGOS, algorithm_class  # noqa: F401 (ALGOS: re-exported)
 from robodraw_core.configio import load_yaml
-from robodraw_core.errors import ConfigError, MissingExtraError
+from robodraw_core.errors import ConfigError
 
-ALGOS = ("PPO", "SAC", "TD3", "A2C", "TQC")
 #: keys of an env's section that rl-baselines3-zoo itself takes out before it passes the
 #: rest to the algorithm (``ExperimentManager._preprocess_hyperparams``)
 ZOO_KEYS = {"n_envs", "n_timesteps", "policy", "policy_kwargs", "normalize", "env_wrapper",
@@ -26,22 +26,6 @@ PROJECT_KEYS = {"env_kwargs", "eval_env_kwargs", "eval_freq", "eval_episodes",
 #: short names ``robodraw train`` also accepts for ``policy`` (the files spell the class out,
 #: as the zoo needs)
 POLICIES = {"SlotPolicy": "agents.learned.network.SlotActorCriticPolicy"}
-
-
-def algorithm_class(algo: str) -> Any:
-    """The SB3 (or sb3-contrib: TQC) class of ``algo``."""
-    algo = algo.upper()
-    if algo not in ALGOS:
-        raise ConfigError(f"--algo: expected one of {list(ALGOS)}, got {algo!r}")
-    try:
-        if algo == "TQC":
-            import sb3_contrib
-
-            return sb3_contrib.TQC
-        import stable_baselines3 as sb3
-    except ModuleNotFoundError as exc:
-        raise MissingExtraError(exc.name or "stable_baselines3", "rl") from None
-    return getattr(sb3, algo)
 
 
 def load_hyperparams(path: str | Path, env_id: str, algo: str = "PPO"

@@ -8,7 +8,7 @@ them accepts is acceptable with junction-level actions; one none accepts is coun
 unreachable by this search (a lower bound on what is acceptable, not a proof)::
 
     python benchmarks/acceptance_bound.py --env-id robodraw/Draw-v0 \
-        --env-kwargs '{"split": "test"}' --seeds 9004 9054 --out docs/fits/acceptance_bound_test_580.json
+        --env-kwargs '{"split": "test"}' --seeds 9004 9054 --out docs/figures/acceptance_bound_test_580.json
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
-"""The README's faithful-task table, from the committed record (``docs/fits/faithful_test.json``).
+"""The README's faithful-task record (``docs/figures/faithful_test.json``) and its table.
 
     python benchmarks/faithful_report.py collect OUT.json RUN1.json RUN2.json ...   # records of
         # benchmarks/tune_ilc.py run --out …, episodes kept without their per-execution rows
-    python benchmarks/faithful_report.py table docs/fits/faithful_test.json         # markdown
+    python benchmarks/faithful_report.py table docs/figures/faithful_test.json         # markdown
 
 Every row says its statistic: success (Wilson 95 % CI), median executions over accepted
 episodes (bootstrap CI), means over episodes (bootstrap CI) of the final figures.
@@ -18,12 +18,6 @@ KEEP_EPISODE = ("seed", "iterations", "success", "reason", "final_reasons", "fin
                 "final_f1_tolerant", "final_iou", "width_error", "centreline_mean_mm",
                 "centreline_p95_mm", "end_reached_fraction", "end_over_mm", "junction_fraction",
                 "faithful", "z_mm")
-COLUMNS = (("success_rate", "success", 3), ("median_iterations", "median exec.", 1),
-           ("mean_final_f1_tolerant", "F1 (0.3 mm)", 3), ("mean_final_f1", "F1 (strict)", 3),
-           ("mean_end_reached_fraction", "ends reached", 2), ("mean_width_error", "width error", 3),
-           ("mean_centreline_mean_mm", "centreline (mm)", 3))
-
-
 def collect(out: str, paths: list[str]) -> None:
     doc = {"what": "policies on the test split (drawings, brushes, papers none of it was tuned "
                    "on), 580 px, pymunk tuft, camera, true H; episode k uses seed 9000 + k, "
@@ -41,28 +35,11 @@ def collect(out: str, paths: list[str]) -> None:
     Path(out).write_text(json.dumps(doc, indent=1))
 
 
-def _cell(run: dict, key: str, digits: int) -> str:
-    v = run["summary"].get(key)
-    if v is None:
-        return "—"
-    ci = run["ci"].get(key)
-    band = f" [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]" if ci else ""
-    return f"{v:.{digits}f}{band}"
-
-
 def table(path: str) -> str:
-    doc = json.loads(Path(path).read_text())
-    head = ["env", "policy", "episodes", *(c[1] for c in COLUMNS)]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for run in doc["runs"]:
-        env = run["env_id"].split("/")[-1]
-        budget = run["env_kwargs"].get("max_iterations", 10)
-        name = run["policy"] + (" (" + ", ".join(f"{k} {v}" for k, v in run["settings"].items())
-                                + ")" if run["settings"] else "")
-        n = len(run["episodes"])
-        lines.append("| " + " | ".join([f"`{env}` ({budget} exec.)", name, str(n),
-                                        *(_cell(run, k, d) for k, _, d in COLUMNS)]) + " |")
-    return "\n".join(lines)
+    """The table ``robodraw figures`` renders into the README (``faithful``)."""
+    from agents.reports.figures import faithful_rows
+
+    return "\n".join(faithful_rows(json.loads(Path(path).read_text())))
 
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 vpype is not a dependency: run this in an environment that has it,
 
     python -m venv /tmp/vp && . /tmp/vp/bin/activate && pip install vpype -e .
-    python benchmarks/order_vs_vpype.py
+    python benchmarks/order_vs_vpype.py --record docs/figures/order_vs_vpype.json
 
 The instances are planners.bench's *report* instances (random strokes of 100/150/200, and 251
 true strokes of 20 KanjiVG characters); the solver's kick budget was chosen on the tune ones.
@@ -41,7 +41,16 @@ def _vpype_travel(starts: np.ndarray, ends: np.ndarray, two_opt: bool) -> tuple[
     return travel, float(np.median(times))
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    import argparse
+    from pathlib import Path
+
+    from robodraw_core.records import provenance
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--record", type=Path, default=None,
+                    help="write the rows with their provenance (the README's record)")
+    args = ap.parse_args(argv)
     inst = order_instances("report")
     rows = []
     for s, e in inst:
@@ -59,6 +68,17 @@ def main() -> None:
                      "vpype_2opt_px": round(two, 1), "vpype_2opt_s": round(t2, 3),
                      "robodraw_vs_vpype_2opt": round(ours / two, 4)})
     print(json.dumps(rows, indent=1))
+    if args.record:
+        import vpype
+
+        ratios = [r["robodraw_vs_vpype_2opt"] for r in rows]
+        rec = {"schema": "robodraw.record/1", **provenance(), "vpype": vpype.__version__,
+               "split": "report", "n": len(rows), "n_of": "instances",
+               "statistics": "per instance: pen-up travel (px, plain distance) and the median "
+                             "time of 3 runs; robodraw_vs_vpype_2opt is robodraw's travel over "
+                             "vpype linesort --two-opt's",
+               "ratio_best": min(ratios), "ratio_worst": max(ratios), "rows": rows}
+        args.record.write_text(json.dumps(rec, indent=1) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":

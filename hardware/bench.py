@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from robodraw_core.records import Described, FigureSpec
 from robodraw_env.sim.bench import synthetic_plan
 
 
@@ -69,3 +70,23 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
         "hardware_stream_lines_per_s_pty_buffered": round(buf, 1),
         "hardware_buffered_over_ack": round(buf / ack, 2),
     }
+
+
+FIGURES = Described(
+    patterns=(
+        ("hardware_tiger_episode_s", FigureSpec(
+            "value", "episodes", 1, "", None, "wall s of 3 executions of the tiger, set by the "
+            "emulator's real-time motion (not a CPU timing)")),
+        ("hardware_tiger_executions_complete", FigureSpec("count", "executions", 3)),
+        ("hardware_tiger_timeouts", FigureSpec("count", "executions", 3)),
+        ("hardware_tiger_m2_ok_latency_s_median", FigureSpec(
+            "median", "executions", 3, "", None,
+            "s from M2 sent to its ok, emulated time (the motion still queued)")),
+        ("hardware_program_lines_30_strokes", FigureSpec("value", "programs", 1)),
+        ("hardware_build_and_check_ms_30_strokes", FigureSpec("median", "repeats", (7, 3), "ms")),
+        ("hardware_stream_lines_per_s_*", FigureSpec("median", "repeats", (7, 3), "lines/s", None,
+                                                     "over a real pseudo-terminal")),
+        ("hardware_buffered_over_ack", FigureSpec("ratio", "repeats", (7, 3), "x")),
+    ),
+    info=("hardware_tiger_episode_time_scale",),
+)

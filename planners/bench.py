@@ -28,6 +28,7 @@ import numpy as np
 
 from planners.order import OrderConfig, path_cost, solve_best, solve_ce
 from planners.order_travel import greedy_order
+from robodraw_core.records import Described, FigureSpec
 
 
 def random_instance(n: int, rng: np.random.Generator,
@@ -89,14 +90,13 @@ def order_instances(split: str, quick: bool = False) -> list[tuple[np.ndarray, n
 
 
 def _order_figures(quick: bool) -> dict:
+    """The ``best`` solver, the thesis's CE and the greedy start against the LKH optimum."""
     inst = order_instances("report", quick)
     out: dict = {}
-    ratios, ce_ratios, greedy_ratios, times = [], [], [], []
+    ratios, ce_ratios, greedy_ratios = [], [], []
     for k, (s, e) in enumerate(inst):
         opt = lkh_optimum(s, e, runs=3 if quick else 10)
-        t0 = time.perf_counter()
         o, f = solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(k))
-        times.append(time.perf_counter() - t0)
         ratios.append(path_cost(s, e, o, f) / opt)
         g = min(path_cost(s, e, *greedy_order(s, e, False, int(i))) for i in range(0, len(s), 10))
         greedy_ratios.append(g / opt)
@@ -109,46 +109,61 @@ def _order_figures(quick: bool) -> dict:
     out["order_instances"] = [len(s) for s, _ in inst]
     out["order_vs_optimum_per_instance"] = [round(float(r), 4) for r in ratios]
     out["order_ce_vs_optimum"] = round(float(np.mean(ce_ratios)), 4)
+    out["order_ce_vs_optimum_worst"] = round(float(max(ce_ratios)), 4)
     out["order_ce_vs_optimum_per_instance"] = [round(float(r), 4) for r in ce_ratios]
     out["order_greedy_vs_optimum"] = round(float(np.mean(greedy_ratios)), 4)
-    out["order_best_seconds_max"] = round(float(max(times)), 3)
-    # timing on 200 strokes, median of repeats
-    s, e = random_instance(200, np.random.default_rng(7))
-    reps = 3 if quick else 5
-    tt = []
-    for r in range(reps):
-        t0 = time.perf_counter()
-        solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(r))
-        tt.append(time.perf_counter() - t0)
-    out["order_ms_200"] = round(float(np.median(tt)) * 1000, 1)
     return out
 
 
-def _extract_figures(quick: bool) -> dict:
-    """Extraction on the *report* split (settings were chosen on *tune*,
-    planners.extract_corpus)."""
-    from planners.extract import ExtractConfig
-    from planners.extract_corpus import REPORT_CHARS, evaluate, kai_corpus, split_corpus
+def _order_timing(quick: bool) -> dict:
+    """The ``best`` solver's time: the slowest report instance, and 200 strokes (median)."""
+    times = []
+    for k, (s, e) in enumerate(order_instances("report", quick)):
+        t0 = time.perf_counter()
+        solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(k))
+        times.append(time.perf_counter() - t0)
+    s, e = random_instance(200, np.random.default_rng(7))
+    tt = []
+    for r in range(3 if quick else 5):
+        t0 = time.perf_counter()
+        solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(r))
+        tt.append(time.perf_counter() - t0)
+    return {"order_best_seconds_max": round(float(max(times)), 3),
+            "order_ms_200": round(float(np.median(tt)) * 1000, 1)}
+
+
+def _extract_items(quick: bool) -> tuple[list, list]:
+    from planners.extract_corpus import REPORT_CHARS, kai_corpus, split_corpus
 
     kv = split_corpus("report", chars=REPORT_CHARS[:20] if quick else None)
     kai = kai_corpus("report")
-    if quick:
-        kai = kai[:8]
+    return kv, (kai[:8] if quick else kai)
+
+
+def _extract_figures(quick: bool) -> dict:
+    """Extraction quality on the *report* split (settings were chosen on *tune*,
+    planners.extract_corpus)."""
+    from planners.extract import ExtractConfig
+    from planners.extract_corpus import evaluate
+
+    kv, kai = _extract_items(quick)
     items = kv + kai
-    default = evaluate(items, ExtractConfig(), repeats=1 if quick else 3)
+    default = evaluate(items, ExtractConfig())
     t10 = evaluate(items, ExtractConfig(theta_thre_deg=10.0))
     naive = evaluate(items, naive=True)
     out = {
-        "extract_ms_580": round(default.median_ms, 2),
         "extract_recovered_whole": round(default.recovered, 4),
         "extract_recovered_whole_theta10": round(t10.recovered, 4),
         "naive_recovered_whole": round(naive.recovered, 4),
         "extract_junction_recall": round(default.junction_recall, 4),
         "extract_junction_precision": round(default.junction_precision, 4),
         "extract_split": "report",
+        "extract_drawings": len(items),
         "extract_corpus": {"kanjivg_varied": len(kv), "kai_glyphs": len(kai),
                            "true_strokes": default.n_strokes,
                            "true_junctions": default.n_junctions},
+        "extract_true_strokes": default.n_strokes,
+        "extract_true_junctions": default.n_junctions,
         "extract_theta_default_deg": ExtractConfig().theta_thre_deg,
     }
     for name, part in (("kanjivg", kv), ("kai", kai)):
@@ -160,7 +175,67 @@ def _extract_figures(quick: bool) -> dict:
     return out
 
 
-def run_benchmarks(quick: bool = False) -> dict:
+def _extract_timing(quick: bool) -> dict:
+    from planners.extract import ExtractConfig
+    from planners.extract_corpus import evaluate
+
+    kv, kai = _extract_items(quick)
+    sc = evaluate(kv + kai, ExtractConfig(), repeats=1 if quick else 3)
+    return {"extract_ms_580": round(sc.median_ms, 2), "extract_ms_580_worst": round(sc.worst_ms, 2),
+            "extract_timed_drawings": sc.n_drawings}
+
+
+def run_quality(quick: bool = False) -> dict:
+    """The planners' figures that are not timings (they may run beside other suites)."""
     out = _extract_figures(quick)
     out.update(_order_figures(quick))
     return out
+
+
+def run_timing(quick: bool = False) -> dict:
+    """The planners' timings (run with nothing else on the machine)."""
+    out = _extract_timing(quick)
+    out.update(_order_timing(quick))
+    return out
+
+
+def run_benchmarks(quick: bool = False) -> dict:
+    out = run_quality(quick)
+    out.update(run_timing(quick))
+    return out
+
+
+_REPORT = "report"
+FIGURES = Described(
+    patterns=(
+        ("extract_ms_580", FigureSpec("median", "drawings", "extract_timed_drawings", "ms", _REPORT,
+                                      "each drawing's time is the best of 3 runs")),
+        ("extract_ms_580_worst", FigureSpec("worst", "drawings", "extract_timed_drawings", "ms",
+                                            _REPORT, "each drawing's time is the best of 3 runs")),
+        ("extract_recovered_whole*", FigureSpec("fraction", "true strokes",
+                                                "extract_true_strokes", "", _REPORT,
+                                                "of the true strokes, recovered by one extracted stroke")),
+        ("naive_recovered_whole", FigureSpec("fraction", "true strokes", "extract_true_strokes",
+                                             "", _REPORT, "the naive skeleton graph")),
+        ("extract_junction_*", FigureSpec("fraction", "true junctions", "extract_true_junctions",
+                                          "", _REPORT, "pooled over drawings")),
+        ("extract_*_whole_recall_precision", FigureSpec("fraction", "drawings", None, "", _REPORT,
+                                                        "whole, junction recall, precision")),
+        ("order_vs_optimum", FigureSpec("worst", "instances", "order_instances", "x", _REPORT,
+                                        "pen-up travel over the LKH optimum")),
+        ("order_vs_optimum_mean", FigureSpec("mean", "instances", "order_instances", "x", _REPORT,
+                                             "pen-up travel over the LKH optimum")),
+        ("order_*_per_instance", FigureSpec("ratio", "instances", "order_instances", "x", _REPORT)),
+        ("order_ce_vs_optimum", FigureSpec("mean", "instances", "order_ce_vs_optimum_per_instance",
+                                           "x", _REPORT, "the thesis's CE (N 1000, rho 0.05, alpha 0.8)")),
+        ("order_ce_vs_optimum_worst", FigureSpec("worst", "instances",
+                                                 "order_ce_vs_optimum_per_instance", "x", _REPORT,
+                                                 "the thesis's CE (N 1000, rho 0.05, alpha 0.8)")),
+        ("order_greedy_vs_optimum", FigureSpec("mean", "instances", "order_instances", "x", _REPORT,
+                                               "the nearest-neighbour start")),
+        ("order_best_seconds_max", FigureSpec("worst", "instances", 4, "s", _REPORT)),
+        ("order_ms_200", FigureSpec("median", "repeats", (5, 3), "ms", None, "200 random strokes")),
+    ),
+    info=("extract_split", "extract_corpus", "extract_theta_default_deg", "extract_drawings",
+          "extract_timed_drawings", "order_instances", "extract_true_*"),
+)

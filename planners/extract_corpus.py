@@ -103,9 +103,11 @@ class Score:
     recovered: float  # fraction of true strokes recovered whole
     junction_recall: float
     junction_precision: float
-    median_ms: float
+    median_ms: float  # per drawing: the best of ``repeats`` timings, median over drawings
     n_strokes: int
     n_junctions: int
+    worst_ms: float = 0.0  # the slowest drawing's best-of-``repeats`` time
+    n_drawings: int = 0
 
 
 def corpus(chars: str = CORPUS, size: int = 580, width: float = 8.0) -> list[SyntheticDrawing]:
@@ -177,5 +179,7 @@ def evaluate(items: list[SyntheticDrawing], config: ExtractConfig | None = None,
         junction_recall=float(sum(jr) / max(1, n_j)) if jr else float("nan"),
         junction_precision=float(sum(jp) / n_found) if n_found else (1.0 if jp else float("nan")),
         median_ms=float(np.median(times)) if times else 0.0,
+        worst_ms=float(np.max(times)) if times else 0.0,
+        n_drawings=len(items),
         n_strokes=n_true, n_junctions=n_j,
     )

@@ -30,6 +30,7 @@ import numpy as np
 from skimage.morphology import skeletonize
 
 from robodraw_core.errors import InputError
+from robodraw_core.records import Described, FigureSpec
 
 BENCH_CHARS = "永天中之"
 # The GA's departures and settings were chosen on the strokes of BENCH_CHARS (the tune split);
@@ -201,3 +202,24 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     out = evaluate_strokes(strokes)
     out["stroke_source"] = source
     return out
+
+
+_S = "report"
+_START = "start points estimated from the stroke's shape"
+FIGURES = Described(
+    patterns=(
+        ("stroke_iou", FigureSpec("median", "strokes", "stroke_n", "", _S,
+                                  "the stroke planner: the better of the GA and the skeleton walk")),
+        ("stroke_iou_min", FigureSpec("worst", "strokes", "stroke_n", "", _S, "the stroke planner")),
+        ("stroke_*margin_vs_disc", FigureSpec("paired mean", "strokes", "stroke_n", "", _S,
+                                              "IoU minus the disc baseline's on the same stroke")),
+        ("stroke_*_iou", FigureSpec("median", "strokes", "stroke_n", "", _S, _START)),
+        ("stroke_ga_chosen", FigureSpec("count", "strokes", "stroke_n", "", _S,
+                                        "strokes where the GA beat the skeleton walk")),
+        ("stroke_*seconds", FigureSpec("median", "strokes", "stroke_n", "s", _S,
+                                       "GA + skeleton walk per stroke")),
+        ("stroke_*seconds_max", FigureSpec("worst", "strokes", "stroke_n", "s", _S,
+                                           "GA + skeleton walk per stroke")),
+    ),
+    info=("stroke_n", "stroke_template", "stroke_source"),
+)

@@ -36,10 +36,13 @@ EXIT_FAULT = 3
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from robodraw_core import records
     from robodraw_core.errors import RobodrawError
 
     parser = build_parser()
     args = parser.parse_args(argv)
+    # what records store as their command: this call's arguments, not the host process's
+    records.set_command(["robodraw", *(sys.argv[1:] if argv is None else argv)])
     if not getattr(args, "command", None):
         parser.print_help()
         return 2

@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from robodraw_core.records import Described, FigureSpec
+
 
 def _steps_per_s(env_id: str, episodes: int, steps: int, seed: int = 0) -> tuple[float, float, float]:
     import gymnasium as gym
@@ -74,11 +76,10 @@ def _assess_ms(repeats: int) -> tuple[float, float]:
 
 
 def run_benchmarks(quick: bool = False) -> dict[str, Any]:
-    eps = 2 if quick else 5
     # every episode runs to its end (acceptance or the iteration budget, 10 by default), so
     # the reset is amortised over as many steps as a real episode has
-    train, train_steps, train_reset = _steps_per_s("robodraw/DrawTrain-v0", eps, 1000)
-    full, full_steps, full_reset = _steps_per_s("robodraw/DrawFull-v0", max(1, eps // 2), 1000)
+    train, train_steps, train_reset = _steps_per_s("robodraw/DrawTrain-v0", _TRAIN_EPS[quick], 1000)
+    full, full_steps, full_reset = _steps_per_s("robodraw/DrawFull-v0", _FULL_EPS[quick], 1000)
     thesis_ms, faithful_ms = _assess_ms(3 if quick else 9)
     return {
         "assess_ms_thesis": round(thesis_ms, 1),
@@ -90,4 +91,28 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
         "env_steps_per_s_full": round(full, 2),
         "env_steps_per_s_full_steps_only": round(full_steps, 2),
         "env_reset_s_full": round(full_reset, 3),
+        "env_full_over_train": round(full / train, 4),
     }
+
+
+_TRAIN_EPS, _FULL_EPS = (10, 2), (5, 1)  # episodes (full, quick): index by ``quick``
+_RANDOM = "random actions, uniform in [-0.3, 0.3]; whole episodes, reset included"
+FIGURES = Described(
+    patterns=(
+        ("env_steps_per_s_train", FigureSpec("median", "episodes", _TRAIN_EPS, "steps/s", "all",
+                                             "robodraw/DrawTrain-v0, " + _RANDOM)),
+        ("env_steps_per_s_full", FigureSpec("median", "episodes", _FULL_EPS, "steps/s", "all",
+                                            "robodraw/DrawFull-v0, " + _RANDOM)),
+        ("env_steps_per_s_train_steps_only", FigureSpec("median", "episodes", _TRAIN_EPS, "steps/s",
+                                                        "all", "steps alone, the reset left out")),
+        ("env_steps_per_s_full_steps_only", FigureSpec("median", "episodes", _FULL_EPS, "steps/s",
+                                                       "all", "steps alone, the reset left out")),
+        ("env_reset_s_train", FigureSpec("median", "episodes", _TRAIN_EPS, "s", "all")),
+        ("env_reset_s_full", FigureSpec("median", "episodes", _FULL_EPS, "s", "all")),
+        ("env_full_over_train", FigureSpec("ratio", "episodes", _FULL_EPS, "x", "all",
+                                           "DrawFull-v0's median rate over DrawTrain-v0's, same run")),
+        ("assess_ms_*", FigureSpec("median", "repeats", (9, 3), "ms", None,
+                                   "the bundled pavilion, alternated runs")),
+        ("assess_faithful_over_thesis", FigureSpec("ratio", "repeats", (9, 3), "x")),
+    ),
+)

@@ -45,8 +45,19 @@ def _compare(capsys, out: Path, *extra: str) -> dict:
 
 def test_compare_on_three_drawings_is_reproducible_and_renders(tmp_path, capsys, drawing_dir):
     args = ("--drawings", str(drawing_dir), "--episodes", "3", "--seed", "7")
-    a = _compare(capsys, tmp_path / "a", *args)
+    record = tmp_path / "figures" / "cmp.json"
+    a = _compare(capsys, tmp_path / "a", *args, "--record", str(record), "--paired", "rule",
+                 "--what", "two correctors on three drawings")
     b = _compare(capsys, tmp_path / "b", *args)
+    # the record the README would quote: summaries with CIs, what each statistic is, provenance
+    rec = json.loads(record.read_text())
+    assert rec["episodes"] == 3 and rec["seed"] == 7 and rec["what"].startswith("two correctors")
+    assert [s["name"] for s in rec["summaries"]] == ["rule", "proportional"]
+    assert rec["summaries"][0]["success_rate"] == a["policies"][0]["summary"]["success_rate"]
+    assert "Wilson" in rec["statistics"]["success_rate"]
+    assert rec["run"]["command"].startswith("robodraw compare") and rec["run"]["commit"]
+    (diff,) = rec["against"]
+    assert diff["other"] == "proportional" and diff["differences"]["mean_iterations"]["episodes"] == 3
     assert a["format"] == FORMAT
     assert a["run"]["wall_s"] > 0 and "wall_s" in a["policies"][0]["episodes"][0]
     assert strip_timing(a) == strip_timing(b)
@@ -191,6 +202,8 @@ def test_summary_cis_contain_the_estimate_and_are_seeded():
     (["--policies", "missing/model.zip"], "policy file not found"),
     (["--episodes", "0"], "--episodes: expected >= 1"),
     (["--drawings", "no-such-corpus"], "no-such-corpus"),
+    (["--record", "r.json", "--paired", "ilc"], "--paired: expected one of --policies' names"),
+    (["--paired", "rule"], "--paired goes with --record FILE"),
 ])
 def test_bad_options_are_one_line_errors(tmp_path, capsys, extra, needle):
     assert main(["compare", "--env-id", ENV, "--episodes", "1", "--out", str(tmp_path / "o"), *extra]) == 2

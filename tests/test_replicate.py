@@ -85,10 +85,16 @@ def test_a_robot_streaming_pixels_moves_slower_over_a_finer_drawing() -> None:
 
 def test_replicate_case_2_reports_the_thesis_numbers_beside_its_own(capsys, tmp_path) -> None:
     plot = tmp_path / "cases.png"
+    record = tmp_path / "figures" / "case2.json"
     code = main(["replicate", "--case", "2", "--seeds", "1", "--max-iterations", "3",
-                 "--plot", str(plot), "--json"])
+                 "--plot", str(plot), "--json", "--record", str(record)])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
+    rec = json.loads(record.read_text())  # what was printed, with how to redo it
+    assert {k: rec[k] for k in out} == out
+    assert rec["command"].startswith("robodraw replicate --case 2") or "pytest" in rec["command"]
+    assert rec["seeds"] == 1 and rec["n_of"] == "episodes" and "medians" in rec["statistics"]
+    assert rec["machine"]["cores"] >= 1 and "date" in rec
     s = out["summary"]
     assert out["case"] == 2 and out["drawing"] == "qinqing"
     assert s["thesis_accepted_at"] == 4 and s["thesis_z_accepted_mm"] == -1.2

@@ -20,4 +20,5 @@ COMMANDS: tuple[str, ...] = (
     "report",
     "hardware",
     "compare",
+    "figures",
 )

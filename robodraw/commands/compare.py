@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
 from pathlib import Path
 from typing import Any
@@ -34,6 +33,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(e.g. ray://head:10001 or auto); needs robodraw[cluster]")
     p.add_argument("--ray-cpus", type=int, default=2, help="CPUs of the local Ray cluster")
     p.add_argument("--json", action="store_true", help="print the compare JSON")
+    p.add_argument("--record", default=None, metavar="FILE",
+                   help="also write the small record the README quotes (summaries with CIs, "
+                        "what each statistic is, the command, commit and machine), e.g. "
+                        "docs/figures/NAME.json")
+    p.add_argument("--paired", default=None, metavar="POLICY",
+                   help="with --record: this policy's paired differences against the others")
+    p.add_argument("--what", default=None, help="with --record: one line saying what the run is")
     p.set_defaults(func=run)
 
 
@@ -112,7 +118,6 @@ def _run_tasks(args: argparse.Namespace, tasks: list[Any]) -> list[dict[str, Any
 def run(args: argparse.Namespace) -> int:
     import json
     import time
-    from pathlib import Path
 
     from agents.evaluation.compare import (
         build_tasks,
@@ -127,6 +132,11 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes < 1:
         raise ConfigError(f"--episodes: expected >= 1, got {args.episodes}")
     policies = parse_policies(args.policies)
+    if args.paired is not None and args.paired not in {p.name for p in policies}:
+        raise ConfigError(f"--paired: expected one of --policies' names "
+                          f"{sorted(p.name for p in policies)}, got {args.paired!r}")
+    if args.paired is not None and not args.record:
+        raise ConfigError("--paired goes with --record FILE (it is part of the record)")
     variants = _variants(args)
     drawings = _probe(args, policies, variants)
     entries = with_env_variants(policies, variants)
@@ -148,6 +158,16 @@ def run(args: argparse.Namespace) -> int:
     }
     doc = compare_document(entries, rows, out, meta)
     (out / "compare.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    if args.record:
+        from agents.evaluation.compare_record import compare_record
+
+        try:
+            rec = compare_record(doc, args.paired, args.what)
+        except KeyError as exc:
+            raise ConfigError(f"--paired: {exc.args[0]}") from None
+        rec["source"] = str(out / "compare.json")
+        Path(args.record).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.record).write_text(json.dumps(rec, indent=1) + "\n", encoding="utf-8")
     plot(doc, out / "compare.png")
     if args.json:
         print(json.dumps(doc))
@@ -159,16 +179,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _provenance(load_at_start: float | None) -> dict[str, Any]:
-    """How to redo this run: the command, the commit, the machine."""
-    import shlex
-    import subprocess
-    import sys
+    """How to redo this run: the command, the commit, the date and the machine (its load when
+    the run started)."""
+    from robodraw_core.records import provenance
 
-    commit = None
-    with contextlib.suppress(OSError, subprocess.SubprocessError):
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                                timeout=5, cwd=Path(__file__).resolve().parent,
-                                check=False).stdout.strip() or None
-    return {"command": shlex.join(["robodraw", *sys.argv[1:]]), "commit": commit,
-            "machine": {"cores": os.cpu_count(),
-                        "load_average_at_start": None if load_at_start is None else round(load_at_start, 2)}}
+    prov = provenance()
+    prov["machine"]["load_average_at_start"] = (None if load_at_start is None
+                                                else round(load_at_start, 2))
+    return prov

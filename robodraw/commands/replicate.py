@@ -22,6 +22,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="instead: the rule at the cases' steps on dense characters no fit saw, "
                         "small (like case 2) and large (like case 1)")
     p.add_argument("--json", action="store_true")
+    p.add_argument("--record", default=None, metavar="FILE",
+                   help="also write the JSON with its provenance (command, commit, machine) and "
+                        "what its statistics are, e.g. docs/figures/NAME.json")
     p.set_defaults(func=run)
 
 
@@ -76,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
         met = targets_met(summary)
         name = args.drawing or c.drawing
         out.append({"case": n, "drawing": str(name), "summary": summary, "targets": met,
+                    "steps": {"dz_mm": c.dz_step_mm, "dl_px": c.dl_step_px},
                     "episodes": [t.to_dict() for t in traces]})
         if not args.json:
             print(format_table(summary, f"thesis case {n} ({c.title}) on {name}, rule "
@@ -85,9 +89,28 @@ def run(args: argparse.Namespace) -> int:
                                             for k, v in met.items()))
     if args.plot:
         plot_cases(summaries, args.plot)
+    doc = out[0] if len(out) == 1 else {"cases": out}
+    _record(args, doc, f"medians and ranges over {args.seeds} episodes (seeds 0..{args.seeds - 1}) "
+                       f"per case; episodes hold every execution")
     if args.json:
-        print(json.dumps(out[0] if len(out) == 1 else {"cases": out}))
+        print(json.dumps(doc))
     return 0
+
+
+def _record(args: argparse.Namespace, doc: dict, statistics: str) -> None:
+    """``--record FILE``: the document with its provenance, the way every README record is."""
+    import json
+    from pathlib import Path
+
+    from robodraw_core.records import provenance
+
+    if not args.record:
+        return
+    rec = {"schema": "robodraw.replicate/1", **provenance(), "env_id": args.env_id,
+           "seeds": args.seeds, "n_of": "episodes", "max_iterations": args.max_iterations,
+           "statistics": statistics, **doc}
+    Path(args.record).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.record).write_text(json.dumps(rec, indent=1) + "\n", encoding="utf-8")
 
 
 def _unseen(args: argparse.Namespace) -> int:
@@ -96,6 +119,8 @@ def _unseen(args: argparse.Namespace) -> int:
     from agents.evaluation.case_transfer import run_unseen
 
     r = run_unseen(seeds=list(range(args.seeds)), max_iterations=args.max_iterations)
+    _record(args, r, f"per scale: accepted count and medians over its episodes "
+                     f"({args.seeds} seeds per character)")
     if args.json:
         print(json.dumps(r))
         return 0

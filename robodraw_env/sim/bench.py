@@ -15,6 +15,7 @@ import time
 import numpy as np
 
 from planners.types import DrawingPlan, Stroke
+from robodraw_core.records import Described, FigureSpec
 
 
 def synthetic_plan(rng: np.random.Generator, n: int = 30, size: int = 580,
@@ -102,3 +103,27 @@ def run_benchmarks(quick: bool = False) -> dict[str, float]:
     out["sim_pymunk_stroke_ms"] = round(t_pm, 2)
     out["sim_fast_stroke_ms"] = round(t_fast, 3)
     return out
+
+
+_R, _P = (15, 3), (5, 3)  # repeats: 30 strokes, the pavilion (full, quick)
+FIGURES = Described(
+    patterns=(
+        ("sim_execute_ms", FigureSpec("median", "repeats", _R, "ms", None,
+                                      "30 strokes, 580 px, fast surrogate + ink + camera")),
+        ("sim_execute_cpu_ms", FigureSpec("median", "repeats", _R, "ms", None, "process CPU time")),
+        ("sim_execute_train_ms", FigureSpec("median", "repeats", _R, "ms", None,
+                                            "the training configuration: no camera")),
+        ("sim_execute_train_cpu_ms", FigureSpec("median", "repeats", _R, "ms", None, "process CPU time")),
+        ("sim_pymunk_stroke_ms", FigureSpec("median", "repeats", (3, 1), "ms", None,
+                                            "one stroke, the one-body pymunk reference engine")),
+        ("sim_fast_stroke_ms", FigureSpec("median", "repeats", _R, "ms", None,
+                                          "one stroke, the vectorised engine")),
+        ("sim_pavilion_*_cpu_ms", FigureSpec("median", "repeats", _P, "ms", None, "process CPU time")),
+        ("sim_pavilion_*_ms", FigureSpec("median", "repeats", _P, "ms", None,
+                                         "the bundled pavilion, camera included")),
+        ("sim_pavilion_tuft_over_fast", FigureSpec("ratio", "repeats", _P, "x", None,
+                                                   "CPU time, pymunk tuft over the surrogate, same plan")),
+        ("sim_*_ms", FigureSpec("median", "repeats", _R, "ms", None,
+                                "part of sim_execute_ms (both clocks' runs)")),
+    ),
+)

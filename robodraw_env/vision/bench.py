@@ -31,6 +31,7 @@ from dataclasses import replace
 import cv2
 import numpy as np
 
+from robodraw_core.records import Described, FigureSpec
 from robodraw_env.vision.assess import assess
 from robodraw_env.vision.binarize import ink_mask, to_gray
 from robodraw_env.vision.dlt import apply_homography, corner_error_px, dlt_homography
@@ -130,6 +131,7 @@ def _summary(out: dict, key: str, rows: list[tuple[float, float, float, bool]]) 
     ok = [r for r in rows if r[3]]
     out[f"{key}_views"] = len(rows)
     out[f"{key}_refused"] = len(rows) - len(ok)
+    out[f"{key}_scored"] = len(ok)
     if ok:
         c, i, t = (np.array([r[k] for r in ok]) for k in range(3))
         out[f"{key}_corner_err_px"] = round(float(np.median(c)), 4)
@@ -250,6 +252,7 @@ def run_benchmarks(quick: bool = False) -> dict:
         e_m.append(corner_error_px(rectify(v.image, ink, v.layout).H, v.H_true, v.layout.image_corners_px()).max())
         e_c.append(corner_error_px(rectify(v.image, ink, no_marks, rough, "ecc").H, v.H_true,
                                    v.layout.image_corners_px()).max())
+    out["rectify_thick_exec_views"] = len(e_m)
     out["rectify_thick_exec_markers_corner_err_px"] = round(float(np.median(e_m)), 4)
     out["rectify_thick_exec_corners_corner_err_px"] = round(float(np.median(e_c)), 4)
 
@@ -261,6 +264,7 @@ def run_benchmarks(quick: bool = False) -> dict:
         g_secs.append(time.perf_counter() - t)
         g_ratio.append(r.cost / r.initial_cost)
         g_err.append(corner_error_px(r.H, v.H_true, v.layout.image_corners_px()).max())
+    out["ga_views"] = len(g_secs)
     out["ga_seconds_580"] = round(float(np.median(g_secs)), 3)
     out["ga_cost_ratio"] = round(float(np.median(g_ratio)), 4)
     out["ga_cost_ratio_worst"] = round(float(np.max(g_ratio)), 4)
@@ -282,7 +286,47 @@ def run_benchmarks(quick: bool = False) -> dict:
         ex = ink_mask(rect)
         a = assess(target, ex, plan)
         ts.append(time.perf_counter() - t)
+    out["rectify_views"] = len(views)
+    out["assess_repeats"] = len(ts)
     out["assess_ms_580"] = round(1000 * float(np.median(ts)), 2)
     out["assess_lattice_iou"] = round(a.iou, 4)
     out["assess_lattice_junctions_connected"] = f"{a.n_connected}/{len(a.junction_connected)}"
     return out
+
+
+def _scored(suffix: str):
+    """n of a per-case summary figure: the case's views that were not refused."""
+    return lambda key, figures: figures.get(key[: -len(suffix)] + "_scored")
+
+
+_C = "worst of the 4 sheet corners per view, reference px"
+_I = "mean over the target's ink per view, reference px"
+FIGURES = Described(
+    patterns=(
+        ("*_corner_err_px_worst[[]*", FigureSpec("worst", "views", None, "px", None, _C)),
+        ("rectify_*_corner_err_px_worst", FigureSpec("worst", "views", "rectify_views", "px", None, _C)),
+        ("rectify_corner_err_px_worst", FigureSpec("worst", "views", "rectify_views", "px", None, _C)),
+        ("rectify_thick_exec_*", FigureSpec("median", "views", "rectify_thick_exec_views", "px", None, _C)),
+        ("rectify*_corner_err_px", FigureSpec("median", "views", "rectify_views", "px", None, _C)),
+        ("rectify*_ms_580", FigureSpec("median", "views", "rectify_views", "ms")),
+        ("plain_ecc_corner_err_px", FigureSpec("median", "views", "rectify_views", "px", None, _C)),
+        ("*_corner_err_px_worst", FigureSpec("worst", "views", _scored("_corner_err_px_worst"), "px", None, _C)),
+        ("*_corner_err_px", FigureSpec("median", "views", _scored("_corner_err_px"), "px", None, _C)),
+        ("*_ink_err_px_worst", FigureSpec("worst", "views", _scored("_ink_err_px_worst"), "px", None, _I)),
+        ("*_ink_err_px", FigureSpec("median", "views", _scored("_ink_err_px"), "px", None, _I)),
+        ("plain_*_ms", FigureSpec("median", "views", _scored("_ms"), "ms")),
+        ("plain_distorted_raw_refused", FigureSpec("count", "views", "plain_distorted_views", "",
+                                                   None, "refused without undistorting")),
+        ("*_refused", FigureSpec("count", "views", lambda k, f: f.get(k[:-8] + "_views"))),
+        ("ga_seconds_580", FigureSpec("median", "views", "ga_views", "s")),
+        ("ga_cost_ratio", FigureSpec("median", "views", "ga_views", "x", None, "final / initial objective")),
+        ("ga_cost_ratio_worst", FigureSpec("worst", "views", "ga_views", "x", None, "final / initial objective")),
+        ("ga_corner_err_px", FigureSpec("median", "views", "ga_views", "px", None, _C)),
+        ("ga_thesis_single_run_cost_ratio", FigureSpec("value", "views", 1, "x", None,
+                                                       "the thesis's GA configuration, one run")),
+        ("assess_ms_580", FigureSpec("median", "repeats", "assess_repeats", "ms", None,
+                                     "warp + ink mask + assessment, 16-junction lattice")),
+        ("assess_lattice_*", FigureSpec("value", "drawings", 1)),
+    ),
+    info=("*_views", "*_scored", "assess_repeats"),
+)

@@ -1,0 +1,533 @@
+"""The README's figure tables, rendered from the committed records (``robodraw figures``).
+
+A table sits in the README between ``<!-- figures:NAME -->`` and ``<!-- /figures:NAME -->``;
+:data:`TABLES` maps each NAME to the function that renders it from the records under
+``docs/`` (``docs/figures/*.json``: benchmark and evaluation records; ``docs/fits/*.json``:
+fits). Every row names its statistic and n, taken from the record, so a reader never has to
+reconstruct from code what a number is; ``--check`` fails when the README's text differs from
+what the records render, so a figure changes only through a new record.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from robodraw_core.errors import InputError
+
+MARK = re.compile(r"(<!-- figures:(?P<name>[a-z0-9_]+) -->\n)(?P<body>.*?)(<!-- /figures:(?P=name) -->)",
+                  re.S)
+
+
+class Records:
+    """The committed records under ``root`` (``docs/``), by name: ``figures/bench_sim``."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = Path(root)
+        self._cache: dict[str, Any] = {}
+
+    def __call__(self, name: str) -> Any:
+        if name not in self._cache:
+            path = self.root / f"{name}.json"
+            try:
+                self._cache[name] = json.loads(path.read_text(encoding="utf-8"))
+            except FileNotFoundError:
+                raise InputError(f"{path}: the record a README table quotes is missing") from None
+            except (OSError, ValueError) as exc:
+                raise InputError(f"{path}: not a readable JSON record ({exc})") from None
+        return self._cache[name]
+
+    def figure(self, suite: str, key: str) -> dict[str, Any]:
+        rec = self(f"figures/bench_{suite}")
+        try:
+            return rec["figures"][key]
+        except KeyError:
+            raise InputError(f"{self.root}/figures/bench_{suite}.json: no figure {key!r}") from None
+
+
+# -- cells ----------------------------------------------------------------------------------
+
+def num(v: float, digits: int) -> str:
+    """A number with a real minus sign."""
+    return f"{v:.{digits}f}".replace("-", "−")
+
+
+def value(f: dict[str, Any], digits: int = 3) -> str:
+    v = f["value"]
+    unit = f.get("unit") or ""
+    s = num(v, digits) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
+    return s + ("" if unit in ("", "x") else f" {unit}") + ("×" if unit == "x" else "")
+
+
+def timed(f: dict[str, Any], digits: int = 1) -> str:
+    """A timing as the README quotes it: the ratio to the reference first, the time after, and
+    the spread over the record's runs where it has several."""
+    noise = f" ±{f['noise'] / 2:.0%}" if "noise" in f else ""
+    return f"{f['per_reference']:.3g} × ref{noise} ({value(f, digits)})"
+
+
+def stat(*figs: dict[str, Any]) -> str:
+    """The statistic and n of one or more figures (one when they share them)."""
+    groups: dict[tuple, list[str]] = {}  # figures sharing n and note: "median / worst, n = …"
+    for f in figs:
+        key = (f.get("n"), f.get("n_of"), f.get("note"))
+        if f["statistic"] not in groups.setdefault(key, []):
+            groups[key].append(f["statistic"])
+    parts = []
+    for (n, n_of, note), stats in groups.items():
+        s = " / ".join(stats) + (f", n = {n} {n_of}" if n is not None else "")
+        parts.append(s + (f" ({note})" if note else ""))
+    return "; ".join(parts)
+
+
+def ci_cell(summary: dict[str, Any], key: str, digits: int) -> str:
+    """``v [lo, hi]`` from a summary entry ``{"value", "ci"}`` (or a bare value)."""
+    e = summary.get(key)
+    if e is None or (isinstance(e, dict) and e.get("value") is None):
+        return "—"
+    if not isinstance(e, dict):
+        return num(float(e), digits)
+    ci = e.get("ci")
+    band = f" [{num(ci[0], digits)}, {num(ci[1], digits)}]" if ci else ""
+    return num(float(e["value"]), digits) + band
+
+
+def table(head: list[str], rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head),
+            *("| " + " | ".join(r) + " |" for r in rows)]
+
+
+def provenance_line(rec: dict[str, Any], name: str) -> str:
+    m = rec.get("machine", {})
+    commit = (rec.get("commit") or "?")[:7]
+    load = m.get("load_average_at_start")
+    return (f"`docs/{name}.json`: `{rec.get('command', '?')}` at {commit}, {rec.get('date', '?')[:10]}, "
+            f"{m.get('cpu', '?')} × {m.get('cores', '?')} cores, load {load} at the start")
+
+
+# -- the tables -----------------------------------------------------------------------------
+
+Row = tuple[str, str, tuple[str, ...], str, str]  # what, suite, keys, how, target
+
+BENCH_ROWS: tuple[Row, ...] = (
+    ("stroke extraction, 580 × 580, report split", "planners.timing",
+     ("extract_ms_580", "extract_ms_580_worst"), "time", "≤ 100 ms median, ≤ 500 ms worst"),
+    ("true strokes recovered whole, report split: default θ / thesis θ = 10° / naive skeleton graph",
+     "planners.quality", ("extract_recovered_whole", "extract_recovered_whole_theta10",
+                          "naive_recovered_whole"), "value", "≥ 0.92"),
+    ("junction recall / precision, report split", "planners.quality",
+     ("extract_junction_recall", "extract_junction_precision"), "value", "≥ 0.95 / ≥ 0.95"),
+    ("stroke order vs the LKH optimum, report instances of 100–251 strokes (kick budget 16 × "
+     "strokes, deterministic)", "planners.quality", ("order_vs_optimum",), "value", "≤ 1.02"),
+    ("… the thesis's CE, same instances", "planners.quality",
+     ("order_ce_vs_optimum", "order_ce_vs_optimum_worst"), "value", ""),
+    ("… the order solver's time, 200 strokes", "planners.timing", ("order_ms_200",), "time", "≤ 1 s"),
+    ("rectification, dense drawing, ECC on the content from ±20 px corners", "vision",
+     ("rectify_corner_err_px", "rectify_corner_err_px_worst"), "value", "≤ 0.15 / 0.5 px"),
+    ("… its time", "vision", ("rectify_ms_580",), "time", "≤ 0.5 s"),
+    ("homography refinement by the project's GA (the thesis's §4.3 with extra stages)", "vision",
+     ("ga_cost_ratio", "ga_cost_ratio_worst"), "value", "≤ 0.1 final / initial objective"),
+    ("… the thesis's GA configuration, one run", "vision", ("ga_thesis_single_run_cost_ratio",),
+     "value", ""),
+    ("… the project's GA, time", "vision", ("ga_seconds_580",), "time", "≤ 5 s"),
+    ("sim execution, 30 strokes, fast surrogate + camera", "sim", ("sim_execute_ms",), "time",
+     "≤ 50 ms"),
+    ("sim execution, bundled pavilion, pymunk tuft + camera", "sim", ("sim_pavilion_tuft_ms",),
+     "time", "≤ 300 ms"),
+    ("… the tuft over the surrogate, same plan (CPU time)", "sim",
+     ("sim_pavilion_tuft_over_fast",), "value", ""),
+    ("env steps/s, `DrawTrain-v0` (192 px, surrogate, no camera)", "env",
+     ("env_steps_per_s_train",), "time", "≥ 100 steps/s"),
+    ("env steps/s, `DrawFull-v0` (580 px, tuft, camera, full vision pipeline)", "env",
+     ("env_steps_per_s_full",), "time", "≥ 10 steps/s"),
+    ("… `DrawFull-v0` over `DrawTrain-v0`, same run", "env", ("env_full_over_train",), "value", ""),
+    ("assessment of one execution, bundled pavilion: thesis / with the per-stroke measures",
+     "env", ("assess_ms_thesis", "assess_ms_faithful"), "time", ""),
+    ("stroke planner (the better of GA and skeleton walk), report Kai strokes: IoU", "stroke",
+     ("stroke_iou",), "value", ""),
+    ("… its IoU over the disc baseline's, same strokes", "stroke", ("stroke_margin_vs_disc",),
+     "value", "≥ +0.01"),
+    ("… the disc baseline / the GA alone", "stroke",
+     ("stroke_disc_baseline_iou", "stroke_ga_iou"), "value", ""),
+    ("… strokes where the GA beat the skeleton walk", "stroke", ("stroke_ga_chosen",), "value", ""),
+    ("… time per stroke", "stroke", ("stroke_seconds", "stroke_seconds_max"), "time", "≤ 10 s"),
+    ("hardware: tiger, 3 executions, example profile, emulated grblHAL at real timing: complete / "
+     "timeouts", "hardware", ("hardware_tiger_executions_complete", "hardware_tiger_timeouts"),
+     "value", "all complete, 0 timeouts"),
+    ("… `ok` to `M2` after it was sent (s, emulated motion still queued)", "hardware",
+     ("hardware_tiger_m2_ok_latency_s_median",), "value", ""),
+    ("G-code streaming over a real pseudo-terminal, ok-acknowledged", "hardware",
+     ("hardware_stream_lines_per_s_pty_ack",), "time", ""),
+)
+
+
+def _digits(v: Any) -> int:
+    if isinstance(v, int) or not isinstance(v, float):
+        return 0
+    return 3 if abs(v) < 10 else 1
+
+
+def _bench_cell(figs: list[dict[str, Any]], how: str) -> str:
+    if how == "time":
+        return " / ".join(timed(f, 2 if f["value"] < 10 else 1) for f in figs)
+    return " / ".join(value(f, _digits(f["value"])) for f in figs)
+
+
+def bench_table(rec: Records) -> list[str]:
+    rows = []
+    for what, suite, keys, how, target in BENCH_ROWS:
+        figs = [rec.figure(suite, k) for k in keys]
+        rows.append([what, stat(*figs), _bench_cell(figs, how), target])
+    suites = sorted({r[1] for r in BENCH_ROWS})
+    lines = table(["what", "statistic, n", "figure", "target"], rows)
+    lines += ["", "Timings are × the reference workload (`robodraw_core.records.reference_ms`: "
+              "fixed Python and numpy work, timed before and after each suite), the absolute "
+              "time in brackets; rates are per reference workload; ± is half the spread of the "
+              "suite's runs where it ran several. Records, one per suite, `docs/figures/bench_*.json`:"]
+    by_run: dict[str, list[str]] = {}
+    for s in suites:
+        r = rec(f"figures/bench_{s}")
+        key = provenance_line(r, "figures/bench_SUITE").split(": ", 1)[1]
+        ref = r.get("reference")
+        runs = "" if r.get("runs", 1) == 1 else f", {r['runs']} runs"
+        note = s + (f" (reference {ref['reference_ms']:.0f} ms, drift over the suite "
+                    f"{ref.get('drift', r.get('reference_drift', 0.0)):+.0%}{runs})" if ref else "")
+        by_run.setdefault(key, []).append(note)
+    for key, names in by_run.items():
+        lines.append(f"- {', '.join(names)}: {key}.")
+    return lines
+
+
+VPYPE = "figures/order_vs_vpype"
+
+
+def vpype_table(rec: Records) -> list[str]:
+    doc = rec(VPYPE)
+    rows = [[str(r["strokes"]), f"{r['robodraw_px']:.0f}", f"{r['vpype_greedy_px']:.0f}",
+             f"{r['vpype_2opt_px']:.0f}", f"{r['robodraw_vs_vpype_2opt']:.3f}",
+             f"{r['robodraw_s']:.2f} / {r['vpype_2opt_s']:.2f}"] for r in doc["rows"]]
+    return table(["report instance (strokes)", "robodraw `best` pen-up travel (px)",
+                  "vpype `linesort`", "vpype `linesort --two-opt`", "robodraw / vpype 2-opt",
+                  "time robodraw / vpype 2-opt (s, median of 3)"], rows) + [
+        "", f"{doc['n']} {doc['n_of']}, vpype {doc['vpype']}; record "
+            f"{provenance_line(doc, VPYPE)}."]
+
+
+CASES = (("plain sheet, execution = target", "plain_same"),
+         ("… the same, no corners given (outline found)", "plain_same_no_clicks"),
+         ("… ECC on the drawing alone (`--method ecc`)", "plain_same_content_ecc"),
+         ("plain sheet, execution unlike target (×0.5, ×2 wide, broken, ends ±5 px, offset 1–3 px)",
+          "plain_unlike"),
+         ("plain sheet, lens k1 = −0.05, undistorted first", "plain_distorted"),
+         ("cluttered desk: light table, shadow, edges wavy ±0.35 px, a pen across an edge",
+          "plain_cluttered"),
+         ("… the same, no corners given", "plain_cluttered_no_clicks"))
+
+
+def rectify_table(rec: Records) -> list[str]:
+    rows = []
+    for what, key in CASES:
+        f = lambda s, k=key: rec.figure("vision", f"{k}{s}")  # noqa: E731
+        ref = f("_refused")
+        refused = f"{ref['value']} / {ref['n']}"
+        if key == "plain_distorted":
+            raw = rec.figure("vision", "plain_distorted_raw_refused")
+            refused += f" ({raw['value']} / {raw['n']} refused without undistorting)"
+        rows.append([what, f"median / worst of {f('_corner_err_px')['n']} views",
+                     f"{value(f('_corner_err_px'), 3)} / {value(f('_corner_err_px_worst'), 3)}",
+                     f"{value(f('_ink_err_px'), 3)} / {value(f('_ink_err_px_worst'), 3)}",
+                     refused, timed(f("_ms"), 0)])
+    m = rec.figure("vision", "rectify_markers_corner_err_px")
+    mw = rec.figure("vision", "rectify_markers_corner_err_px_worst")
+    rows.append(["marked sheet (markers + crosses), dense drawing, error at the drawing's corners",
+                 f"median / worst of {m['n']} views", f"{value(m, 3)} / {value(mw, 3)}", "", "",
+                 timed(rec.figure("vision", "rectify_markers_ms_580"), 0)])
+    r = rec("figures/bench_vision")
+    return table(["case", "statistic, n", "sheet corners", "over the ink", "refused", "time (median)"],
+                 rows) + ["", f"Record {provenance_line(r, 'figures/bench_vision')}."]
+
+
+# -- policy comparisons ---------------------------------------------------------------------
+
+POLICY_NAMES = {"rule": "rule (thesis: −0.3 mm, 3 px)", "rule-tuned": "rule, tuned",
+                "proportional": "proportional", "proportional-tuned": "proportional, tuned",
+                "ilc": "ILC", "learned": "**learned**"}
+
+
+def _split_name(name: str) -> tuple[str, str]:
+    """``"rule [z_start=calibrated]"`` → (policy, start)."""
+    m = re.match(r"(?P<p>[^\[]+?)\s*(\[(?P<kw>.*)\])?$", name)
+    assert m is not None
+    kw = m.group("kw") or ""
+    start = "calibrated" if "calibrated" in kw else "z = 0"
+    return m.group("p"), start
+
+
+def _bold_best(rows: list[list[str]], groups: list[str], col: int, best: Callable) -> None:
+    """Bold the best value of column ``col`` within each group (ties all bold)."""
+    for g in set(groups):
+        idx = [i for i, gg in enumerate(groups) if gg == g and rows[i][col] != "—"]
+        if len(idx) < 2:  # a group of one has no best
+            continue
+        vals = [float(rows[i][col].split()[0].replace("−", "-")) for i in idx]
+        b = best(vals)
+        for i, v in zip(idx, vals):
+            if v == b:
+                head, _, tail = rows[i][col].partition(" ")
+                rows[i][col] = f"**{head}** {tail}".strip()
+
+
+def correctors_192_table(rec: Records) -> list[str]:
+    doc = rec("figures/correctors_test_192")
+    n = doc["episodes"]
+    rows, groups = [], []
+    for s in doc["summaries"]:
+        pol, start = _split_name(s["name"])
+        rows.append([start, POLICY_NAMES.get(pol, pol), str(n), ci_cell(s, "success_rate", 2),
+                     ci_cell(s, "median_iterations", 1), ci_cell(s, "mean_final_f1", 3),
+                     ci_cell(s, "mean_final_f1_tolerant", 3), ci_cell(s, "mean_ink_outside", 2)])
+        groups.append(start)
+    _bold_best(rows, groups, 3, max)
+    _bold_best(rows, groups, 4, min)
+    _bold_best(rows, groups, 5, max)
+    head = ["start", "policy", "episodes", "success (Wilson 95 % CI)",
+            "median executions (accepted; bootstrap CI)", "mean final F1 (CI)",
+            "mean F1 within 0.3 mm (CI)", "mean ink outside the target (CI)"]
+    return table(head, rows) + ["", f"Record `docs/figures/correctors_test_192.json` "
+                                    f"({doc['what'].split(';')[0]}): `{doc['run']['command']}`."]
+
+
+LEARNED_580 = (("thesis, z = 0", "figures/learned_test_580"),
+               ("thesis, calibrated", "figures/learned_test_580_calibrated"),
+               ("thesis, z = 0, `DrawFull-v0`", "figures/learned_test_580_full"),
+               ("faithful (`DrawFaithful-v0`)", "figures/learned_test_580_faithful"))
+
+
+def learned_580_table(rec: Records) -> list[str]:
+    rows, groups, cmds = [], [], []
+    for task, name in LEARNED_580:
+        doc = rec(name)
+        for s in doc["summaries"]:
+            pol = s["name"].split(" [")[0]
+            rows.append([task, POLICY_NAMES.get(pol, pol), str(doc["episodes"]),
+                         ci_cell(s, "success_rate", 2), ci_cell(s, "median_iterations", 1),
+                         ci_cell(s, "mean_final_f1", 3), ci_cell(s, "faithful_rate", 2)])
+            groups.append(task)
+        cmds.append(f"- {task}: `docs/{name}.json`, `{doc['run']['command']}`")
+    _bold_best(rows, groups, 3, max)
+    _bold_best(rows, groups, 4, min)
+    _bold_best(rows, groups, 5, max)
+    head = ["task / start", "policy", "episodes", "success (Wilson 95 % CI)",
+            "median executions (accepted; bootstrap CI)", "mean final F1 (CI)",
+            "faithful (fraction, CI)"]
+    return table(head, rows) + ["", "Records (summaries and paired differences written by "
+                                    "`benchmarks/paired_report.py` from each `compare.json`):",
+                                *cmds]
+
+
+FAITHFUL_COLUMNS = (("success_rate", "success (Wilson 95 % CI)", 3),
+                    ("median_iterations", "median exec. (accepted)", 1),
+                    ("mean_final_f1_tolerant", "mean F1 (0.3 mm)", 3),
+                    ("mean_final_f1", "mean F1 (strict)", 3),
+                    ("mean_end_reached_fraction", "mean ends reached", 2),
+                    ("mean_width_error", "mean width error", 3),
+                    ("mean_centreline_mean_mm", "mean centreline (mm)", 3))
+
+
+def faithful_rows(doc: dict[str, Any]) -> list[str]:
+    """The faithful-task table of a ``benchmarks/faithful_report.py collect`` record."""
+    head = ["env", "policy", "episodes", *(c[1] for c in FAITHFUL_COLUMNS)]
+    rows = []
+    for run in doc["runs"]:
+        env = run["env_id"].split("/")[-1]
+        budget = run["env_kwargs"].get("max_iterations", 10)
+        name = run["policy"] + (" (" + ", ".join(f"{k} {v}" for k, v in run["settings"].items())
+                                + ")" if run["settings"] else "")
+        cells = []
+        for key, _, d in FAITHFUL_COLUMNS:
+            v = run["summary"].get(key)
+            ci = run["ci"].get(key)
+            cells.append("—" if v is None else
+                         f"{v:.{d}f}" + (f" [{ci[0]:.{d}f}, {ci[1]:.{d}f}]" if ci else ""))
+        rows.append([f"`{env}` ({budget} exec.)", name, str(len(run["episodes"])), *cells])
+    return table(head, rows)
+
+
+def faithful_table(rec: Records) -> list[str]:
+    doc = rec("figures/faithful_test")
+    return faithful_rows(doc) + ["", "Record `docs/figures/faithful_test.json`; each row's command "
+                                     "is in its run."]
+
+
+# -- the thesis's case studies ---------------------------------------------------------------
+
+REPLICATE = "figures/replicate_cases_seeds0-7"
+#: generated drawings run at case 1's steps (``robodraw replicate synthetic:ID --case 1``)
+REPLICATE_GENERATED = ("figures/replicate_synthetic28_case1", "figures/replicate_synthetic18_case1")
+CASE_TITLES = {1: "case 1, line drawing", 2: "case 2, 親情", 3: "case 3, 虎"}
+
+
+def _steps(case: dict[str, Any]) -> str:
+    st = case["steps"]
+    return f"{num(st['dz_mm'], 1)} mm, {st['dl_px']:g} px"
+
+
+def _ordinal(k: int) -> str:
+    return f"{k}{'st' if k == 1 else 'nd' if k == 2 else 'rd' if k == 3 else 'th'}"
+
+
+def _range(r: list[float], digits: int) -> str:
+    return f"{num(r[0], digits)}–{num(r[1], digits)}" if digits == 0 else \
+        f"{num(r[0], digits)}, {num(r[1], digits)}"
+
+
+def replicate_table(rec: Records) -> list[str]:
+    doc = rec(REPLICATE)
+    rows = []
+    for c in doc["cases"]:
+        s = c["summary"]
+        n = len(s["accepted_at"])
+        acc = sum(a is not None for a in s["accepted_at"])
+        rows.append([CASE_TITLES[c["case"]], _steps(c), _ordinal(s["thesis_accepted_at"]),
+                     f"**{s['accepted_median']:g}** [{_range(s['accepted_range'], 0)}]",
+                     f"{acc} of {n}", f"{num(s['thesis_z_accepted_mm'], 1)} mm",
+                     f"**{num(s['z_accepted_median'], 1)}** [{_range(s['z_accepted_range'], 1)}]"])
+    return table(["", "steps", "accepted at: thesis", "sim median [range]", "accepted in",
+                  "z at acceptance: thesis", "sim median [range]"], rows) + [
+        "", f"Record `docs/{REPLICATE}.json`" + (f": `{doc['command']}`" if doc.get("command") else "")
+            + f"; medians and ranges over the {n} seeds of each case."]
+
+
+def replicate_executions_table(rec: Records, executions: int = 7) -> list[str]:
+    doc = rec(REPLICATE)
+    rows = []
+    for c in doc["cases"]:
+        s = c["summary"]
+        per = {p["execution"]: p for p in s["per_execution"]}
+        thesis = []
+        for k in range(1, executions + 1):
+            v = per[k]["thesis_connected"] if k in per else None
+            if k > s["thesis_accepted_at"]:
+                thesis.append("")  # the thesis stopped there
+            elif v is not None:
+                thesis.append(num(v, 2))
+            elif k == 1:
+                thesis.append("—")
+            else:
+                thesis.append(f'"{s["thesis_account"][k - 1]}"')
+        rows.append([f"thesis case {c['case']}", *thesis])
+        n = len(s["accepted_at"])
+        rows.append([f"sim case {c['case']} (`{c['drawing']}`), median of {n} seeds",
+                     *(num(per[k]["connected_median"], 2) if k in per else "" for k in
+                       range(1, executions + 1))])
+    for name in REPLICATE_GENERATED:
+        try:
+            g = rec(name)
+        except InputError:
+            continue
+        s = g["summary"]
+        n = len(s["accepted_at"])
+        acc = [a for a in s["accepted_at"] if a is not None]
+        per = {p["execution"]: p for p in s["per_execution"]}
+        rows.append([f"generated `{g['drawing']}`, case 1's steps (accepted {len(acc)} of {n}"
+                     + (f", median {s['accepted_median']:g}th" if acc else "") + "), median of "
+                     f"{n} seeds",
+                     *(num(per[k]["connected_median"], 2) if k in per else "" for k in
+                       range(1, executions + 1))])
+    return table(["execution", *map(str, range(1, executions + 1))], rows) + [
+        "", "Fraction of junctions connected per execution; thesis: its numbers, or its words "
+            "where it gives none (§5.3). Records: `docs/" + REPLICATE + ".json`"
+            + "".join(f", `docs/{g}.json`" for g in REPLICATE_GENERATED
+                      if (rec.root / f"{g}.json").is_file()) + "."]
+
+
+UNSEEN = "figures/unseen_dense_seeds0-1"
+
+
+def unseen_table(rec: Records) -> list[str]:
+    doc = rec(UNSEEN)
+    rows = []
+    names = {"small": "small (case 2's scale and steps)", "large": "large (case 1's scale and steps)"}
+    for key, s in doc["scales"].items():
+        conn = " / ".join(num(v, 2) for v in s["connected_median"][:3])
+        rows.append([names.get(key, key), f"{s['accepted']} of {s['episodes']}",
+                     "—" if s["accepted_median"] is None else f"{s['accepted_median']:g}",
+                     "—" if s["z_accepted_median"] is None else f"{num(s['z_accepted_median'], 1)} mm",
+                     conn])
+    return table(["unseen dense characters", "accepted within 10 (count of episodes)",
+                  "median execution of acceptance", "median z at acceptance",
+                  "median connected at executions 1 / 2 / 3"], rows) + [
+        "", f"Record `docs/{UNSEEN}.json` (characters {doc['chars']}, seeds {doc['seeds']})."]
+
+
+TUFT_FIT = "fits/tuft_thesis_cases"
+CONSTANTS = (("friction_coeff", "friction μ", ""), ("preload_N", "hair-tip preload N₀", " N"),
+             ("normal_stiffness_N_mm", "friction growth with depth k_n", " N/mm"),
+             ("drag_Ns_m_per_mm", "viscous paper drag c_v", " N·s/m per mm"))
+
+
+def tuft_fit_table(rec: Records) -> list[str]:
+    doc = rec(TUFT_FIT)
+    fit = doc["fits"][doc["adopted"]]
+    best = fit["best"]
+    rng = {p["name"]: p for p in fit["settings"]["params"]}
+    rows = [[label, f"{best['values'][k]:.3g}{unit}", f"{rng[k]['lo']:g}–{rng[k]['hi']:g}{unit}"]
+            for k, label, unit in CONSTANTS]
+    lines = table(["constant", "fitted", "range searched (log)"], rows)
+    res = []
+    for label, part in (("previous defaults", fit["defaults_before"]), ("fitted", best)):
+        cells = []
+        for case in ("1", "2", "3"):
+            r = part["cases"][case]["residual"]
+            never = all(a is None for a in part["cases"][case]["accepted_at"])
+            cells.append(f"{r['total']:.1f} (junctions {r['junctions']:.2f})"
+                         + (" never accepted" if never else ""))
+        res.append([label, *cells, f"**{part['loss']:.1f}**" if label == "fitted"
+                    else f"{part['loss']:.1f}"])
+    seeds = fit["settings"]["seeds"]
+    lines += ["", *table([f"residual on the fit's seeds {seeds}", "case 1", "case 2", "case 3",
+                          "total"], res),
+              "", f"Record `docs/{TUFT_FIT}.json`: {fit['settings']['optimiser']}, "
+                  f"{fit['evaluations']} evaluations of {len(seeds)} seeds × 3 cases, "
+                  f"{fit['seconds'] / 60:.0f} min."]
+    return lines
+
+
+TABLES: dict[str, Callable[[Records], list[str]]] = {
+    "bench": bench_table,
+    "rectify": rectify_table,
+    "order_vpype": vpype_table,
+    "correctors_192": correctors_192_table,
+    "learned_580": learned_580_table,
+    "faithful": faithful_table,
+    "replicate": replicate_table,
+    "replicate_executions": replicate_executions_table,
+    "unseen": unseen_table,
+    "tuft_fit": tuft_fit_table,
+}
+
+
+def render(text: str, rec: Records) -> tuple[str, list[str]]:
+    """``text`` with every marked table rendered from the records, and the names rendered."""
+    done: list[str] = []
+
+    def sub(m: re.Match) -> str:
+        name = m.group("name")
+        if name not in TABLES:
+            raise InputError(f"README: unknown figures table {name!r} (known: {', '.join(TABLES)})")
+        done.append(name)
+        return m.group(1) + "\n".join(TABLES[name](rec)) + "\n" + m.group(4)
+
+    return MARK.sub(sub, text), done
+
+
+def check(readme: Path, root: Path) -> list[str]:
+    """The tables whose text in ``readme`` differs from what the records render."""
+    text = readme.read_text(encoding="utf-8")
+    rec = Records(root)
+    have = {m.group("name"): m.group("body") for m in MARK.finditer(text)}
+    return [name for name, body in have.items()
+            if name in TABLES and body != "\n".join(TABLES[name](rec)) + "\n"]

@@ -139,16 +139,20 @@ def run_suites(suites: list[Suite], quick: bool = False, jobs: int = 1,
     refs: dict[str, dict[str, Any]] = {}
     first = records.reference_ms()
     before = first
+    run_refs: dict[str, list[float]] = {}
     for s in timing:
         _note(s)
-        done = [_run_one(s.entry, quick) for _ in range(runs)]
+        done, around = [], [before["reference_ms"]]
+        for _ in range(runs):  # the reference is timed between runs too: each run has its own
+            done.append(_run_one(s.entry, quick))
+            after = records.reference_ms()
+            around.append(after["reference_ms"])
         figures, spread[s.name] = _combine([d[0] for d in done])
         raw[s.name] = (figures, float(sum(d[1] for d in done) / runs))
-        after = records.reference_ms()
-        mean = round((before["reference_ms"] + after["reference_ms"]) / 2.0, 2)
-        refs[s.name] = {"reference_ms": mean, "before_ms": before["reference_ms"],
-                        "after_ms": after["reference_ms"],
-                        "drift": round(after["reference_ms"] / before["reference_ms"] - 1.0, 3)}
+        run_refs[s.name] = [(a + b) / 2.0 for a, b in zip(around[:-1], around[1:])]
+        refs[s.name] = {"reference_ms": round(sum(around) / len(around), 2),
+                        "timed_ms": around,
+                        "drift": round(around[-1] / around[0] - 1.0, 3)}
         before = after
         bar.update(1)
     bar.close()
@@ -164,6 +168,11 @@ def run_suites(suites: list[Suite], quick: bool = False, jobs: int = 1,
             fig["runs"] = vals
             if all(isinstance(v, (int, float)) for v in vals) and fig["value"]:
                 fig["noise"] = round((max(vals) - min(vals)) / abs(float(fig["value"])), 3)
+                if "per_reference" in fig:  # each run against its own reference: what carries
+                    per = [records.per_reference(float(v), fig["unit"], r)
+                           for v, r in zip(vals, run_refs[s.name])]
+                    fig["runs_per_reference"] = per
+                    fig["noise_per_reference"] = round((max(per) - min(per)) / fig["per_reference"], 3)
         out["suites"][s.name] = {"wall_s": round(wall, 1), "timing": s.timing, "what": s.what,
                                  **({"reference": refs[s.name]} if s.name in refs else {}),
                                  "figures": described}
@@ -179,9 +188,10 @@ def describe_suite(record: dict[str, Any], name: str) -> dict[str, Any]:
             "noise": ("figures that are not timings are deterministic for this command (seeded "
                       "data): a rerun gives the same value, and with --runs K every run did; a "
                       "timing's noise is the spread (max - min over the median) of its K runs "
-                      "where K > 1, else at least the reference's drift over the suite "
-                      "(reference.drift); compare per_reference across machines, not the "
-                      "absolute time")}
+                      "where K > 1 (noise: absolute; noise_per_reference: each run over the "
+                      "reference timed around it), else at least the reference's drift over "
+                      "the suite (reference.drift); compare per_reference across machines, not "
+                      "the absolute time")}
 
 
 # -- typical durations on this machine ---------------------------------------------------------

@@ -124,7 +124,8 @@ def test_every_suite_describes_its_figures_and_says_whether_it_times() -> None:
     assert not select("planners.quality")[0].timing and select("sim")[0].timing
 
 
-def test_bench_writes_a_record_of_described_figures(tmp_path, capsys) -> None:
+def test_bench_writes_a_record_of_described_figures(tmp_path, capsys, monkeypatch) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))  # its durations: not the user's
     assert main(["bench", "--only", "sim", "--quick", "--no-progress", "--json", "--runs", "2",
                  "--record", str(tmp_path)]) == 0
     doc = json.loads(capsys.readouterr().out)
@@ -143,12 +144,21 @@ def test_bench_writes_a_record_of_described_figures(tmp_path, capsys) -> None:
     v = varied[0]
     assert len(v["runs"]) == 2 and v["value"] == pytest.approx(sum(v["runs"]) / 2, abs=1e-3)
     assert v["noise"] == pytest.approx(abs(v["runs"][0] - v["runs"][1]) / v["value"], abs=2e-3)
+    timed = next(f for f in varied if f["unit"] == "ms")
+    assert len(timed["runs_per_reference"]) == 2 and timed["noise_per_reference"] >= 0
+    ref = rec["reference"]
+    assert len(ref["timed_ms"]) == 3  # before the first run, after each of the two
     assert rec["runs"] == 2
     assert figs["sim_pavilion_tuft_over_fast"]["statistic"] == "ratio"
     assert "per_reference" not in figs["sim_pavilion_tuft_over_fast"]  # a ratio needs none
+    # the suite's wall time is remembered for --list on this machine
+    assert main(["bench", "--list", "--quick"]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("sim "))
+    assert "last run here" in line
 
 
-def test_bench_lists_its_suites_and_refuses_an_unknown_one(capsys) -> None:
+def test_bench_lists_its_suites_and_refuses_an_unknown_one(capsys, monkeypatch, tmp_path) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert main(["bench", "--list"]) == 0
     out = capsys.readouterr().out
     for s in SUITES:

@@ -65,7 +65,8 @@ def value(f: dict[str, Any], digits: int = 3) -> str:
 def timed(f: dict[str, Any], digits: int = 1) -> str:
     """A timing as the README quotes it: the ratio to the reference first, the time after, and
     the spread over the record's runs where it has several."""
-    noise = f" ±{f['noise'] / 2:.0%}" if "noise" in f else ""
+    spread = f.get("noise_per_reference", f.get("noise"))
+    noise = f" ±{spread / 2:.0%}" if spread is not None else ""
     return f"{f['per_reference']:.3g} × ref{noise} ({value(f, digits)})"
 
 
@@ -120,8 +121,8 @@ BENCH_ROWS: tuple[Row, ...] = (
                           "naive_recovered_whole"), "value", "≥ 0.92"),
     ("junction recall / precision, report split", "planners.quality",
      ("extract_junction_recall", "extract_junction_precision"), "value", "≥ 0.95 / ≥ 0.95"),
-    ("stroke order vs the LKH optimum, report instances of 100–251 strokes (kick budget 16 × "
-     "strokes, deterministic)", "planners.quality", ("order_vs_optimum",), "value", "≤ 1.02"),
+    ("stroke order vs the LKH optimum, report instances of {order_instances} strokes (kick "
+     "budget 16 × strokes, deterministic)", "planners.quality", ("order_vs_optimum",), "value", "≤ 1.02"),
     ("… the thesis's CE, same instances", "planners.quality",
      ("order_ce_vs_optimum", "order_ce_vs_optimum_worst"), "value", ""),
     ("… the order solver's time, 200 strokes", "planners.timing", ("order_ms_200",), "time", "≤ 1 s"),
@@ -164,6 +165,18 @@ BENCH_ROWS: tuple[Row, ...] = (
 )
 
 
+class _Settings(dict):
+    """``{key}`` in a row's text: that figure of the suite's record (a list as its range)."""
+
+    def __init__(self, rec: Records, suite: str) -> None:
+        super().__init__()
+        self.rec, self.suite = rec, suite
+
+    def __missing__(self, key: str) -> str:
+        v = self.rec.figure(self.suite, key)["value"]
+        return f"{min(v)}–{max(v)}" if isinstance(v, list) else str(v)
+
+
 def _digits(v: Any) -> int:
     if isinstance(v, int) or not isinstance(v, float):
         return 0
@@ -180,13 +193,15 @@ def bench_table(rec: Records) -> list[str]:
     rows = []
     for what, suite, keys, how, target in BENCH_ROWS:
         figs = [rec.figure(suite, k) for k in keys]
-        rows.append([what, stat(*figs), _bench_cell(figs, how), target])
+        rows.append([what.format_map(_Settings(rec, suite)), stat(*figs), _bench_cell(figs, how),
+                     target])
     suites = sorted({r[1] for r in BENCH_ROWS})
     lines = table(["what", "statistic, n", "figure", "target"], rows)
     lines += ["", "Timings are × the reference workload (`robodraw_core.records.reference_ms`: "
               "fixed Python and numpy work, timed before and after each suite), the absolute "
               "time in brackets; rates are per reference workload; ± is half the spread of the "
-              "suite's runs where it ran several. Records, one per suite, `docs/figures/bench_*.json`:"]
+              "ratio over the suite's runs where it ran several (each run over the reference "
+              "timed around it). Records, one per suite, `docs/figures/bench_*.json`:"]
     by_run: dict[str, list[str]] = {}
     for s in suites:
         r = rec(f"figures/bench_{s}")

@@ -63,10 +63,11 @@ def test_a_new_record_changes_the_readme_only_through_the_command(tmp_path) -> N
     doc = json.loads(rec.read_text())
     doc["figures"]["sim_execute_ms"]["value"] = 123.45
     doc["figures"]["sim_execute_ms"]["per_reference"] = 0.777
+    doc["figures"]["sim_execute_ms"]["noise_per_reference"] = 0.1
     rec.write_text(json.dumps(doc))
     assert check(readme, docs) == ["bench"]
     new, done = render(readme.read_text(encoding="utf-8"), Records(docs))
-    assert "bench" in done and "0.777 × ref (123.5 ms)" in new
+    assert "bench" in done and "0.777 × ref ±5% (123.5 ms)" in new
 
 
 def test_a_missing_or_broken_record_is_named(tmp_path) -> None:
@@ -90,7 +91,8 @@ def test_every_bench_row_names_its_statistic_and_n() -> None:
         assert re.match(r"(median|mean|worst|fraction|count|value|ratio|paired mean)", stat), row
         assert "n = " in stat, row
     timed = [r for r in rows if " ms)" in r or " s)" in r or "steps/s)" in r]
-    assert timed and all("× ref (" in r for r in timed)  # the ratio first, the time after
+    # the ratio first (with its spread where the suite ran several times), the time after
+    assert timed and all(re.search(r"× ref( ±\d+%)? \(", r) for r in timed), timed
 
 
 # -- records -------------------------------------------------------------------------------

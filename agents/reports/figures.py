@@ -59,7 +59,8 @@ def value(f: dict[str, Any], digits: int = 3) -> str:
     v = f["value"]
     unit = f.get("unit") or ""
     s = num(v, digits) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
-    return s + ("" if unit in ("", "x") else f" {unit}") + ("×" if unit == "x" else "")
+    noise = f" ±{f['noise'] / 2:.0%}" if unit == "x" and f.get("noise") else ""
+    return s + ("" if unit in ("", "x") else f" {unit}") + ("×" if unit == "x" else "") + noise
 
 
 def timed(f: dict[str, Any], digits: int = 1) -> str:
@@ -213,6 +214,15 @@ def bench_table(rec: Records) -> list[str]:
         by_run.setdefault(key, []).append(note)
     for key, names in by_run.items():
         lines.append(f"- {', '.join(names)}: {key}.")
+    timed = [t for s in suites for t in (rec(f"figures/bench_{s}").get("reference") or {})
+             .get("timed_ms", [])]
+    if timed:
+        lines += ["", f"Across these records the reference workload took {min(timed):.0f}–"
+                      f"{max(timed):.0f} ms ({len(timed)} timings): the machine's speed drifts "
+                      "within minutes, faster than a reference timed around a run can follow, so "
+                      "a timing here holds to its ± and no closer (a row without ± ran once: expect "
+                      "the others' spread); the figures that are not "
+                      "timings are exact (a rerun of the record's command gives the same value)."]
     return lines
 
 

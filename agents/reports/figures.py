@@ -353,6 +353,34 @@ def learned_580_table(rec: Records) -> list[str]:
                                 *cmds]
 
 
+PAIRED_COLUMNS = (("success_rate", "success", 3), ("mean_iterations", "executions (mean)", 2),
+                  ("median_iterations_all", "executions (median)", 1),
+                  ("mean_final_f1", "final F1 (mean)", 3))
+
+
+def _diff(d: dict[str, Any] | None, digits: int) -> str:
+    if d is None:
+        return "—"
+    sign = lambda v: ("+" if v > 0 else "") + num(v, digits)  # noqa: E731
+    cell = f"{sign(d['difference'])} [{sign(d['ci'][0])}, {sign(d['ci'][1])}]"
+    return f"**{cell}**" if d["excludes_zero"] else cell
+
+
+def learned_paired_table(rec: Records) -> list[str]:
+    rows = []
+    for task, name in LEARNED_580:
+        doc = rec(name)
+        for a in doc.get("against", []):
+            n = next(iter(a["differences"].values()))["episodes"]
+            rows.append([task, f"{doc['policy']} − {POLICY_NAMES.get(a['other'], a['other'])}",
+                         str(n), *(_diff(a["differences"].get(k), d) for k, _, d in PAIRED_COLUMNS)])
+    return table(["task / start", "difference", "paired episodes",
+                  *(f"{h} (95 % CI)" for _, h, _ in PAIRED_COLUMNS)], rows) + [
+        "", "Paired over the same seeds: the difference of the two policies' figure, episode by "
+            "episode, with a bootstrap over seeds (`agents.evaluation.stats.paired_difference`); "
+            "bold where the CI excludes zero. Records as above (`against`)."]
+
+
 FAITHFUL_COLUMNS = (("success_rate", "success (Wilson 95 % CI)", 3),
                     ("median_iterations", "median exec. (accepted)", 1),
                     ("mean_final_f1_tolerant", "mean F1 (0.3 mm)", 3),
@@ -527,6 +555,7 @@ TABLES: dict[str, Callable[[Records], list[str]]] = {
     "order_vpype": vpype_table,
     "correctors_192": correctors_192_table,
     "learned_580": learned_580_table,
+    "learned_paired": learned_paired_table,
     "faithful": faithful_table,
     "replicate": replicate_table,
     "replicate_executions": replicate_executions_table,

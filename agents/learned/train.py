@@ -12,6 +12,7 @@ from typing import Any
 from agents.learned.sb3_policy import ALGOS, algorithm_class  # noqa: F401 (ALGOS: re-exported)
 from robodraw_core.configio import load_yaml
 from robodraw_core.errors import ConfigError
+from robodraw_core.records import machine as machine_info
 
 #: keys of an env's section that rl-baselines3-zoo itself takes out before it passes the
 #: rest to the algorithm (``ExperimentManager._preprocess_hyperparams``)
@@ -343,15 +344,6 @@ def _warm_start(cls: Any, resume: Path, st: TrainSettings, venv: Any, seed: int,
     return model
 
 
-def _machine() -> dict[str, Any]:
-    import os
-    import platform
-
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
-    return {"cores": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version(),
-            "load_average_at_start": None if load is None else round(load, 2)}
-
-
 def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str = "PPO",
           timesteps: int | None = None, seed: int = 0, env_kwargs: dict[str, Any] | None = None,
           vec: str = "dummy", resume: str | Path | None = None, progress: bool = False,
@@ -375,7 +367,7 @@ def train(env_id: str, out_dir: str | Path, hyperparams: str | Path, algo: str =
     out = Path(out_dir)
     tb_log = _tensorboard_dir(out)
     out.mkdir(parents=True, exist_ok=True)
-    machine = _machine()
+    machine = machine_info()
     t0 = time.perf_counter()
     bc_info: dict[str, Any] = {}
     stages: list[dict[str, Any]] = []

@@ -399,12 +399,9 @@ def faithful_rows(doc: dict[str, Any]) -> list[str]:
         budget = run["env_kwargs"].get("max_iterations", 10)
         name = run["policy"] + (" (" + ", ".join(f"{k} {v}" for k, v in run["settings"].items())
                                 + ")" if run["settings"] else "")
-        cells = []
-        for key, _, d in FAITHFUL_COLUMNS:
-            v = run["summary"].get(key)
-            ci = run["ci"].get(key)
-            cells.append("—" if v is None else
-                         f"{v:.{d}f}" + (f" [{ci[0]:.{d}f}, {ci[1]:.{d}f}]" if ci else ""))
+        entries = {k: {"value": run["summary"].get(k), "ci": run["ci"].get(k)}
+                   for k, _, _ in FAITHFUL_COLUMNS}
+        cells = [ci_cell(entries, key, d) for key, _, d in FAITHFUL_COLUMNS]
         rows.append([f"`{env}` ({budget} exec.)", name, str(len(run["episodes"])), *cells])
     return table(head, rows)
 

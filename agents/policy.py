@@ -27,9 +27,22 @@ class Policy(Protocol):
         """The action for ``obs``."""
 
 
-def make_policy(spec: str, env: Any) -> Policy:
+def make_policy(spec: str, env: Any, twin: bool = True) -> Policy:
     """``"rule"``, ``"proportional"`` (``-tuned``: the validation split's settings), ``"ilc"``
-    (iterative learning control, :mod:`agents.ilc`) or a path to a saved SB3 model, for ``env``."""
+    (iterative learning control, :mod:`agents.ilc`) or a path to a saved SB3 model, for ``env``.
+
+    An env that pre-compensates on the brush twin (``precompensate > 0``) is also given a
+    second instance of the same corrector to rehearse with (its memory is the twin's, not
+    the real loop's), unless ``twin=False``."""
+    policy = _make(spec, env)
+    base = getattr(env, "unwrapped", env)
+    if (twin and getattr(getattr(base, "config", None), "precompensate", 0) > 0
+            and hasattr(base, "set_twin")):
+        base.set_twin(_make(spec, env))
+    return policy
+
+
+def _make(spec: str, env: Any) -> Policy:
     from agents.ilc import ILCPolicy
     from agents.proportional import ProportionalPolicy
     from agents.rule import RulePolicy

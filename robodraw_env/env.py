@@ -8,6 +8,7 @@ module runs the loop: plan, execute, rectify, assess, observe.
 from __future__ import annotations
 
 import hashlib
+import json
 from collections import OrderedDict
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -139,6 +140,10 @@ class RoboDrawEnv(gym.Env):
         self.observation_space = self.observation_type.space()
         self._plans: OrderedDict[str, DrawingPlan] = OrderedDict()
         self._episode: Episode | None = None
+        self._twin_corrector: Any = None
+        self._twin_executor: Executor | None = None
+        self._rehearsal: Any = None  # robodraw_env.rehearsal.Rehearsal of this episode
+        self._twin_refused = ""
 
     # --- construction helpers ----------------------------------------------------------
     @property
@@ -204,18 +209,27 @@ class RoboDrawEnv(gym.Env):
         given = options.get("drawing")
         drawing = (self._drawing_from_option(given) if given is not None
                    else self.corpus.sample(self.np_random))
-        plan = self.plan_for(drawing)
-        plan.z_offset_mm = float(self.config.z_initial_mm)
+        if isinstance(options.get("plan"), DrawingPlan):  # a rehearsal starts from a given plan
+            plan = options["plan"].copy()
+        else:
+            plan = self.plan_for(drawing)
+            plan.z_offset_mm = float(self.config.z_initial_mm)
         slots = node_slots(plan, self.config.j_max, self.config.node_overflow)
         self.executor.reset(self.np_random)
+        self._rehearsal = None
+        twin = self._episode_twin() if self.config.precompensate > 0 and \
+            options.get("resume") is None else None
         calibration = None
-        if self.config.z_start == "calibrated":
-            calibration = self._calibrate_start(drawing)
+        if self.config.z_start == "calibrated" and "plan" not in options:
+            # with a twin, its calibration sheet is drawn on the twin: no real sheet spent
+            calibration = self._calibrate_start(drawing, twin)
             plan.z_offset_mm = calibration["z_start_mm"]
         self._episode = Episode(drawing=drawing, plan=plan, slots=slots, calibration=calibration,
                                 stroke_slots=self._stroke_slots(plan))
         if options.get("resume") is not None:
             return self._resume(options["resume"])
+        if twin is not None:
+            self._start_rehearsal(twin)
         execution = self._execute()
         obs = self.observation_type.observe(self._episode)
         info = self._info(execution)
@@ -241,7 +255,8 @@ class RoboDrawEnv(gym.Env):
                              f"{c.s_max} stroke slots (s_max)")
         return [s.id for s in plan.strokes[: c.s_max]]
 
-    def _calibrate_start(self, drawing: Drawing) -> dict[str, Any]:
+    def _calibrate_start(self, drawing: Drawing, executor: Executor | None = None
+                         ) -> dict[str, Any]:
         """The preliminary depth from the brush's calibration curve (thesis Fig 4.14): draw the
         calibration sheet once with this episode's brush, measure width vs z, and start at the
         z whose width matches the target's measured line width."""
@@ -252,7 +267,7 @@ class RoboDrawEnv(gym.Env):
         lay = CalibrationLayout(z_mm=tuple(np.round(np.linspace(0.0, c.z_min_mm, 8), 3)),
                                 length_mm=30.0)
         crng = np.random.default_rng(self.np_random.integers(2**63))
-        ex = self.executor
+        ex = executor if executor is not None else self.executor
         cal = calibrate(ex, crng, lay, method=calibration_rectification(ex), reset=False)
         z = np.asarray(cal.z_mm, float)
         w = np.nan_to_num(np.asarray(cal.width_mm, float))
@@ -323,6 +338,9 @@ class RoboDrawEnv(gym.Env):
             tail = a[1 + c.j_max:].reshape(c.s_max, 1 + c.stations)
             self.apply_stroke_correction(tail[:, 0] * c.dz_stroke_max_mm,
                                          tail[:, 1:] * c.lateral_max_mm)
+        if self._rehearsal is not None and c.rehearse == "every":
+            ep = self.episode
+            ep.plan = self._rehearsal.rehearse(ep.drawing, ep.plan, ep.executions + 1).plan
         execution = self._execute()
         ep = self.episode
         quality = self.task.quality(ep.assessment)
@@ -397,7 +415,85 @@ class RoboDrawEnv(gym.Env):
         ep.rectified = executed
         ep.assessment = self.task.assess(target, executed, ep.plan)
         ep.history.append((ep.plan.z_offset_mm, width_ratio(ep.assessment)))
+        if self._rehearsal is not None:  # each real capture is evidence about the brush
+            self._rehearsal.learn(ep.assessment, ep.plan)
         return execution
+
+    # --- the brush twin --------------------------------------------------------------------
+    def set_twin(self, corrector: Any, executor: Executor | None = None) -> None:
+        """The corrector that rehearses on the brush twin (``precompensate``), and optionally
+        the twin itself (otherwise built per episode as ``config.twin`` says). The corrector
+        needs ``reset()`` and ``predict(obs)``; use its own instance, not the real loop's."""
+        if not (callable(getattr(corrector, "predict", None))
+                and callable(getattr(corrector, "reset", None))):
+            raise InputError("set_twin: the corrector needs reset() and predict(obs), got "
+                             f"{type(corrector).__name__}")
+        self._twin_corrector = corrector
+        self._twin_executor = executor
+
+    def _episode_twin(self) -> Executor | None:
+        """This episode's twin: the one given to :meth:`set_twin`, or built as ``config.twin``
+        says; None when it cannot be had (a refused calibration sheet: the plain loop runs,
+        and ``info["twin_refused"]`` says why)."""
+        c = self.config
+        if self._twin_corrector is None:
+            raise InputError(f"precompensate: {c.precompensate} needs a corrector to rehearse "
+                             "with: env.unwrapped.set_twin(policy) (agents.policy.make_policy "
+                             "does it for the policy it makes)")
+        self._twin_refused = ""
+        if self._twin_executor is not None:
+            twin = self._twin_executor
+        else:
+            twin, self._twin_refused = self._build_twin()
+        if twin is not None:
+            twin.reset(self.np_random)
+        return twin
+
+    def _start_rehearsal(self, twin: Executor) -> None:
+        """Rehearse the preliminary plan on the twin; the real loop starts from its plan."""
+        from robodraw_env.rehearsal import Rehearsal
+
+        c = self.config
+        ep = self.episode
+        self._rehearsal = Rehearsal(c, twin, self._twin_corrector, c.precompensate, self._plans)
+        ep.plan = self._rehearsal.rehearse(ep.drawing, ep.plan, 1).plan
+
+    def _side_rng(self, tag: str) -> np.random.Generator:
+        """A generator derived from the episode's without advancing it: what the twin draws
+        (its calibration sheet) leaves the real executions' randomness as it is without one."""
+        state = json.dumps(self.np_random.bit_generator.state, sort_keys=True, default=str)
+        digest = hashlib.sha256((state + tag).encode()).digest()
+        return np.random.default_rng(int.from_bytes(digest[:8], "little"))
+
+    def _build_twin(self) -> tuple[Executor | None, str]:
+        """The twin ``config.twin`` names, or None and why not."""
+        from robodraw_env.sim import twin as tw
+        from robodraw_env.sim.config import SimConfig
+        from robodraw_env.sim.sim_executor import SimExecutor
+
+        kind = self.config.twin
+        ex = self.executor
+        sim_cfg = ex.config if isinstance(ex, SimExecutor) else SimConfig()
+        if kind == "mean":
+            return tw.make_twin("mean", config=sim_cfg), ""
+        if kind == "true":
+            if not isinstance(ex, SimExecutor) or ex.episode is None:
+                raise InputError("twin: true needs the simulator as the executor (its brush "
+                                 "is the twin's); use fit, mean or a brush YAML")
+            return tw.make_twin("true", true=ex.episode.brush, config=sim_cfg), ""
+        if kind == "fit":
+            from robodraw_env.sim.tuft_fit import fit_on_executor
+
+            crng = self._side_rng("twin-fit")
+            # rectified from the sheet's marks even in the sim: the fit sees what a camera sees
+            fit, reasons = fit_on_executor(ex, crng, "dlt", sim_cfg)
+            if fit is None:
+                return None, "; ".join(reasons)
+            twin = tw.make_twin("fitted", fitted=fit.brush, config=sim_cfg)
+            twin.fit = fit.to_dict()
+            return twin, ""
+        return tw.make_twin("fitted", fitted=tw.load_twin_brush(kind, sim_cfg.brush),
+                            config=sim_cfg), ""
 
     def _rectified_ink(self, execution: Execution, target: np.ndarray) -> np.ndarray:
         """The execution's ink in the target's frame, by the configured rectification."""
@@ -467,6 +563,13 @@ class RoboDrawEnv(gym.Env):
             info["unfixable"] = unfixable
         if execution.aborted:
             info["aborted"] = execution.reason
+        if self._rehearsal is not None:
+            info["twin"] = self._rehearsal.summary()
+            info["twin_executions"] = self._rehearsal.twin_executions
+        elif self.config.precompensate > 0:
+            info["twin_executions"] = 0
+            if self._twin_refused:
+                info["twin_refused"] = self._twin_refused
         if self.config.action == "strokes":
             info["strokes_total"] = len(ep.plan.strokes)
             info["strokes_unslotted"] = len(ep.plan.strokes) - len(ep.stroke_slots)

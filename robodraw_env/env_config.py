@@ -12,6 +12,7 @@ Split = Literal["all", "train", "val", "test"]
 ZStart = Literal["fixed", "calibrated"]
 Acceptance = Literal["thesis", "faithful"]
 ActionMode = Literal["junctions", "strokes"]
+RehearseMode = Literal["first", "every"]
 
 
 @dataclass(frozen=True)
@@ -96,6 +97,10 @@ class EnvConfig:
     lateral_max_mm: float = field(default=3.5, metadata={"range": (0.01, 10.0)})  # offset per step: the sim's worst deviation
     lateral_range_mm: float = field(default=4.0, metadata={"range": (0.0, 20.0)})  # |offset| at most
     faithful: FaithfulConfig = FaithfulConfig()
+    # --- the brush twin (robodraw_env.rehearsal): the corrector rehearses on it first
+    precompensate: int = field(default=0, metadata={"range": (0, 100)})  # twin executions before a real one (0: none)
+    rehearse: RehearseMode = "every"  # first: before the first real execution only | every: before each
+    twin: str = "fit"  # fit (a calibration sheet per episode) | mean (the library's) | true (sim only) | PATH (brush YAML)
 
     def __post_init__(self) -> None:
         from robodraw_core.errors import ConfigError

@@ -1,6 +1,7 @@
 """One episode of a policy in an env, as a JSON-ready record.
 
-A record says how many executions it took, whether it was accepted (and the env's
+A record says how many (real) executions it took — rehearsals on the brush twin are
+counted apart, in ``twin_executions`` — whether it was accepted (and the env's
 ``reason``), its final F1 / IoU, the fraction of junctions connected and ends covered, the
 ink drawn outside the target (overshoot), and the same figures after every execution
 (``per_iteration``). :mod:`agents.evaluation.stats` reduces records to summaries.
@@ -65,6 +66,13 @@ def run_episode(env: Any, policy: Policy, seed: int, drawing: Drawing | None = N
     }
     if "unfixable" in info:
         row["unfixable"] = jsonable(info["unfixable"])
+    row["first_execution_accepted"] = bool(per_iter[0]["accepted"])
+    if "twin_executions" in info:  # pre-compensated: rehearsals on the brush twin, apart
+        row["twin_executions"] = int(info["twin_executions"])
+        if "twin" in info:
+            row["twin"] = jsonable(info["twin"])
+        if "twin_refused" in info:
+            row["twin_refused"] = str(info["twin_refused"])
     return row
 
 

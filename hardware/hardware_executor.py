@@ -177,6 +177,23 @@ class HardwareExecutor:
         if callable(opener):
             opener()
 
+    @property
+    def twin_brush(self) -> str:
+        """The profile's fitted brush twin (a YAML path), or ""."""
+        return self.profile.twin_brush
+
+    def twin_sim_config(self) -> Any:
+        """The simulator's settings for this robot's twin: the brush moves at the robot's
+        drawing feed, on a sheet with the robot's margins and marks."""
+        from dataclasses import replace
+
+        from robodraw_env.sim.config import SimConfig
+
+        base = SimConfig()
+        m, s = self.profile.motion, self.profile.sheet
+        return replace(base, brush=replace(base.brush, feed_mm_s=m.draw_feed_mm_min / 60.0),
+                       paper=replace(base.paper, margin_mm=s.margin_mm, marks=s.marks))
+
     def layout_for(self, plan: DrawingPlan) -> SheetLayout:
         h, w = plan.image_shape
         s = self.profile.sheet

@@ -161,6 +161,9 @@ class HardwareProfile:
     log_dir: str = ""
     """When set, each execution's program and serial transcript are written there
     (``hardware.serial_log``); empty: no wire log."""
+    twin_brush: str = ""
+    """The brush twin fitted to this robot's brush (``robodraw calibrate --fit-tuft``
+    writes it and sets this); relative to the profile's folder. Empty: none yet."""
 
     def __post_init__(self) -> None:
         s, m = self.safety, self.motion
@@ -203,4 +206,9 @@ class HardwareProfile:
 
 def load_profile(path: str | Path) -> HardwareProfile:
     """Read a hardware profile YAML (unknown keys, wrong types and bad ranges are errors)."""
-    return load_config(HardwareProfile, path)
+    from dataclasses import replace
+
+    prof = load_config(HardwareProfile, path)
+    if prof.twin_brush and not Path(prof.twin_brush).is_absolute():
+        prof = replace(prof, twin_brush=str(Path(path).resolve().parent / prof.twin_brush))
+    return prof

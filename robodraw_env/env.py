@@ -217,8 +217,8 @@ class RoboDrawEnv(gym.Env):
         slots = node_slots(plan, self.config.j_max, self.config.node_overflow)
         self.executor.reset(self.np_random)
         self._rehearsal = None
-        twin = self._episode_twin() if self.config.precompensate > 0 and \
-            options.get("resume") is None else None
+        twin = self._episode_twin(resume=options.get("resume") is not None) \
+            if self.config.precompensate > 0 else None
         calibration = None
         if self.config.z_start == "calibrated" and "plan" not in options:
             # with a twin, its calibration sheet is drawn on the twin: no real sheet spent
@@ -227,6 +227,8 @@ class RoboDrawEnv(gym.Env):
         self._episode = Episode(drawing=drawing, plan=plan, slots=slots, calibration=calibration,
                                 stroke_slots=self._stroke_slots(plan))
         if options.get("resume") is not None:
+            if twin is not None:  # later rehearsals go on; what the twin learned is lost
+                self._start_rehearsal(twin, rehearse=False)
             return self._resume(options["resume"])
         if twin is not None:
             self._start_rehearsal(twin)
@@ -431,11 +433,13 @@ class RoboDrawEnv(gym.Env):
         self._twin_corrector = corrector
         self._twin_executor = executor
 
-    def _episode_twin(self) -> Executor | None:
+    def _episode_twin(self, resume: bool = False) -> Executor | None:
         """This episode's twin: the one given to :meth:`set_twin`, or built as ``config.twin``
         says; None when it cannot be had (a refused calibration sheet: the plain loop runs,
-        and ``info["twin_refused"]`` says why)."""
+        and ``info["twin_refused"]`` says why; a resumed run draws no new sheet)."""
         c = self.config
+        if resume and self._twin_executor is None and self._twin_kind() == "fit":
+            return None
         if self._twin_corrector is None:
             raise InputError(f"precompensate: {c.precompensate} needs a corrector to rehearse "
                              "with: env.unwrapped.set_twin(policy) (agents.policy.make_policy "
@@ -449,14 +453,24 @@ class RoboDrawEnv(gym.Env):
             twin.reset(self.np_random)
         return twin
 
-    def _start_rehearsal(self, twin: Executor) -> None:
+    def _start_rehearsal(self, twin: Executor, rehearse: bool = True) -> None:
         """Rehearse the preliminary plan on the twin; the real loop starts from its plan."""
         from robodraw_env.rehearsal import Rehearsal
 
         c = self.config
         ep = self.episode
         self._rehearsal = Rehearsal(c, twin, self._twin_corrector, c.precompensate, self._plans)
-        ep.plan = self._rehearsal.rehearse(ep.drawing, ep.plan, 1).plan
+        if rehearse:
+            ep.plan = self._rehearsal.rehearse(ep.drawing, ep.plan, 1).plan
+
+    def _twin_kind(self) -> str:
+        """``config.twin`` with ``auto`` resolved: the executor's own fitted brush (a robot
+        profile's ``twin_brush``) when it has one, else a fit per episode."""
+        kind = self.config.twin
+        if kind == "auto":
+            own = str(getattr(self.executor, "twin_brush", "") or "")
+            return own or "fit"
+        return kind
 
     def _side_rng(self, tag: str) -> np.random.Generator:
         """A generator derived from the episode's without advancing it: what the twin draws
@@ -471,9 +485,10 @@ class RoboDrawEnv(gym.Env):
         from robodraw_env.sim.config import SimConfig
         from robodraw_env.sim.sim_executor import SimExecutor
 
-        kind = self.config.twin
+        kind = self._twin_kind()
         ex = self.executor
-        sim_cfg = ex.config if isinstance(ex, SimExecutor) else SimConfig()
+        sim_cfg = ex.config if isinstance(ex, SimExecutor) else \
+            getattr(ex, "twin_sim_config", lambda: SimConfig())()
         if kind == "mean":
             return tw.make_twin("mean", config=sim_cfg), ""
         if kind == "true":

@@ -100,7 +100,7 @@ class EnvConfig:
     # --- the brush twin (robodraw_env.rehearsal): the corrector rehearses on it first
     precompensate: int = field(default=0, metadata={"range": (0, 100)})  # twin executions before a real one (0: none)
     rehearse: RehearseMode = "every"  # first: before the first real execution only | every: before each
-    twin: str = "fit"  # fit (a calibration sheet per episode) | mean (the library's) | true (sim only) | PATH (brush YAML)
+    twin: str = "auto"  # auto (the robot profile's twin_brush, else fit) | fit (a calibration sheet per episode) | mean | true (sim only) | PATH (brush YAML)
 
     def __post_init__(self) -> None:
         from robodraw_core.errors import ConfigError

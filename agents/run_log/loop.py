@@ -79,6 +79,11 @@ def run_logged(env: Any, policy: Policy, drawing: Drawing, run_dir: str | Path, 
                                              "junctions_connected", "junctions_total", "accepted")}
                           for e in entries],
     }
+    if "twin_executions" in info:  # rehearsals on the brush twin, apart from the real ones
+        summary["twin_executions"] = int(info["twin_executions"])
+        for k in ("twin_refused",):
+            if k in info:
+                summary[k] = info[k]
     paths = log.finish(summary)
     summary["run_dir"] = str(log.dir)
     summary.update({k: str(v) for k, v in paths.items()})

@@ -14,6 +14,11 @@ def add_env_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-iterations", type=int, default=None, help="executions per episode")
     p.add_argument("--hardware-profile", default=None, metavar="PATH",
                    help="robot profile YAML for --backend hardware (see configs/hardware/example.yaml)")
+    p.add_argument("--precompensate", type=int, default=None, metavar="N",
+                   help="rehearse up to N executions on the brush twin before each real one")
+    p.add_argument("--twin", default=None, metavar="KIND",
+                   help="the twin to rehearse on: auto (the profile's twin_brush, else fit) | fit "
+                        "(draw and fit a calibration sheet) | mean | true (sim) | a brush YAML")
 
 
 def make_env(args: argparse.Namespace, **overrides: Any) -> Any:
@@ -37,6 +42,13 @@ def make_env(args: argparse.Namespace, **overrides: Any) -> Any:
     kwargs: dict[str, Any] = dict(overrides)
     if args.config:
         kwargs["config_path"] = args.config
+    pre = getattr(args, "precompensate", None)
+    if pre is not None:
+        if pre < 0:
+            raise ConfigError(f"--precompensate: expected >= 0, got {pre}")
+        kwargs["precompensate"] = pre
+    if getattr(args, "twin", None):
+        kwargs["twin"] = args.twin
     if args.max_iterations is not None:
         if args.max_iterations < 1:
             raise ConfigError(f"--max-iterations: expected >= 1, got {args.max_iterations}")

@@ -9,8 +9,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("calibrate", help="measure stroke width and end offset vs z")
     p.add_argument("--backend", choices=("sim", "hardware"), default="sim")
     p.add_argument("--config", default=None, help="YAML with a 'sim' section (sim backend)")
-    p.add_argument("--hardware-profile", default=None, metavar="PATH",
-                   help="robot profile YAML for --backend hardware (see configs/hardware/example.yaml)")
+    p.add_argument("--hardware-profile", "--profile", dest="hardware_profile", default=None,
+                   metavar="PATH",
+                   help="robot profile YAML for --backend hardware (see configs/hardware/example.yaml); "
+                        "with --fit-tuft, the fitted twin is recorded in it (twin_brush)")
     p.add_argument("--z", default="", help="comma-separated z values in mm (default 0 … -2.4)")
     p.add_argument("--method", default="dlt",
                    help="rectification: a vision method (dlt = from the registration marks, "
@@ -20,6 +22,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fit", action="store_true", help="also fit the brush model to the data")
     p.add_argument("--fit-surrogate", action="store_true",
                    help="sim: fit the fast engine's constants to the tuft (robodraw_env/sim/surrogate.py)")
+    p.add_argument("--fit-tuft", nargs="?", const="", default=None, metavar="CAPTURE",
+                   help="fit the brush twin (the tuft's parameters, CMA-ES) to the tuft "
+                        "calibration sheet: from the photo CAPTURE, or (no CAPTURE) draw the "
+                        "sheet on the backend, photograph and fit it")
+    p.add_argument("--sheet", default="", metavar="PNG",
+                   help="with --fit-tuft: write the tuft sheet to draw (as the robot draws it) here")
+    p.add_argument("--out", default="", metavar="YAML",
+                   help="with --fit-tuft: the fitted brush YAML (default: beside the profile as "
+                        "PROFILE.twin.yaml, else brush_twin.yaml)")
+    p.add_argument("--fit-budget", type=int, default=150,
+                   help="with --fit-tuft: simulated sheets the fit may use (default 150)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -37,6 +50,14 @@ def _parse_z(text: str) -> tuple[float, ...]:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.fit_tuft is not None:
+        from robodraw.commands.fit_tuft import run_fit_tuft
+
+        return run_fit_tuft(args)
+    return _run_curves(args)
+
+
+def _run_curves(args: argparse.Namespace) -> int:
     import json
     import time
 

@@ -39,7 +39,8 @@ def run(args: argparse.Namespace) -> int:
     command = ["robodraw", "run", *([args.image] if args.image else []), "--policy", args.policy,
                "--env-id", args.env_id, "--backend", args.backend, "--seed", str(args.seed), "--out", str(out)]
     for flag, value in (("--config", args.config), ("--max-iterations", args.max_iterations),
-                        ("--hardware-profile", getattr(args, "hardware_profile", None))):
+                        ("--hardware-profile", getattr(args, "hardware_profile", None)),
+                        ("--precompensate", args.precompensate), ("--twin", args.twin)):
         command += [flag, str(value)] if value is not None else []
     try:
         policy = make_policy(args.policy, env)
@@ -60,8 +61,12 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         verdict = "accepted" if summary["terminated"] else f"not accepted ({summary['reason']})"
-        print(f"{verdict} after {summary['iterations']} executions; montage: {summary.get('montage')}",
-              file=sys.stdout)
+        twin = (f" (and {summary['twin_executions']} on the brush twin)"
+                if "twin_executions" in summary else "")
+        print(f"{verdict} after {summary['iterations']} executions{twin}; montage: "
+              f"{summary.get('montage')}", file=sys.stdout)
+        if summary.get("twin_refused"):
+            print(f"brush twin refused, plain loop: {summary['twin_refused']}", file=sys.stdout)
         print(f"report: {summary['report']}")
     if reason:
         from robodraw.cli import EXIT_FAULT

@@ -29,7 +29,7 @@ from robodraw_core.errors import InputError
 from robodraw_env.sim.brush import BrushParams
 from robodraw_env.sim.config import BrushConfig, SimConfig
 from robodraw_env.sim.tuft_sheet import SheetMeasures, TuftSheet, measure, sheet_plan
-from robodraw_env.sim.twin import TwinExecutor
+from robodraw_env.sim.twin import TwinExecutor, mean_brush
 
 #: fitted parameters: name → (low, high) of the log range searched
 LOG_PARAMS: dict[str, tuple[float, float]] = {
@@ -40,6 +40,12 @@ LOG_PARAMS: dict[str, tuple[float, float]] = {
     "preload_N": (0.003, 0.3),
     "stiffness_N_m": (5.0, 80.0),
     "drag_Ns_m_per_mm": (0.05, 5.0),
+}
+#: the prior's spread (log) of each parameter about the library's mean brush: one sheet on
+#: uneven paper measures widths to ~0.2 mm, so without a prior a fit chases the paper's bumps
+PRIOR_LOG_SD: dict[str, float] = {
+    "width_tip_mm": 0.5, "width_per_mm": 0.3, "contact_span_mm": 0.4, "friction_coeff": 0.4,
+    "preload_N": 0.5, "stiffness_N_m": 0.4, "drag_Ns_m_per_mm": 0.5,
 }
 LEAN_MAX = 1.0  # mm of lean per mm of depth, each component
 #: residual scales (mm): the spread a quantity shows over a sheet of uneven paper
@@ -179,6 +185,33 @@ def start_values(meas: SheetMeasures, base: BrushParams, touch_mm: float) -> dic
     return vals
 
 
+def _match_offsets(start: dict[str, float], meas: SheetMeasures, sheet: TuftSheet,
+                   config: SimConfig, brush_of: Any, rounds: int = 2
+                   ) -> tuple[dict[str, float], int]:
+    """Scale the friction until the simulated end offsets match the measured ones on
+    average (the offset grows about in proportion to it): a start CMA-ES need not find."""
+    vals = dict(start)
+    n = 0
+    for _ in range(rounds):
+        res = residuals(simulate_sheet(brush_of(vals), sheet, config), meas)
+        n += 1
+        offs = [r for k, r in res.items() if k.startswith("end_offset") and len(r)]
+        if not offs:
+            break
+        mean_res = float(np.mean(np.concatenate(offs)))  # predicted − measured
+        meas_mean = float(np.nanmean(np.concatenate([np.asarray(meas.end_offset[k], float)
+                                                     for k in meas.end_offset])))
+        pred_mean = meas_mean + mean_res
+        if pred_mean <= 0.05 or meas_mean <= 0.05:
+            break
+        ratio = float(np.clip(meas_mean / pred_mean, 0.5, 2.0))
+        lo, hi = LOG_PARAMS["friction_coeff"]
+        vals["friction_coeff"] = float(np.clip(vals["friction_coeff"] * ratio, lo, hi))
+        if abs(ratio - 1.0) < 0.05:
+            break
+    return vals, n
+
+
 def fit_tuft(meas: SheetMeasures, sheet: TuftSheet | None = None,
              config: SimConfig | None = None, *, budget: int = 150, popsize: int = 10,
              sigma0: float = 0.12, seed: int = 0, max_seconds: float = 110.0) -> TuftFit:
@@ -194,19 +227,26 @@ def fit_tuft(meas: SheetMeasures, sheet: TuftSheet | None = None,
     if whole < 8:
         raise InputError(f"tuft fit: only {whole} whole test strokes on the sheet (at least 8 "
                          "are needed); is the sheet inked and the photo of it complete?")
-    start = start_values(meas, base, bcfg.touch_mm)
     t0 = time.perf_counter()
+    prior = {k: float(getattr(mean_brush(bcfg), k)) for k in LOG_PARAMS}
 
     def brush_of(vals: dict[str, float]) -> BrushParams:
         return replace(base, **vals)
 
-    def evaluate(x: np.ndarray) -> tuple[float, dict[str, np.ndarray]]:
-        res = residuals(simulate_sheet(brush_of(from_unit(x)), sheet, config), meas)
-        return loss_of(res), res
+    def penalty(vals: dict[str, float]) -> float:
+        return float(sum(((np.log(vals[k]) - np.log(prior[k])) / sd) ** 2
+                         for k, sd in PRIOR_LOG_SD.items()))
 
+    def evaluate(x: np.ndarray) -> tuple[float, dict[str, np.ndarray]]:
+        vals = from_unit(x)
+        res = residuals(simulate_sheet(brush_of(vals), sheet, config), meas)
+        return loss_of(res) + penalty(vals), res
+
+    start = start_values(meas, base, bcfg.touch_mm)
+    start, n = _match_offsets(start, meas, sheet, config, brush_of)
     x0 = to_unit(start)
     best_x, (best_loss, best_res) = x0, evaluate(x0)
-    n = 1
+    n += 1
     es = cma.CMAEvolutionStrategy(x0, sigma0, {"bounds": [0.0, 1.0], "popsize": popsize,
                                                "seed": seed + 1, "verbose": -9})
     while n < budget and not es.stop() and time.perf_counter() - t0 < max_seconds:

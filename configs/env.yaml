@@ -43,6 +43,11 @@ faithful:
   centreline_width_frac: 0.25  # ... or a quarter of the line width for wide lines
   min_coverage: 0.95         # a stroke inked along at least 95 % of its measurable length
   tolerance_mm: 0.3          # tolerant F1: ink matched within one camera pixel (BSDS-style)
+# --- the brush twin (robodraw_env/rehearsal.py): the corrector rehearses on it before real executions
+precompensate: 0             # twin executions before a real one (0: none; robodraw run --precompensate N)
+rehearse: every              # first: before the first real execution only | every: before each one
+twin: auto                   # auto (the robot profile's twin_brush, else fit) | fit (draw the tuft sheet,
+                             #   fit it) | mean (the library's mean brush) | true (sim: the brush itself) | a brush YAML
 reward:
   metric: f1
   w_overlap: 1.0

@@ -459,7 +459,8 @@ class RoboDrawEnv(gym.Env):
 
         c = self.config
         ep = self.episode
-        self._rehearsal = Rehearsal(c, twin, self._twin_corrector, c.precompensate, self._plans)
+        self._rehearsal = Rehearsal(c, twin, self._twin_corrector, c.precompensate,
+                                    lambda cfg, ex: RoboDrawEnv(cfg, executor=ex), self._plans)
         if rehearse:
             ep.plan = self._rehearsal.rehearse(ep.drawing, ep.plan, 1).plan
 

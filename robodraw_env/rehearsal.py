@@ -15,6 +15,7 @@ The env knows no policies (it may not import them): the corrector is handed to i
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
@@ -57,6 +58,7 @@ class Rehearsal:
     twin: Executor
     corrector: Corrector
     budget: int
+    make_env: Callable[[EnvConfig, Executor], Any] | None = None  # the env class (no cycle)
     plans: Any = None  # the real env's plan cache, shared (planning is deterministic)
     log: list[dict[str, Any]] = field(default_factory=list)
     _env: Any = None
@@ -64,11 +66,11 @@ class Rehearsal:
 
     def env(self) -> Any:
         if self._env is None:
-            from robodraw_env.env import RoboDrawEnv
-
+            if self.make_env is None:
+                raise RuntimeError("Rehearsal.make_env: how to build the twin's env is not set")
             cfg = replace(self.config, precompensate=0, rectification="oracle",
                           render_camera=False, max_iterations=max(self.budget, 1))
-            self._env = RoboDrawEnv(cfg, executor=self.twin)
+            self._env = self.make_env(cfg, self.twin)
             if self.plans is not None:
                 self._env._plans = self.plans
         return self._env
@@ -121,8 +123,10 @@ class Rehearsal:
         return step
 
     def summary(self) -> dict[str, Any]:
+        import copy
+
         out = {"twin": getattr(self.twin, "name", type(self.twin).__name__),
-               "twin_executions": self.twin_executions, "rehearsals": list(self.log)}
-        if getattr(self.twin, "fit", None) is not None:
-            out["fit"] = self.twin.fit  # type: ignore[attr-defined]
+               "twin_executions": self.twin_executions, "rehearsals": copy.deepcopy(self.log)}
+        if getattr(self.twin, "fit", None) is not None:  # a fresh copy in every info
+            out["fit"] = copy.deepcopy(self.twin.fit)  # type: ignore[attr-defined]
         return out

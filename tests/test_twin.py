@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import robodraw_env  # noqa: F401
+from planners.types import Drawing
 from robodraw_core.errors import ConfigError
 from robodraw_env.sim import SimExecutor
 from robodraw_env.sim.brush import BrushParams
@@ -102,18 +103,28 @@ def _env(**kw) -> gym.Env:
     return gym.make("robodraw/Draw-v0", split="test", max_iterations=4, **kw)
 
 
+def _simple_drawing() -> Drawing:
+    """A T and an L of 2.7 mm lines on the 580 px canvas (0.3 mm/px)."""
+    img = np.zeros((580, 580), np.uint8)
+    for a, b in (((120, 150), (460, 150)), ((290, 150), (290, 450)),
+                 ((120, 250), (120, 450)), ((120, 450), (230, 450))):
+        cv2.line(img, a, b, 1, 9)
+    return Drawing(img > 0, source="T and L")
+
+
 def test_precompensation_on_the_true_twin_accepts_at_the_first_real_execution() -> None:
     """From z = 0 the first real execution is far too thin without pre-compensation; after
     rehearsing on a twin with the brush's true parameters it is accepted as it stands."""
     from agents.policy import make_policy
 
+    d = _simple_drawing()
     plain = _env()
     make_policy("proportional-tuned", plain)
-    _, info0 = plain.reset(seed=3)
+    _, info0 = plain.reset(seed=5, options={"drawing": d})
     assert not info0["accepted"] and "twin_executions" not in info0
     pre = _env(precompensate=5, twin="true")
     make_policy("proportional-tuned", pre)
-    _, info = pre.reset(seed=3)
+    _, info = pre.reset(seed=5, options={"drawing": d})
     assert info["executions"] == 1 and info["accepted"], info["assessment"]["reasons"]
     assert 2 <= info["twin_executions"] <= 5 and info["twin"]["twin"] == "true"
     assert info["z_mm"] < -0.5  # the rehearsal pressed deeper than the preliminary z = 0

@@ -181,6 +181,21 @@ def twin_compare(env_id: str, policy: str, seeds: Sequence[int], precompensate: 
             c: {f: paired_difference(by[c], by["none"], f)
                 for f in ("success_rate", "mean_iterations", "median_iterations_all")}
             for c in conditions if c != "none"}
-    out["episodes"] = by
+    out["episodes"] = {c: [trim(r) for r in rows] for c, rows in by.items()}
     out["provenance"] = prov
+    return out
+
+
+#: what a record keeps of each episode (the fit's brush too: the twin it rehearsed on)
+KEEP = ("seed", "condition", "iterations", "success", "reason", "final_reasons", "final_f1",
+        "first_execution_accepted", "twin_executions", "twin_refused", "fit_errors", "z_mm",
+        "seconds")
+
+
+def trim(row: dict[str, Any]) -> dict[str, Any]:
+    out = {k: row[k] for k in KEEP if k in row}
+    fit = (row.get("twin") or {}).get("fit") if isinstance(row.get("twin"), dict) else None
+    if fit:
+        out["fit"] = {k: fit[k] for k in ("brush", "errors_mm", "evaluations", "seconds")
+                      if k in fit}
     return out

@@ -546,6 +546,56 @@ def tuft_fit_table(rec: Records) -> list[str]:
     return lines
 
 
+TWIN_RECORDS = ("figures/twin_test_580", "figures/twin_test_580_faithful")
+TWIN_LABELS = {"none": "none (the corrector starts on the robot)", "mean": "the library's mean brush",
+               "fitted": "**fitted** to the brush's calibration sheet", "true": "the true brush (bound)"}
+
+
+def _cell(v: Any, ci: Any, digits: int) -> str:
+    if v is None:
+        return "—"
+    band = f" [{num(ci[0], digits)}, {num(ci[1], digits)}]" if ci else ""
+    return num(float(v), digits) + band
+
+
+def twin_table(rec: Records) -> list[str]:
+    """The brush twin's sim test (``benchmarks/twin_report.py``): per task and twin, real
+    executions and first-execution acceptance on the same seeds; the fit's errors below."""
+    rows, notes, fits = [], [], []
+    for name in TWIN_RECORDS:
+        doc = rec(name)
+        task = doc["env_id"].split("/")[-1]
+        for cond, c in doc["conditions"].items():
+            rows.append([f"`{task}`, {doc['policy']}", TWIN_LABELS.get(cond, cond),
+                         str(c["episodes"]),
+                         _cell(c["first_accepted_rate"], c["first_accepted_ci"], 2),
+                         _cell(c["median_real_executions"], c["median_real_executions_ci"], 1),
+                         _cell(c["mean_real_executions"], c["mean_real_executions_ci"], 2),
+                         num(c["median_twin_executions"], 0),
+                         _cell(c["success_rate"], c["success_ci"], 2),
+                         _cell(c["mean_final_f1"], c["mean_final_f1_ci"], 3)])
+        prov = doc.get("provenance", {})
+        notes.append(f"`docs/{name}.json`: `{prov.get('command', '?')}` at "
+                     f"{(prov.get('commit') or '?')[:7]}, {prov.get('date', '?')[:10]}")
+        f = doc.get("fit")
+        if f:
+            fits.append([f"`{task}`", str(f["fits"]),
+                         _cell(f["median_width_error_mm"], f["median_width_error_ci"], 3),
+                         _cell(f["median_end_offset_error_mm"], f["median_end_offset_error_ci"], 3),
+                         f"{num(f['worst_width_error_mm'], 2)} / {num(f['worst_end_offset_error_mm'], 2)}",
+                         num(f["within_targets"], 2),
+                         f"{num(f['median_fit_seconds'], 0)} / {num(f['worst_fit_seconds'], 0)}"])
+    head = ["task, corrector", "rehearsed on", "episodes", "accepted at the 1st real execution "
+            "(Wilson 95 % CI)", "median real executions (bootstrap CI)", "mean real executions",
+            "median twin executions", "accepted (Wilson CI)", "mean final F1"]
+    lines = table(head, rows)
+    if fits:
+        lines += ["", *table(["fit on", "brushes fitted", "median |Δ width| vs z, mm (CI)",
+                              "median |Δ end offset| vs z, mm (CI)", "worst Δ width / offset, mm",
+                              "within 0.15 / 0.3 mm", "fit s, median / worst"], fits)]
+    return lines + ["", *("Record " + n for n in notes)]
+
+
 TABLES: dict[str, Callable[[Records], list[str]]] = {
     "bench": bench_table,
     "rectify": rectify_table,
@@ -558,6 +608,7 @@ TABLES: dict[str, Callable[[Records], list[str]]] = {
     "replicate_executions": replicate_executions_table,
     "unseen": unseen_table,
     "tuft_fit": tuft_fit_table,
+    "twin": twin_table,
 }
 
 

@@ -64,5 +64,7 @@ camera:
 
 lift_after_estop: true      # after an e-stop: hold until stopped, reset (position kept) and raise
                             #   the brush to pen-up; never unlocks an alarm that lost position
+twin_brush: ""              # the brush twin fitted to this robot's brush; robodraw calibrate --fit-tuft
+                            #   --backend hardware --hardware-profile THIS sets it (relative to this file)
 log_dir: ""                 # set (e.g. runs/robot-wire) to keep each execution's program (.nc)
                             # and a timed serial transcript (.serial.jsonl); "" = off

@@ -84,9 +84,9 @@ def run_fit_tuft(args: argparse.Namespace) -> int:
     layout = SimExecutor(cfg).layout_for(plan)  # the sheet's marks as the profile lays them
     if args.sheet:
         from hardware.sheet import render_sheet
-        from robodraw_env.sim.tuft_sheet import commanded_picture
+        from robodraw_env.sim.calibration import commanded_reference
 
-        cv2.imwrite(args.sheet, render_sheet(layout, commanded_picture(plan)))
+        cv2.imwrite(args.sheet, render_sheet(layout, commanded_reference(plan)))
     t0 = time.perf_counter()
     source: str
     if args.fit_tuft:

@@ -281,8 +281,8 @@ def measure_capture(captured: np.ndarray, layout: Any, sheet: TuftSheet, method:
     rectification (the sim's ``oracle``)."""
     import cv2
 
-    from robodraw_env.sim.calibration import ink_mask
-    from robodraw_env.sim.tuft_sheet import check_capture, commanded_picture, soft_ink
+    from robodraw_env.sim.calibration import commanded_reference, ink_mask
+    from robodraw_env.sim.tuft_sheet import check_capture, soft_ink
 
     plan = sheet_plan(sheet)
     cap = np.asarray(captured)
@@ -294,7 +294,7 @@ def measure_capture(captured: np.ndarray, layout: Any, sheet: TuftSheet, method:
         from robodraw_env.vision.rectify import rectify
 
         try:
-            rect = rectify(cap, commanded_picture(plan), layout=layout, method=method)
+            rect = rectify(cap, commanded_reference(plan), layout=layout, method=method)
         except InputError as exc:
             return None, [f"not rectified: {exc}"], {}
         H = rect.H

@@ -160,15 +160,6 @@ def sheet_plan(sheet: TuftSheet) -> DrawingPlan:
     return DrawingPlan(shape, ppm, strokes, source="tuft calibration sheet")
 
 
-def commanded_picture(plan: DrawingPlan, width_mm: float = 1.0) -> np.ndarray:
-    """The sheet as intended (bool, 1 mm lines): the reference a photo is rectified against."""
-    ref = np.zeros(plan.image_shape, np.uint8)
-    t = max(1, int(round(width_mm * plan.px_per_mm)))
-    for s in plan.strokes:
-        cv2.polylines(ref, [np.round(s.points).astype(np.int32)], False, 1, t)
-    return ref.astype(bool)
-
-
 def _box(mask: np.ndarray, box_mm: tuple[float, float, float, float], ppm: float
          ) -> tuple[np.ndarray, int, int]:
     x0, y0, x1, y1 = (int(round(v * ppm)) for v in box_mm)

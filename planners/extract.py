@@ -19,6 +19,7 @@ from scipy import ndimage
 from skimage.morphology import skeletonize
 
 from planners.bezier import end_tangent
+from planners.extract_corners import is_overhang, split_two_stroke_corners
 from planners.reconnect import cross_angle_matrix, mutual_best_pairs
 from planners.skeleton_graph import Edge, SkeletonGraph, build_graph
 from planners.types import Drawing, DrawingPlan, Junction, Stroke
@@ -61,6 +62,20 @@ class ExtractConfig:
     wedge where the two arms' inks merge leaves a branch with a stub to the hook's tip; a
     stub reaching less than hook_stub_factor × the local line width is that tip, and the
     stroke runs out to it and back (0 = off)."""
+    overhang_min_factor: float = field(default=0.5, metadata={"range": (0.0, 10.0)})
+    overhang_deg: float = field(default=30.0, metadata={"range": (0.0, 90.0)})
+    """An end arm at a three-arm branch that reaches overhang_min_factor line widths and
+    continues one of the other arms within overhang_deg, while those two meet at a corner, is
+    an overhang (a brush closing a box), not a tick: the branch stays a junction and the
+    strokes through it keep their identity (``planners.extract_corners``; 0 = off)."""
+    corner_split_deg: float = field(default=60.0, metadata={"range": (0.0, 180.0)})
+    """A chain bending by at least this much where no pen path of the order rules can turn
+    (both arms drawn away from the corner, or both towards it) is two written strokes meeting
+    at an L and is cut there (180 = off)."""
+    corner_window_factor: float = field(default=2.0, metadata={"range": (0.5, 10.0)})
+    """The bend is measured between chords this many line widths long (clipped to 4–40 px)."""
+    corner_hook_factor: float = field(default=4.0, metadata={"range": (0.0, 20.0)})
+    """A bend closer than this many line widths to a free end is a hook or an end's tick: kept."""
     mic_scale: float = field(default=1.2, metadata={"range": (0.5, 4.0)})
     """Erase skeleton inside discs of mic_scale × MIC radius at each branch pixel (§3.3)."""
     tangent_window_factor: float = field(default=3.5, metadata={"range": (0.5, 20.0)})
@@ -162,8 +177,10 @@ def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig) -> dic
             local_w = max(1.0, 2.0 * float(np.median(vals)) - 1.0)
             r_b = float(dt[node.pixels[:, 0], node.pixels[:, 1]].max())
             b_xy = node.pixels.mean(axis=0)
-            spurs = [e for e in spurs if e.length < config.spur_factor * local_w
-                     or _ink_reach(e, node.id, b_xy, dt) < config.spur_mic_factor * r_b]
+            spurs = [e for e in spurs if (e.length < config.spur_factor * local_w
+                     or _ink_reach(e, node.id, b_xy, dt) < config.spur_mic_factor * r_b)
+                     and not (len(inc) == 3 and is_overhang(
+                         e, [x for x in inc if x is not e], node.id, local_w, config))]
             spurs.sort(key=lambda e: e.length)
             deg = g.degree(node.id)
             for e in spurs:
@@ -240,6 +257,8 @@ def _prune_corner_stubs(g: SkeletonGraph, dt: np.ndarray,
         if r[k] >= limit * local_w:
             continue
         stub = inc[k]
+        if is_overhang(stub, [a, b], node.id, local_w, config):
+            continue  # a box's corner closed past the other stroke: a junction
         stub.alive = False
         out[node.id] = stub.pixels if stub.u == node.id else stub.pixels[::-1]
     return out
@@ -381,13 +400,17 @@ def _ink_and_distance(drawing: Drawing, cfg: ExtractConfig) -> tuple[np.ndarray,
     return ink, dt
 
 
-def _pruned_graph(skel: np.ndarray, dt: np.ndarray, cfg: ExtractConfig) -> SkeletonGraph:
-    """The skeleton graph without spurs and corner stubs, degree-2 nodes merged away."""
+def _pruned_graph(skel: np.ndarray, dt: np.ndarray, cfg: ExtractConfig,
+                  width: float, ink: np.ndarray) -> SkeletonGraph:
+    """The skeleton graph without spurs and corner stubs, degree-2 nodes merged away, and
+    chains cut where two written strokes meet at an L (``planners.extract_corners``)."""
     g = build_graph(skel)
     _dissolve_degree_two(g, _prune_spurs(g, dt, cfg))
     # after the first merge: a stub that hung off a branch point a few pixels away (two branch
     # points closer than a line width) now hangs off the junction it belongs to
     _dissolve_degree_two(g, _prune_corner_stubs(g, dt, cfg))
+    if cfg.reconnect:
+        split_two_stroke_corners(g, ink, dt, width, cfg)
     return g
 
 
@@ -692,7 +715,7 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
     ink, dt = _ink_and_distance(drawing, cfg)
     skel = skeletonize(ink)
     width_all = _line_width(dt, skel)
-    g = _pruned_graph(skel, dt, cfg)
+    g = _pruned_graph(skel, dt, cfg, width_all, ink)
     root_of, gdisc = _junction_regions(g, dt, cfg)
     chains = _cut_chains(g, root_of, gdisc)
     centre, radius = _region_centres(gdisc, cfg.mic_scale)

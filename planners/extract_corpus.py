@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planners.extract import ExtractConfig, extract_plan, skeleton_strokes
+from planners.reserved import check_unreserved
 from planners.ground_truth import (
     SyntheticDrawing,
     junction_recall,
@@ -44,6 +45,12 @@ SPLIT_SEEDS = {"tune": 1, "report": 2}
 # Kai glyphs (hanzi-writer-data, from the Arphic PL KaitiM fonts), none in the sets above
 KAI_TUNE_CHARS = "永之也而不以其为我他你们这那有在是的和与及或又再但如果因所可能会把"
 KAI_REPORT_CHARS = "被让给从到对于自己很还就只常已经没无非每各些点头身心知说问题时间年星期今明昨早晚前后里东高低长短少好坏新旧快慢"
+# Line drawings of hanzi-writer-data's stroke medians with each stroke's own brush width (report
+# only: a dataset, a rendering and widths unlike the tune split's): boxes, hooks, L and T joints
+LINE_REPORT_CHARS = (
+    "品器闻闭开固困圆围园四酉白百首直真具鼎曲典由甲申电黑量重童章竟音昌晶唱哥司句勺包河何叫"
+    "吧吗吃喝员贵贝页顶项须预领君群郡局居届层尺尼巴色邑吕宫官管馆营串患忠虫蛇强弗沸费拂佛兑"
+)
 
 
 def _extend_to_outline(med: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -96,6 +103,119 @@ def kai_drawing(char: str, size: int = 580) -> SyntheticDrawing:
     sd = SyntheticDrawing(gray, meds, true_junctions(meds, width), width, name=f"{char} (Kai)")
     sd.stroke_widths = np.array(widths)
     return sd
+
+
+LINE_WIDTH_MM = (1.0, 3.0)
+"""The thesis's line widths: each line drawing's median stroke width is drawn from this range."""
+LINE_SHIFT_W = (0.0, 1.2)
+"""Where a stroke end meets another stroke it is run on to that stroke's centreline and past it
+by this many line widths: how a brush closes a box (the tune split: −0.35 to 1.0)."""
+
+
+def _width_profile(med: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """The brush width (2 × distance to the outline's edge) at each point of a median."""
+    import cv2
+
+    dt = cv2.distanceTransform(np.pad(mask, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
+    rc = np.clip(np.round(med[:, ::-1]).astype(int), 0, np.array(mask.shape) - 1)
+    w = 2.0 * dt[rc[:, 0], rc[:, 1]]
+    inside = w > 0
+    if not inside.any():
+        return np.full(len(med), 2.0)
+    # points off the outline (a median's run-on end) take the nearest inside point's width
+    idx = np.arange(len(med))
+    near = np.interp(idx, idx[inside], idx[inside]).round().astype(int)
+    return w[inside][np.searchsorted(idx[inside], near).clip(0, inside.sum() - 1)]
+
+
+def _run_on(meds: list[np.ndarray], width: float, reach: float,
+            rng: np.random.Generator) -> list[np.ndarray]:
+    """Each median end within ``reach`` (the glyph's stroke width: their outlines touched) of
+    another median, run straight on to that median's centreline and past it by a random
+    :data:`LINE_SHIFT_W` line widths. The end's last half ``reach`` (where a median bends into
+    its outline's tip) is replaced by the straight run."""
+    from planners.ground_truth import _nearest_on, densify
+
+    out = [m.copy() for m in meds]
+    for i in range(len(out)):
+        for which in (0, -1):
+            body = out[i] if which == -1 else out[i][::-1]
+            if len(body) < 3:
+                continue
+            p = body[-1]
+            best: tuple[float, np.ndarray | None] = (np.inf, None)
+            for j, o in enumerate(out):
+                if j != i and len(o) >= 2:
+                    d, q = _nearest_on(o, p)
+                    if d < best[0]:
+                        best = (d, q)
+            if best[1] is None or best[0] > reach:
+                continue
+            q = best[1]
+            far = np.nonzero(np.linalg.norm(body - p, axis=1) > 0.5 * reach)[0]
+            trimmed = body[: far[-1] + 1] if len(far) >= 2 else body[:2]
+            b = trimmed[-1]
+            t = q - b
+            n = float(np.linalg.norm(t))
+            if n < 1e-6:
+                continue
+            target = q + t / n * float(rng.uniform(*LINE_SHIFT_W)) * width
+            body = np.vstack([trimmed, densify(np.array([b, target]))[1:]])
+            out[i] = densify(body if which == -1 else body[::-1])
+    return out
+
+
+def hanzi_line_drawing(char: str, rng: np.random.Generator, size: int = 580,
+                       px_per_mm: float = 1 / 0.3) -> SyntheticDrawing:
+    """A hanzi-writer-data character drawn as lines along its stroke medians, each line as
+    wide as its brush stroke along it (the Kai outline's width profile, scaled so that the
+    drawing's median width lies in :data:`LINE_WIDTH_MM`), ends run on to and past the strokes
+    they touch (:data:`LINE_SHIFT_W`). Truth: the run-on medians and their junctions."""
+    import cv2
+    from scipy.spatial import cKDTree
+
+    from planners.ground_truth import _shift_touching_ends, densify, true_junctions
+    from planners.stroke_bench import hanzi_strokes
+
+    check_unreserved(char, "hanzi line drawing")
+    parts = hanzi_strokes(char, size)
+    meds, profiles = [], []
+    for mask, med in parts:
+        m = densify(_extend_to_outline(densify(med), mask))
+        meds.append(m)
+        profiles.append(_width_profile(m, mask))
+    width = float(rng.uniform(*LINE_WIDTH_MM)) * px_per_mm
+    glyph_w = float(np.median(np.concatenate(profiles)))
+    scale = width / glyph_w
+    # an end within the glyph's stroke width of another median touched that stroke's outline
+    strokes = _run_on(meds, width, glyph_w, rng)
+    img = np.full((size, size), 255, np.uint8)
+    widths = []
+    for s, m, prof in zip(strokes, meds, profiles):
+        # the width at each drawn point: the profile at the nearest point of the median
+        w = np.clip(prof[cKDTree(m).query(s)[1]] * scale, max(2.0, 0.45 * width), 2.5 * width)
+        widths.append(float(np.median(w)))
+        for (x, y), wi in zip(s, w):
+            cv2.circle(img, (int(round(x * 16)), int(round(y * 16))), int(round(wi * 8)), 0, -1,
+                       cv2.LINE_AA, 4)
+    sd = SyntheticDrawing(img, strokes, true_junctions(strokes, width), width,
+                          name=f"{char} (lines, w={width:.1f})")
+    sd.stroke_widths = np.array(widths)
+    return sd
+
+
+def line_corpus(split: str = "report", size: int = 580,
+                chars: str | None = None) -> list[SyntheticDrawing]:
+    """The hanzi-writer-data line drawings (report split only), ``[]`` without the data."""
+    from planners.stroke_bench import hanzi_data_dir
+
+    if split != "report":
+        raise ValueError(f"split: the line drawings are a report source only, got {split!r}")
+    if hanzi_data_dir() is None:
+        return []
+    chars = check_unreserved(chars if chars is not None else LINE_REPORT_CHARS, "line corpus")
+    return [hanzi_line_drawing(c, np.random.default_rng([3, ord(c)]), size)
+            for c in dict.fromkeys(chars)]
 
 
 @dataclass

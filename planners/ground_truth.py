@@ -275,12 +275,20 @@ def snap_touching_ends(strokes: list[np.ndarray], width: float, reach: float = 1
     return out
 
 
+OVERHANG_W = 0.5
+"""The shortest overhang (line widths past the crossed stroke's centreline) that is a junction's
+arm in the ground truth: it shows as far past that stroke's ink edge."""
+
+
 def true_junctions(strokes: list[np.ndarray], width: float) -> np.ndarray:
     """Junctions: places where the inks of strokes meet with at least three arms.
 
     A stroke passing through the meeting point adds two arms, one ending there adds one; an
     arm must reach more than two line widths beyond the point to count (shorter ones are a
-    tick inside the junction blob). Two stroke ends meeting (an L corner) are no junction.
+    tick inside the junction blob), except the short side of a stroke that runs on through
+    the point: an *overhang* reaching :data:`OVERHANG_W` line widths (and 2.5 px) past it
+    shows past the other stroke's ink as a crossing does (a box's corner closed by a brush).
+    Two stroke ends meeting (an L corner) are no junction.
     """
     pts: list[np.ndarray] = []
     trees = [cKDTree(s) for s in strokes]
@@ -315,7 +323,10 @@ def true_junctions(strokes: list[np.ndarray], width: float) -> np.ndarray:
             k = int(np.argmin(dd))
             if dd[k] < 1.5 * width:
                 s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(st, axis=0), axis=1))])
-                arms += int(s[k] > 2 * width) + int(s[-1] - s[k] > 2 * width)
+                a, b = s[k], s[-1] - s[k]
+                over = max(OVERHANG_W * width, 2.5)
+                arms += int(a > 2 * width) + int(b > 2 * width)
+                arms += int(over < min(a, b) <= 2 * width < max(a, b))  # an overhang
         if arms >= 3:
             out.append(q)
     return np.array(out).reshape(-1, 2)
@@ -334,12 +345,16 @@ def kanji_drawing(char: str, size: int = 580, width: float = 8.0) -> SyntheticDr
 # ---------------------------------------------------------------------------------------
 
 def strokes_recovered(truth: list[np.ndarray], extracted: list[np.ndarray], width: float | np.ndarray,
-                      tol: float | None = None) -> np.ndarray:
-    """For each true stroke: is it covered whole by one extracted stroke?
+                      tol: float | None = None, alone: bool = True) -> np.ndarray:
+    """For each true stroke: is it recovered whole, by one extracted stroke and by itself?
 
     Covered means every point of the true centreline, less one line width at each end (the
     skeleton stops short of a round cap), lies within ``tol`` (default 0.5·width + 2 px) of
-    that one extracted polyline. ``width`` may be one value per true stroke. An extracted stroke may cover more than one true stroke.
+    that one extracted polyline. ``width`` may be one value per true stroke. With ``alone``
+    (the default) that extracted stroke must also not run on into other strokes: at most
+    3 line widths + 4 px of it lies outside ``tol`` of the true stroke (a tick, an end joined
+    to a junction's centre), so a box traced as one long stroke recovers none of its sides.
+    ``alone=False`` is the older, lenient count (one extracted stroke may cover several).
     """
     widths = np.broadcast_to(np.asarray(width, dtype=np.float64), (len(truth),))
     if not extracted:
@@ -365,6 +380,10 @@ def strokes_recovered(truth: list[np.ndarray], extracted: list[np.ndarray], widt
             cand = labs if cand is None else cand & labs
             if not cand:
                 break
+        if cand and alone:
+            tt = cKDTree(t)
+            cand = {k for k in cand
+                    if 0.5 * float((tt.query(dens[k])[0] > tol_i).sum()) <= 3 * width + 4.0}
         out[i] = bool(cand)
     return out
 

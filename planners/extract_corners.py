@@ -1,0 +1,286 @@
+"""Corners, both ways: where two written strokes meet, and where one written stroke turns.
+
+Two decisions the skeleton graph cannot make from its topology alone:
+
+- **Tick or overhang** (a branch with a short free-end arm). A brush closes a box by running
+  one stroke a little past the other: the short arm then *continues one of the other arms
+  straight* while the third arm meets them at a corner. That is a crossing with a short arm (a
+  junction; the strokes through it keep their identity), not a tick to prune. A tick on a
+  curve (the other two arms continue each other) or a shoulder sticking out diagonally at a
+  brush's turn is still pruned (:func:`is_overhang`).
+- **An L of two strokes or a turn inside one** (a sharp bend of one skeleton chain, no branch).
+  The thesis's order rules write a stroke top to bottom and left to right: a near-horizontal
+  segment is drawn rightwards, any other downwards (or down-left, 撇; a shallow rise to the
+  right, 提, is allowed too: :func:`_forward`). At a
+  turn inside one stroke the pen arrives along one arm and leaves along the other (横折: in
+  from the left, out downwards). Where both arms would be drawn *away* from the corner (the
+  top-left of 口: the vertical and the top both start there) or both *towards* it (its bottom
+  right: both end there), no single pen path makes the corner: two strokes meet and the chain
+  is cut (:func:`split_two_stroke_corners`). A hook (a short last arm against the rules) and
+  a corner inside a junction's ink are left alone.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from planners.skeleton_graph import Edge, Node, SkeletonGraph
+
+if TYPE_CHECKING:
+    from planners.extract import ExtractConfig
+
+
+def _arc(pix: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pix, axis=0), axis=1))])
+
+
+def arm_direction(e: Edge, nid: int, reach: float) -> np.ndarray:
+    """Unit direction (row, col) from node ``nid`` to the arm's point ``reach`` px along it."""
+    pix = (e.pixels if e.u == nid else e.pixels[::-1]).astype(np.float64)
+    s = _arc(pix)
+    k = min(len(pix) - 1, int(np.searchsorted(s, reach)))
+    d = pix[k] - pix[0]
+    n = float(np.linalg.norm(d))
+    return d / n if n > 0 else d
+
+
+def is_overhang(stub: Edge, others: list[Edge], nid: int, local_w: float,
+                cfg: ExtractConfig) -> bool:
+    """Whether the free-end arm ``stub`` at a three-arm node is an overhang, not a tick.
+
+    It must reach ``overhang_min_factor`` line widths, continue one of the two ``others``
+    straight (deflection below ``overhang_deg``), and those two must meet at a corner (not
+    continue each other: that is a tick on a stroke, or the stem of a T) that is no hook.
+    """
+    if cfg.overhang_min_factor <= 0 or len(others) != 2 or stub.length < \
+            cfg.overhang_min_factor * local_w:
+        return False
+    reach = 3.0 * local_w
+    ds = arm_direction(stub, nid, min(stub.length, reach))
+    if others[0] is others[1]:  # one loop through the node: its two ends are the arms
+        e = others[0]
+        da = arm_direction(e, nid, min(e.length, reach))
+        db = arm_direction(Edge(e.id, e.v, e.u, e.pixels[::-1]), nid, min(e.length, reach))
+    else:
+        da, db = (arm_direction(e, nid, min(e.length, reach)) for e in others)
+    cos_ab = -float(da @ db)  # cos of the deflection going in along a and out along b
+    if cos_ab >= np.cos(np.radians(cfg.theta_thre_deg)):
+        return False  # a and b are one stroke: the stub is a tick on it
+    if cos_ab <= np.cos(np.radians(cfg.hook_deflection_deg)):
+        return False  # a hook's folded tip
+    cos_over = np.cos(np.radians(cfg.overhang_deg))
+    return max(-float(ds @ da), -float(ds @ db)) >= cos_over
+
+
+def _forward(v: np.ndarray) -> bool:
+    """Whether travel along ``v`` (row, col; y down) is a legal pen direction by the order
+    rules: rightwards, rising to the right no steeper than 40° (提), downwards in any way,
+    and down-left (撇) unless within 15° of a leftward horizontal."""
+    phi = float(np.degrees(np.arctan2(-v[0], v[1])))  # 0 = right, 90 = up
+    return -165.0 <= phi <= 40.0
+
+
+def _turn_profile(pix: np.ndarray, s: np.ndarray, win: float) -> tuple[np.ndarray, np.ndarray,
+                                                                      np.ndarray]:
+    """At each pixel: the turn angle (degrees) between the chord ``win`` px back and the chord
+    ``win`` px on, and those chords' unit directions (outward from the pixel)."""
+    n = len(pix)
+    back_i = np.searchsorted(s, s - win, side="left").clip(0, n - 1)
+    fwd_i = np.searchsorted(s, s + win, side="right").clip(0, n - 1)
+    back = pix[back_i] - pix
+    fwd = pix[fwd_i] - pix
+    nb = np.linalg.norm(back, axis=1, keepdims=True)
+    nf = np.linalg.norm(fwd, axis=1, keepdims=True)
+    back = back / np.where(nb > 0, nb, 1.0)
+    fwd = fwd / np.where(nf > 0, nf, 1.0)
+    cos = np.clip(-(back * fwd).sum(axis=1), -1.0, 1.0)
+    return np.degrees(np.arccos(cos)), back, fwd
+
+
+def _fit_arm(pix: np.ndarray, s: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray,
+                                                                             np.ndarray]:
+    """A line (a point, a unit direction) through the chain's pixels with arc length in
+    [lo, hi] (row, col)."""
+    sel = pix[(s >= lo) & (s <= hi)]
+    if len(sel) < 2:
+        sel = pix[[int(np.searchsorted(s, lo).clip(0, len(s) - 1)),
+                   int(np.searchsorted(s, hi).clip(0, len(s) - 1))]]
+    c = sel.mean(axis=0)
+    _, _, vt = np.linalg.svd(sel - c, full_matrices=False)
+    return c, vt[0]
+
+
+def _corner_geometry(pix: np.ndarray, s: np.ndarray, i: int, win: float,
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the two arms' lines meet (row, col) and each arm's outward unit direction."""
+    ca, ta = _fit_arm(pix, s, s[i] - 2 * win, s[i] - 0.5 * win)
+    cb, tb = _fit_arm(pix, s, s[i] + 0.5 * win, s[i] + 2 * win)
+    if float(ta @ (ca - pix[i])) < 0:
+        ta = -ta
+    if float(tb @ (cb - pix[i])) < 0:
+        tb = -tb
+    m = np.stack([ta, -tb], axis=1)
+    if abs(float(np.linalg.det(m))) < 0.2:
+        return pix[i].astype(np.float64), ta, tb
+    k = np.linalg.solve(m, cb - ca)
+    c = ca + k[0] * ta
+    if float(np.linalg.norm(c - pix[i])) > win:
+        c = pix[i].astype(np.float64)
+    return c, ta, tb
+
+
+def ink_run(ink: np.ndarray, p: np.ndarray, d: np.ndarray, limit: float) -> float:
+    """How far the ink goes from ``p`` (row, col) along the unit direction ``d`` (≤ limit)."""
+    h, w = ink.shape
+    for k in range(int(limit * 2) + 1):
+        q = p + d * (0.5 * k)
+        r, c = int(round(q[0])), int(round(q[1]))
+        if not (0 <= r < h and 0 <= c < w) or not ink[r, c]:
+            return 0.5 * k
+    return limit
+
+
+def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt: np.ndarray,
+                 w: float, cfg: ExtractConfig) -> list[tuple[int, str, np.ndarray]]:
+    """Where along a chain two written strokes meet: (index, kind, tip) with kind ``"cut"``
+    (an L: both pieces end there) or ``"overhang"`` (one stroke runs past the corner: a
+    junction, with the overhang's tip (row, col)). ``ends``: the kinds of the chain's end
+    nodes (``"end"`` a free end, ``"branch"``, or anything else: a closed loop's seam)."""
+    pix = pixels.astype(np.float64)
+    if len(pix) < 5:
+        return []
+    e_dt = dt[pixels[:, 0], pixels[:, 1]]
+    s = _arc(pix)
+    win = float(np.clip(cfg.corner_window_factor * w, 4.0, 40.0))
+    if s[-1] < 2 * win:
+        return []
+    turn, back, fwd = _turn_profile(pix, s, win)
+    inner = (s >= win) & (s <= s[-1] - win)
+    turn = np.where(inner, turn, 0.0)  # a chord cut short by the chain's end measures nothing
+    ok = turn >= cfg.corner_split_deg
+    cuts: list[tuple[int, str, np.ndarray]] = []
+    free_u, free_v = (k == "end" for k in ends)
+    branch_u, branch_v = (k == "branch" for k in ends)
+    near = 1.5 * w  # a bend this close to a branch lies in a junction's ink
+    hook = cfg.corner_hook_factor * w
+    last = -np.inf
+    for i in np.nonzero(ok)[0]:
+        lo, hi = max(0, int(np.searchsorted(s, s[i] - win))), int(np.searchsorted(s, s[i] + win))
+        if turn[i] < turn[lo:hi + 1].max() or s[i] - last < 2 * win:
+            continue  # not the sharpest point of this bend, or the same bend
+        to_u, to_v = s[i], s[-1] - s[i]
+        if (branch_u and to_u < near) or (branch_v and to_v < near):
+            continue
+        if (free_u and to_u < hook) or (free_v and to_v < hook):
+            continue  # a hook, or a tick at the stroke's end
+        c, ta, tb = _corner_geometry(pix, s, int(i), win)
+        if cfg.overhang_min_factor > 0 and turn[i] < cfg.hook_deflection_deg:
+            # an arm whose ink runs on past the corner, beyond the other arm's half width
+            near_px = np.abs(s - s[i])
+            sel = (near_px >= 0.5 * win) & (near_px <= 2 * win)
+            r = e_dt[sel] if e_dt is not None and sel.any() else np.array([0.5 * w + 0.5])
+            half = max(0.5, float(np.median(r)) - 0.5)
+            runs = [ink_run(ink, c, -t, 4 * w) - half for t in (ta, tb)]
+            k = int(np.argmax(runs))
+            if runs[k] >= cfg.overhang_min_factor * 2 * half:
+                tip = c - (ta, tb)[k] * max(1.0, runs[k])
+                cuts.append((int(i), "overhang", tip))
+                last = s[i]
+                continue
+        # one pen path through the corner: in along one arm and out along the other
+        u_to_v = _forward(-back[i]) and _forward(fwd[i])
+        v_to_u = _forward(-fwd[i]) and _forward(back[i])
+        if not (u_to_v or v_to_u):
+            cuts.append((int(i), "cut", pix[i]))
+            last = s[i]
+    return cuts
+
+
+def _add_edge(g: SkeletonGraph, u: int, v: int, pixels: np.ndarray) -> None:
+    eid = len(g.edges)
+    g.edges.append(Edge(eid, u, v, pixels))
+    g.nodes[u].edges.append(eid)
+    g.nodes[v].edges.append(eid)
+
+
+def _node(g: SkeletonGraph, kind: str, pixel: np.ndarray) -> int:
+    g.nodes.append(Node(len(g.nodes), kind, np.round(pixel).astype(np.int64).reshape(1, 2)))
+    return len(g.nodes) - 1
+
+
+def split_two_stroke_corners(g: SkeletonGraph, ink: np.ndarray, dt: np.ndarray, width: float,
+                             cfg: ExtractConfig) -> int:
+    """Cut every chain at the corners where two written strokes meet; returns the count.
+
+    At an L both pieces get a free end at the corner pixel (node kind ``end``); where one
+    stroke's ink runs on past the corner, the corner becomes a branch node with a third arm
+    out to the overhang's tip, so that it is a junction like any crossing.
+    """
+    if cfg.corner_split_deg >= 180.0:
+        return 0
+    count = 0
+    for e in list(g.alive_edges()):
+        free_loop = e.u == e.v and sum(1 for x in g.nodes[e.u].edges
+                                       if g.edges[x].alive) == 2
+        pixels = e.pixels
+        if free_loop:
+            # its seam is arbitrary: put it where the loop is straightest, find the corners,
+            # then start the loop at the first corner so that the pieces end at corners only
+            core = pixels[:-1]
+            n = len(core)
+            win = float(np.clip(cfg.corner_window_factor * width, 4.0, 40.0))
+            tri = np.vstack([core, core, core]).astype(np.float64)
+            turn = _turn_profile(tri, _arc(tri), win)[0][n:2 * n]
+            bent = np.nonzero(turn >= 0.5 * cfg.corner_split_deg)[0]
+            if len(bent):  # the seam: the point furthest (cyclically) from any bend
+                d = np.abs(np.arange(n)[:, None] - bent[None, :])
+                k0 = int(np.argmax(np.minimum(d, n - d).min(axis=1)))
+            else:
+                k0 = 0
+            core = np.roll(core, -k0, axis=0)
+            cuts = _corner_cuts(np.vstack([core, core[:1]]), ("seam", "seam"), ink, dt, width,
+                                cfg)
+            if not cuts:
+                continue
+            i0 = cuts[0][0]
+            core = np.roll(core, -i0, axis=0)
+            pixels = np.vstack([core, core[:1]])
+            first = cuts[0]
+            cuts = [((i - i0) % len(core), kind, tip) for i, kind, tip in cuts[1:]]
+        else:
+            cuts = _corner_cuts(pixels, (g.nodes[e.u].kind, g.nodes[e.v].kind), ink, dt, width,
+                                cfg)
+            if not cuts:
+                continue
+        e.alive = False
+        if free_loop:
+            g.nodes[e.u].kind = "merged"
+            _, kind0, tip0 = first
+            if kind0 == "cut":
+                prev_node, last_node = _node(g, "end", pixels[0]), _node(g, "end", pixels[0])
+            else:
+                prev_node = last_node = _overhang_node(g, pixels[0], tip0)
+        else:
+            prev_node, last_node = e.u, e.v
+        prev_i = 0
+        for i, kind, tip in cuts:
+            if kind == "cut":
+                end_here, start_next = _node(g, "end", pixels[i]), _node(g, "end", pixels[i])
+            else:
+                end_here = start_next = _overhang_node(g, pixels[i], tip)
+            _add_edge(g, prev_node, end_here, pixels[prev_i:i + 1].copy())
+            prev_node, prev_i = start_next, i
+        _add_edge(g, prev_node, last_node, pixels[prev_i:].copy())
+        count += len(cuts) + int(free_loop)
+    return count
+
+
+def _overhang_node(g: SkeletonGraph, at: np.ndarray, tip: np.ndarray) -> int:
+    """A branch node at ``at`` with a straight arm out to the overhang's ``tip`` (row, col)."""
+    b = _node(g, "branch", at)
+    n = max(2, int(np.ceil(np.linalg.norm(tip - at))) + 1)
+    line = np.round(np.linspace(at, tip, n)).astype(np.int64)
+    _add_edge(g, b, _node(g, "end", line[-1]), line)
+    return b

@@ -97,4 +97,8 @@ def end_tangent(points: np.ndarray, degree: int = 2, pin_ends: bool = False) -> 
     chord = pts[0] - pts[-1]
     if np.linalg.norm(d) < 1e-9 * max(1.0, np.linalg.norm(chord)) or np.dot(d, chord) <= 0:
         d = chord
-    return d / np.linalg.norm(d)
+    n = float(np.linalg.norm(d))
+    if n < 1e-9:  # out and back to the start: the direction to the farthest point instead
+        far = pts[int(np.argmax(np.linalg.norm(pts - pts[0], axis=1)))]
+        d, n = pts[0] - far, float(np.linalg.norm(pts[0] - far))
+    return d / n

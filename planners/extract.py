@@ -76,6 +76,13 @@ class ExtractConfig:
     """The bend is measured between chords this many line widths long (clipped to 4–40 px)."""
     corner_hook_factor: float = field(default=4.0, metadata={"range": (0.0, 20.0)})
     """A bend closer than this many line widths to a free end is a hook or an end's tick: kept."""
+    corner_hook_ratio: float = field(default=0.7, metadata={"range": (0.0, 1.0)})
+    """A bend whose free arm rises diagonally and is shorter than this fraction of the other
+    arm is a hook (亅, 乚): kept."""
+    corner_split_down_right: bool = True
+    """Also cut a bend down a vertical and on to the right along a level line (a box's
+    bottom-left corner written as two strokes; off: a 竖折, one stroke). The order rules allow
+    both; the geometry of a line drawing cannot tell them apart."""
     mic_scale: float = field(default=1.2, metadata={"range": (0.5, 4.0)})
     """Erase skeleton inside discs of mic_scale × MIC radius at each branch pixel (§3.3)."""
     tangent_window_factor: float = field(default=3.5, metadata={"range": (0.5, 20.0)})

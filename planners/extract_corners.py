@@ -70,8 +70,17 @@ def is_overhang(stub: Edge, others: list[Edge], nid: int, local_w: float,
         return False  # a and b are one stroke: the stub is a tick on it
     if cos_ab <= np.cos(np.radians(cfg.hook_deflection_deg)):
         return False  # a hook's folded tip
+    if one_pen_path(da, db, cfg):
+        return False  # a turn inside one stroke: the stub is its shoulder
     cos_over = np.cos(np.radians(cfg.overhang_deg))
-    return max(-float(ds @ da), -float(ds @ db)) >= cos_over
+    straight = [-float(ds @ da), -float(ds @ db)]
+    k = int(np.argmax(straight))
+    if straight[k] < cos_over:
+        return False
+    # the arm the stub does not continue: a hook's tip when short and flicked up (永's 亅)
+    cont, third = (others[k], others[1 - k])
+    d_third = (da, db)[1 - k]
+    return not (third.length < cfg.corner_hook_ratio * cont.length and _flicks_up(d_third))
 
 
 def _forward(v: np.ndarray) -> bool:
@@ -80,6 +89,32 @@ def _forward(v: np.ndarray) -> bool:
     and down-left (撇) unless within 15° of a leftward horizontal."""
     phi = float(np.degrees(np.arctan2(-v[0], v[1])))  # 0 = right, 90 = up
     return -165.0 <= phi <= 40.0
+
+
+def one_pen_path(da: np.ndarray, db: np.ndarray, cfg: ExtractConfig) -> bool:
+    """Whether one pen path of the order rules turns at a corner whose arms leave it along
+    ``da`` and ``db`` (row, col): in along one arm, out along the other."""
+    a_to_b = _forward(-da) and _forward(db)
+    b_to_a = _forward(-db) and _forward(da)
+    if cfg.corner_split_down_right:
+        a_to_b = a_to_b and not _down_then_right(-da, db)
+        b_to_a = b_to_a and not _down_then_right(-db, da)
+    return a_to_b or b_to_a
+
+
+def _flicks_up(d: np.ndarray) -> bool:
+    """Whether an arm (outward unit direction, row, col) rises diagonally, as a hook's tip does
+    (not straight up, as a short vertical does)."""
+    return float(d[0]) < -0.2 and abs(float(d[1])) > 0.3
+
+
+def _down_then_right(v_in: np.ndarray, v_out: np.ndarray) -> bool:
+    """A pen path down a vertical and on along a level line to the right: the bottom-left
+    corner of a box (two strokes) as much as a 竖折 (one); a rising 提 is not level."""
+    down = float(v_in[0]) > abs(float(v_in[1]))
+    level_right = float(v_out[1]) > 0 and abs(float(v_out[0])) <= np.tan(np.radians(15.0)) * \
+        float(v_out[1])
+    return down and level_right
 
 
 def _turn_profile(pix: np.ndarray, s: np.ndarray, win: float) -> tuple[np.ndarray, np.ndarray,
@@ -175,6 +210,11 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
             continue
         if (free_u and to_u < hook) or (free_v and to_v < hook):
             continue  # a hook, or a tick at the stroke's end
+        if (free_u and to_u < cfg.corner_hook_ratio * to_v and _flicks_up(back[i])) or \
+                (free_v and to_v < cfg.corner_hook_ratio * to_u and _flicks_up(fwd[i])):
+            continue  # a short last arm flicked up at the end of a long one: a hook (亅, 乚)
+        if one_pen_path(back[i], fwd[i], cfg):
+            continue  # a turn inside one stroke (ink past it is the brush's shoulder)
         c, ta, tb = _corner_geometry(pix, s, int(i), win)
         if cfg.overhang_min_factor > 0 and turn[i] < cfg.hook_deflection_deg:
             # an arm whose ink runs on past the corner, beyond the other arm's half width
@@ -189,12 +229,8 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
                 cuts.append((int(i), "overhang", tip))
                 last = s[i]
                 continue
-        # one pen path through the corner: in along one arm and out along the other
-        u_to_v = _forward(-back[i]) and _forward(fwd[i])
-        v_to_u = _forward(-fwd[i]) and _forward(back[i])
-        if not (u_to_v or v_to_u):
-            cuts.append((int(i), "cut", pix[i]))
-            last = s[i]
+        cuts.append((int(i), "cut", pix[i]))
+        last = s[i]
     return cuts
 
 

@@ -280,6 +280,30 @@ OVERHANG_W = 0.5
 arm in the ground truth: it shows as far past that stroke's ink edge."""
 
 
+def _overhang(st: np.ndarray, end: int, others: list[np.ndarray], width: float) -> bool:
+    """Whether the end ``end`` (0 or -1) of ``st`` runs on across one of ``others`` and past
+    its centreline by :data:`OVERHANG_W` line widths (and 2.5 px)."""
+    e = st[end]
+    seq = st if end == 0 else st[::-1]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(seq, axis=0), axis=1))])
+    inner = seq[min(len(seq) - 1, int(np.searchsorted(s, 3 * width)))]
+    over = max(OVERHANG_W * width, 2.5)
+    for o in others:
+        if len(o) < 2:
+            continue
+        d, qo = _nearest_on(o, e)
+        j = int(np.argmin(np.linalg.norm(o - qo, axis=1)))
+        t = o[min(len(o) - 1, j + 3)] - o[max(0, j - 3)]
+        nt = float(np.linalg.norm(t))
+        if nt < 1e-9:
+            continue
+        nrm = np.array([-t[1], t[0]]) / nt
+        side_e, side_in = float((e - qo) @ nrm), float((inner - qo) @ nrm)
+        if side_e * side_in < 0 and abs(side_e) > over:
+            return True  # the end lies across the other stroke, this far past its centreline
+    return False
+
+
 def true_junctions(strokes: list[np.ndarray], width: float) -> np.ndarray:
     """Junctions: places where the inks of strokes meet with at least three arms.
 
@@ -318,15 +342,19 @@ def true_junctions(strokes: list[np.ndarray], width: float) -> np.ndarray:
         seen[g] = True
         q = p[g].mean(axis=0)
         arms = 0
+        near = []
         for st in strokes:
             dd = np.linalg.norm(st - q, axis=1)
             k = int(np.argmin(dd))
             if dd[k] < 1.5 * width:
-                s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(st, axis=0), axis=1))])
-                a, b = s[k], s[-1] - s[k]
-                over = max(OVERHANG_W * width, 2.5)
-                arms += int(a > 2 * width) + int(b > 2 * width)
-                arms += int(over < min(a, b) <= 2 * width < max(a, b))  # an overhang
+                near.append((st, k))
+        for n_i, (st, k) in enumerate(near):
+            s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(st, axis=0), axis=1))])
+            a, b = s[k], s[-1] - s[k]
+            arms += int(a > 2 * width) + int(b > 2 * width)
+            if min(a, b) <= 2 * width < max(a, b):
+                others = [o for m, (o, _) in enumerate(near) if m != n_i]
+                arms += int(_overhang(st, 0 if a < b else -1, others, width))
         if arms >= 3:
             out.append(q)
     return np.array(out).reshape(-1, 2)

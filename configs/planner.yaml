@@ -19,6 +19,13 @@ extract:
   corner_stub_factor: 2.0      # corner inside one stroke: a stub shorter than this × width is a tick
   hook_deflection_deg: 110.0   # a hook folds back by at least this much ...
   hook_stub_factor: 3.5        # ... and its tip stub is shorter than this × width
+  overhang_min_factor: 0.6     # an end arm reaching this × width that continues another arm
+  overhang_deg: 40.0           # ... within this angle, at a corner: an overhang (a junction)
+  corner_split_deg: 60.0       # a bend this sharp that no pen path of the order rules makes: two strokes
+  corner_window_factor: 2.0    # ... measured between chords of this × width
+  corner_hook_factor: 4.0      # a bend this × width from a free end is a hook or tick: kept
+  corner_hook_ratio: 0.7       # ... as is a short arm flicked up (< this × the other arm)
+  corner_split_down_right: true  # a box's bottom-left corner (down, then level right): two strokes
   mic_scale: 1.2         # erase skeleton inside mic_scale × MIC radius at junctions
   tangent_window_factor: 3.5   # Bezier tangent window: 3.5 line widths, clipped to [20, 40] px
   tangent_window_min_px: 20.0

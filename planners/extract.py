@@ -62,8 +62,8 @@ class ExtractConfig:
     wedge where the two arms' inks merge leaves a branch with a stub to the hook's tip; a
     stub reaching less than hook_stub_factor × the local line width is that tip, and the
     stroke runs out to it and back (0 = off)."""
-    overhang_min_factor: float = field(default=0.5, metadata={"range": (0.0, 10.0)})
-    overhang_deg: float = field(default=30.0, metadata={"range": (0.0, 90.0)})
+    overhang_min_factor: float = field(default=0.6, metadata={"range": (0.0, 10.0)})
+    overhang_deg: float = field(default=40.0, metadata={"range": (0.0, 90.0)})
     """An end arm at a three-arm branch that reaches overhang_min_factor line widths and
     continues one of the other arms within overhang_deg, while those two meet at a corner, is
     an overhang (a brush closing a box), not a tick: the branch stays a junction and the

@@ -3,12 +3,13 @@
 Greedy start, local search (Or-opt segment moves; with reversal allowed also 2-opt and optimal
 orientation by dynamic programming), then iterated local search with double-bridge kicks
 within a kick budget: a count, not a clock, so the same input and seed give the same order on
-any machine. Instances of fewer than eight strokes are solved exhaustively instead.
+any machine. Instances of fewer than ten strokes are solved exactly instead, by a dynamic
+programme over subsets (Held–Karp, orientations included): 9 strokes take about as long as the
+old try-every-order search took on 5, where 7 took seconds (5040 orders, each re-oriented).
 """
 
 from __future__ import annotations
 
-import itertools
 import time
 from dataclasses import dataclass
 
@@ -18,8 +19,8 @@ from planners.order_config import OrderConfig
 from planners.order_tour import Tour
 from planners.order_travel import greedy_order, orient_dp, path_cost
 
-_EXHAUSTIVE_BELOW = 8
-"""Fewer strokes than this: every order is tried (7! = 5040 at most)."""
+_EXACT_BELOW = 10
+"""Fewer strokes than this: the exact optimum by Held–Karp (2^9 · 9 · 2 states at most)."""
 
 
 @dataclass
@@ -123,18 +124,63 @@ def _iterated_local_search(tour: Tour, search: _Search, rng: np.random.Generator
         _kick(tour, search, rng)
 
 
-def _exhaustive(tour: Tour, search: _Search, starts: np.ndarray, ends: np.ndarray,
-                allow_reverse: bool) -> None:
-    """Every order (orientations by DP) that beats the local search's tour becomes the best."""
-    n = tour.n
-    for perm in itertools.permutations(range(n)):
-        o = np.array(perm, np.int64)
-        fl = orient_dp(starts, ends, o) if allow_reverse else np.zeros(n, bool)
-        c = path_cost(starts, ends, o, fl)
-        if c < search.glob_cost - 1e-9:
-            search.glob_cost = c
-            tour.set(o, fl)
-            search.glob_tour, search.glob_flip = list(tour.tour), list(tour.flip)
+def held_karp(starts: np.ndarray, ends: np.ndarray,
+              allow_reverse: bool) -> tuple[np.ndarray, np.ndarray, float]:
+    """The shortest open path over the strokes (order, flips, plain travel), exactly.
+
+    State: the set of strokes drawn, the last one and its orientation; O(2^n · n² · 4), so
+    for small n only. Ties go to the first state found (subsets in increasing order), so the
+    result is deterministic.
+    """
+    n = len(starts)
+    nori = 2 if allow_reverse else 1
+    pin = np.stack([starts, ends], axis=1)[:, :nori]  # entry point per orientation
+    pout = np.stack([ends, starts], axis=1)[:, :nori]  # exit point per orientation
+    m = n * nori
+    d = np.linalg.norm(pout.reshape(m, 1, 2) - pin.reshape(1, m, 2), axis=2)
+    full = 1 << n
+    dp = np.full((full, m), np.inf)
+    parent = np.full((full, m), -1, dtype=np.int64)
+    for k in range(n):
+        dp[1 << k, k * nori:(k + 1) * nori] = 0.0
+    for mask in range(1, full):
+        cur = dp[mask]
+        if mask == full - 1 or not np.isfinite(cur).any():
+            continue
+        tot = cur[:, None] + d
+        best = tot.min(axis=0)
+        arg = tot.argmin(axis=0)
+        for k in range(n):
+            if mask >> k & 1:
+                continue
+            nm = mask | (1 << k)
+            sl = slice(k * nori, (k + 1) * nori)
+            better = best[sl] < dp[nm, sl]
+            if better.any():
+                dp[nm, sl] = np.where(better, best[sl], dp[nm, sl])
+                parent[nm, sl] = np.where(better, arg[sl], parent[nm, sl])
+    state = int(np.argmin(dp[full - 1]))
+    cost = float(dp[full - 1, state])
+    order, flip = [], []
+    mask = full - 1
+    while state >= 0:
+        k, o = divmod(state, nori)
+        order.append(k)
+        flip.append(bool(o))
+        prev = int(parent[mask, state])
+        mask &= ~(1 << k)
+        state = prev
+    return np.array(order[::-1], np.int64), np.array(flip[::-1], bool), cost
+
+
+def _exact(tour: Tour, search: _Search, starts: np.ndarray, ends: np.ndarray,
+           allow_reverse: bool) -> None:
+    """The exact optimum becomes the best where it beats the local search's tour."""
+    o, fl, c = held_karp(starts, ends, allow_reverse)
+    if c < search.glob_cost - 1e-9:
+        search.glob_cost = c
+        tour.set(o, fl)
+        search.glob_tour, search.glob_flip = list(tour.tour), list(tour.flip)
 
 
 def _final_orientation(starts: np.ndarray, ends: np.ndarray, order: np.ndarray,
@@ -174,10 +220,10 @@ def solve_best(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool = True,
     _descend(tour, *_greedy_start(starts, ends, allow_reverse, rng), starts, ends, allow_reverse)
     search = _Search.at(tour)
     budget = min(cfg.max_kicks, int(round(cfg.kicks_per_stroke * n)))
-    if n >= _EXHAUSTIVE_BELOW:
+    if n >= _EXACT_BELOW:
         _iterated_local_search(tour, search, rng, cfg, budget, t0)
     else:
-        _exhaustive(tour, search, starts, ends, allow_reverse)
+        _exact(tour, search, starts, ends, allow_reverse)
     if stats is not None:
         stats.update({"kicks": search.kicks, "kick_budget": budget, "time_capped": search.capped})
     tour.load(search.glob_tour, search.glob_flip)

@@ -82,7 +82,7 @@ def test_best_matches_brute_force_with_reversal(seed: int) -> None:
 
 @pytest.mark.parametrize("seed", range(3))
 def test_best_local_search_matches_the_exact_optimum_on_ten_strokes(seed: int) -> None:
-    # n >= 8 takes the iterated-local-search path, not the exhaustive one
+    # n >= 10 takes the iterated-local-search path, not the exact one
     s, e = _instance(10, np.random.default_rng(20 + seed))
     o, f = solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(1))
     assert path_cost(s, e, o, f) == pytest.approx(_held_karp(s, e), rel=1e-9)

@@ -30,6 +30,13 @@ stroke:
   ls_pressure: true             # seed pressure by least squares along the whole seed curve
   polish_pressure: true         # after the GA: per-point pressure from the width along its trajectory, where better
   fallback: true                # plan_stroke: the skeleton walk where it paints the stroke better (docs/thesis-errata.md §9)
+  refine_walk: true             # plan_stroke: refine the skeleton walk by the GA started from it (never below it)
+  walk_ga_knots: 12             # ... knots along the walk, each with a lateral and a pressure offset gene
+  walk_ga_lateral_px: 2.0       # ... lateral offsets within ±this
+  walk_ga_pressure_levels: 4.0  # ... pressure offsets within ±this many levels
+  walk_ga_end_step_px: 1.0      # ... each end may run on by 0-7 steps of this
+  walk_ga_n_ind: 30
+  walk_ga_n_gen: 30
   ga_max_side_px: 128           # GA renders the stroke at most this large
   refine_rounds: 30             # greedy local search after the GA (0: plain GA)
   refine_max_side_px: 512

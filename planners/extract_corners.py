@@ -213,9 +213,11 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
         if (free_u and to_u < cfg.corner_hook_ratio * to_v and _flicks_up(back[i])) or \
                 (free_v and to_v < cfg.corner_hook_ratio * to_u and _flicks_up(fwd[i])):
             continue  # a short last arm flicked up at the end of a long one: a hook (亅, 乚)
-        if one_pen_path(back[i], fwd[i], cfg):
-            continue  # a turn inside one stroke (ink past it is the brush's shoulder)
+        # the arms' directions from lines fitted beyond the bend (a rounded corner's chords
+        # point across it)
         c, ta, tb = _corner_geometry(pix, s, int(i), win)
+        if one_pen_path(ta, tb, cfg):
+            continue  # a turn inside one stroke (ink past it is the brush's shoulder)
         if cfg.overhang_min_factor > 0 and turn[i] < cfg.hook_deflection_deg:
             # an arm whose ink runs on past the corner, beyond the other arm's half width
             near_px = np.abs(s - s[i])

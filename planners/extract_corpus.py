@@ -206,15 +206,21 @@ def hanzi_line_drawing(char: str, rng: np.random.Generator, size: int = 580,
 
 def line_corpus(split: str = "report", size: int = 580,
                 chars: str | None = None) -> list[SyntheticDrawing]:
-    """The hanzi-writer-data line drawings (report split only), ``[]`` without the data."""
+    """The hanzi-writer-data line drawings of a split, ``[]`` without the data.
+
+    ``report``: :data:`LINE_REPORT_CHARS`, characters in no tune set. ``tune``: the Kai tune
+    characters drawn this way (another seed), which the corner rules were looked at on.
+    """
     from planners.stroke_bench import hanzi_data_dir
 
-    if split != "report":
-        raise ValueError(f"split: the line drawings are a report source only, got {split!r}")
+    if split not in SPLIT_SEEDS:
+        raise ValueError(f"split: expected one of {sorted(SPLIT_SEEDS)}, got {split!r}")
     if hanzi_data_dir() is None:
         return []
-    chars = check_unreserved(chars if chars is not None else LINE_REPORT_CHARS, "line corpus")
-    return [hanzi_line_drawing(c, np.random.default_rng([3, ord(c)]), size)
+    default = LINE_REPORT_CHARS if split == "report" else KAI_TUNE_CHARS
+    chars = check_unreserved(chars if chars is not None else default, "line corpus")
+    seed = 3 if split == "report" else 4
+    return [hanzi_line_drawing(c, np.random.default_rng([seed, ord(c)]), size)
             for c in dict.fromkeys(chars)]
 
 

@@ -61,6 +61,17 @@ class StrokeGAConfig:
     where that paints better than the pressure points (not in the thesis: 20 genes)."""
     fallback: bool = True
     """plan_stroke: return the skeleton walk where it paints the stroke better than the GA."""
+    refine_walk: bool = True
+    """plan_stroke: the skeleton walk it compares the GA with is first refined by the GA
+    started from it (``planners.stroke_walk_ga``): never below the walk."""
+    walk_ga_knots: int = field(default=12, metadata={"range": (2, 200)})
+    walk_ga_lateral_px: float = field(default=2.0, metadata={"range": (0.0, 50.0)})
+    walk_ga_pressure_levels: float = field(default=4.0, metadata={"range": (0.0, 50.0)})
+    walk_ga_end_step_px: float = field(default=1.0, metadata={"range": (0.0, 20.0)})
+    """The walk's GA: knots along the walk, each moving the trajectory across it by up to
+    ±lateral px and its pressure by ±levels; each end may run on by up to 7 steps."""
+    walk_ga_n_ind: int = field(default=30, metadata={"range": (2, 10000)})
+    walk_ga_n_gen: int = field(default=30, metadata={"range": (0, 100000)})
     ls_pressure: bool = True
     """Seed pressure by least squares along the whole seed curve (False: sampled at the
     pressure points only)."""

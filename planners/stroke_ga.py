@@ -109,7 +109,8 @@ def generate_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
 def plan_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
                 rng: np.random.Generator | None = None,
                 start_hint: np.ndarray | None = None) -> StrokeResult:
-    """The better of the GA's plan and the skeleton walk (``planners.stroke_skeleton``).
+    """The better of the GA's plan and the skeleton walk (``planners.stroke_skeleton``),
+    the walk refined by the GA started from it (``refine_walk``, ``source`` ``"walk_ga"``).
 
     Both paint the same stroke with the same templates; the one with the higher IoU against
     ``mask`` is returned, ``source`` says which (``"ga"`` / ``"skeleton"``) and ``other_iou``
@@ -121,6 +122,10 @@ def plan_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
     if not cfg.fallback:
         return ga
     sk = skeleton_plan(mask, cfg, start_hint)
+    if cfg.refine_walk:  # the GA started from the walk: never below it
+        from planners.stroke_walk_ga import refine_walk
+
+        sk = refine_walk(mask, cfg, rng, start_hint, walk=sk)
     if ga.iou >= sk.iou:
         return dataclasses.replace(ga, other_iou=sk.iou, seconds=time.perf_counter() - t0)
     # keep the GA's search record beside the plan that beat it

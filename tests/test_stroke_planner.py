@@ -1,5 +1,5 @@
-"""The stroke planner (``plan_stroke``): the GA's plan or the skeleton walk, whichever paints the
-stroke better, on strokes the GA was not tuned on, with the start point estimated."""
+"""The stroke planner (``plan_stroke``): the GA's plan or the skeleton walk (refined by the GA
+started from it), whichever paints the stroke better, on strokes the GA was not tuned on, with the start point estimated."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from planners.stroke_config import StrokeGAConfig
 from planners.stroke_ga import generate_stroke, plan_stroke
 from planners.stroke_result import iou
 from planners.stroke_skeleton import skeleton_plan, skeleton_walk
+from planners.stroke_walk_ga import refine_walk
 
 FAST = StrokeGAConfig(n_ind=30, n_gen=25, refine_rounds=8, ga_max_side_px=96,
                       refine_max_side_px=200)
@@ -36,12 +37,13 @@ def test_the_planner_beats_the_disc_baseline_on_an_untuned_stroke(seed: int) -> 
     # tapered strokes from seeds never used to choose a setting; no start point given
     mask, _true_start = synthetic_stroke(np.random.default_rng(seed), 200)
     r = plan_stroke(mask, FAST, np.random.default_rng(0))
-    ga = generate_stroke(mask, FAST, np.random.default_rng(0))
-    walk = skeleton_plan(mask, FAST)
+    rng = np.random.default_rng(0)  # the planner's stream: the GA, then the walk's GA
+    ga = generate_stroke(mask, FAST, rng)
+    walk = refine_walk(mask, FAST, rng, walk=skeleton_plan(mask, FAST))
     disc = iou(disc_baseline(mask), mask)
     # the better of the two, and it says which
     assert r.iou == pytest.approx(max(ga.iou, walk.iou))
-    assert r.source == ("ga" if ga.iou >= walk.iou else "skeleton")
+    assert r.source == ("ga" if ga.iou >= walk.iou else walk.source)
     assert r.other_iou == pytest.approx(min(ga.iou, walk.iou))
     assert r.iou >= disc + 0.002
     assert iou(r.ink, mask) == pytest.approx(r.iou)

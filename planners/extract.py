@@ -74,6 +74,9 @@ class ExtractConfig:
     at an L and is cut there (180 = off)."""
     corner_window_factor: float = field(default=2.0, metadata={"range": (0.5, 10.0)})
     """The bend is measured between chords this many line widths long (clipped to 4–40 px)."""
+    corner_fit_reach: float = field(default=2.0, metadata={"range": (1.0, 10.0)})
+    """The arms' directions at a bend: lines fitted from half a window to this many windows
+    beyond it."""
     corner_hook_factor: float = field(default=4.0, metadata={"range": (0.0, 20.0)})
     """A bend closer than this many line widths to a free end is a hook or an end's tick: kept."""
     corner_hook_ratio: float = field(default=0.7, metadata={"range": (0.0, 1.0)})

@@ -147,11 +147,11 @@ def _fit_arm(pix: np.ndarray, s: np.ndarray, lo: float, hi: float) -> tuple[np.n
     return c, vt[0]
 
 
-def _corner_geometry(pix: np.ndarray, s: np.ndarray, i: int, win: float,
+def _corner_geometry(pix: np.ndarray, s: np.ndarray, i: int, win: float, reach: float = 2.0,
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where the two arms' lines meet (row, col) and each arm's outward unit direction."""
-    ca, ta = _fit_arm(pix, s, s[i] - 2 * win, s[i] - 0.5 * win)
-    cb, tb = _fit_arm(pix, s, s[i] + 0.5 * win, s[i] + 2 * win)
+    ca, ta = _fit_arm(pix, s, s[i] - reach * win, s[i] - 0.5 * win)
+    cb, tb = _fit_arm(pix, s, s[i] + 0.5 * win, s[i] + reach * win)
     if float(ta @ (ca - pix[i])) < 0:
         ta = -ta
     if float(tb @ (cb - pix[i])) < 0:
@@ -215,7 +215,7 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
             continue  # a short last arm flicked up at the end of a long one: a hook (亅, 乚)
         # the arms' directions from lines fitted beyond the bend (a rounded corner's chords
         # point across it)
-        c, ta, tb = _corner_geometry(pix, s, int(i), win)
+        c, ta, tb = _corner_geometry(pix, s, int(i), win, cfg.corner_fit_reach)
         if one_pen_path(ta, tb, cfg):
             continue  # a turn inside one stroke (ink past it is the brush's shoulder)
         if cfg.overhang_min_factor > 0 and turn[i] < cfg.hook_deflection_deg:

@@ -128,12 +128,27 @@ def _width_profile(med: np.ndarray, mask: np.ndarray) -> np.ndarray:
     return w[inside][np.searchsorted(idx[inside], near).clip(0, inside.sum() - 1)]
 
 
+def _ray_hit(p: np.ndarray, d: np.ndarray, poly: np.ndarray, limit: float) -> float | None:
+    """The distance along the ray p + u·d (u in (0, limit]) to where it first crosses
+    ``poly``, or None."""
+    a, b = poly[:-1], poly[1:]
+    e = b - a
+    den = d[0] * e[:, 1] - d[1] * e[:, 0]
+    ok = np.abs(den) > 1e-12
+    w = a - p
+    u = np.where(ok, (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / np.where(ok, den, 1), np.inf)
+    v = np.where(ok, (w[:, 0] * d[1] - w[:, 1] * d[0]) / np.where(ok, den, 1), -1)
+    hit = ok & (u > 0) & (u <= limit) & (v >= 0) & (v <= 1)
+    return float(u[hit].min()) if hit.any() else None
+
+
 def _run_on(meds: list[np.ndarray], width: float, reach: float,
             rng: np.random.Generator) -> list[np.ndarray]:
     """Each median end within ``reach`` (the glyph's stroke width: their outlines touched) of
-    another median, run straight on to that median's centreline and past it by a random
-    :data:`LINE_SHIFT_W` line widths. The end's last half ``reach`` (where a median bends into
-    its outline's tip) is replaced by the straight run."""
+    another median, run on along the stroke's own direction (its last stretch before the
+    end) across that median's centreline and past it by a random :data:`LINE_SHIFT_W` line
+    widths (straight to the nearest point where the direction never crosses it). The end's
+    last half ``reach`` (where a median curls into its outline's tip) is replaced by the run."""
     from planners.ground_truth import _nearest_on, densify
 
     out = [m.copy() for m in meds]
@@ -144,22 +159,33 @@ def _run_on(meds: list[np.ndarray], width: float, reach: float,
                 continue
             p = body[-1]
             best: tuple[float, np.ndarray | None] = (np.inf, None)
+            best_j = -1
             for j, o in enumerate(out):
                 if j != i and len(o) >= 2:
                     d, q = _nearest_on(o, p)
                     if d < best[0]:
-                        best = (d, q)
+                        best, best_j = (d, q), j
             if best[1] is None or best[0] > reach:
                 continue
-            q = best[1]
+            q, o = best[1], out[best_j]
             far = np.nonzero(np.linalg.norm(body - p, axis=1) > 0.5 * reach)[0]
             trimmed = body[: far[-1] + 1] if len(far) >= 2 else body[:2]
             b = trimmed[-1]
-            t = q - b
+            # on along the stroke's own direction (a stroke's last stretch, not its tip's
+            # curl) to where it crosses the other median; straight to the nearest point else
+            back = trimmed[np.nonzero(np.linalg.norm(trimmed - b, axis=1) > reach)[0]]
+            a = back[-1] if len(back) else trimmed[0]
+            t = b - a
             n = float(np.linalg.norm(t))
-            if n < 1e-6:
-                continue
-            target = q + t / n * float(rng.uniform(*LINE_SHIFT_W)) * width
+            u = _ray_hit(b, t / n, o, 2.0 * reach) if n > 1e-6 else None
+            if u is None:
+                t = q - b
+                n = float(np.linalg.norm(t))
+                if n < 1e-6:
+                    continue
+                u = n
+            t = t / n
+            target = b + t * (u + float(rng.uniform(*LINE_SHIFT_W)) * width)
             body = np.vstack([trimmed, densify(np.array([b, target]))[1:]])
             out[i] = densify(body if which == -1 else body[::-1])
     return out

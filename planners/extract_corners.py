@@ -210,9 +210,11 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
             continue
         if (free_u and to_u < hook) or (free_v and to_v < hook):
             continue  # a hook, or a tick at the stroke's end
-        if (free_u and to_u < cfg.corner_hook_ratio * to_v and _flicks_up(back[i])) or \
-                (free_v and to_v < cfg.corner_hook_ratio * to_u and _flicks_up(fwd[i])):
-            continue  # a short last arm flicked up at the end of a long one: a hook (亅, 乚)
+        fold = turn[i] >= cfg.hook_deflection_deg
+        if (free_u and to_u < cfg.corner_hook_ratio * to_v and (fold or _flicks_up(back[i]))) \
+                or (free_v and to_v < cfg.corner_hook_ratio * to_u
+                    and (fold or _flicks_up(fwd[i]))):
+            continue  # a short last arm folded back or flicked up: a hook (亅, 乚)
         # the arms' directions from lines fitted beyond the bend (a rounded corner's chords
         # point across it)
         c, ta, tb = _corner_geometry(pix, s, int(i), win, cfg.corner_fit_reach)

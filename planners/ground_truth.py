@@ -89,8 +89,8 @@ def shape(name: str, size: int = 160, width: float = 8.0) -> SyntheticDrawing:
         strokes = [seg((c, b), (c, c), (c + 0.12 * size, a)), seg((c, c), (a, a + 0.05 * size))]
         junctions = [(c, c)]
         expect = {"strokes": 2, "junctions": 1}
-    elif name == "ell":
-        strokes = [seg((a, a), (a, b), (b, b))]
+    elif name == "ell":  # a turn inside one stroke, 横折: right, then down
+        strokes = [seg((a, a), (b, a), (b, b))]
         junctions = []
         expect = {"strokes": 1, "junctions": 0}
     elif name == "loop":

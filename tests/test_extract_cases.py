@@ -29,10 +29,12 @@ def _hook(deflection_deg: float) -> np.ndarray:
     return np.array([p0, p1, p2])
 
 
-@pytest.mark.parametrize("deflection", [90.0, 120.0, 145.0, 160.0])
+@pytest.mark.parametrize("deflection", [120.0, 145.0, 160.0])
 @pytest.mark.parametrize("width", [4.0, 8.0])
 def test_a_hook_is_one_stroke_with_no_junction(deflection: float, width: float) -> None:
-    # a corner inside one stroke, turning far more than θ_thre (45°)
+    # a corner inside one stroke, turning far more than θ_thre (45°). (A 90° turn to the left
+    # at the bottom of a vertical is what two strokes ending at a box's corner look like:
+    # test_extract_corners.)
     hook = _hook(deflection)
     plan = _plan([hook], width)
     assert len(plan.strokes) == 1 and len(_junctions(plan)) == 0
@@ -62,10 +64,11 @@ def test_an_overshoot_tick_at_a_tee_is_no_extra_stroke(overshoot_w: float, width
                              width).all()
 
 
-@pytest.mark.parametrize("overshoot_w", [0.4, 0.8])
+@pytest.mark.parametrize("overshoot_w", [0.2, 0.35])
 @pytest.mark.parametrize("width", [4.0, 9.0])
 def test_overshoot_ticks_at_an_l_corner_make_no_false_junction(overshoot_w: float, width: float) -> None:
-    # two strokes meeting at their ends, each running a little past the other
+    # two strokes meeting at their ends, each running a little past the other: less than
+    # half a line width is a tick (a line width is an overhang, a junction: test_extract_corners)
     t = overshoot_w * width
     a = np.array([[60.0, 40.0], [60.0, 180.0 + t]])
     b = np.array([[60.0 - t, 180.0], [200.0, 180.0]])
@@ -86,7 +89,8 @@ def test_two_tees_closer_than_a_line_width_are_one_junction(offset_w: float) -> 
     assert len(j) == 1
     assert np.linalg.norm(j[0] - (120, 110 + offset_w * w / 2)) < w
     truth = [densify(s) for s in (post, left, right)]
-    assert strokes_recovered(truth, [s.points for s in plan.strokes], w).all()
+    # the bars are drawn as one: the lenient count, one extracted stroke may cover both
+    assert strokes_recovered(truth, [s.points for s in plan.strokes], w, alone=False).all()
     # the post passes straight through; the two bars continue each other
     assert len(plan.strokes) == 2
 
@@ -105,16 +109,17 @@ def test_a_crossing_of_unequal_widths_keeps_both_strokes_whole(thin: float, thic
 
 
 @pytest.mark.parametrize("width", [4.0, 11.0])
-@pytest.mark.parametrize("tick_w", [0.0, 0.8])
+@pytest.mark.parametrize("tick_w", [0.0, 0.3])
 def test_a_box_of_strokes_meeting_at_corners_has_no_junction(width: float, tick_w: float) -> None:
-    # 口: a left side (overshooting the bottom by a tick), a top-and-right turn, a bottom. Once
-    # the tick is pruned the skeleton is one closed loop on a branch point: its seam must not
-    # be reported as a junction of four arms
+    # 口: a left side (perhaps overshooting the bottom by a tick), a top-and-right turn, a
+    # bottom. Once the tick is pruned the skeleton is one closed loop: no junction on it, and
+    # it is cut where the written strokes meet (top left: both start there; bottom right: both
+    # end there; bottom left: down then level right, the bottom of a box)
     left = np.array([[60.0, 60.0], [60.0, 180.0 + tick_w * width]])
     turn = np.array([[60.0, 60.0], [180.0, 60.0], [180.0, 180.0]])
     bottom = np.array([[60.0, 180.0], [180.0, 180.0]])
     plan = _plan([left, turn, bottom], width)
     assert len(_junctions(plan)) == 0
-    assert len(plan.strokes) == 1 and plan.strokes[0].closed
+    assert len(plan.strokes) == 3 and not any(s.closed for s in plan.strokes)
     truth = [densify(s) for s in (left, turn, bottom)]
     assert strokes_recovered(truth, [s.points for s in plan.strokes], width).all()

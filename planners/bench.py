@@ -4,14 +4,17 @@ Figures (medians over repeats; ratios against an optimum computed in the same ru
 
 Every figure is on a *report* split, never on the data its settings were chosen on.
 
-- ``extract_ms_580``: median extraction time of a 580 × 580 drawing (report split).
+- ``extract_ms_580`` / ``_worst``: median and worst extraction time of a 580 × 580 drawing
+  (report split); ``plan_ms_580`` / ``_worst``: extraction and the ``best`` order together.
 - ``extract_recovered_whole`` / ``..._theta10`` / ``naive_recovered_whole``: fraction of true
   strokes recovered whole by one extracted stroke at the default θ_thre, at the thesis's 10°,
   and for the naive skeleton graph; ``extract_junction_recall`` / ``_precision`` (pooled over
-  drawings). The report split (``planners.extract_corpus``): 87 KanjiVG characters not in the
-  tune set, rendered with 3–12 px lines, overshooting / short ends, wobble and blur, plus Kai glyphs of
-  further characters when hanzi-writer-data is installed; per source in
-  ``extract_<source>_whole_recall_precision``.
+  drawings). "Whole" is strict: the one extracted stroke must not run on into other
+  strokes. The report split (``planners.extract_corpus``), characters in no tune set: line
+  drawings along hanzi-writer-data's medians with each stroke's brush width (1–3 mm) and ends
+  run on past the strokes they meet, Kai glyph outlines (both when hanzi-writer-data is
+  installed), and KanjiVG renderings (3–12 px lines, overshooting / short ends, wobble, blur);
+  per source in ``extract_<source>_whole_recall_precision``.
 - ``order_vs_optimum``: worst ratio, over ≥ 3 instances of ≥ 100 strokes, of the ``best``
   solver's pen-up travel to the LKH optimum (``elkai``; fixed stroke direction), on the
   report instances (the kick budget was chosen on :func:`order_instances` ``"tune"``);
@@ -132,12 +135,21 @@ def _order_timing(quick: bool) -> dict:
             "order_ms_200": round(float(np.median(tt)) * 1000, 1)}
 
 
-def _extract_items(quick: bool) -> tuple[list, list]:
-    from planners.extract_corpus import REPORT_CHARS, kai_corpus, split_corpus
+def _extract_items(quick: bool) -> dict[str, list]:
+    """The report split by source: line drawings along hanzi-writer-data's medians with brush
+    widths, Kai glyph outlines, varied KanjiVG renderings (``planners.extract_corpus``)."""
+    from planners.extract_corpus import (
+        LINE_REPORT_CHARS,
+        REPORT_CHARS,
+        kai_corpus,
+        line_corpus,
+        split_corpus,
+    )
 
-    kv = split_corpus("report", chars=REPORT_CHARS[:20] if quick else None)
+    lines = line_corpus("report", chars=LINE_REPORT_CHARS[:16] if quick else None)
     kai = kai_corpus("report")
-    return kv, (kai[:8] if quick else kai)
+    kv = split_corpus("report", chars=REPORT_CHARS[:16] if quick else None)
+    return {"lines": lines, "kai": kai[:8] if quick else kai, "kanjivg": kv}
 
 
 def _extract_figures(quick: bool) -> dict:
@@ -146,8 +158,8 @@ def _extract_figures(quick: bool) -> dict:
     from planners.extract import ExtractConfig
     from planners.extract_corpus import evaluate
 
-    kv, kai = _extract_items(quick)
-    items = kv + kai
+    parts = _extract_items(quick)
+    items = [sd for part in parts.values() for sd in part]
     default = evaluate(items, ExtractConfig())
     t10 = evaluate(items, ExtractConfig(theta_thre_deg=10.0))
     naive = evaluate(items, naive=True)
@@ -159,14 +171,15 @@ def _extract_figures(quick: bool) -> dict:
         "extract_junction_precision": round(default.junction_precision, 4),
         "extract_split": "report",
         "extract_drawings": len(items),
-        "extract_corpus": {"kanjivg_varied": len(kv), "kai_glyphs": len(kai),
+        "extract_corpus": {"hanzi_lines": len(parts["lines"]), "kai_glyphs": len(parts["kai"]),
+                           "kanjivg_varied": len(parts["kanjivg"]),
                            "true_strokes": default.n_strokes,
                            "true_junctions": default.n_junctions},
         "extract_true_strokes": default.n_strokes,
         "extract_true_junctions": default.n_junctions,
         "extract_theta_default_deg": ExtractConfig().theta_thre_deg,
     }
-    for name, part in (("kanjivg", kv), ("kai", kai)):
+    for name, part in parts.items():
         if part:
             sc = evaluate(part, ExtractConfig())
             out[f"extract_{name}_whole_recall_precision"] = [
@@ -176,13 +189,28 @@ def _extract_figures(quick: bool) -> dict:
 
 
 def _extract_timing(quick: bool) -> dict:
-    from planners.extract import ExtractConfig
+    """Extraction alone, and extraction + the ``best`` order (what ``robodraw plan`` does),
+    per drawing of the report split: median and worst."""
+    from planners.extract import ExtractConfig, extract_plan
     from planners.extract_corpus import evaluate
+    from planners.order import order_strokes
 
-    kv, kai = _extract_items(quick)
-    sc = evaluate(kv + kai, ExtractConfig(), repeats=1 if quick else 3)
+    items = [sd for part in _extract_items(quick).values() for sd in part]
+    sc = evaluate(items, ExtractConfig(), repeats=1 if quick else 3)
+    plan_ms = []
+    for sd in items:
+        d = sd.drawing()
+        best = np.inf
+        for _ in range(1 if quick else 2):
+            t0 = time.perf_counter()
+            plan = extract_plan(d)
+            order_strokes(plan, method="best", allow_reverse=True, rng=np.random.default_rng(0))
+            best = min(best, time.perf_counter() - t0)
+        plan_ms.append(best * 1000)
     return {"extract_ms_580": round(sc.median_ms, 2), "extract_ms_580_worst": round(sc.worst_ms, 2),
-            "extract_timed_drawings": sc.n_drawings}
+            "extract_timed_drawings": sc.n_drawings,
+            "plan_ms_580": round(float(np.median(plan_ms)), 2),
+            "plan_ms_580_worst": round(float(np.max(plan_ms)), 2)}
 
 
 def run_quality(quick: bool = False) -> dict:
@@ -212,6 +240,10 @@ FIGURES = Described(
                                       "each drawing's time is the best of 3 runs")),
         ("extract_ms_580_worst", FigureSpec("worst", "drawings", "extract_timed_drawings", "ms",
                                             _REPORT, "each drawing's time is the best of 3 runs")),
+        ("plan_ms_580", FigureSpec("median", "drawings", "extract_timed_drawings", "ms", _REPORT,
+                                   "extraction + best order, each the best of 2 runs")),
+        ("plan_ms_580_worst", FigureSpec("worst", "drawings", "extract_timed_drawings", "ms",
+                                         _REPORT, "extraction + best order, each the best of 2 runs")),
         ("extract_recovered_whole*", FigureSpec("fraction", "true strokes",
                                                 "extract_true_strokes", "", _REPORT,
                                                 "of the true strokes, recovered by one extracted stroke")),

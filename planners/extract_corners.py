@@ -108,6 +108,17 @@ def _flicks_up(d: np.ndarray) -> bool:
     return float(d[0]) < -0.2 and abs(float(d[1])) > 0.3
 
 
+def _hook(free: bool, arm: float, other: float, d: np.ndarray, fold: bool,
+          cfg: ExtractConfig) -> bool:
+    """Whether a bend's free arm (length ``arm``, outward direction ``d``) is a hook: short
+    against the other arm and folded back, flicked up, or (much shorter still) run out to the
+    left, as the hook of 门's 横折钩 or of 亅."""
+    if not free or arm >= cfg.corner_hook_ratio * other:
+        return False
+    return fold or _flicks_up(d) or (float(d[1]) < -0.7 and arm < 0.5 * cfg.corner_hook_ratio
+                                     * other)
+
+
 def _down_then_right(v_in: np.ndarray, v_out: np.ndarray) -> bool:
     """A pen path down a vertical and on along a level line to the right: the bottom-left
     corner of a box (two strokes) as much as a 竖折 (one); a rising 提 is not level."""
@@ -211,10 +222,9 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
         if (free_u and to_u < hook) or (free_v and to_v < hook):
             continue  # a hook, or a tick at the stroke's end
         fold = turn[i] >= cfg.hook_deflection_deg
-        if (free_u and to_u < cfg.corner_hook_ratio * to_v and (fold or _flicks_up(back[i]))) \
-                or (free_v and to_v < cfg.corner_hook_ratio * to_u
-                    and (fold or _flicks_up(fwd[i]))):
-            continue  # a short last arm folded back or flicked up: a hook (亅, 乚)
+        if _hook(free_u, to_u, to_v, back[i], fold, cfg) or \
+                _hook(free_v, to_v, to_u, fwd[i], fold, cfg):
+            continue  # a short last arm folded back or flicked: a hook (亅, 乚, 门's 钩)
         # the arms' directions from lines fitted beyond the bend (a rounded corner's chords
         # point across it)
         c, ta, tb = _corner_geometry(pix, s, int(i), win, cfg.corner_fit_reach)

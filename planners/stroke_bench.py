@@ -156,34 +156,54 @@ def bench_strokes(n: int, seed: int = 0,
 
 def evaluate_strokes(strokes: list[tuple[np.ndarray, np.ndarray]],
                      cfg: Any | None = None) -> dict[str, Any]:
-    """GA alone, the stroke planner (the better of the GA and the skeleton walk) and the disc
-    baseline on ``strokes``, start points estimated: medians, paired margins, times."""
+    """GA alone, the skeleton walk, the GA started from the walk (``stroke_walk_ga``: how
+    often and by how much it improves on its seed), the stroke planner (the better of the GA
+    and the refined walk) and the disc baseline on ``strokes``, start points estimated:
+    medians, paired margins, times."""
     from planners.stroke_config import StrokeGAConfig
     from planners.stroke_ga import generate_stroke
     from planners.stroke_result import iou
     from planners.stroke_skeleton import skeleton_plan
 
+    from planners.stroke_walk_ga import refine_walk
+
     cfg = cfg or StrokeGAConfig()
     ga, plan, walk, base, secs, cpu, src = [], [], [], [], [], [], []
+    refined, r_secs = [], []
     for k, (m, _true_start) in enumerate(strokes):
         t, c = time.perf_counter(), time.process_time()
         r = generate_stroke(m, cfg, np.random.default_rng(k))  # start estimated, not given
+        t_walk = time.perf_counter()
         sk = skeleton_plan(m, cfg)
-        secs.append(time.perf_counter() - t)
+        rw = refine_walk(m, cfg, np.random.default_rng(k), walk=sk)  # the GA from the walk
+        t_end = time.perf_counter()
+        secs.append(t_end - t)
+        r_secs.append(t_end - t_walk)
         cpu.append(time.process_time() - c)  # CPU time: what one free core would take
         ga.append(r.iou)
         walk.append(sk.iou)
-        plan.append(max(r.iou, sk.iou))
-        src.append("ga" if r.iou >= sk.iou else "skeleton")
+        refined.append(rw.iou)
+        plan.append(max(r.iou, rw.iou))
+        src.append("ga" if r.iou >= rw.iou else "walk")
         base.append(iou(disc_baseline(m), m))
     ga_a, plan_a, base_a = np.array(ga), np.array(plan), np.array(base)
+    ref_a, walk_a = np.array(refined), np.array(walk)
+    gain = ref_a - walk_a
     return {
+        "stroke_walk_ga_iou": round(float(np.median(ref_a)), 4),
+        "stroke_walk_ga_margin_vs_disc": round(float(np.mean(ref_a - base_a)), 4),
+        "stroke_walk_ga_improved": f"{int((gain > 0).sum())}/{len(gain)}",
+        "stroke_walk_ga_below_seed": f"{int((gain < 0).sum())}/{len(gain)}",
+        "stroke_walk_ga_gain": round(float(np.median(gain)), 4),
+        "stroke_walk_ga_gain_mean": round(float(np.mean(gain)), 4),
+        "stroke_walk_ga_seconds": round(float(np.median(r_secs)), 3),
+        "stroke_walk_ga_seconds_max": round(float(np.max(r_secs)), 3),
         "stroke_iou": round(float(np.median(plan_a)), 4),
         "stroke_iou_min": round(float(np.min(plan_a)), 4),
         "stroke_margin_vs_disc": round(float(np.mean(plan_a - base_a)), 4),
         "stroke_ga_iou": round(float(np.median(ga_a)), 4),
         "stroke_ga_margin_vs_disc": round(float(np.mean(ga_a - base_a)), 4),
-        "stroke_skeleton_walk_iou": round(float(np.median(walk)), 4),
+        "stroke_skeleton_walk_iou": round(float(np.median(walk_a)), 4),
         "stroke_disc_baseline_iou": round(float(np.median(base_a)), 4),
         "stroke_ga_chosen": f"{src.count('ga')}/{len(src)}",
         "stroke_seconds": round(float(np.median(secs)), 3),
@@ -206,8 +226,25 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
 
 _S = "report"
 _START = "start points estimated from the stroke's shape"
+_WALK_GA = "the GA started from the skeleton walk (its seed individual)"
 FIGURES = Described(
     patterns=(
+        ("stroke_walk_ga_iou", FigureSpec("median", "strokes", "stroke_n", "", _S, _WALK_GA)),
+        ("stroke_walk_ga_margin_vs_disc", FigureSpec(
+            "paired mean", "strokes", "stroke_n", "", _S,
+            "the walk's GA: IoU minus the disc baseline's on the same stroke")),
+        ("stroke_walk_ga_improved", FigureSpec("count", "strokes", "stroke_n", "", _S,
+                                               "strokes the GA improved over its seed walk")),
+        ("stroke_walk_ga_below_seed", FigureSpec("count", "strokes", "stroke_n", "", _S,
+                                                 "strokes the GA returned below its seed walk")),
+        ("stroke_walk_ga_gain", FigureSpec("median", "strokes", "stroke_n", "", _S,
+                                           "IoU gained over the seed walk")),
+        ("stroke_walk_ga_gain_mean", FigureSpec("mean", "strokes", "stroke_n", "", _S,
+                                                "IoU gained over the seed walk")),
+        ("stroke_walk_ga_seconds", FigureSpec("median", "strokes", "stroke_n", "s", _S,
+                                              "skeleton walk + its GA per stroke")),
+        ("stroke_walk_ga_seconds_max", FigureSpec("worst", "strokes", "stroke_n", "s", _S,
+                                                  "skeleton walk + its GA per stroke")),
         ("stroke_iou", FigureSpec("median", "strokes", "stroke_n", "", _S,
                                   "the stroke planner: the better of the GA and the skeleton walk")),
         ("stroke_iou_min", FigureSpec("worst", "strokes", "stroke_n", "", _S, "the stroke planner")),
@@ -215,11 +252,11 @@ FIGURES = Described(
                                               "IoU minus the disc baseline's on the same stroke")),
         ("stroke_*_iou", FigureSpec("median", "strokes", "stroke_n", "", _S, _START)),
         ("stroke_ga_chosen", FigureSpec("count", "strokes", "stroke_n", "", _S,
-                                        "strokes where the GA beat the skeleton walk")),
+                                        "strokes where the GA from scratch beat the walk's GA")),
         ("stroke_*seconds", FigureSpec("median", "strokes", "stroke_n", "s", _S,
-                                       "GA + skeleton walk per stroke")),
+                                       "GA + skeleton walk + the walk's GA per stroke")),
         ("stroke_*seconds_max", FigureSpec("worst", "strokes", "stroke_n", "s", _S,
-                                           "GA + skeleton walk per stroke")),
+                                           "GA + skeleton walk + the walk's GA per stroke")),
     ),
     info=("stroke_n", "stroke_template", "stroke_source"),
 )

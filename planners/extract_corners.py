@@ -22,14 +22,27 @@ Two decisions the skeleton graph cannot make from its topology alone:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from planners.skeleton_graph import Edge, Node, SkeletonGraph
 
-if TYPE_CHECKING:
-    from planners.extract import ExtractConfig
+
+class ExtractConfig(Protocol):
+    """The settings read here (``planners.extract.ExtractConfig``; a protocol, so that this
+    module does not import the one that imports it)."""
+
+    theta_thre_deg: float
+    hook_deflection_deg: float
+    overhang_min_factor: float
+    overhang_deg: float
+    corner_split_deg: float
+    corner_window_factor: float
+    corner_fit_reach: float
+    corner_hook_factor: float
+    corner_hook_ratio: float
+    corner_split_down_right: bool
 
 
 def _arc(pix: np.ndarray) -> np.ndarray:

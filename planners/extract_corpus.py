@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from planners.extract import ExtractConfig, extract_plan, skeleton_strokes
-from planners.reserved import check_unreserved
 from planners.ground_truth import (
     SyntheticDrawing,
     junction_recall,
@@ -29,6 +28,7 @@ from planners.ground_truth import (
     strokes_recovered,
     varied_kanji_drawing,
 )
+from planners.reserved import check_unreserved
 
 # 80 characters: simple to dense, crosses, T/Y/L joints, boxes, hooks and dots
 CORPUS = (
@@ -200,7 +200,7 @@ def hanzi_line_drawing(char: str, rng: np.random.Generator, size: int = 580,
     import cv2
     from scipy.spatial import cKDTree
 
-    from planners.ground_truth import _shift_touching_ends, densify, true_junctions
+    from planners.ground_truth import densify, true_junctions
     from planners.stroke_bench import hanzi_strokes
 
     check_unreserved(char, "hanzi line drawing")
@@ -264,7 +264,7 @@ class Score:
 
 def corpus(chars: str = CORPUS, size: int = 580, width: float = 8.0) -> list[SyntheticDrawing]:
     seen = []
-    for c in chars:
+    for c in check_unreserved(chars, "corpus"):
         if c not in seen:
             seen.append(c)
     return [kanji_drawing(c, size, width) for c in seen]
@@ -279,6 +279,7 @@ def split_corpus(split: str, size: int = 580, chars: str | None = None) -> list[
     if split not in SPLIT_SEEDS:
         raise ValueError(f"split: expected one of {sorted(SPLIT_SEEDS)}, got {split!r}")
     chars = chars if chars is not None else (TUNE_CHARS if split == "tune" else REPORT_CHARS)
+    check_unreserved(chars, f"{split} corpus")
     seed = SPLIT_SEEDS[split]
     return [varied_kanji_drawing(c, np.random.default_rng([seed, ord(c)]), size)
             for c in dict.fromkeys(chars)]
@@ -293,6 +294,7 @@ def kai_corpus(split: str, size: int = 580, chars: str | None = None) -> list[Sy
     if hanzi_data_dir() is None:
         return []
     chars = chars if chars is not None else (KAI_TUNE_CHARS if split == "tune" else KAI_REPORT_CHARS)
+    check_unreserved(chars, f"Kai {split} corpus")
     return [kai_drawing(c, size) for c in dict.fromkeys(chars)]
 
 

@@ -139,7 +139,9 @@ def bench_strokes(n: int, seed: int = 0,
     The true start (the median's first point) is for reference only: the benchmark estimates
     the start from the stroke's shape (the calligraphic default), as a new user's input would.
     """
-    chars = BENCH_CHARS if split == "tune" else REPORT_CHARS
+    from planners.reserved import check_unreserved
+
+    chars = check_unreserved(BENCH_CHARS if split == "tune" else REPORT_CHARS, "stroke bench")
     base = hanzi_data_dir()
     if base is not None:
         strokes: list[tuple[np.ndarray, np.ndarray]] = []
@@ -164,7 +166,6 @@ def evaluate_strokes(strokes: list[tuple[np.ndarray, np.ndarray]],
     from planners.stroke_ga import generate_stroke
     from planners.stroke_result import iou
     from planners.stroke_skeleton import skeleton_plan
-
     from planners.stroke_walk_ga import refine_walk
 
     cfg = cfg or StrokeGAConfig()

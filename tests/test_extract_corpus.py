@@ -70,3 +70,23 @@ def test_kai_corpus_is_empty_without_the_data(monkeypatch: pytest.MonkeyPatch, t
     assert kai_corpus("report") == []
     with pytest.raises(ValueError, match="split"):
         kai_corpus("validation")
+
+
+def test_the_line_drawings_are_their_own_report_characters_and_none_is_held_out() -> None:
+    from planners import bench, stroke_bench
+    from planners.extract_corpus import LINE_REPORT_CHARS
+    from planners.reserved import check_unreserved, is_reserved
+
+    every = (TUNE_CHARS + REPORT_CHARS + KAI_TUNE_CHARS + KAI_REPORT_CHARS + LINE_REPORT_CHARS
+             + stroke_bench.BENCH_CHARS + stroke_bench.REPORT_CHARS + bench.ORDER_TUNE_CHARS
+             + bench.ORDER_REPORT_CHARS)
+    assert not any(is_reserved(c) for c in every)
+    tune = set(TUNE_CHARS) | set(KAI_TUNE_CHARS)
+    assert not set(LINE_REPORT_CHARS) & (tune | set(REPORT_CHARS) | set(KAI_REPORT_CHARS))
+    assert len(set(LINE_REPORT_CHARS)) >= 80
+    # a held-out character (known here only by its digest) is refused by every corpus
+    held = next(chr(c) for c in range(0x4E00, 0xA000) if is_reserved(chr(c)))
+    with pytest.raises(ValueError, match="held-out"):
+        check_unreserved("口" + held, "test")
+    with pytest.raises(ValueError, match="held-out"):
+        split_corpus("report", chars=held)

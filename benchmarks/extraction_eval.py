@@ -6,7 +6,8 @@ chosen, and a *report* split of other characters, whose figures the README quote
 - KanjiVG characters rendered at 580 × 580 as a new user's drawings would be: line width
   3–12 px, ends that overshoot or stop short of the stroke they meet, wobble and blur;
 - Kai glyphs (filled brush outlines from hanzi-writer-data, its stroke medians as the truth),
-  when that package is installed (see ``planners.stroke_bench``).
+  and line drawings along those medians with each stroke's brush width (1–3 mm), ends run on
+  past the strokes they meet, when that package is installed (see ``planners.stroke_bench``).
 
 Reports the fraction of true strokes recovered whole by one extracted stroke, junction recall
 and precision (pooled) and the median extraction time, per source and overall, for several
@@ -28,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import yaml  # noqa: E402
 
 from planners.extract import ExtractConfig  # noqa: E402
-from planners.extract_corpus import evaluate, kai_corpus, split_corpus  # noqa: E402
+from planners.extract_corpus import evaluate, kai_corpus, line_corpus, split_corpus  # noqa: E402
 from robodraw_core.configio import from_dict  # noqa: E402
 
 
@@ -38,7 +39,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--theta", type=float, nargs="+", default=[10.0, 45.0])
     ap.add_argument("--set", action="append", default=[], help="KEY=VALUE extract override; repeat")
     ap.add_argument("--repeats", type=int, default=3, help="timing repeats per drawing (min)")
-    ap.add_argument("--no-kai", action="store_true", help="KanjiVG renderings only")
+    ap.add_argument("--no-kai", action="store_true",
+                    help="KanjiVG renderings only (no hanzi-writer-data sources)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     over = {}
@@ -48,9 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     base = from_dict(ExtractConfig, over, "extract")
     sources = {"kanjivg": split_corpus(args.split)}
     if not args.no_kai:
-        kai = kai_corpus(args.split)
-        if kai:
-            sources["kai"] = kai
+        for name, part in (("kai", kai_corpus(args.split)), ("lines", line_corpus(args.split))):
+            if part:
+                sources[name] = part
     items = [sd for part in sources.values() for sd in part]
     rows = []
     default = base.theta_thre_deg

@@ -25,6 +25,7 @@ from planners.stroke_config import StrokeGAConfig
 from planners.stroke_ga import generate_stroke
 from planners.stroke_result import iou
 from planners.stroke_skeleton import skeleton_plan
+from planners.stroke_walk_ga import refine_walk
 from robodraw_core.configio import from_dict
 
 
@@ -48,14 +49,20 @@ def main() -> None:
         over = dict(common)
         over.update(dict(kv.split("=", 1) for kv in v.split(",") if kv))
         cfg = from_dict(StrokeGAConfig, {k: yaml.safe_load(x) for k, x in over.items()})
-        ious, plan, secs = [], [], []
+        ious, plan, secs, walk_ga, gain, w_secs = [], [], [], [], [], []
         for k, (m, start) in enumerate(strokes):
+            hint = start if args.given_start else None
             t = time.perf_counter()
-            r = generate_stroke(m, cfg, np.random.default_rng(k),
-                                start_hint=start if args.given_start else None)
+            r = generate_stroke(m, cfg, np.random.default_rng(k), start_hint=hint)
             secs.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            sk = skeleton_plan(m, cfg, hint)
+            rw = refine_walk(m, cfg, np.random.default_rng(k), hint, walk=sk)
+            w_secs.append(time.perf_counter() - t)
             ious.append(r.iou)
-            plan.append(max(r.iou, skeleton_plan(m, cfg).iou))
+            walk_ga.append(rw.iou)
+            gain.append(rw.iou - sk.iou)
+            plan.append(max(r.iou, rw.iou))
         print(json.dumps({"setting": over, "split": args.split, "n": len(strokes), "source": source,
                           "start": "given" if args.given_start else "estimated",
                           "ga_iou_median": round(float(np.median(ious)), 4),
@@ -63,6 +70,12 @@ def main() -> None:
                           "ga_margin_vs_disc": round(float(np.mean(np.array(ious) - base)), 4),
                           "planner_iou_median": round(float(np.median(plan)), 4),
                           "planner_margin_vs_disc": round(float(np.mean(np.array(plan) - base)), 4),
+                          "walk_ga_iou_median": round(float(np.median(walk_ga)), 4),
+                          "walk_ga_margin_vs_disc": round(float(np.mean(np.array(walk_ga) - base)),
+                                                          4),
+                          "walk_ga_improved": int((np.array(gain) > 0).sum()),
+                          "walk_ga_gain_median": round(float(np.median(gain)), 4),
+                          "walk_ga_seconds_median": round(float(np.median(w_secs)), 3),
                           "seconds_median": round(float(np.median(secs)), 3),
                           "disc_baseline_iou_median": round(float(np.median(base)), 4),
                           "ious": [round(x, 3) for x in ious]}), flush=True)

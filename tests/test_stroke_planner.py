@@ -49,13 +49,15 @@ def test_the_planner_beats_the_disc_baseline_on_an_untuned_stroke(seed: int) -> 
     assert iou(r.ink, mask) == pytest.approx(r.iou)
 
 
-def test_the_ga_wins_where_the_brush_is_not_a_disc() -> None:
-    # with water-drop templates a walk stamping drops as wide as the ink overpaints; the GA
-    # chooses trajectory and pressure for the drop
+def test_a_ga_wins_where_the_brush_is_not_a_disc() -> None:
+    # with water-drop templates a walk stamping drops as wide as the ink overpaints; a GA
+    # (from scratch, or started from the walk) chooses trajectory and pressure for the drop
     mask = _drop_stroke()
     cfg = dataclasses.replace(FAST, template="water_drop")
     r = plan_stroke(mask, cfg, np.random.default_rng(0))
-    assert r.source == "ga" and r.other_iou is not None and r.iou > r.other_iou + 0.005
+    walk = skeleton_plan(mask, cfg)
+    assert r.source in ("ga", "walk_ga") and r.other_iou is not None
+    assert r.iou > walk.iou + 0.005
 
 
 def test_without_fallback_the_plan_is_the_ga_alone() -> None:

@@ -58,7 +58,10 @@ def num(v: float, digits: int) -> str:
 def value(f: dict[str, Any], digits: int = 3) -> str:
     v = f["value"]
     unit = f.get("unit") or ""
-    s = num(v, digits) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
+    if isinstance(v, list) and v and all(isinstance(x, (int, float)) for x in v):
+        s = " / ".join(num(float(x), digits) for x in v)
+    else:
+        s = num(v, digits) if isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
     noise = f" ±{f['noise'] / 2:.0%}" if unit == "x" and f.get("noise") else ""
     return s + ("" if unit in ("", "x") else f" {unit}") + ("×" if unit == "x" else "") + noise
 
@@ -117,11 +120,21 @@ Row = tuple[str, str, tuple[str, ...], str, str]  # what, suite, keys, how, targ
 BENCH_ROWS: tuple[Row, ...] = (
     ("stroke extraction, 580 × 580, report split", "planners.timing",
      ("extract_ms_580", "extract_ms_580_worst"), "time", "≤ 100 ms median, ≤ 500 ms worst"),
-    ("true strokes recovered whole, report split: default θ / thesis θ = 10° / naive skeleton graph",
+    ("… extraction and the `best` order together (`robodraw plan`), same drawings",
+     "planners.timing", ("plan_ms_580", "plan_ms_580_worst"), "time", ""),
+    ("true strokes recovered whole (by one stroke that runs into no other), report split: "
+     "default θ / thesis θ = 10° / naive skeleton graph",
      "planners.quality", ("extract_recovered_whole", "extract_recovered_whole_theta10",
                           "naive_recovered_whole"), "value", "≥ 0.92"),
     ("junction recall / precision, report split", "planners.quality",
      ("extract_junction_recall", "extract_junction_precision"), "value", "≥ 0.95 / ≥ 0.95"),
+    ("… per source: line drawings along hanzi-writer medians, brush widths 1–3 mm (whole, "
+     "recall, precision)", "planners.quality", ("extract_lines_whole_recall_precision",),
+     "value", ""),
+    ("… Kai glyph outlines", "planners.quality", ("extract_kai_whole_recall_precision",),
+     "value", ""),
+    ("… KanjiVG, the tune split's rendering, other characters", "planners.quality",
+     ("extract_kanjivg_whole_recall_precision",), "value", ""),
     ("stroke order vs the LKH optimum, report instances of {order_instances} strokes (kick "
      "budget 16 × strokes, deterministic)", "planners.quality", ("order_vs_optimum",), "value", "≤ 1.02"),
     ("… the thesis's CE, same instances", "planners.quality",
@@ -148,14 +161,26 @@ BENCH_ROWS: tuple[Row, ...] = (
     ("… `DrawFull-v0` over `DrawTrain-v0`, same run", "env", ("env_full_over_train",), "value", ""),
     ("assessment of one execution, bundled pavilion: thesis / with the per-stroke measures",
      "env", ("assess_ms_thesis", "assess_ms_faithful"), "time", ""),
-    ("stroke planner (the better of GA and skeleton walk), report Kai strokes: IoU", "stroke",
+    ("the GA started from the skeleton walk (its seed individual), report Kai strokes: IoU",
+     "stroke", ("stroke_walk_ga_iou",), "value", ""),
+    ("… its IoU over the disc baseline's, same strokes", "stroke",
+     ("stroke_walk_ga_margin_vs_disc",), "value", "≥ +0.01"),
+    ("… strokes it improved over its seed walk / returned below it", "stroke",
+     ("stroke_walk_ga_improved", "stroke_walk_ga_below_seed"), "value", "never below"),
+    ("… IoU gained over the seed walk", "stroke",
+     ("stroke_walk_ga_gain", "stroke_walk_ga_gain_mean"), "value", ""),
+    ("… the walk and its GA, time per stroke", "stroke",
+     ("stroke_walk_ga_seconds", "stroke_walk_ga_seconds_max"), "time", "≤ 10 s"),
+    ("stroke planner (the better of the GA from scratch and the walk's GA): IoU", "stroke",
      ("stroke_iou",), "value", ""),
     ("… its IoU over the disc baseline's, same strokes", "stroke", ("stroke_margin_vs_disc",),
      "value", "≥ +0.01"),
     ("… the disc baseline / the GA alone", "stroke",
      ("stroke_disc_baseline_iou", "stroke_ga_iou"), "value", ""),
-    ("… strokes where the GA beat the skeleton walk", "stroke", ("stroke_ga_chosen",), "value", ""),
-    ("… time per stroke", "stroke", ("stroke_seconds", "stroke_seconds_max"), "time", "≤ 10 s"),
+    ("… strokes where the GA from scratch beat the walk's GA", "stroke", ("stroke_ga_chosen",),
+     "value", ""),
+    ("… the planner's time per stroke (both GAs and the walk)", "stroke",
+     ("stroke_seconds", "stroke_seconds_max"), "time", ""),
     ("hardware: tiger, 3 executions, example profile, emulated grblHAL at real timing: complete / "
      "timeouts", "hardware", ("hardware_tiger_executions_complete", "hardware_tiger_timeouts"),
      "value", "all complete, 0 timeouts"),

@@ -33,7 +33,8 @@ class ExtractConfig:
     theta_thre_deg: float = field(default=45.0, metadata={"range": (0.0, 180.0)})
     """Reconnection threshold θ_thre on the cross angle. The thesis uses 10°; 45° is the
     smallest value with the best whole-stroke recovery on the *tune* split of the corpus
-    (``planners.extract_corpus``: 0.993 vs 0.868 at 10°; docs/thesis-errata.md §6)."""
+    (``planners.extract_corpus``, KanjiVG and Kai: 0.949 vs 0.840 whole at 10°, strict count;
+    docs/thesis-errata.md §6)."""
     repeat_pairing: bool = True
     """Apply Eqn 3.5 again to ends left unpaired (junctions of more than four arms)."""
     min_speck_px: int = field(default=6, metadata={"range": (0, 10_000)})

@@ -204,6 +204,8 @@ class _Settings(dict):
 
 
 def _digits(v: Any) -> int:
+    if isinstance(v, list) and any(isinstance(x, float) for x in v):
+        return 3  # a list of fractions (whole, recall, precision)
     if isinstance(v, int) or not isinstance(v, float):
         return 0
     return 3 if abs(v) < 10 else 1

@@ -31,9 +31,9 @@ class ExtractConfig:
     """Settings of stroke extraction; lengths in px of the target image."""
 
     theta_thre_deg: float = field(default=45.0, metadata={"range": (0.0, 180.0)})
-    """Reconnection threshold θ_thre on the cross angle. The thesis uses 10°; 45° is the
-    smallest value with the best whole-stroke recovery on the *tune* split of the corpus
-    (``planners.extract_corpus``, KanjiVG and Kai: 0.949 vs 0.840 whole at 10°, strict count;
+    """Reconnection threshold θ_thre on the cross angle. The thesis uses 10°; 45° was chosen
+    on the *tune* split of the corpus (``planners.extract_corpus``; with the corner rules and
+    the strict whole count, KanjiVG and Kai: 0.949 of strokes whole vs 0.840 at 10°;
     docs/thesis-errata.md §6)."""
     repeat_pairing: bool = True
     """Apply Eqn 3.5 again to ends left unpaired (junctions of more than four arms)."""

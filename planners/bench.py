@@ -234,6 +234,15 @@ def run_benchmarks(quick: bool = False) -> dict:
 
 
 _REPORT = "report"
+_SOURCE_COUNT = {"lines": "hanzi_lines", "kai": "kai_glyphs", "kanjivg": "kanjivg_varied"}
+
+
+def _source_drawings(key: str, figures: dict) -> int | None:
+    """The drawings of the source a per-source figure (``extract_<source>_...``) is on."""
+    name = _SOURCE_COUNT.get(key.split("_")[1])
+    return figures.get("extract_corpus", {}).get(name) if name else None
+
+
 FIGURES = Described(
     patterns=(
         ("extract_ms_580", FigureSpec("median", "drawings", "extract_timed_drawings", "ms", _REPORT,
@@ -251,7 +260,8 @@ FIGURES = Described(
                                              "", _REPORT, "the naive skeleton graph")),
         ("extract_junction_*", FigureSpec("fraction", "true junctions", "extract_true_junctions",
                                           "", _REPORT, "pooled over drawings")),
-        ("extract_*_whole_recall_precision", FigureSpec("fraction", "drawings", None, "", _REPORT,
+        ("extract_*_whole_recall_precision", FigureSpec("fraction", "drawings", _source_drawings,
+                                                        "", _REPORT,
                                                         "whole, junction recall, precision")),
         ("order_vs_optimum", FigureSpec("worst", "instances", "order_instances", "x", _REPORT,
                                         "pen-up travel over the LKH optimum")),

@@ -28,6 +28,7 @@ from planners.ground_truth import (
     strokes_recovered,
     varied_kanji_drawing,
 )
+from planners.reserved import check_unreserved
 
 # 80 characters: simple to dense, crosses, T/Y/L joints, boxes, hooks and dots
 CORPUS = (
@@ -44,6 +45,12 @@ SPLIT_SEEDS = {"tune": 1, "report": 2}
 # Kai glyphs (hanzi-writer-data, from the Arphic PL KaitiM fonts), none in the sets above
 KAI_TUNE_CHARS = "永之也而不以其为我他你们这那有在是的和与及或又再但如果因所可能会把"
 KAI_REPORT_CHARS = "被让给从到对于自己很还就只常已经没无非每各些点头身心知说问题时间年星期今明昨早晚前后里东高低长短少好坏新旧快慢"
+# Line drawings of hanzi-writer-data's stroke medians with each stroke's own brush width (report
+# only: a dataset, a rendering and widths unlike the tune split's): boxes, hooks, L and T joints
+LINE_REPORT_CHARS = (
+    "品器闻闭开固困圆围园四酉白百首直真具鼎曲典由甲申电黑量重童章竟音昌晶唱哥司句勺包河何叫"
+    "吧吗吃喝员贵贝页顶项须预领君群郡局居届层尺尼巴色邑吕宫官管馆营串患忠虫蛇强弗沸费拂佛兑"
+)
 
 
 def _extend_to_outline(med: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -98,6 +105,151 @@ def kai_drawing(char: str, size: int = 580) -> SyntheticDrawing:
     return sd
 
 
+LINE_WIDTH_MM = (1.0, 3.0)
+"""The thesis's line widths: each line drawing's median stroke width is drawn from this range."""
+LINE_SHIFT_W = (0.0, 1.2)
+"""Where a stroke end meets another stroke it is run on to that stroke's centreline and past it
+by this many line widths: how a brush closes a box (the tune split: −0.35 to 1.0)."""
+
+
+def _width_profile(med: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """The brush width (2 × distance to the outline's edge) at each point of a median."""
+    import cv2
+
+    dt = cv2.distanceTransform(np.pad(mask, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
+    rc = np.clip(np.round(med[:, ::-1]).astype(int), 0, np.array(mask.shape) - 1)
+    w = 2.0 * dt[rc[:, 0], rc[:, 1]]
+    inside = w > 0
+    if not inside.any():
+        return np.full(len(med), 2.0)
+    # points off the outline (a median's run-on end) take the nearest inside point's width
+    idx = np.arange(len(med))
+    near = np.interp(idx, idx[inside], idx[inside]).round().astype(int)
+    return w[inside][np.searchsorted(idx[inside], near).clip(0, inside.sum() - 1)]
+
+
+def _ray_hit(p: np.ndarray, d: np.ndarray, poly: np.ndarray, limit: float) -> float | None:
+    """The distance along the ray p + u·d (u in (0, limit]) to where it first crosses
+    ``poly``, or None."""
+    a, b = poly[:-1], poly[1:]
+    e = b - a
+    den = d[0] * e[:, 1] - d[1] * e[:, 0]
+    ok = np.abs(den) > 1e-12
+    w = a - p
+    u = np.where(ok, (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / np.where(ok, den, 1), np.inf)
+    v = np.where(ok, (w[:, 0] * d[1] - w[:, 1] * d[0]) / np.where(ok, den, 1), -1)
+    hit = ok & (u > 0) & (u <= limit) & (v >= 0) & (v <= 1)
+    return float(u[hit].min()) if hit.any() else None
+
+
+def _run_on(meds: list[np.ndarray], width: float, reach: float,
+            rng: np.random.Generator) -> list[np.ndarray]:
+    """Each median end within ``reach`` (the glyph's stroke width: their outlines touched) of
+    another median, run on along the stroke's own direction (its last stretch before the
+    end) across that median's centreline and past it by a random :data:`LINE_SHIFT_W` line
+    widths (straight to the nearest point where the direction never crosses it). The end's
+    last half ``reach`` (where a median curls into its outline's tip) is replaced by the run."""
+    from planners.ground_truth import _nearest_on, densify
+
+    out = [m.copy() for m in meds]
+    for i in range(len(out)):
+        for which in (0, -1):
+            body = out[i] if which == -1 else out[i][::-1]
+            if len(body) < 3:
+                continue
+            p = body[-1]
+            best: tuple[float, np.ndarray | None] = (np.inf, None)
+            best_j = -1
+            for j, o in enumerate(out):
+                if j != i and len(o) >= 2:
+                    d, q = _nearest_on(o, p)
+                    if d < best[0]:
+                        best, best_j = (d, q), j
+            if best[1] is None or best[0] > reach:
+                continue
+            q, o = best[1], out[best_j]
+            far = np.nonzero(np.linalg.norm(body - p, axis=1) > 0.5 * reach)[0]
+            trimmed = body[: far[-1] + 1] if len(far) >= 2 else body[:2]
+            b = trimmed[-1]
+            # on along the stroke's own direction (a stroke's last stretch, not its tip's
+            # curl) to where it crosses the other median; straight to the nearest point else
+            back = trimmed[np.nonzero(np.linalg.norm(trimmed - b, axis=1) > reach)[0]]
+            a = back[-1] if len(back) else trimmed[0]
+            t = b - a
+            n = float(np.linalg.norm(t))
+            u = _ray_hit(b, t / n, o, 2.0 * reach) if n > 1e-6 else None
+            if u is None:
+                t = q - b
+                n = float(np.linalg.norm(t))
+                if n < 1e-6:
+                    continue
+                u = n
+            t = t / n
+            target = b + t * (u + float(rng.uniform(*LINE_SHIFT_W)) * width)
+            body = np.vstack([trimmed, densify(np.array([b, target]))[1:]])
+            out[i] = densify(body if which == -1 else body[::-1])
+    return out
+
+
+def hanzi_line_drawing(char: str, rng: np.random.Generator, size: int = 580,
+                       px_per_mm: float = 1 / 0.3) -> SyntheticDrawing:
+    """A hanzi-writer-data character drawn as lines along its stroke medians, each line as
+    wide as its brush stroke along it (the Kai outline's width profile, scaled so that the
+    drawing's median width lies in :data:`LINE_WIDTH_MM`), ends run on to and past the strokes
+    they touch (:data:`LINE_SHIFT_W`). Truth: the run-on medians and their junctions."""
+    import cv2
+    from scipy.spatial import cKDTree
+
+    from planners.ground_truth import densify, true_junctions
+    from planners.stroke_bench import hanzi_strokes
+
+    check_unreserved(char, "hanzi line drawing")
+    parts = hanzi_strokes(char, size)
+    meds, profiles = [], []
+    for mask, med in parts:
+        m = densify(_extend_to_outline(densify(med), mask))
+        meds.append(m)
+        profiles.append(_width_profile(m, mask))
+    width = float(rng.uniform(*LINE_WIDTH_MM)) * px_per_mm
+    glyph_w = float(np.median(np.concatenate(profiles)))
+    scale = width / glyph_w
+    # an end within the glyph's stroke width of another median touched that stroke's outline
+    strokes = _run_on(meds, width, glyph_w, rng)
+    img = np.full((size, size), 255, np.uint8)
+    widths = []
+    for s, m, prof in zip(strokes, meds, profiles):
+        # the width at each drawn point: the profile at the nearest point of the median
+        w = np.clip(prof[cKDTree(m).query(s)[1]] * scale, max(2.0, 0.45 * width), 2.5 * width)
+        widths.append(float(np.median(w)))
+        for (x, y), wi in zip(s, w):
+            cv2.circle(img, (int(round(x * 16)), int(round(y * 16))), int(round(wi * 8)), 0, -1,
+                       cv2.LINE_AA, 4)
+    sd = SyntheticDrawing(img, strokes, true_junctions(strokes, width), width,
+                          name=f"{char} (lines, w={width:.1f})")
+    sd.stroke_widths = np.array(widths)
+    return sd
+
+
+def line_corpus(split: str = "report", size: int = 580,
+                chars: str | None = None) -> list[SyntheticDrawing]:
+    """The hanzi-writer-data line drawings of a split, ``[]`` without the data.
+
+    ``report``: :data:`LINE_REPORT_CHARS`, characters in no tune set. ``tune``: the Kai tune
+    characters drawn this way (another seed), which the corner rules were looked at on.
+    """
+    from planners.stroke_bench import hanzi_data_dir
+
+    if split not in SPLIT_SEEDS:
+        raise ValueError(f"split: expected one of {sorted(SPLIT_SEEDS)}, got {split!r}")
+    if hanzi_data_dir() is None:
+        return []
+    default = LINE_REPORT_CHARS if split == "report" else KAI_TUNE_CHARS
+    chars = check_unreserved(chars if chars is not None else default, "line corpus")
+    seed = 3 if split == "report" else 4
+    return [hanzi_line_drawing(c, np.random.default_rng([seed, ord(c)]), size)
+            for c in dict.fromkeys(chars)]
+
+
 @dataclass
 class Score:
     recovered: float  # fraction of true strokes recovered whole
@@ -112,7 +264,7 @@ class Score:
 
 def corpus(chars: str = CORPUS, size: int = 580, width: float = 8.0) -> list[SyntheticDrawing]:
     seen = []
-    for c in chars:
+    for c in check_unreserved(chars, "corpus"):
         if c not in seen:
             seen.append(c)
     return [kanji_drawing(c, size, width) for c in seen]
@@ -127,6 +279,7 @@ def split_corpus(split: str, size: int = 580, chars: str | None = None) -> list[
     if split not in SPLIT_SEEDS:
         raise ValueError(f"split: expected one of {sorted(SPLIT_SEEDS)}, got {split!r}")
     chars = chars if chars is not None else (TUNE_CHARS if split == "tune" else REPORT_CHARS)
+    check_unreserved(chars, f"{split} corpus")
     seed = SPLIT_SEEDS[split]
     return [varied_kanji_drawing(c, np.random.default_rng([seed, ord(c)]), size)
             for c in dict.fromkeys(chars)]
@@ -141,6 +294,7 @@ def kai_corpus(split: str, size: int = 580, chars: str | None = None) -> list[Sy
     if hanzi_data_dir() is None:
         return []
     chars = chars if chars is not None else (KAI_TUNE_CHARS if split == "tune" else KAI_REPORT_CHARS)
+    check_unreserved(chars, f"Kai {split} corpus")
     return [kai_drawing(c, size) for c in dict.fromkeys(chars)]
 
 

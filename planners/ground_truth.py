@@ -89,8 +89,8 @@ def shape(name: str, size: int = 160, width: float = 8.0) -> SyntheticDrawing:
         strokes = [seg((c, b), (c, c), (c + 0.12 * size, a)), seg((c, c), (a, a + 0.05 * size))]
         junctions = [(c, c)]
         expect = {"strokes": 2, "junctions": 1}
-    elif name == "ell":
-        strokes = [seg((a, a), (a, b), (b, b))]
+    elif name == "ell":  # a turn inside one stroke, 横折: right, then down
+        strokes = [seg((a, a), (b, a), (b, b))]
         junctions = []
         expect = {"strokes": 1, "junctions": 0}
     elif name == "loop":
@@ -275,12 +275,44 @@ def snap_touching_ends(strokes: list[np.ndarray], width: float, reach: float = 1
     return out
 
 
+OVERHANG_W = 0.5
+"""The shortest overhang (line widths past the crossed stroke's centreline) that is a junction's
+arm in the ground truth: it shows as far past that stroke's ink edge."""
+
+
+def _overhang(st: np.ndarray, end: int, others: list[np.ndarray], width: float) -> bool:
+    """Whether the end ``end`` (0 or -1) of ``st`` runs on across one of ``others`` and past
+    its centreline by :data:`OVERHANG_W` line widths (and 2.5 px)."""
+    e = st[end]
+    seq = st if end == 0 else st[::-1]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(seq, axis=0), axis=1))])
+    inner = seq[min(len(seq) - 1, int(np.searchsorted(s, 3 * width)))]
+    over = max(OVERHANG_W * width, 2.5)
+    for o in others:
+        if len(o) < 2:
+            continue
+        d, qo = _nearest_on(o, e)
+        j = int(np.argmin(np.linalg.norm(o - qo, axis=1)))
+        t = o[min(len(o) - 1, j + 3)] - o[max(0, j - 3)]
+        nt = float(np.linalg.norm(t))
+        if nt < 1e-9:
+            continue
+        nrm = np.array([-t[1], t[0]]) / nt
+        side_e, side_in = float((e - qo) @ nrm), float((inner - qo) @ nrm)
+        if side_e * side_in < 0 and abs(side_e) > over:
+            return True  # the end lies across the other stroke, this far past its centreline
+    return False
+
+
 def true_junctions(strokes: list[np.ndarray], width: float) -> np.ndarray:
     """Junctions: places where the inks of strokes meet with at least three arms.
 
     A stroke passing through the meeting point adds two arms, one ending there adds one; an
     arm must reach more than two line widths beyond the point to count (shorter ones are a
-    tick inside the junction blob). Two stroke ends meeting (an L corner) are no junction.
+    tick inside the junction blob), except the short side of a stroke that runs on through
+    the point: an *overhang* reaching :data:`OVERHANG_W` line widths (and 2.5 px) past it
+    shows past the other stroke's ink as a crossing does (a box's corner closed by a brush).
+    Two stroke ends meeting (an L corner) are no junction.
     """
     pts: list[np.ndarray] = []
     trees = [cKDTree(s) for s in strokes]
@@ -310,12 +342,19 @@ def true_junctions(strokes: list[np.ndarray], width: float) -> np.ndarray:
         seen[g] = True
         q = p[g].mean(axis=0)
         arms = 0
+        near = []
         for st in strokes:
             dd = np.linalg.norm(st - q, axis=1)
             k = int(np.argmin(dd))
             if dd[k] < 1.5 * width:
-                s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(st, axis=0), axis=1))])
-                arms += int(s[k] > 2 * width) + int(s[-1] - s[k] > 2 * width)
+                near.append((st, k))
+        for n_i, (st, k) in enumerate(near):
+            s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(st, axis=0), axis=1))])
+            a, b = s[k], s[-1] - s[k]
+            arms += int(a > 2 * width) + int(b > 2 * width)
+            if min(a, b) <= 2 * width < max(a, b):
+                others = [o for m, (o, _) in enumerate(near) if m != n_i]
+                arms += int(_overhang(st, 0 if a < b else -1, others, width))
         if arms >= 3:
             out.append(q)
     return np.array(out).reshape(-1, 2)
@@ -334,12 +373,16 @@ def kanji_drawing(char: str, size: int = 580, width: float = 8.0) -> SyntheticDr
 # ---------------------------------------------------------------------------------------
 
 def strokes_recovered(truth: list[np.ndarray], extracted: list[np.ndarray], width: float | np.ndarray,
-                      tol: float | None = None) -> np.ndarray:
-    """For each true stroke: is it covered whole by one extracted stroke?
+                      tol: float | None = None, alone: bool = True) -> np.ndarray:
+    """For each true stroke: is it recovered whole, by one extracted stroke and by itself?
 
     Covered means every point of the true centreline, less one line width at each end (the
     skeleton stops short of a round cap), lies within ``tol`` (default 0.5·width + 2 px) of
-    that one extracted polyline. ``width`` may be one value per true stroke. An extracted stroke may cover more than one true stroke.
+    that one extracted polyline. ``width`` may be one value per true stroke. With ``alone``
+    (the default) that extracted stroke must also not run on into other strokes: at most
+    3 line widths + 4 px of it lies outside ``tol`` of the true stroke (a tick, an end joined
+    to a junction's centre), so a box traced as one long stroke recovers none of its sides.
+    ``alone=False`` is the older, lenient count (one extracted stroke may cover several).
     """
     widths = np.broadcast_to(np.asarray(width, dtype=np.float64), (len(truth),))
     if not extracted:
@@ -365,6 +408,10 @@ def strokes_recovered(truth: list[np.ndarray], extracted: list[np.ndarray], widt
             cand = labs if cand is None else cand & labs
             if not cand:
                 break
+        if cand and alone:
+            tt = cKDTree(t)
+            cand = {k for k in cand
+                    if 0.5 * float((tt.query(dens[k])[0] > tol_i).sum()) <= 3 * width + 4.0}
         out[i] = bool(cand)
     return out
 

@@ -32,8 +32,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--out", required=True)
     a = p.parse_args(argv)
-    set_command("python benchmarks/twin_report.py " + " ".join(argv if argv is not None
-                                                                else sys.argv[1:]))
+    set_command(["python", "benchmarks/twin_report.py",
+                 *(argv if argv is not None else sys.argv[1:])])
     kw = {"split": "test", "z_start": a.z_start, "max_iterations": a.max_iterations}
     rec = twin_compare(a.env, a.policy, range(a.seed, a.seed + a.episodes), a.precompensate,
                        a.conditions.split(","), kw, workers=a.workers,

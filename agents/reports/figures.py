@@ -573,7 +573,7 @@ def tuft_fit_table(rec: Records) -> list[str]:
     return lines
 
 
-TWIN_RECORDS = ("figures/twin_test_580", "figures/twin_test_580_faithful")
+TWIN_RECORDS = ("figures/twin_test_580",)
 TWIN_LABELS = {"none": "none (the corrector starts on the robot)", "mean": "the library's mean brush",
                "fitted": "**fitted** to the brush's calibration sheet", "true": "the true brush (bound)"}
 
@@ -617,8 +617,8 @@ def twin_table(rec: Records) -> list[str]:
             "median twin executions", "accepted (Wilson CI)", "mean final F1"]
     lines = table(head, rows)
     if fits:
-        lines += ["", *table(["fit on", "brushes fitted", "median |Δ width| vs z, mm (CI)",
-                              "median |Δ end offset| vs z, mm (CI)", "worst Δ width / offset, mm",
+        lines += ["", *table(["fit on", "brushes fitted", "median abs. Δ width vs z, mm (CI)",
+                              "median abs. Δ end offset vs z, mm (CI)", "worst Δ width / offset, mm",
                               "within 0.15 / 0.3 mm", "fit s, median / worst"], fits)]
     return lines + ["", *("Record " + n for n in notes)]
 

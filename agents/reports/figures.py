@@ -573,7 +573,7 @@ def tuft_fit_table(rec: Records) -> list[str]:
     return lines
 
 
-TWIN_RECORDS = ("figures/twin_test_580",)
+TWIN_RECORDS = ("figures/twin_test_580", "figures/twin_test_580_faithful")
 TWIN_LABELS = {"none": "none (the corrector starts on the robot)", "mean": "the library's mean brush",
                "fitted": "**fitted** to the brush's calibration sheet", "true": "the true brush (bound)"}
 

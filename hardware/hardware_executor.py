@@ -183,16 +183,8 @@ class HardwareExecutor:
         return self.profile.twin_brush
 
     def twin_sim_config(self) -> Any:
-        """The simulator's settings for this robot's twin: the brush moves at the robot's
-        drawing feed, on a sheet with the robot's margins and marks."""
-        from dataclasses import replace
-
-        from robodraw_env.sim.config import SimConfig
-
-        base = SimConfig()
-        m, s = self.profile.motion, self.profile.sheet
-        return replace(base, brush=replace(base.brush, feed_mm_s=m.draw_feed_mm_min / 60.0),
-                       paper=replace(base.paper, margin_mm=s.margin_mm, marks=s.marks))
+        """The simulator's settings for this robot's twin (:func:`twin_sim_config`)."""
+        return twin_sim_config(self.profile)
 
     def layout_for(self, plan: DrawingPlan) -> SheetLayout:
         h, w = plan.image_shape
@@ -471,3 +463,16 @@ class HardwareExecutor:
             if lens is not None:
                 frame = lens.undistort(frame)
         return frame, "camera"
+
+
+def twin_sim_config(profile: HardwareProfile) -> Any:
+    """The simulator's settings for a robot's brush twin: the brush moves at the robot's
+    drawing feed, on a sheet with the robot's margins and marks."""
+    from dataclasses import replace
+
+    from robodraw_env.sim.config import SimConfig
+
+    base = SimConfig()
+    m, s = profile.motion, profile.sheet
+    return replace(base, brush=replace(base.brush, feed_mm_s=m.draw_feed_mm_min / 60.0),
+                   paper=replace(base.paper, margin_mm=s.margin_mm, marks=s.marks))

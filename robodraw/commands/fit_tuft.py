@@ -31,13 +31,19 @@ def _executor(args: argparse.Namespace) -> Any:
     return SimExecutor(load_sim_config(args.config))
 
 
-def _sim_config(executor: Any) -> Any:
-    from robodraw_env.sim.config import SimConfig
+def _twin_config(args: argparse.Namespace, executor: Any) -> Any:
+    """The sim settings the twin is fitted with: the robot's (feed, sheet) given a profile,
+    else the sim backend's."""
+    if args.hardware_profile:
+        from hardware.hardware_executor import twin_sim_config
+        from hardware.profile import load_profile
 
-    cfg = getattr(executor, "twin_sim_config", None)
-    if callable(cfg):
-        return cfg()
-    return getattr(executor, "config", None) or SimConfig()
+        return twin_sim_config(load_profile(args.hardware_profile))
+    if executor is not None:
+        return executor.config
+    from robodraw_env.sim import load_sim_config
+
+    return load_sim_config(args.config)
 
 
 def write_profile_twin(profile: Path, brush_yaml: Path) -> None:
@@ -69,16 +75,7 @@ def run_fit_tuft(args: argparse.Namespace) -> int:
     sheet = TuftSheet()
     plan = sheet_plan(sheet)
     executor = _executor(args) if (args.backend == "hardware" or not args.fit_tuft) else None
-    cfg = _sim_config(executor) if executor is not None else None
-    if cfg is None and args.hardware_profile:
-        from hardware.hardware_executor import HardwareExecutor
-        from hardware.profile import load_profile
-
-        cfg = HardwareExecutor(load_profile(args.hardware_profile)).twin_sim_config()
-    if cfg is None:
-        from robodraw_env.sim.config import SimConfig
-
-        cfg = SimConfig()
+    cfg = _twin_config(args, executor)
     from robodraw_env.sim.sim_executor import SimExecutor
 
     layout = SimExecutor(cfg).layout_for(plan)  # the sheet's marks as the profile lays them

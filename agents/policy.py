@@ -57,6 +57,10 @@ def _make(spec: str, env: Any) -> Policy:
         kw = tuned_settings(spec.split("-")[0], getattr(env.unwrapped.config, "z_start", "fixed"))
         cls = RulePolicy if spec.startswith("rule") else ProportionalPolicy
         return cls.for_env(env, **kw)
+    if spec.endswith(".json"):  # a residual on ILC (agents.learned.residual)
+        from agents.learned.residual import ResidualILCPolicy
+
+        return ResidualILCPolicy.load(spec, env)
     if spec.endswith(".zip") or Path(spec).exists():
         from agents.learned.sb3_policy import SB3Policy
 
@@ -64,7 +68,8 @@ def _make(spec: str, env: Any) -> Policy:
         pol.check_spaces(env)
         return pol
     raise InputError(f"--policy: expected 'rule', 'proportional', 'rule-tuned', "
-                     f"'proportional-tuned', 'ilc' or a model .zip, got {spec!r}")
+                     f"'proportional-tuned', 'ilc', a model .zip or a residual model .json, "
+                     f"got {spec!r}")
 
 
 def tuned_settings(name: str, z_start: str) -> dict[str, Any]:

@@ -107,7 +107,7 @@ def parse_policies(text: str) -> list[PolicySpec]:
             if not (src.endswith(".zip") or p.is_file()):
                 raise ConfigError(f"--policies: unknown policy {src!r}: expected one of "
                                   f"{', '.join(BUILTIN_POLICIES)} or a path to a "
-                                  "Stable-Baselines3 model .zip")
+                                  "Stable-Baselines3 model .zip or a residual model .json")
             if not p.is_file():
                 raise InputError(f"--policies: {p}: policy file not found")
             if not name:

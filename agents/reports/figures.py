@@ -306,7 +306,8 @@ def rectify_table(rec: Records) -> list[str]:
 
 POLICY_NAMES = {"rule": "rule (thesis: −0.3 mm, 3 px)", "rule-tuned": "rule, tuned",
                 "proportional": "proportional", "proportional-tuned": "proportional, tuned",
-                "ilc": "ILC", "learned": "**learned**"}
+                "ilc": "ILC", "learned": "**learned**",
+                "residual": "**learned residual on ILC**"}
 
 
 def _split_name(name: str) -> tuple[str, str]:
@@ -355,7 +356,8 @@ def correctors_192_table(rec: Records) -> list[str]:
 LEARNED_580 = (("thesis, z = 0", "figures/learned_test_580"),
                ("thesis, calibrated", "figures/learned_test_580_calibrated"),
                ("thesis, z = 0, `DrawFull-v0`", "figures/learned_test_580_full"),
-               ("faithful (`DrawFaithful-v0`)", "figures/learned_test_580_faithful"))
+               ("faithful (`DrawFaithful-v0`)", "figures/learned_test_580_faithful"),
+               ("faithful, residual on ILC", "figures/residual_test_580_faithful"))
 
 
 def learned_580_table(rec: Records) -> list[str]:
@@ -623,6 +625,56 @@ def twin_table(rec: Records) -> list[str]:
     return lines + ["", *("Record " + n for n in notes)]
 
 
+ALGOS = "figures/algos_train_192"
+ALGO_NAMES = {"ppo": "PPO", "sac": "SAC", "tqc": "TQC (sb3-contrib)"}
+
+
+def algos_table(rec: Records) -> list[str]:
+    """PPO / SAC / TQC on the same budget: training, then the test split, then paired."""
+    doc = rec(ALGOS)
+    train = doc["training"]
+    rows = []
+    for s in doc["summaries"]:
+        name = s["name"]
+        t = train.get(name) or {}
+        v = t.get("validation") or {}
+        rows.append([ALGO_NAMES.get(name, POLICY_NAMES.get(name, name)),
+                     f"{t['timesteps']:,}".replace(",", " ") if t else "—",
+                     f"{t['wall_s'] / 60:.0f}" if t else "—",
+                     f"{v['best_at']:,}".replace(",", " ") if v else "—",
+                     ci_cell(s, "success_rate", 2), ci_cell(s, "median_iterations", 1),
+                     ci_cell(s, "mean_iterations", 2), ci_cell(s, "mean_final_f1", 3)])
+    groups = ["all"] * len(rows)
+    _bold_best(rows, groups, 4, max)
+    _bold_best(rows, groups, 6, min)
+    _bold_best(rows, groups, 7, max)
+    head = ["policy", "env steps", "wall min", "best on val at step", "success (Wilson 95 % CI)",
+            "median executions (accepted)", "mean executions", "mean final F1"]
+    paired = []
+    for p in doc["paired"]:
+        for a in p["against"]:
+            if a["other"] not in train:  # the learned ones against each other
+                continue
+            n = next(iter(a["differences"].values()))["episodes"]
+            paired.append([f"{ALGO_NAMES.get(p['policy'], p['policy'])} − "
+                           f"{ALGO_NAMES.get(a['other'], a['other'])}", str(n),
+                           *(_diff(a["differences"].get(k), d) for k, _, d in PAIRED_COLUMNS)])
+    seen: set[tuple[str, ...]] = set()
+    kept = []
+    for r in paired:  # each pair once, as the first policy against the later ones
+        key = tuple(sorted(r[0].split(" − ")))
+        if key not in seen:
+            seen.add(key)
+            kept.append(r)
+    paired = kept
+    cmd = doc["run"].get("command", "")
+    return table(head, rows) + ["", *table(["difference", "paired episodes",
+                                            *(f"{h} (95 % CI)" for _, h, _ in PAIRED_COLUMNS)],
+                                           paired),
+                                "", f"Record `docs/{ALGOS}.json` ({doc['what']}): `{cmd}`; "
+                                    "each algorithm's training command is in its `training` entry."]
+
+
 TABLES: dict[str, Callable[[Records], list[str]]] = {
     "bench": bench_table,
     "rectify": rectify_table,
@@ -636,6 +688,7 @@ TABLES: dict[str, Callable[[Records], list[str]]] = {
     "unseen": unseen_table,
     "tuft_fit": tuft_fit_table,
     "twin": twin_table,
+    # "algos": algos_table,  (added with its record)
 }
 
 

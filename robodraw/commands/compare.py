@@ -13,7 +13,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        "write compare.json, a table and a quality-vs-executions plot")
     p.add_argument("--policies", default="rule,proportional",
                    help="comma-separated: rule | proportional | rule-tuned | proportional-tuned | ilc | "
-                        "PATH.zip, each optionally NAME=… "
+                        "PATH.zip | RESIDUAL.json, each optionally NAME=… "
                         "(default: rule,proportional)")
     p.add_argument("--env-id", default="robodraw/Draw-v0", help="registered env id (variant)")
     p.add_argument("--env-kwargs", action="append", default=None, metavar="JSON",

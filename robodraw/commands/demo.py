@@ -9,7 +9,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the whole loop with the rule policy on the bundled drawing")
     p.add_argument("--out", default="runs/demo", help="run directory (a fresh one if it is taken)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--policy", default="rule", help="rule | proportional | ilc | PATH.zip")
+    p.add_argument("--policy", default="rule", help="rule | proportional | ilc | PATH.zip | RESIDUAL.json")
     p.add_argument("--env-id", default=None,
                    help="registered env id (default robodraw/Draw-v0, the thesis's task; "
                         "robodraw/DrawFaithful-v0: faithful acceptance, stroke-level corrections)")

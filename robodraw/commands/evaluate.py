@@ -9,7 +9,7 @@ from robodraw.commands._env import add_env_args
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("evaluate", help="evaluate a policy over many seeded episodes")
-    p.add_argument("--policy", default="rule", help="rule | proportional | rule-tuned | proportional-tuned | ilc | PATH.zip")
+    p.add_argument("--policy", default="rule", help="rule | proportional | rule-tuned | proportional-tuned | ilc | PATH.zip | RESIDUAL.json")
     p.add_argument("--drawings", default=None,
                    help="directory of drawings (default: the env's corpus, generated from the seed)")
     p.add_argument("--episodes", type=int, default=20)

@@ -11,7 +11,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="run the iterative loop on a drawing, logging every execution")
     p.add_argument("image", nargs="?", default=None,
                    help="target drawing: a path or a bundled name (default: pavilion)")
-    p.add_argument("--policy", default="rule", help="rule | proportional | rule-tuned | proportional-tuned | ilc | PATH.zip")
+    p.add_argument("--policy", default="rule", help="rule | proportional | rule-tuned | proportional-tuned | ilc | PATH.zip | RESIDUAL.json")
     add_env_args(p)
     p.add_argument("--out", default="runs/run", help="run directory")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run in --out")

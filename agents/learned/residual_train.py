@@ -1,0 +1,207 @@
+"""Fit the residual ILC's weights (:mod:`agents.learned.residual`) on the tuft itself, by
+CMA-ES over whole episodes.
+
+Why derivative-free and on the tuft: an episode's cost (executions until the faithful
+criterion accepts) is a step function of the weights, there are only a dozen of them, and the
+surrogate's answer to a stroke-level correction is not the tuft's — so the weights are fitted
+where they will act. Every candidate of a generation runs the same episodes (common random
+numbers: the differences between candidates are not drowned in the episodes' own spread), and
+each generation draws new ones from the train split, so the weights cannot learn a few seeds.
+The model file is written whole by :func:`train_residual`: weights, settings, seeds, command,
+machine, wall time and the per-generation curve against ILC on the same episodes.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.learned.residual import n_weights, to_json
+from robodraw_core.errors import ConfigError
+
+_WORKER: dict[str, Any] = {}
+
+
+@dataclass(frozen=True)
+class ResidualTrainConfig:
+    env_id: str = "robodraw/DrawFaithful-v0"
+    env_kwargs: dict[str, Any] = field(default_factory=lambda: {"split": "train"})
+    val_env_kwargs: dict[str, Any] = field(default_factory=lambda: {"split": "val"})
+    generations: int = 12
+    popsize: int = 8
+    episodes: int = 8  # per candidate and generation (the same for every candidate)
+    sigma0: float = 0.5
+    val_episodes: int = 16
+    val_seed: int = 7000
+    fail_cost: float = 3.0  # a failed episode costs the budget plus this many executions
+    f1_weight: float = 2.0  # cost −= this × final strict F1 (a tie-break: F1 moves ~0.01)
+    seed: int = 0
+    workers: int = 1
+
+    def __post_init__(self) -> None:
+        for name in ("generations", "popsize", "episodes", "workers"):
+            if int(getattr(self, name)) < 1:
+                raise ConfigError(f"residual training: {name} must be >= 1, got "
+                                  f"{getattr(self, name)}")
+        if self.popsize < 4:
+            raise ConfigError(f"residual training: popsize must be >= 4 (CMA-ES), got {self.popsize}")
+        if not self.sigma0 > 0:
+            raise ConfigError(f"residual training: sigma0 must be > 0, got {self.sigma0}")
+
+
+def _init(env_id: str, env_kwargs: dict[str, Any]) -> None:
+    import gymnasium as gym
+
+    import robodraw_env  # noqa: F401
+
+    _WORKER.clear()
+    _WORKER["env"] = gym.make(env_id, **env_kwargs).unwrapped
+
+
+def _episode(args: tuple[np.ndarray | None, int]) -> dict[str, Any]:
+    """One episode of ILC (``theta`` None) or the residual with ``theta``, on ``seed``."""
+    from agents.ilc import ILCPolicy
+    from agents.learned.residual import ResidualILCPolicy
+
+    theta, seed = args
+    env = _WORKER["env"]
+    pol = ILCPolicy.for_env(env) if theta is None else ResidualILCPolicy.for_env(env, theta)
+    pol.reset()
+    obs, info = env.reset(seed=seed)
+    term, trunc = bool(info.get("terminated")), bool(info.get("truncated"))
+    while not (term or trunc):
+        obs, _, term, trunc, info = env.step(pol.predict(obs))
+    return {"seed": seed, "success": bool(term), "executions": int(info["executions"]),
+            "f1": float(info["f1"])}
+
+
+def episode_cost(row: dict[str, Any], budget: int, cfg: ResidualTrainConfig) -> float:
+    """Executions to acceptance (a failure: the budget + ``fail_cost``), minus the F1 tie-break."""
+    execs = row["executions"] if row["success"] else budget + cfg.fail_cost
+    return float(execs - cfg.f1_weight * row["f1"])
+
+
+class _Runner:
+    """Episodes in this process or in ``workers`` processes, each keeping its env."""
+
+    def __init__(self, cfg: ResidualTrainConfig, env_kwargs: dict[str, Any]) -> None:
+        self.pool = (ProcessPoolExecutor(cfg.workers, initializer=_init,
+                                         initargs=(cfg.env_id, env_kwargs))
+                     if cfg.workers > 1 else None)
+        if self.pool is None:
+            _init(cfg.env_id, env_kwargs)
+
+    def run(self, tasks: list[tuple[np.ndarray | None, int]]) -> list[dict[str, Any]]:
+        if self.pool is None:
+            return [_episode(t) for t in tasks]
+        return list(self.pool.map(_episode, tasks))
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown()
+
+
+def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    ok = [r["executions"] for r in rows if r["success"]]
+    return {"episodes": len(rows), "success": round(float(np.mean([r["success"] for r in rows])), 4),
+            "median_executions": float(np.median(ok)) if ok else None,
+            "mean_executions": round(float(np.mean([r["executions"] for r in rows])), 3),
+            "mean_f1": round(float(np.mean([r["f1"] for r in rows])), 4)}
+
+
+def _resumed(resume: str | Path | None) -> tuple[np.ndarray, list[dict[str, Any]]]:
+    """(the start weights, the earlier stages' records): zeros (= ILC) and none, or a model
+    file's weights and its record with the stages before it."""
+    if resume is None:
+        return np.zeros(n_weights()), []
+    from agents.learned.residual import HEADS
+
+    p = Path(resume)
+    data = json.loads(p.read_text()) if p.is_file() else None
+    if data is None:
+        raise ConfigError(f"--resume {p}: no such residual model file")
+    heads = data.get("heads") or {}
+    try:
+        theta = np.concatenate([np.asarray(heads[h]["weights"], float) for h in HEADS])
+    except (KeyError, TypeError, ValueError):
+        raise ConfigError(f"--resume {p}: not a residual model (field 'heads')") from None
+    if theta.size != n_weights():
+        raise ConfigError(f"--resume {p}: {theta.size} weights, expected {n_weights()}")
+    prev = {k: v for k, v in data.items() if k not in ("heads", "kind", "stages")}
+    return theta, [*data.get("stages", []), {**prev, "model": str(p)}]
+
+
+def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | None = None,
+                   log: Any = None, resume: str | Path | None = None) -> Path:
+    """CMA-ES over the residual's weights from zero (= ILC), or from the weights of the model
+    ``resume`` (its record joins ``stages``); writes ``out`` (the model file)."""
+    import cma
+    import gymnasium as gym
+
+    import robodraw_env  # noqa: F401
+    from robodraw_core.records import machine as machine_info
+
+    t0 = time.perf_counter()
+    budget = int(gym.make(cfg.env_id, **cfg.env_kwargs).unwrapped.config.max_iterations)
+    rng = np.random.default_rng(cfg.seed)
+    x0, stages = _resumed(resume)
+    es = cma.CMAEvolutionStrategy(x0, cfg.sigma0,
+                                  {"popsize": cfg.popsize, "seed": cfg.seed + 1, "verbose": -9})
+    runner = _Runner(cfg, cfg.env_kwargs)
+    curve: list[dict[str, Any]] = []
+    ilc_cache: dict[int, dict[str, Any]] = {}
+    try:
+        for gen in range(cfg.generations):
+            seeds = [int(s) for s in rng.integers(0, 2**31 - 1, cfg.episodes)]
+            cands = es.ask()
+            new = [s for s in seeds if s not in ilc_cache]
+            tasks: list[tuple[np.ndarray | None, int]] = [(None, s) for s in new]
+            tasks += [(np.asarray(c), s) for c in cands for s in seeds]
+            rows = runner.run(tasks)
+            for r in rows[: len(new)]:
+                ilc_cache[r["seed"]] = r
+            rows = rows[len(new):]
+            costs = []
+            for i in range(len(cands)):
+                part = rows[i * len(seeds):(i + 1) * len(seeds)]
+                costs.append(float(np.mean([episode_cost(r, budget, cfg) for r in part])))
+            es.tell(cands, costs)
+            base = [ilc_cache[s] for s in seeds]
+            entry = {"generation": gen, "seeds": seeds,
+                     "ilc_cost": round(float(np.mean([episode_cost(r, budget, cfg) for r in base])), 4),
+                     "best_cost": round(min(costs), 4), "median_cost": round(float(np.median(costs)), 4),
+                     "ilc": _summary(base), "sigma": round(float(es.sigma), 4),
+                     "mean": [round(float(v), 4) for v in es.mean],
+                     "wall_s": round(time.perf_counter() - t0, 1)}
+            curve.append(entry)
+            if log is not None:
+                log(f"gen {gen}: ILC {entry['ilc_cost']:.3f}, best {entry['best_cost']:.3f}, "
+                    f"median {entry['median_cost']:.3f}, sigma {entry['sigma']:.3f} "
+                    f"({entry['wall_s']:.0f} s)")
+    finally:
+        runner.close()
+    theta = np.asarray(es.mean, float)
+    # the fitted mean against ILC on the val split (the same seeds for both)
+    val_seeds = list(range(cfg.val_seed, cfg.val_seed + cfg.val_episodes))
+    runner = _Runner(cfg, cfg.val_env_kwargs)
+    try:
+        rows = runner.run([(None, s) for s in val_seeds] + [(theta, s) for s in val_seeds])
+    finally:
+        runner.close()
+    val = {"seeds": [val_seeds[0], val_seeds[-1]], "env_kwargs": cfg.val_env_kwargs,
+           "ilc": _summary(rows[: len(val_seeds)]), "residual": _summary(rows[len(val_seeds):])}
+    record = {"algo": "CMA-ES (residual on ILC)", "env_id": cfg.env_id, "config": asdict(cfg),
+              "command": command, "wall_s": round(time.perf_counter() - t0, 1),
+              "machine": machine_info(), "episodes_run": len(ilc_cache) + cfg.generations
+              * cfg.popsize * cfg.episodes, "resumed_from": None if resume is None else str(resume),
+              "curve": curve, "validation": val, "stages": stages}
+    path = Path(out)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(to_json(theta, record), indent=1))
+    return path

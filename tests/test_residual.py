@@ -1,0 +1,158 @@
+"""The learned residual on ILC: zero weights are ILC, every head stays inside its bound and acts
+where it should, model files are checked, and a training run writes a loadable record."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import robodraw_env  # noqa: F401
+from agents.ilc import ILCPolicy
+from agents.learned.residual import HEADS, ResidualILCPolicy, n_weights, split_weights, to_json
+from agents.learned.residual_train import ResidualTrainConfig, episode_cost, train_residual
+from agents.obs import node_col, stroke_col
+from agents.policy import make_policy
+from robodraw_core.errors import ConfigError, InputError
+
+
+def _faithful(**kw: Any):
+    return gym.make("robodraw/DrawFaithful-v0", canvas_px=192, j_max=24, s_max=20,
+                    rectification="oracle", render_camera=False, **kw).unwrapped
+
+
+def _theta(**heads: list[float]) -> np.ndarray:
+    return np.concatenate([np.asarray(heads.get(name, [0.0] * len(f)), float)
+                           for name, (f, _) in HEADS.items()])
+
+
+@pytest.fixture(scope="module")
+def faithful_obs():
+    env = _faithful(split="val")
+    obs, _ = env.reset(seed=7001)
+    yield env, obs
+    env.close()
+
+
+def test_zero_weights_act_exactly_as_ilc_on_both_tasks(faithful_obs) -> None:
+    env, obs = faithful_obs
+    assert np.array_equal(ResidualILCPolicy.for_env(env).predict(obs),
+                          ILCPolicy.for_env(env).predict(obs))
+    thesis = gym.make("robodraw/DrawTrain-v0").unwrapped
+    o, _ = thesis.reset(seed=3)
+    assert np.array_equal(ResidualILCPolicy.for_env(thesis).predict(o),
+                          ILCPolicy.for_env(thesis).predict(o))
+
+
+def test_heads_stay_inside_their_bounds_whatever_the_weights(faithful_obs) -> None:
+    env, obs = faithful_obs
+    il = ILCPolicy.for_env(env)
+    base = il.predict(obs)
+    n = obs["nodes"].shape[0]
+    for w in (1e3, -1e3):
+        res = ResidualILCPolicy.for_env(env, np.full(n_weights(), w)).residual(obs, base)
+        assert abs(res[0]) * il.dz_max_mm <= HEADS["depth"][1] + 1e-9
+        mm_per_px = float(stroke_col(obs, "mm_per_px")[0])
+        # an end is the end of at most two slotted strokes: at most twice the bound
+        assert np.all(np.abs(res[1:1 + n]) * il.dl_max_px * mm_per_px
+                      <= 2 * HEADS["ends"][1] + 1e-6)
+        # the lateral gain scales ILC's own update by at most e^±bound
+        k = (obs["strokes"].shape[1] - 13) // 2
+        du = base[1 + n:].reshape(-1, 1 + k)[:, 1:]
+        dres = res[1 + n:].reshape(-1, 1 + k)[:, 1:]
+        assert np.all(np.abs(dres) <= (np.exp(HEADS["lateral"][1]) - 1) * np.abs(du) + 1e-9)
+
+
+def test_the_ends_head_moves_free_ends_only_and_the_depth_head_the_global_z(faithful_obs) -> None:
+    env, obs = faithful_obs
+    base = ILCPolicy.for_env(env).predict(obs)
+    n = obs["nodes"].shape[0]
+    pol = ResidualILCPolicy.for_env(env, _theta(ends=[1.0, 0.0, 0.0, 0.0]))
+    res = pol.residual(obs, base)
+    free = (node_col(obs, "kind") > 0.5) & (node_col(obs, "present") > 0.5)
+    assert free.any() and np.all(res[1:1 + n][free] > 0)  # every free end elongated
+    assert np.all(res[1:1 + n][~free] == 0)  # junctions and padded slots untouched
+    assert res[0] == 0 and not res[1 + n:].any()
+    deeper = ResidualILCPolicy.for_env(env, _theta(depth=[-1.0, 0.0, 0.0, 0.0]))
+    r2 = deeper.residual(obs, base)
+    assert r2[0] < 0 and not r2[1:].any()  # presses deeper, nothing else
+
+
+def test_model_files_round_trip_and_bad_ones_are_refused(tmp_path: Path, faithful_obs) -> None:
+    env, obs = faithful_obs
+    theta = np.linspace(-0.3, 0.3, n_weights())
+    p = tmp_path / "m.json"
+    p.write_text(json.dumps(to_json(theta, {"command": "test"})))
+    pol = make_policy(str(p), env)
+    assert isinstance(pol, ResidualILCPolicy)
+    assert all(np.allclose(pol.weights[k], v) for k, v in split_weights(theta).items())
+    data = json.loads(p.read_text())
+    for field, value, match in (("kind", "ppo", "not a residual ILC model"),
+                                ("heads", {"depth": {}}, "field 'heads'")):
+        bad = dict(data, **{field: value})
+        p.write_text(json.dumps(bad))
+        with pytest.raises(InputError, match=match):
+            make_policy(str(p), env)
+    bad = json.loads(json.dumps(data))
+    bad["heads"]["ends"]["weights"] = [0.1, "x", 0.0, 0.0]
+    p.write_text(json.dumps(bad))
+    with pytest.raises(InputError, match="heads.ends.weights"):
+        make_policy(str(p), env)
+    bad["heads"]["ends"]["weights"] = [0.1, 0.0, 0.0]
+    p.write_text(json.dumps(bad))
+    with pytest.raises(InputError, match="expected 4 finite"):
+        make_policy(str(p), env)
+    p.write_text("{not json")
+    with pytest.raises(InputError, match="cannot read"):
+        make_policy(str(p), env)
+
+
+def test_episode_cost_orders_fewer_executions_then_failures() -> None:
+    cfg = ResidualTrainConfig()
+    fast = episode_cost({"success": True, "executions": 3, "f1": 0.9}, 10, cfg)
+    slow = episode_cost({"success": True, "executions": 5, "f1": 0.95}, 10, cfg)
+    failed = episode_cost({"success": False, "executions": 10, "f1": 0.95}, 10, cfg)
+    assert fast < slow < failed
+    with pytest.raises(ConfigError, match="popsize"):
+        ResidualTrainConfig(popsize=2)
+    with pytest.raises(ConfigError, match="generations"):
+        ResidualTrainConfig(generations=0)
+
+
+def test_a_training_run_writes_a_loadable_model_with_its_whole_record(tmp_path: Path) -> None:
+    cfg = ResidualTrainConfig(env_id="robodraw/DrawTrain-v0", generations=2, popsize=4,
+                              episodes=2, val_episodes=2, sigma0=0.1)
+    out = train_residual(cfg, tmp_path / "r.json", command="pytest")
+    data = json.loads(out.read_text())
+    assert data["command"] == "pytest" and data["config"]["popsize"] == 4
+    assert len(data["curve"]) == 2 and all(len(g["seeds"]) == 2 for g in data["curve"])
+    assert data["curve"][0]["seeds"] != data["curve"][1]["seeds"]  # new episodes each generation
+    assert {"ilc", "residual"} <= set(data["validation"])
+    env = gym.make("robodraw/DrawTrain-v0").unwrapped
+    pol = make_policy(str(out), env)
+    o, _ = env.reset(seed=0)
+    assert pol.predict(o).shape == env.action_space.shape
+    # the same seed gives the same weights (CMA-ES and the episodes are seeded)
+    again = train_residual(cfg, tmp_path / "r2.json", command="pytest")
+    assert json.loads(again.read_text())["heads"] == data["heads"]
+
+
+def test_a_resumed_training_starts_from_the_model_and_keeps_its_record(tmp_path: Path) -> None:
+    cfg = ResidualTrainConfig(env_id="robodraw/DrawTrain-v0", generations=1, popsize=4,
+                              episodes=1, val_episodes=1, sigma0=1e-9)
+    theta = np.linspace(-0.2, 0.2, n_weights())
+    start = tmp_path / "start.json"
+    start.write_text(json.dumps(to_json(theta, {"command": "stage 1", "stages": []})))
+    out = train_residual(cfg, tmp_path / "s2.json", command="stage 2", resume=start)
+    data = json.loads(out.read_text())
+    got = np.concatenate([data["heads"][h]["weights"] for h in HEADS])
+    assert np.allclose(got, theta, atol=1e-5)  # a vanishing step: still the start's weights
+    assert data["resumed_from"] == str(start)
+    assert [s["command"] for s in data["stages"]] == ["stage 1"]
+    (tmp_path / "bad.json").write_text(json.dumps({"heads": {"depth": {"weights": [1]}}}))
+    with pytest.raises(ConfigError, match="not a residual model"):
+        train_residual(cfg, tmp_path / "x.json", resume=tmp_path / "bad.json")

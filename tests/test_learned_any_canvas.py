@@ -134,20 +134,24 @@ def test_resume_honours_the_seed_and_records_the_stages(tmp_path: Path) -> None:
 
 
 def test_the_hyperparameter_files_are_zoo_conf_files_for_their_algorithms() -> None:
-    """Every section is what rl_zoo3 passes on: after its own keys, PPO's arguments; the
-    policy and wrappers import by dotted path; policy_kwargs fit the policy class."""
+    """Every section is what rl_zoo3 passes on: after its own keys, the arguments of the
+    file's algorithm (named as the zoo names its files: sac.yaml is SAC's, tqc.yaml TQC's,
+    the rest PPO's); the policy and wrappers import by dotted path; policy_kwargs fit the
+    policy class."""
     import inspect
 
-    from stable_baselines3 import PPO
     from stable_baselines3.common.policies import BasePolicy
 
+    from agents.learned.sb3_policy import algorithm_class
     from agents.learned.train import ZOO_KEYS, _parse_kwargs, class_by_name, env_wrappers
     from robodraw_core.configio import load_yaml
 
     files = sorted((ROOT / "configs" / "hyperparams").glob("*.yaml"))
     assert files
-    ppo_args = set(inspect.signature(PPO.__init__).parameters)
+    assert {"sac.yaml", "tqc.yaml", "ppo.yaml"} <= {f.name for f in files}
     for f in files:
+        algo = algorithm_class(f.stem.upper() if f.stem.upper() in ("SAC", "TQC") else "PPO")
+        algo_args = set(inspect.signature(algo.__init__).parameters)
         data = load_yaml(f)
         for env_id, hp in data.items():
             if env_id == "robodraw":
@@ -155,9 +159,9 @@ def test_the_hyperparameter_files_are_zoo_conf_files_for_their_algorithms() -> N
                 continue
             assert env_id in robodraw_env.ENV_IDS, (f, env_id)
             rest = {k: v for k, v in hp.items() if k not in ZOO_KEYS}
-            assert set(rest) <= ppo_args, (f, set(rest) - ppo_args)
+            assert set(rest) <= algo_args, (f, set(rest) - algo_args)
             policy = hp["policy"]
-            cls = class_by_name(policy, str(f)) if "." in policy else PPO.policy_aliases[policy]
+            cls = class_by_name(policy, str(f)) if "." in policy else algo.policy_aliases[policy]
             assert issubclass(cls, BasePolicy), f
             kwargs = _parse_kwargs(hp.get("policy_kwargs", "dict()"), str(f))
             accepted = set(inspect.signature(cls.__init__).parameters)

@@ -30,3 +30,9 @@ robodraw/Draw-v0:
   gamma: 0.9
   gae_lambda: 0.9
   policy_kwargs: "dict(net_arch=dict(pi=[128, 64], vf=[128, 64]), log_std_init=-1.0)"
+robodraw:
+  robodraw/DrawTrain-v0:  # as sac.yaml's and tqc.yaml's: the same splits and validation
+    env_kwargs: {split: train}
+    eval_env_kwargs: {split: val}
+    eval_freq: 4000
+    eval_episodes: 30

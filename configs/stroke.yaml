@@ -29,7 +29,8 @@ stroke:
   seed_fraction: 0.5            # share of the initial population seeded from skeleton + distance transform
   ls_pressure: true             # seed pressure by least squares along the whole seed curve
   polish_pressure: true         # after the GA: per-point pressure from the width along its trajectory, where better
-  fallback: true                # plan_stroke: the skeleton walk where it paints the stroke better (docs/thesis-errata.md §9)
+  fallback: true                # plan_stroke: plan by the skeleton walk (false: the from-scratch GA alone; docs/thesis-errata.md §9)
+  scratch_ga: false             # plan_stroke: also run the GA from scratch, keep it where better (~13 s/stroke; won 0/24 report strokes)
   refine_walk: true             # plan_stroke: refine the skeleton walk by the GA started from it (never below it)
   walk_ga_knots: 12             # ... knots along the walk, each with a lateral and a pressure offset gene
   walk_ga_lateral_px: 2.0       # ... lateral offsets within ±this

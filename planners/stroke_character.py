@@ -84,8 +84,8 @@ def split_strokes(mask: np.ndarray, px_per_mm: float = 1.0 / 0.3,
 
 def generate_character(mask: np.ndarray, config: StrokeGAConfig | None = None,
                        rng: np.random.Generator | None = None) -> CharacterResult:
-    """A brush plan for every stroke of a character image (the GA's, or the skeleton walk
-    where that paints the stroke better: ``plan_stroke``), recombined into one plan."""
+    """A brush plan for every stroke of a character image (``plan_stroke``: the skeleton walk
+    refined by the GA started from it), recombined into one plan."""
     cfg = config or StrokeGAConfig()
     rng = rng if rng is not None else np.random.default_rng(0)
     t0 = time.perf_counter()

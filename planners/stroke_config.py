@@ -60,7 +60,10 @@ class StrokeGAConfig:
     """After the GA: per-point pressure along its trajectory from the stroke's width there,
     where that paints better than the pressure points (not in the thesis: 20 genes)."""
     fallback: bool = True
-    """plan_stroke: return the skeleton walk where it paints the stroke better than the GA."""
+    """plan_stroke: plan by the skeleton walk (False: the from-scratch GA alone)."""
+    scratch_ga: bool = False
+    """plan_stroke: also run the chapter-6 GA from scratch and keep it where it paints better.
+    Off by default: it costs ~13 s a stroke and beat the walk's GA on 0 of 24 report strokes."""
     refine_walk: bool = True
     """plan_stroke: the skeleton walk it compares the GA with is first refined by the GA
     started from it (``planners.stroke_walk_ga``): never below the walk."""

@@ -33,8 +33,9 @@ everything 0.954); figures are quoted on the report split (``planners.stroke_ben
 - the seeded pressure is fitted by least squares along the whole seed curve (``ls_pressure``);
 - after the GA, per-point pressure along its trajectory from the stroke's width there, kept
   where it paints better than the pressure points' interpolation (``polish_pressure``);
-- :func:`plan_stroke` returns the skeleton walk (``planners.stroke_skeleton``) instead where it
-  paints the stroke better, and says so (``source``).
+- :func:`plan_stroke` plans by the skeleton walk (``planners.stroke_skeleton``) refined by the
+  GA started from it (``planners.stroke_walk_ga``); the GA from scratch runs beside it only
+  with ``scratch_ga`` (it never won on the report split), and ``source`` says which won.
 
 Depth: the footprint width (mm) the pressure selects is turned into z with a linear brush
 model, ``z = -(width - tip_width_mm) / width_per_mm_depth``; set both from the brush's
@@ -109,23 +110,28 @@ def generate_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
 def plan_stroke(mask: np.ndarray, config: StrokeGAConfig | None = None,
                 rng: np.random.Generator | None = None,
                 start_hint: np.ndarray | None = None) -> StrokeResult:
-    """The better of the GA's plan and the skeleton walk (``planners.stroke_skeleton``),
-    the walk refined by the GA started from it (``refine_walk``, ``source`` ``"walk_ga"``).
+    """The skeleton walk (``planners.stroke_skeleton``) refined by the GA started from it
+    (``refine_walk``, ``source`` ``"walk_ga"``, or ``"skeleton"`` where the GA found nothing
+    better); never below the walk, and ``other_iou`` is the walk's own IoU.
 
-    Both paint the same stroke with the same templates; the one with the higher IoU against
-    ``mask`` is returned, ``source`` says which (``"ga"`` / ``"skeleton"``) and ``other_iou``
-    what the other reached. ``config.fallback = False`` returns the GA's plan alone.
+    ``config.scratch_ga`` also runs the chapter-6 GA from scratch and returns the better of
+    the two (``source`` ``"ga"`` when the GA wins, ``other_iou`` what the other reached): off
+    by default, as it costs most of a stroke's time and has not won on the report split.
+    ``config.fallback = False`` returns the from-scratch GA's plan alone.
     """
     cfg = config or StrokeGAConfig()
     t0 = time.perf_counter()
-    ga = generate_stroke(mask, cfg, rng, start_hint)
     if not cfg.fallback:
-        return ga
+        return generate_stroke(mask, cfg, rng, start_hint)
+    ga = generate_stroke(mask, cfg, rng, start_hint) if cfg.scratch_ga else None
     sk = skeleton_plan(mask, cfg, start_hint)
     if cfg.refine_walk:  # the GA started from the walk: never below it
         from planners.stroke_walk_ga import refine_walk
 
         sk = refine_walk(mask, cfg, rng, start_hint, walk=sk)
+    if ga is None:
+        other = sk.other_iou if sk.other_iou is not None else sk.iou
+        return dataclasses.replace(sk, other_iou=other, seconds=time.perf_counter() - t0)
     if ga.iou >= sk.iou:
         return dataclasses.replace(ga, other_iou=sk.iou, seconds=time.perf_counter() - t0)
     # keep the GA's search record beside the plan that beat it

@@ -23,8 +23,8 @@ def test_stroke_command_writes_the_result(tmp_path: Path,
                                           capsys: pytest.CaptureFixture[str]) -> None:
     ink = _stroke_png(tmp_path / "s.png")
     out = tmp_path / "out"
-    rc = main(["stroke", str(tmp_path / "s.png"), "--mode", "single", "--generations", "10",
-               "--population", "20", "--out", str(out), "--json"])
+    rc = main(["stroke", str(tmp_path / "s.png"), "--mode", "single", "--scratch-ga",
+               "--generations", "10", "--population", "20", "--out", str(out), "--json"])
     assert rc == 0
     res = json.loads(capsys.readouterr().out)
     assert res["n_strokes"] == 1 and res["iou"] > 0.8

@@ -1,5 +1,6 @@
-"""The stroke planner (``plan_stroke``): the GA's plan or the skeleton walk (refined by the GA
-started from it), whichever paints the stroke better, on strokes the GA was not tuned on, with the start point estimated."""
+"""The stroke planner (``plan_stroke``): the skeleton walk refined by the GA started from it
+(and, with ``scratch_ga``, the GA from scratch beside it, whichever paints the stroke better),
+on strokes the GA was not tuned on, with the start point estimated."""
 
 from __future__ import annotations
 
@@ -37,26 +38,37 @@ def test_the_planner_beats_the_disc_baseline_on_an_untuned_stroke(seed: int) -> 
     # tapered strokes from seeds never used to choose a setting; no start point given
     mask, _true_start = synthetic_stroke(np.random.default_rng(seed), 200)
     r = plan_stroke(mask, FAST, np.random.default_rng(0))
-    rng = np.random.default_rng(0)  # the planner's stream: the GA, then the walk's GA
-    ga = generate_stroke(mask, FAST, rng)
-    walk = refine_walk(mask, FAST, rng, walk=skeleton_plan(mask, FAST))
+    seed_walk = skeleton_plan(mask, FAST)
+    walk = refine_walk(mask, FAST, np.random.default_rng(0), walk=seed_walk)
     disc = iou(disc_baseline(mask), mask)
-    # the better of the two, and it says which
-    assert r.iou == pytest.approx(max(ga.iou, walk.iou))
-    assert r.source == ("ga" if ga.iou >= walk.iou else walk.source)
-    assert r.other_iou == pytest.approx(min(ga.iou, walk.iou))
+    # by default: the walk refined by its GA, never below the walk; no GA from scratch
+    assert r.iou == pytest.approx(walk.iou) and r.source == walk.source
+    assert r.source in ("walk_ga", "skeleton") and r.iou >= seed_walk.iou
+    assert r.other_iou == pytest.approx(seed_walk.iou)
     assert r.iou >= disc + 0.002
     assert iou(r.ink, mask) == pytest.approx(r.iou)
 
 
+def test_with_the_scratch_ga_the_planner_keeps_the_better_and_says_which() -> None:
+    mask, _true_start = synthetic_stroke(np.random.default_rng(4242), 200)
+    cfg = dataclasses.replace(FAST, scratch_ga=True)
+    r = plan_stroke(mask, cfg, np.random.default_rng(0))
+    rng = np.random.default_rng(0)  # the planner's stream: the GA, then the walk's GA
+    ga = generate_stroke(mask, cfg, rng)
+    walk = refine_walk(mask, cfg, rng, walk=skeleton_plan(mask, cfg))
+    assert r.iou == pytest.approx(max(ga.iou, walk.iou))
+    assert r.source == ("ga" if ga.iou >= walk.iou else walk.source)
+    assert r.other_iou == pytest.approx(min(ga.iou, walk.iou))
+
+
 def test_a_ga_wins_where_the_brush_is_not_a_disc() -> None:
-    # with water-drop templates a walk stamping drops as wide as the ink overpaints; a GA
-    # (from scratch, or started from the walk) chooses trajectory and pressure for the drop
+    # with water-drop templates a walk stamping drops as wide as the ink overpaints; the GA
+    # started from the walk chooses trajectory and pressure for the drop
     mask = _drop_stroke()
     cfg = dataclasses.replace(FAST, template="water_drop")
     r = plan_stroke(mask, cfg, np.random.default_rng(0))
     walk = skeleton_plan(mask, cfg)
-    assert r.source in ("ga", "walk_ga") and r.other_iou is not None
+    assert r.source == "walk_ga" and r.other_iou == pytest.approx(walk.iou)
     assert r.iou > walk.iou + 0.005
 
 

@@ -161,7 +161,8 @@ BENCH_ROWS: tuple[Row, ...] = (
     ("… `DrawFull-v0` over `DrawTrain-v0`, same run", "env", ("env_full_over_train",), "value", ""),
     ("assessment of one execution, bundled pavilion: thesis / with the per-stroke measures",
      "env", ("assess_ms_thesis", "assess_ms_faithful"), "time", ""),
-    ("the GA started from the skeleton walk (its seed individual), report Kai strokes: IoU",
+    ("stroke planner (default): the GA started from the skeleton walk (its seed individual), "
+     "report Kai strokes: IoU",
      "stroke", ("stroke_walk_ga_iou",), "value", ""),
     ("… its IoU over the disc baseline's, same strokes", "stroke",
      ("stroke_walk_ga_margin_vs_disc",), "value", "≥ +0.01"),
@@ -171,7 +172,7 @@ BENCH_ROWS: tuple[Row, ...] = (
      ("stroke_walk_ga_gain", "stroke_walk_ga_gain_mean"), "value", ""),
     ("… the walk and its GA, time per stroke", "stroke",
      ("stroke_walk_ga_seconds", "stroke_walk_ga_seconds_max"), "time", "≤ 10 s"),
-    ("stroke planner (the better of the GA from scratch and the walk's GA): IoU", "stroke",
+    ("with `scratch_ga`: the better of the GA from scratch and the walk's GA: IoU", "stroke",
      ("stroke_iou",), "value", ""),
     ("… its IoU over the disc baseline's, same strokes", "stroke", ("stroke_margin_vs_disc",),
      "value", "≥ +0.01"),
@@ -179,7 +180,7 @@ BENCH_ROWS: tuple[Row, ...] = (
      ("stroke_disc_baseline_iou", "stroke_ga_iou"), "value", ""),
     ("… strokes where the GA from scratch beat the walk's GA", "stroke", ("stroke_ga_chosen",),
      "value", ""),
-    ("… the planner's time per stroke (both GAs and the walk)", "stroke",
+    ("… its time per stroke (both GAs and the walk)", "stroke",
      ("stroke_seconds", "stroke_seconds_max"), "time", ""),
     ("hardware: tiger, 3 executions, example profile, emulated grblHAL at real timing: complete / "
      "timeouts", "hardware", ("hardware_tiger_executions_complete", "hardware_tiger_timeouts"),

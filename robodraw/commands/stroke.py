@@ -1,7 +1,9 @@
 """``robodraw stroke IMAGE``: GA full brush-stroke generation (thesis chapter 6).
 
-Each stroke gets the better of the GA's plan and the skeleton walk (the disc-along-skeleton
-baseline as a trajectory); ``source`` in the JSON says which, ``other_iou`` what the other got.
+Each stroke is planned as a walk over its skeleton refined by the GA started from it
+(``source`` ``walk_ga``, or ``skeleton`` where the GA found nothing better; ``other_iou`` is
+the walk's own IoU); ``--scratch-ga`` also runs the chapter-6 GA from scratch and keeps the
+better (``source`` ``ga`` when it wins, ``other_iou`` what the other got).
 
 Writes ``DIR/stroke.png`` (the rendered strokes, input size, ink black on white),
 ``DIR/plan.json`` (the executable plan: per-point depth and brush rotation),
@@ -23,8 +25,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="single: the image is one stroke; character: separate, order and "
                         "recombine strokes; auto: character when more than one stroke is found")
     p.add_argument("--config", help="YAML file with a 'stroke' section (see configs/stroke.yaml)")
-    p.add_argument("--generations", type=int, help="override N_gen")
-    p.add_argument("--population", type=int, help="override N_ind")
+    p.add_argument("--scratch-ga", action="store_true",
+                   help="also run the chapter-6 GA from scratch (about 13 s a stroke) and keep "
+                        "it where it paints better")
+    p.add_argument("--generations", type=int, help="override N_gen (the GA from scratch)")
+    p.add_argument("--population", type=int, help="override N_ind (the GA from scratch)")
     p.add_argument("--px-per-mm", type=float, help="image scale (default 1/0.3: 0.3 mm per px)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--out", help="output folder (created)")
@@ -94,6 +99,8 @@ def run(args: argparse.Namespace) -> int:
         overrides["n_ind"] = args.population
     if args.px_per_mm is not None:
         overrides["px_per_mm"] = args.px_per_mm
+    if args.scratch_ga:
+        overrides["scratch_ga"] = True
     cfg = load_stroke_config(args.config, overrides)
     if args.px_per_mm is not None and not args.px_per_mm > 0:
         raise ConfigError(f"--px-per-mm: expected a positive number, got {args.px_per_mm}")
@@ -132,7 +139,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         for k, r in enumerate(strokes):
             how = (f"objective {r.history[0]:.0f} → {r.history[-1]:.0f}" if r.source == "ga"
-                   else f"skeleton walk (GA reached IoU {r.other_iou:.3f})")
+                   else f"skeleton walk (GA from scratch reached IoU {r.other_iou:.3f})"
+                   if cfg.scratch_ga else f"skeleton walk (the walk alone: IoU {r.other_iou:.3f})")
             print(f"stroke {k}: IoU {r.iou:.3f} ({r.source}), {r.seconds:.2f} s, {how}, "
                   f"depth {r.z_mm.min():.2f}..{r.z_mm.max():.2f} mm")
         print(f"{len(strokes)} stroke(s), IoU {total_iou:.3f}, {seconds:.2f} s"

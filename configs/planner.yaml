@@ -19,8 +19,13 @@ extract:
   corner_stub_factor: 2.0      # corner inside one stroke: a stub shorter than this × width is a tick
   hook_deflection_deg: 110.0   # a hook folds back by at least this much ...
   hook_stub_factor: 3.5        # ... and its tip stub is shorter than this × width
-  overhang_min_factor: 0.6     # an end arm reaching this × width that continues another arm
+  overhang_min_factor: 0.55    # an end arm whose ink runs this × width past the node that continues another arm
   overhang_deg: 40.0           # ... within this angle, at a corner: an overhang (a junction)
+  overhang_turn_factor: 0.5    # ... at a 横折-like corner too, if it runs this × width on, straight and
+  overhang_turn_deg: 20.0      # ... within this angle,
+  overhang_turn_bulge: 1.3     # ... no wider than this × the arms (a brush's shoulder is a bulge)
+  tail_stub_factor: 3.0        # a free arm shorter than this × width left unpaired at a junction: the exit tail
+  tail_stub_deg: 135.0         # ... of the unpaired stroke end a pen arrives along, deflecting less than this
   corner_split_deg: 60.0       # a bend this sharp that no pen path of the order rules makes: two strokes
   corner_window_factor: 2.0    # ... measured between chords of this × width
   corner_hook_factor: 4.0      # a bend this × width from a free end is a hook or tick: kept

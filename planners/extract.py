@@ -19,7 +19,7 @@ from scipy import ndimage
 from skimage.morphology import skeletonize
 
 from planners.bezier import end_tangent
-from planners.extract_corners import is_overhang, split_two_stroke_corners
+from planners.extract_corners import is_overhang, pen_forward, split_two_stroke_corners
 from planners.reconnect import cross_angle_matrix, mutual_best_pairs
 from planners.skeleton_graph import Edge, SkeletonGraph, build_graph
 from planners.types import Drawing, DrawingPlan, Junction, Stroke
@@ -63,12 +63,25 @@ class ExtractConfig:
     wedge where the two arms' inks merge leaves a branch with a stub to the hook's tip; a
     stub reaching less than hook_stub_factor × the local line width is that tip, and the
     stroke runs out to it and back (0 = off)."""
-    overhang_min_factor: float = field(default=0.6, metadata={"range": (0.0, 10.0)})
+    overhang_min_factor: float = field(default=0.55, metadata={"range": (0.0, 10.0)})
     overhang_deg: float = field(default=40.0, metadata={"range": (0.0, 90.0)})
-    """An end arm at a three-arm branch that reaches overhang_min_factor line widths and
-    continues one of the other arms within overhang_deg, while those two meet at a corner, is
-    an overhang (a brush closing a box), not a tick: the branch stays a junction and the
-    strokes through it keep their identity (``planners.extract_corners``; 0 = off)."""
+    """An end arm at a three-arm branch whose ink runs overhang_min_factor line widths past
+    the node (its skeleton length plus its tip's radius, less half the width of the stroke it
+    continues) and continues one of the other arms within overhang_deg, while those two meet
+    at a corner, is an overhang (a brush closing a box), not a tick: the branch stays a
+    junction and the strokes through it keep their identity (``planners.extract_corners``;
+    0 = off). Measured on the ink, not the skeleton, which stops short of an end by a width
+    that varies with the rendering; 0.55 chosen on the tune split (junction precision 0.961
+    → 0.968, Kai glyphs 0.897 → 0.929, recall unchanged)."""
+    overhang_turn_factor: float = field(default=0.5, metadata={"range": (0.0, 10.0)})
+    overhang_turn_deg: float = field(default=20.0, metadata={"range": (0.0, 90.0)})
+    overhang_turn_bulge: float = field(default=1.3, metadata={"range": (0.5, 10.0)})
+    """At a corner one pen path could turn (a 横折's), an end arm is still an overhang, not
+    the brush's shoulder, where it reaches overhang_turn_factor line widths, runs on within
+    overhang_turn_deg of straight and its ink is no wider than overhang_turn_bulge × the
+    arms' (a shoulder is a bulge of ink: 1.6–2.4 × on the tune Kai glyphs; 0 = off). Neutral on
+    the tune split; it is what makes a box whose top and bottom both run past its right side
+    four strokes."""
     corner_split_deg: float = field(default=60.0, metadata={"range": (0.0, 180.0)})
     """A chain bending by at least this much where no pen path of the order rules can turn
     (both arms drawn away from the corner, or both towards it) is two written strokes meeting
@@ -107,6 +120,14 @@ class ExtractConfig:
     """Extend a stroke end left unpaired at a junction straight to the junction centre."""
     smooth_window: int = field(default=5, metadata={"range": (1, 51)})
     """Moving-average window (points) that removes the pixel staircase; 1 = raw pixels."""
+    tail_stub_factor: float = field(default=3.0, metadata={"range": (0.0, 20.0)})
+    tail_stub_deg: float = field(default=135.0, metadata={"range": (0.0, 180.0)})
+    """A junction arm shorter than tail_stub_factor × the line width that runs out to a free
+    end and is left unpaired by Eqn 3.5 is the tail of a stroke that ends there (the pen's
+    exit curl along the stroke it meets), not a stroke of its own: it is joined to the
+    unpaired end it deflects least from, below tail_stub_deg, where a pen of the order rules
+    arrives along that end (so a 点 left of a 撇's start stays its own stroke; 0 = off).
+    Chosen on the tune split (lines: 0.862 → 0.878 of strokes whole, nothing else moved)."""
     reconnect: bool = True
     """False: skip §3.3–3.5 (strokes = skeleton-graph edges between nodes: the naive
     baseline)."""
@@ -191,7 +212,7 @@ def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig) -> dic
             spurs = [e for e in spurs if (e.length < config.spur_factor * local_w
                      or _ink_reach(e, node.id, b_xy, dt) < config.spur_mic_factor * r_b)
                      and not (len(inc) == 3 and is_overhang(
-                         e, [x for x in inc if x is not e], node.id, local_w, config))]
+                         e, [x for x in inc if x is not e], node.id, local_w, config, dt))]
             spurs.sort(key=lambda e: e.length)
             deg = g.degree(node.id)
             for e in spurs:
@@ -268,7 +289,7 @@ def _prune_corner_stubs(g: SkeletonGraph, dt: np.ndarray,
         if r[k] >= limit * local_w:
             continue
         stub = inc[k]
-        if is_overhang(stub, [a, b], node.id, local_w, config):
+        if is_overhang(stub, [a, b], node.id, local_w, config, dt):
             continue  # a box's corner closed past the other stroke: a junction
         stub.alive = False
         out[node.id] = stub.pixels if stub.u == node.id else stub.pixels[::-1]
@@ -534,8 +555,53 @@ def _centres_from_tangents(chains: _Chains,
         _refine_centre(root, ends, chains.points, tangents, centre, radius)
 
 
+def _pen_turns(t_in: np.ndarray, t_out: np.ndarray) -> bool:
+    """Whether a pen path of the order rules arrives along the arm whose end tangent is
+    ``t_in`` (xy; a chain end's tangent points out of the chain, into the junction): a stroke
+    may run on into a tail there. The tail itself may leave any way (a hook turns left)."""
+    return pen_forward(t_in[::-1])
+
+
+def _link_tails(usable: list[_End], ang: np.ndarray, chains: _Chains, g: SkeletonGraph,
+                link: _Link, width: float, cfg: ExtractConfig,
+                tangents: dict[tuple[int, int], np.ndarray | None]) -> None:
+    """Join each short free-end arm left unpaired at a junction (a stroke's exit tail) to the
+    unpaired end it deflects least from (``tail_stub_factor``)."""
+    def free_len(x: _End) -> float:
+        e = g.edges[x.edge]
+        far = e.v if x.side == 0 else e.u
+        if chains.roots[x.edge][1 - x.side] is not None or g.nodes[far].kind != "end":
+            return np.inf
+        p = chains.points[x.edge]
+        return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+
+    open_ = [i for i, x in enumerate(usable) if (x.edge, x.side) not in link]
+    if len(open_) < 2:
+        return
+    lens = {i: free_len(usable[i]) for i in open_}
+    stubs = sorted((i for i in open_ if lens[i] < cfg.tail_stub_factor * width),
+                   key=lambda i: lens[i])
+    for i in stubs:
+        a = usable[i]
+        if (a.edge, a.side) in link:
+            continue
+        cand = [j for j in open_ if j != i and j not in stubs
+                and (usable[j].edge, usable[j].side) not in link
+                and usable[j].edge != a.edge]
+        if not cand:
+            continue
+        j = min(cand, key=lambda k: ang[i, k])
+        if ang[i, j] >= cfg.tail_stub_deg:
+            continue
+        b = usable[j]
+        if not _pen_turns(tangents[(b.edge, b.side)], tangents[(a.edge, a.side)]):
+            continue  # no pen path arrives along the stroke and leaves along the stub
+        link[(a.edge, a.side)] = (b.edge, b.side)
+        link[(b.edge, b.side)] = (a.edge, a.side)
+
+
 def _link_ends(chains: _Chains, tangents: dict[tuple[int, int], np.ndarray | None],
-               g: SkeletonGraph, cfg: ExtractConfig) -> _Link:
+               g: SkeletonGraph, cfg: ExtractConfig, width_all: float = 1.0) -> _Link:
     """Reconnection across each junction (Eqn 3.3–3.5), and closed loops linked to themselves."""
     link: _Link = {}
     for ends in chains.ends_at.values():
@@ -548,6 +614,8 @@ def _link_ends(chains: _Chains, tangents: dict[tuple[int, int], np.ndarray | Non
             a, b = usable[i], usable[j]
             link[(a.edge, a.side)] = (b.edge, b.side)
             link[(b.edge, b.side)] = (a.edge, a.side)
+        if cfg.tail_stub_factor > 0:
+            _link_tails(usable, ang, chains, g, link, width_all, cfg, tangents)
 
     # a chain that starts and ends on the same non-junction node is a closed loop
     for eid, (ru, rv) in chains.roots.items():
@@ -733,7 +801,7 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
     tangents = _end_tangents(chains, centre, width_all, cfg)
     if cfg.centre_from_tangents:
         _centres_from_tangents(chains, tangents, centre, radius)
-    link = _link_ends(chains, tangents, g, cfg)
+    link = _link_ends(chains, tangents, g, cfg, width_all)
     walks = _assemble_walks(chains, link, g)
     strokes, junctions, through_map = _strokes_and_nodes(walks, chains, tangents, centre, radius,
                                                          dt, width_all, cfg)

@@ -11,7 +11,7 @@ Two decisions the skeleton graph cannot make from its topology alone:
 - **An L of two strokes or a turn inside one** (a sharp bend of one skeleton chain, no branch).
   The thesis's order rules write a stroke top to bottom and left to right: a near-horizontal
   segment is drawn rightwards, any other downwards (or down-left, 撇; a shallow rise to the
-  right, 提, is allowed too: :func:`_forward`). At a
+  right, 提, is allowed too: :func:`pen_forward`). At a
   turn inside one stroke the pen arrives along one arm and leaves along the other (横折: in
   from the left, out downwards). Where both arms would be drawn *away* from the corner (the
   top-left of 口: the vertical and the top both start there) or both *towards* it (its bottom
@@ -37,6 +37,9 @@ class ExtractConfig(Protocol):
     hook_deflection_deg: float
     overhang_min_factor: float
     overhang_deg: float
+    overhang_turn_factor: float
+    overhang_turn_deg: float
+    overhang_turn_bulge: float
     corner_split_deg: float
     corner_window_factor: float
     corner_fit_reach: float
@@ -59,16 +62,34 @@ def arm_direction(e: Edge, nid: int, reach: float) -> np.ndarray:
     return d / n if n > 0 else d
 
 
+def _straight_run_on(stub: Edge, others: list[Edge], nid: int, local_w: float,
+                     cos_straight: float, dt: np.ndarray | None, cfg: ExtractConfig) -> bool:
+    """Whether a stub at a corner one pen path could turn is still an overhang: it runs on
+    straight (``overhang_turn_deg``), far (``overhang_turn_factor`` line widths) and no wider
+    than the arms (``overhang_turn_bulge``): a line run past the corner, where a brush's
+    pressed shoulder is a bulge of ink (on the tune Kai glyphs 1.6–2.4 × the arms' width)."""
+    if cfg.overhang_turn_factor <= 0 or dt is None:
+        return False
+    if stub.length < cfg.overhang_turn_factor * local_w or \
+            cos_straight < np.cos(np.radians(cfg.overhang_turn_deg)):
+        return False
+    arms = np.concatenate([dt[e.pixels[:, 0], e.pixels[:, 1]] for e in others])
+    spur = dt[stub.pixels[:, 0], stub.pixels[:, 1]]
+    return float(spur.max()) <= cfg.overhang_turn_bulge * float(np.median(arms))
+
+
 def is_overhang(stub: Edge, others: list[Edge], nid: int, local_w: float,
-                cfg: ExtractConfig) -> bool:
+                cfg: ExtractConfig, dt: np.ndarray | None = None) -> bool:
     """Whether the free-end arm ``stub`` at a three-arm node is an overhang, not a tick.
 
     It must reach ``overhang_min_factor`` line widths, continue one of the two ``others``
     straight (deflection below ``overhang_deg``), and those two must meet at a corner (not
     continue each other: that is a tick on a stroke, or the stem of a T) that is no hook.
+    At a corner one pen path could turn (a 横折) it must also be a straight line as wide as
+    the arms (``_straight_run_on``, which needs the distance transform ``dt``): a box's top
+    run past its right side, not the brush's shoulder.
     """
-    if cfg.overhang_min_factor <= 0 or len(others) != 2 or stub.length < \
-            cfg.overhang_min_factor * local_w:
+    if cfg.overhang_min_factor <= 0 or len(others) != 2:
         return False
     reach = 3.0 * local_w
     ds = arm_direction(stub, nid, min(stub.length, reach))
@@ -83,20 +104,33 @@ def is_overhang(stub: Edge, others: list[Edge], nid: int, local_w: float,
         return False  # a and b are one stroke: the stub is a tick on it
     if cos_ab <= np.cos(np.radians(cfg.hook_deflection_deg)):
         return False  # a hook's folded tip
-    if one_pen_path(da, db, cfg):
-        return False  # a turn inside one stroke: the stub is its shoulder
     cos_over = np.cos(np.radians(cfg.overhang_deg))
     straight = [-float(ds @ da), -float(ds @ db)]
     k = int(np.argmax(straight))
     if straight[k] < cos_over:
         return False
+    # how far its ink runs on past the node (its skeleton stops half a width short of the
+    # ink's end), against the width of the stroke it continues (the node's other arm may be
+    # wider: a vertical drawn heavier than the horizontal run past it)
+    if dt is None:
+        w_run, past = local_w, stub.length
+    else:
+        w_run = max(1.0, 2.0 * float(np.median(
+            dt[others[k].pixels[:, 0], others[k].pixels[:, 1]])) - 1.0)
+        tip = stub.pixels[-1] if stub.u == nid else stub.pixels[0]
+        past = stub.length + float(dt[tip[0], tip[1]]) - 0.5 * w_run
+    if past < cfg.overhang_min_factor * w_run:
+        return False
+    if one_pen_path(da, db, cfg) and not _straight_run_on(stub, others, nid, w_run,
+                                                          straight[k], dt, cfg):
+        return False  # a turn inside one stroke: the stub is its shoulder
     # the arm the stub does not continue: a hook's tip when short and flicked up (永's 亅)
     cont, third = (others[k], others[1 - k])
     d_third = (da, db)[1 - k]
     return not (third.length < cfg.corner_hook_ratio * cont.length and _flicks_up(d_third))
 
 
-def _forward(v: np.ndarray) -> bool:
+def pen_forward(v: np.ndarray) -> bool:
     """Whether travel along ``v`` (row, col; y down) is a legal pen direction by the order
     rules: rightwards, rising to the right no steeper than 40° (提), downwards in any way,
     and down-left (撇) unless within 15° of a leftward horizontal."""
@@ -107,8 +141,8 @@ def _forward(v: np.ndarray) -> bool:
 def one_pen_path(da: np.ndarray, db: np.ndarray, cfg: ExtractConfig) -> bool:
     """Whether one pen path of the order rules turns at a corner whose arms leave it along
     ``da`` and ``db`` (row, col): in along one arm, out along the other."""
-    a_to_b = _forward(-da) and _forward(db)
-    b_to_a = _forward(-db) and _forward(da)
+    a_to_b = pen_forward(-da) and pen_forward(db)
+    b_to_a = pen_forward(-db) and pen_forward(da)
     if cfg.corner_split_down_right:
         a_to_b = a_to_b and not _down_then_right(-da, db)
         b_to_a = b_to_a and not _down_then_right(-db, da)

@@ -4,6 +4,7 @@ written strokes meet is two strokes, and a turn or a hook inside one written str
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
@@ -24,42 +25,88 @@ def _junctions(plan: DrawingPlan) -> np.ndarray:
     return np.array([j.xy for j in plan.junctions if j.kind == "junction"]).reshape(-1, 2)
 
 
+def _drawn_width(width: float) -> float:
+    """The width of a line as ``render`` draws it (anti-aliased, wider than its nominal
+    width): what "one line width" past a stroke means in the drawing."""
+    ink = render([np.array([[20.0, 50.0], [200.0, 50.0]])], (100, 240), width) < 128
+    return float(ink[:, 100].sum())
+
+
 def _box(width: float, over: float) -> list[np.ndarray]:
-    """Four written strokes; the bottom runs ``over`` line widths past the right vertical and
-    the left vertical as far below the bottom (how a brush closes a box)."""
-    return [np.array([[L, T], [L, B + over * width]]),  # left vertical, runs on below
-            np.array([[L, T], [R, T]]),  # top
+    """Four written strokes; the top and the bottom run ``over`` drawn line widths past the
+    right vertical (how a brush closes a box whose right side is a stroke of its own)."""
+    o = over * _drawn_width(width)
+    return [np.array([[L, T], [L, B]]),  # left vertical
+            np.array([[L, T], [R + o, T]]),  # top, past the right vertical
             np.array([[R, T], [R, B]]),  # right vertical
-            np.array([[L, B], [R + over * width, B]])]  # bottom, past the right vertical
+            np.array([[L, B], [R + o, B]])]  # bottom, past the right vertical
 
 
-@pytest.mark.parametrize("width", [5.0, 8.0, 10.0])
-def test_a_box_closed_by_overhangs_keeps_its_strokes_with_two_corner_junctions(
+def _box_3(width: float, over: float) -> list[np.ndarray]:
+    """A 口 as written, 3 strokes: the bottom runs ``over`` drawn widths past the 横折's
+    vertical and the left vertical as far below the bottom."""
+    o = over * _drawn_width(width)
+    return [np.array([[L, T], [L, B + o]]),  # left vertical, runs on below
+            np.array([[L, T], [R, T], [R, B]]),  # 横折: the top and the right side
+            np.array([[L, B], [R + o, B]])]  # bottom, past the right vertical
+
+
+@pytest.mark.parametrize("width", [3.5, 5.0, 8.0, 10.0, 12.0])
+def test_a_box_whose_bottom_overhangs_its_right_side_is_four_strokes_with_two_junctions(
         width: float) -> None:
+    # the bottom overhangs the right vertical by one line width, and so does the top: the
+    # right vertical is a stroke of its own (an L there would be a 横折, one stroke); the
+    # left corners are Ls of two strokes (both leave the top left; down, then right)
     box = _box(width, 1.0)
     plan = _plan(box, width)
     ex = [s.points for s in plan.strokes]
+    assert len(plan.strokes) == 4
+    assert strokes_recovered([densify(s) for s in box], ex, width).all()
     j = _junctions(plan)
-    # a junction at each overhanging corner, nowhere else
+    assert len(j) == 2  # a junction at each overhanging corner, nowhere else
+    for corner in ((R, T), (R, B)):
+        assert np.linalg.norm(j - corner, axis=1).min() < 1.5 * width
+    assert len(true_junctions([densify(s) for s in box], width)) == 2  # the truth agrees
+
+
+@pytest.mark.parametrize("width", [5.0, 8.0, 10.0])
+def test_a_box_written_with_a_heng_zhe_is_three_strokes_with_two_junctions(
+        width: float) -> None:
+    # overhangs at the bottom corners, a plain L at the top right: that L is a 横折 (right,
+    # then down: one pen path), so the top and the right side are one stroke, as written
+    box = _box_3(width, 1.0)
+    plan = _plan(box, width)
+    ex = [s.points for s in plan.strokes]
+    assert len(plan.strokes) == 3
+    assert strokes_recovered([densify(s) for s in box], ex, width).all()
+    j = _junctions(plan)
     assert len(j) == 2
     for corner in ((L, B), (R, B)):
         assert np.linalg.norm(j - corner, axis=1).min() < 1.5 * width
-    assert len(true_junctions([densify(s) for s in box], width)) == 2  # the truth agrees
-    # the left vertical and the bottom are each one stroke of their own (not an L bend)
-    whole = strokes_recovered([densify(s) for s in box], ex, width)
-    assert whole[0] and whole[3]
-    # top and right vertical: both whole, or the one written turn of a 横折 (a plain L at the
-    # top right is what a 横折 looks like): four or three strokes, as written
-    assert (whole[1] and whole[2]) or strokes_recovered(
-        [densify(np.vstack([box[1], box[2]]))], ex, width)[0]
-    assert len(plan.strokes) in (3, 4)
 
 
-def test_without_the_overhang_rule_the_box_loses_its_corners() -> None:
-    # the rule is what makes the case above pass: pruned as ticks, the overhangs leave L bends
-    off = ExtractConfig(overhang_min_factor=0.0)
-    assert len(_junctions(_plan(_box(8.0, 1.0), 8.0, off))) == 0
+def test_without_the_overhang_rules_the_box_loses_its_corners() -> None:
+    # the rules are what make the case above pass: pruned as ticks (or, at the 横折-like top
+    # right, as the brush's shoulder), the overhangs leave L bends
+    assert len(_junctions(_plan(_box(8.0, 1.0), 8.0, ExtractConfig(overhang_min_factor=0.0)))) \
+        == 0
+    turn_off = _plan(_box(8.0, 1.0), 8.0, ExtractConfig(overhang_turn_factor=0.0))
+    assert len(_junctions(turn_off)) == 1 and len(turn_off.strokes) == 3
     assert len(_junctions(_plan(_box(8.0, 1.0), 8.0))) == 2
+
+
+@pytest.mark.parametrize("width", [5.0, 8.0, 10.0])
+def test_a_shoulder_at_a_turn_is_no_overhang(width: float) -> None:
+    # a 横折 whose pressed shoulder bulges out past the corner, ink wider than the line: no
+    # line runs on there, so it is pruned: one stroke, no junction (taken for a run-on line
+    # it would make a junction, as it does with no limit on the bulge)
+    stroke = np.array([[L, T], [R, T], [R, B]])
+    gray = render([densify(stroke)], (240, 240), width)
+    cv2.circle(gray, (int(round(R + 1.2 * width)), int(T)), int(round(1.1 * width)), 0, -1)
+    plan = extract_plan(Drawing(ink=gray < 128))
+    assert len(plan.strokes) == 1 and len(_junctions(plan)) == 0
+    loose = extract_plan(Drawing(ink=gray < 128), ExtractConfig(overhang_turn_bulge=10.0))
+    assert len(_junctions(loose)) == 1
 
 
 def test_a_tick_on_a_curve_is_still_pruned() -> None:
@@ -104,3 +151,38 @@ def test_a_turn_inside_one_written_stroke_is_one_stroke(shape: str, width: float
     assert len(plan.strokes) == 1 and len(_junctions(plan)) == 0
     if shape != "hook":  # a thin hook's sharp fold is smoothed: test_extract_cases covers it
         assert strokes_recovered([densify(stroke)], [plan.strokes[0].points], width).all()
+
+
+def _tail(width: float) -> list[np.ndarray]:
+    """A vertical that runs on below the horizontal starting from it and curls up to the right
+    in a short exit tail (how the hanzi medians end), and that horizontal."""
+    h = 150.0
+    vert = np.array([[80.0, 40.0], [80.0, h + 1.8 * width], [80.0 + 2.4 * width, h + 1.4 * width]])
+    return [vert, np.array([[80.0 - 0.5 * width, h], [200.0, h - 3.0]])]
+
+
+@pytest.mark.parametrize("width", [6.0, 8.0, 10.0])
+def test_a_stroke_keeps_its_exit_tail_past_the_stroke_it_meets(width: float) -> None:
+    # the tail is a short free-end arm left unpaired at the junction (it bends too far for
+    # Eqn 3.5): it is the vertical's own end, not a third stroke
+    strokes = _tail(width)
+    plan = _plan(strokes, width)
+    assert len(plan.strokes) == 2
+    assert strokes_recovered([densify(s) for s in strokes], [s.points for s in plan.strokes],
+                             width).all()
+    off = _plan(strokes, width, ExtractConfig(tail_stub_factor=0.0))
+    assert len(off.strokes) == 3  # without the rule the tail is a stroke of its own
+
+
+@pytest.mark.parametrize("width", [6.0, 8.0, 10.0])
+def test_a_short_stroke_leaving_a_junction_is_no_tail(width: float) -> None:
+    # 禾's top: a 撇 and a short 点 both leave the stem's junction downwards, both unpaired,
+    # the 点 short enough for a tail; no pen path arrives along the 撇 (it would rise to the
+    # right), so the 点 stays a stroke of its own (without that condition it is joined)
+    stem = np.array([[124.0, 20.0], [124.0, 220.0]])
+    pie = np.array([[124.0, 70.0], [60.0, 200.0]])
+    dian = np.array([[124.0, 70.0], [124.0 + 2.0 * width, 70.0 + 1.8 * width]])
+    plan = _plan([stem, pie, dian], width)
+    assert len(plan.strokes) == 3
+    assert strokes_recovered([densify(s) for s in (stem, pie, dian)],
+                             [s.points for s in plan.strokes], width).all()

@@ -63,9 +63,10 @@ def test_tangent_of_a_rasterised_arc_follows_the_curve(radius: float, a0: float,
     chord = (pts[0] - pts[-1]) / np.linalg.norm(pts[0] - pts[-1])
     assert est is not None
     assert _angle(est, true_out) < 7.0  # worst measured on this grid: 6.1°
-    # better than the chord over the same window, which lags by half the arc angle
+    # no worse than the chord over the same window, which lags by half the arc angle (the
+    # two can be the same pixel direction: radius 139.5, a0 6.1875 gives both (0, -1))
     if 30.0 / radius > np.radians(10):
-        assert _angle(est, true_out) < _angle(chord, true_out)
+        assert _angle(est, true_out) <= _angle(chord, true_out) + 1e-9
 
 
 @settings(max_examples=60, deadline=None)

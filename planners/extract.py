@@ -100,6 +100,11 @@ class ExtractConfig:
     """Also cut a bend down a vertical and on to the right along a level line (a box's
     bottom-left corner written as two strokes; off: a 竖折, one stroke). The order rules allow
     both; the geometry of a line drawing cannot tell them apart."""
+    corner_split_down_deg: float = field(default=15.0, metadata={"range": (0.0, 90.0)})
+    """... where the arm coming down lies within this many degrees of straight down (a box's
+    side is upright; a 撇 slanting into a 撇折, ム's bottom left, is not). 15° chosen on the
+    tune split (0.932 → 0.939 of strokes whole pooled, lines 0.878 → 0.893; 45° is the old
+    "more down than sideways"; below 12° wobbly KanjiVG verticals stop counting)."""
     mic_scale: float = field(default=1.2, metadata={"range": (0.5, 4.0)})
     """Erase skeleton inside discs of mic_scale × MIC radius at each branch pixel (§3.3)."""
     tangent_window_factor: float = field(default=3.5, metadata={"range": (0.5, 20.0)})

@@ -46,6 +46,7 @@ class ExtractConfig(Protocol):
     corner_hook_factor: float
     corner_hook_ratio: float
     corner_split_down_right: bool
+    corner_split_down_deg: float
 
 
 def _arc(pix: np.ndarray) -> np.ndarray:
@@ -144,8 +145,8 @@ def one_pen_path(da: np.ndarray, db: np.ndarray, cfg: ExtractConfig) -> bool:
     a_to_b = pen_forward(-da) and pen_forward(db)
     b_to_a = pen_forward(-db) and pen_forward(da)
     if cfg.corner_split_down_right:
-        a_to_b = a_to_b and not _down_then_right(-da, db)
-        b_to_a = b_to_a and not _down_then_right(-db, da)
+        a_to_b = a_to_b and not _down_then_right(-da, db, cfg.corner_split_down_deg)
+        b_to_a = b_to_a and not _down_then_right(-db, da, cfg.corner_split_down_deg)
     return a_to_b or b_to_a
 
 
@@ -166,10 +167,12 @@ def _hook(free: bool, arm: float, other: float, d: np.ndarray, fold: bool,
                                      * other)
 
 
-def _down_then_right(v_in: np.ndarray, v_out: np.ndarray) -> bool:
-    """A pen path down a vertical and on along a level line to the right: the bottom-left
-    corner of a box (two strokes) as much as a 竖折 (one); a rising 提 is not level."""
-    down = float(v_in[0]) > abs(float(v_in[1]))
+def _down_then_right(v_in: np.ndarray, v_out: np.ndarray, down_deg: float = 45.0) -> bool:
+    """A pen path down a vertical (within ``down_deg`` of straight down) and on along a level
+    line to the right: the bottom-left corner of a box (two strokes) as much as a 竖折 (one);
+    a rising 提 is not level, and a 撇 slanting in (撇折, ム) is no box's side."""
+    n = float(np.linalg.norm(v_in))
+    down = n > 0 and float(v_in[0]) >= np.cos(np.radians(down_deg)) * n
     level_right = float(v_out[1]) > 0 and abs(float(v_out[0])) <= np.tan(np.radians(15.0)) * \
         float(v_out[1])
     return down and level_right

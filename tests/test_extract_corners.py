@@ -137,7 +137,7 @@ def test_an_l_where_two_written_strokes_meet_is_two_strokes(shape: str) -> None:
                              [s.points for s in plan.strokes], w).all()
 
 
-@pytest.mark.parametrize("shape", ["heng_zhe", "shu_ti", "heng_pie", "hook"])
+@pytest.mark.parametrize("shape", ["heng_zhe", "shu_ti", "heng_pie", "hook", "pie_zhe"])
 @pytest.mark.parametrize("width", [5.0, 9.0])
 def test_a_turn_inside_one_written_stroke_is_one_stroke(shape: str, width: float) -> None:
     one = {
@@ -145,6 +145,8 @@ def test_a_turn_inside_one_written_stroke_is_one_stroke(shape: str, width: float
         "shu_ti": [[L, T], [L, B], [L + 60.0, B - 35.0]],  # down, then rising right (提)
         "heng_pie": [[L, T], [R, T], [L + 20.0, B]],  # right, then down-left (又)
         "hook": [[120.0, 30.0], [120.0, 190.0], [95.0, 168.0]],  # 亅
+        # down-left, then right (ム's 撇折): no box's side slants in, so no bottom-left cut
+        "pie_zhe": [[130.0, 40.0], [70.0, 170.0], [190.0, 160.0]],
     }[shape]
     stroke = np.array(one)
     plan = _plan([stroke], width)

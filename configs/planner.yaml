@@ -27,6 +27,7 @@ extract:
   tail_stub_factor: 3.0        # a free arm shorter than this × width left unpaired at a junction: the exit tail
   tail_stub_deg: 135.0         # ... of the unpaired stroke end a pen arrives along, deflecting less than this
   corner_split_deg: 60.0       # a bend this sharp that no pen path of the order rules makes: two strokes
+  corner_cross_factor: 0.45    # ... or one it could make, where ink runs this × width past the corner along both arms
   corner_window_factor: 2.0    # ... measured between chords of this × width
   corner_hook_factor: 4.0      # a bend this × width from a free end is a hook or tick: kept
   corner_hook_ratio: 0.7       # ... as is a short arm flicked up (< this × the other arm)

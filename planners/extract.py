@@ -86,6 +86,11 @@ class ExtractConfig:
     """A chain bending by at least this much where no pen path of the order rules can turn
     (both arms drawn away from the corner, or both towards it) is two written strokes meeting
     at an L and is cut there (180 = off)."""
+    corner_cross_factor: float = field(default=0.45, metadata={"range": (0.0, 10.0)})
+    """A bend one pen path could turn is still two strokes, crossing at their ends, where the
+    ink runs on past the corner along *both* arms by this many line widths (each stroke run a
+    little past the other: a turn has at most one shoulder; 0 = off). 0.45 on the tune split
+    (junction recall 0.9406 → 0.9425; 0.3 costs precision)."""
     corner_window_factor: float = field(default=2.0, metadata={"range": (0.5, 10.0)})
     """The bend is measured between chords this many line widths long (clipped to 4–40 px)."""
     corner_fit_reach: float = field(default=2.0, metadata={"range": (1.0, 10.0)})

@@ -41,6 +41,7 @@ class ExtractConfig(Protocol):
     overhang_turn_deg: float
     overhang_turn_bulge: float
     corner_split_deg: float
+    corner_cross_factor: float
     corner_window_factor: float
     corner_fit_reach: float
     corner_hook_factor: float
@@ -278,17 +279,22 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
         # the arms' directions from lines fitted beyond the bend (a rounded corner's chords
         # point across it)
         c, ta, tb = _corner_geometry(pix, s, int(i), win, cfg.corner_fit_reach)
-        if one_pen_path(ta, tb, cfg):
-            continue  # a turn inside one stroke (ink past it is the brush's shoulder)
-        if cfg.overhang_min_factor > 0 and turn[i] < cfg.hook_deflection_deg:
-            # an arm whose ink runs on past the corner, beyond the other arm's half width
+        runs: list[float] = []
+        half = 0.5 * w
+        if turn[i] < cfg.hook_deflection_deg:
+            # how far each arm's ink runs on past the corner, beyond the other arm's half width
             near_px = np.abs(s - s[i])
             sel = (near_px >= 0.5 * win) & (near_px <= 2 * win)
             r = e_dt[sel] if e_dt is not None and sel.any() else np.array([0.5 * w + 0.5])
             half = max(0.5, float(np.median(r)) - 0.5)
             runs = [ink_run(ink, c, -t, 4 * w) - half for t in (ta, tb)]
+        crossed = cfg.corner_cross_factor > 0 and len(runs) == 2 and \
+            min(runs) >= cfg.corner_cross_factor * 2 * half
+        if one_pen_path(ta, tb, cfg) and not crossed:
+            continue  # a turn inside one stroke (ink past it is the brush's shoulder)
+        if cfg.overhang_min_factor > 0 and runs:
             k = int(np.argmax(runs))
-            if runs[k] >= cfg.overhang_min_factor * 2 * half:
+            if runs[k] >= cfg.overhang_min_factor * 2 * half or crossed:
                 tip = c - (ta, tb)[k] * max(1.0, runs[k])
                 cuts.append((int(i), "overhang", tip))
                 last = s[i]

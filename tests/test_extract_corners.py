@@ -109,6 +109,25 @@ def test_a_shoulder_at_a_turn_is_no_overhang(width: float) -> None:
     assert len(_junctions(loose)) == 1
 
 
+@pytest.mark.parametrize("width", [4.0, 6.0, 8.0, 10.0])
+def test_strokes_crossing_at_their_ends_are_two_even_where_one_pen_could_turn(
+        width: float) -> None:
+    # the top runs past the right vertical and the vertical starts above the top: ink runs
+    # on past the corner along both arms, which no turn of one stroke makes (a 横折 has at
+    # most one shoulder): two strokes and a junction, as the truth says
+    o = 0.8 * _drawn_width(width)
+    top, right = np.array([[L, T], [R + o, T]]), np.array([[R, T - o], [R, B]])
+    plan = _plan([top, right], width)
+    assert len(plan.strokes) == 2
+    assert strokes_recovered([densify(top), densify(right)], [s.points for s in plan.strokes],
+                             width).all()
+    j = _junctions(plan)
+    assert len(j) == 1 and np.linalg.norm(j[0] - (R, T)) < 1.5 * width
+    assert len(true_junctions([densify(top), densify(right)], width)) == 1
+    # read as a turn, the corner is walked round: one stroke
+    assert len(_plan([top, right], width, ExtractConfig(corner_cross_factor=0.0)).strokes) == 1
+
+
 def test_a_tick_on_a_curve_is_still_pruned() -> None:
     # an arc with a short tick sticking out of it (one line width): no junction, one stroke
     w = 8.0

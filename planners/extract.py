@@ -134,10 +134,11 @@ class ExtractConfig:
     tail_stub_deg: float = field(default=135.0, metadata={"range": (0.0, 180.0)})
     """A junction arm shorter than tail_stub_factor × the line width that runs out to a free
     end and is left unpaired by Eqn 3.5 is the tail of a stroke that ends there (the pen's
-    exit curl along the stroke it meets), not a stroke of its own: it is joined to the
-    unpaired end it deflects least from, below tail_stub_deg, where a pen of the order rules
-    arrives along that end (so a 点 left of a 撇's start stays its own stroke; 0 = off).
-    Chosen on the tune split (lines: 0.862 → 0.878 of strokes whole, nothing else moved)."""
+    exit curl along the stroke it meets) or the kink it starts with, not a stroke of its own:
+    it is joined to the unpaired end it deflects least from, below tail_stub_deg, where one
+    pen path of the order rules runs along both (so a 点 beside a 撇's start stays its own
+    stroke; 0 = off). Chosen on the tune split (lines: 0.862 → 0.878 of strokes whole with
+    exit tails, 0.893 → 0.898 with entry kinks too; nothing else moved)."""
     reconnect: bool = True
     """False: skip §3.3–3.5 (strokes = skeleton-graph edges between nodes: the naive
     baseline)."""
@@ -565,11 +566,15 @@ def _centres_from_tangents(chains: _Chains,
         _refine_centre(root, ends, chains.points, tangents, centre, radius)
 
 
-def _pen_turns(t_in: np.ndarray, t_out: np.ndarray) -> bool:
-    """Whether a pen path of the order rules arrives along the arm whose end tangent is
-    ``t_in`` (xy; a chain end's tangent points out of the chain, into the junction): a stroke
-    may run on into a tail there. The tail itself may leave any way (a hook turns left)."""
-    return pen_forward(t_in[::-1])
+def _pen_turns(t_stroke: np.ndarray, t_stub: np.ndarray) -> bool:
+    """Whether one pen path of the order rules runs along the stroke's end (tangent
+    ``t_stroke``) and the stub (``t_stub``; xy, a chain end's tangent points out of the chain,
+    into the junction): arriving along the stroke and on into its exit tail (which may leave
+    any way: a hook turns left), or down the stub into the stroke (an entry kink) and away
+    along the stroke."""
+    exit_tail = pen_forward(t_stroke[::-1])
+    entry_kink = pen_forward(t_stub[::-1]) and pen_forward(-t_stroke[::-1])
+    return exit_tail or entry_kink
 
 
 def _link_tails(usable: list[_End], ang: np.ndarray, chains: _Chains, g: SkeletonGraph,

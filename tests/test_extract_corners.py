@@ -195,6 +195,21 @@ def test_a_stroke_keeps_its_exit_tail_past_the_stroke_it_meets(width: float) -> 
     assert len(off.strokes) == 3  # without the rule the tail is a stroke of its own
 
 
+@pytest.mark.parametrize("width", [5.0, 7.0, 9.0])
+def test_a_stroke_keeps_its_entry_kink_at_the_junction_it_starts_from(width: float) -> None:
+    # 斤's vertical: its median starts with a short kink in from the upper left, at the
+    # junction where a 撇 from the upper right ends; the pen comes down the kink and on down
+    # the vertical, so the kink is the vertical's own start, not a third stroke
+    vert = np.array([[120.0 - 2.0 * width, 70.0 - 1.6 * width], [120.0, 70.0], [120.0, 220.0]])
+    d = np.array([-70.0, 30.0]) / np.hypot(70.0, 30.0)
+    pie = np.array([[200.0, 35.0], np.array([120.0, 70.0]) + d * 0.8 * width])
+    plan = _plan([vert, pie], width)
+    assert len(plan.strokes) == 2
+    assert strokes_recovered([densify(vert), densify(pie)], [s.points for s in plan.strokes],
+                             width).all()
+    assert len(_plan([vert, pie], width, ExtractConfig(tail_stub_factor=0.0)).strokes) == 3
+
+
 @pytest.mark.parametrize("width", [6.0, 8.0, 10.0])
 def test_a_short_stroke_leaving_a_junction_is_no_tail(width: float) -> None:
     # 禾's top: a 撇 and a short 点 both leave the stem's junction downwards, both unpaired,

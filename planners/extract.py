@@ -110,6 +110,13 @@ class ExtractConfig:
     side is upright; a 撇 slanting into a 撇折, ム's bottom left, is not). 15° chosen on the
     tune split (0.932 → 0.939 of strokes whole pooled, lines 0.878 → 0.893; 45° is the old
     "more down than sideways"; below 12° wobbly KanjiVG verticals stop counting)."""
+    junction_split_factor: float = field(default=1.5, metadata={"range": (0.0, 20.0)})
+    """A junction region whose branch points fall in groups further apart than this many line
+    widths is reported as one junction per group (木's crossing and the 撇 and 捺 leaving the
+    stem just below it), each stroke end at the group it heads for; reconnection still pairs
+    the ends across the whole region (0 = one junction per region). 1.5 (the distance the
+    ground truth merges junctions within) chosen on the tune split: junction recall 0.943 →
+    0.956, precision 0.968 → 0.969, strokes unchanged."""
     mic_scale: float = field(default=1.2, metadata={"range": (0.5, 4.0)})
     """Erase skeleton inside discs of mic_scale × MIC radius at each branch pixel (§3.3)."""
     tangent_window_factor: float = field(default=3.5, metadata={"range": (0.5, 20.0)})
@@ -705,19 +712,21 @@ def _assemble_walks(chains: _Chains, link: _Link, g: SkeletonGraph) -> list[_Wal
 def _walk_stroke(sid: int, w: _Walk, chains: _Chains,
                  tangents: dict[tuple[int, int], np.ndarray | None],
                  centre: dict[int, np.ndarray], dt: np.ndarray, width_all: float,
-                 cfg: ExtractConfig) -> tuple[Stroke, int | None, int | None]:
+                 cfg: ExtractConfig, end_key: dict[tuple[int, int], int] | None = None,
+                 ) -> tuple[Stroke, int | None, int | None]:
     """Stroke ``sid`` along a walk, and the junction roots at its start and end (or None).
 
     An end left unpaired at a junction is extended to the centre; the points are smoothed; the
     width is the stroke's own, from the distance transform along it.
     """
+    end_key = end_key or {}
     pts = w.points
     closed = w.closed
     bare = closed or w.dot
     t_start = None if bare else tangents.get(w.first)
     t_end = None if bare else tangents.get(w.last)
-    start_root = None if bare else chains.roots[w.first[0]][w.first[1]]
-    end_root = None if bare else chains.roots[w.last[0]][w.last[1]]
+    start_root = None if bare else end_key.get(w.first, chains.roots[w.first[0]][w.first[1]])
+    end_root = None if bare else end_key.get(w.last, chains.roots[w.last[0]][w.last[1]])
     if cfg.join_unpaired_to_centre and not closed:
         if start_root is not None and np.linalg.norm(pts[0] - centre[start_root]) > 0.5:
             pts = np.vstack([_segment(pts[0], centre[start_root])[::-1], pts])
@@ -763,13 +772,89 @@ def _add_free_ends(strokes: list[Stroke], junctions: list[Junction], dt: np.ndar
             nid += 1
 
 
+def _split_regions(g: SkeletonGraph, root_of: dict[int, int], chains: _Chains,
+                   tangents: dict[tuple[int, int], np.ndarray | None],
+                   centre: dict[int, np.ndarray], radius: dict[int, float], dt: np.ndarray,
+                   width: float, cfg: ExtractConfig) -> tuple[dict[tuple[int, int], int],
+                                                               dict[int, int]]:
+    """Junction regions whose branch points form groups further apart than
+    ``junction_split_factor`` line widths become one junction per group: new keys in
+    ``centre`` / ``radius`` (the group nearest the region's centre keeps it), each chain end
+    at the one it heads for (``_aimed_at``). Returns each chain end's junction key where it is
+    not its region's root, and each split root's main key (for the strokes that pass
+    through)."""
+    end_key: dict[tuple[int, int], int] = {}
+    main: dict[int, int] = {}
+    if cfg.junction_split_factor <= 0:
+        return end_key, main
+    members: dict[int, list[int]] = {}
+    for nid, root in root_of.items():
+        members.setdefault(root, []).append(nid)
+    gap = cfg.junction_split_factor * width
+    next_key = len(g.nodes)
+    for root, nids in members.items():
+        if len(nids) < 2 or root not in centre:
+            continue
+        xy = np.array([g.nodes[n].pixels.mean(axis=0)[::-1] for n in nids])
+        group = list(range(len(nids)))  # single linkage: merge groups closer than the gap
+        d = np.linalg.norm(xy[:, None] - xy[None], axis=2)
+        for a in range(len(nids)):
+            for b in range(a + 1, len(nids)):
+                if d[a, b] < gap and group[a] != group[b]:
+                    old_g, new_g = group[b], group[a]
+                    group = [new_g if x == old_g else x for x in group]
+        labels = sorted(set(group))
+        if len(labels) < 2:
+            continue
+        c0, r0 = centre.pop(root), radius.pop(root)
+        pos = [xy[[i for i, x in enumerate(group) if x == lab]].mean(axis=0) for lab in labels]
+        k_main = int(np.argmin([np.linalg.norm(p - c0) for p in pos]))
+        keys = []
+        for k, (lab, p) in enumerate(zip(labels, pos)):
+            key = next_key
+            next_key += 1
+            keys.append(key)
+            if k == k_main:
+                centre[key], radius[key] = c0, r0
+            else:
+                pix = np.vstack([g.nodes[nids[i]].pixels for i, x in enumerate(group) if x == lab])
+                centre[key] = p
+                radius[key] = float(dt[pix[:, 0], pix[:, 1]].max())
+        main[root] = keys[k_main]
+        for x in chains.ends_at.get(root, []):
+            end_key[(x.edge, x.side)] = keys[_aimed_at(chains.end_xy(x.edge, x.side),
+                                                       tangents.get((x.edge, x.side)),
+                                                       [centre[kk] for kk in keys], width)]
+    return end_key, main
+
+
+def _aimed_at(q: np.ndarray, t: np.ndarray | None, cands: list[np.ndarray],
+              width: float) -> int:
+    """The candidate junction a chain end at ``q`` heads for: nearest to the line on along its
+    tangent ``t`` (into the junction), among those not behind it; the nearest without one."""
+    if t is None:
+        return int(np.argmin([np.linalg.norm(q - c) for c in cands]))
+    score = []
+    for c in cands:
+        v = c - q
+        along = float(v @ t)
+        score.append(np.inf if along < -0.5 * width else float(np.linalg.norm(v - along * t)))
+    if not np.isfinite(min(score)):
+        return int(np.argmin([np.linalg.norm(q - c) for c in cands]))
+    return int(np.argmin(score))
+
+
 def _strokes_and_nodes(walks: list[_Walk], chains: _Chains,
                        tangents: dict[tuple[int, int], np.ndarray | None],
                        centre: dict[int, np.ndarray], radius: dict[int, float],
                        dt: np.ndarray, width_all: float, cfg: ExtractConfig,
+                       end_key: dict[tuple[int, int], int] | None = None,
+                       main: dict[int, int] | None = None,
                        ) -> tuple[list[Stroke], list[Junction], dict[int, list[int]]]:
     """Strokes numbered by the position of their first point, the junction and free-end nodes
-    listing the stroke ends there, and per junction id the strokes passing through it."""
+    listing the stroke ends there, and per junction id the strokes passing through it.
+    ``end_key`` / ``main``: the junctions of split regions (``_split_regions``)."""
+    main = main or {}
     junctions, jid_of_root = _junctions(centre, radius)
     strokes: list[Stroke] = []
     through_map: dict[int, list[int]] = {}
@@ -777,9 +862,9 @@ def _strokes_and_nodes(walks: list[_Walk], chains: _Chains,
     for sid, i in enumerate(order):
         w = walks[i]
         st, start_root, end_root = _walk_stroke(sid, w, chains, tangents, centre, dt, width_all,
-                                                cfg)
+                                                cfg, end_key)
         for root in w.through:
-            through_map.setdefault(jid_of_root[root], []).append(sid)
+            through_map.setdefault(jid_of_root[main.get(root, root)], []).append(sid)
         if not w.closed:
             for which, root in (("start", start_root), ("end", end_root)):
                 if root is not None:
@@ -818,8 +903,10 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
         _centres_from_tangents(chains, tangents, centre, radius)
     link = _link_ends(chains, tangents, g, cfg, width_all)
     walks = _assemble_walks(chains, link, g)
+    end_key, main = _split_regions(g, root_of, chains, tangents, centre, radius, dt, width_all,
+                                   cfg)
     strokes, junctions, through_map = _strokes_and_nodes(walks, chains, tangents, centre, radius,
-                                                         dt, width_all, cfg)
+                                                         dt, width_all, cfg, end_key, main)
     return DrawingPlan(
         image_shape=drawing.shape, px_per_mm=drawing.px_per_mm, strokes=strokes,
         junctions=junctions, source=drawing.source,

@@ -222,3 +222,26 @@ def test_a_short_stroke_leaving_a_junction_is_no_tail(width: float) -> None:
     assert len(plan.strokes) == 3
     assert strokes_recovered([densify(s) for s in (stem, pie, dian)],
                              [s.points for s in plan.strokes], width).all()
+
+
+@pytest.mark.parametrize("char", ["林", "米"])
+def test_junctions_of_one_region_further_apart_than_the_truth_merges_are_reported_apart(
+        char: str) -> None:
+    # the crossing of 木 and the 撇 and 捺 leaving the stem below it: on these renderings
+    # (blur, wobble, run-on ends) their MIC discs chain into one region, while the branch
+    # points lie further apart than 1.5 line widths, the distance the truth merges within
+    from planners.extract_corpus import split_corpus
+    from planners.ground_truth import junction_recall
+
+    sd = split_corpus("tune", chars=char)[0]
+    found = {}
+    for name, cfg in (("split", ExtractConfig()), ("one", ExtractConfig(junction_split_factor=0))):
+        plan = extract_plan(sd.drawing(), cfg)
+        found[name] = (_junctions(plan), [s.points for s in plan.strokes])
+    rec, prec = junction_recall(sd.junctions, found["split"][0], sd.width)
+    assert rec == 1.0 and prec == 1.0
+    assert junction_recall(sd.junctions, found["one"][0], sd.width)[0] < 1.0
+    # the strokes are the same whole ones either way: only the nodes are split
+    w = sd.stroke_widths
+    assert (strokes_recovered(sd.strokes, found["split"][1], w)
+            == strokes_recovered(sd.strokes, found["one"][1], w)).all()

@@ -138,9 +138,14 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         for k, r in enumerate(strokes):
-            how = (f"objective {r.history[0]:.0f} → {r.history[-1]:.0f}" if r.source == "ga"
-                   else f"skeleton walk (GA from scratch reached IoU {r.other_iou:.3f})"
-                   if cfg.scratch_ga else f"skeleton walk (the walk alone: IoU {r.other_iou:.3f})")
+            if r.source == "ga":
+                how = f"objective {r.history[0]:.0f} → {r.history[-1]:.0f}"
+            elif cfg.scratch_ga:
+                how = f"skeleton walk (GA from scratch reached IoU {r.other_iou:.3f})"
+            elif r.source == "walk_ga":
+                how = f"the GA from the skeleton walk (the walk alone: IoU {r.other_iou:.3f})"
+            else:
+                how = "skeleton walk (its GA found nothing better)"
             print(f"stroke {k}: IoU {r.iou:.3f} ({r.source}), {r.seconds:.2f} s, {how}, "
                   f"depth {r.z_mm.min():.2f}..{r.z_mm.max():.2f} mm")
         print(f"{len(strokes)} stroke(s), IoU {total_iou:.3f}, {seconds:.2f} s"

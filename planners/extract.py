@@ -19,7 +19,7 @@ from scipy import ndimage
 from skimage.morphology import skeletonize
 
 from planners.bezier import end_tangent
-from planners.extract_corners import is_overhang, split_two_stroke_corners
+from planners.extract_corners import is_overhang, pen_forward, split_two_stroke_corners
 from planners.reconnect import cross_angle_matrix, mutual_best_pairs
 from planners.skeleton_graph import Edge, SkeletonGraph, build_graph
 from planners.types import Drawing, DrawingPlan, Junction, Stroke
@@ -63,16 +63,34 @@ class ExtractConfig:
     wedge where the two arms' inks merge leaves a branch with a stub to the hook's tip; a
     stub reaching less than hook_stub_factor × the local line width is that tip, and the
     stroke runs out to it and back (0 = off)."""
-    overhang_min_factor: float = field(default=0.6, metadata={"range": (0.0, 10.0)})
+    overhang_min_factor: float = field(default=0.55, metadata={"range": (0.0, 10.0)})
     overhang_deg: float = field(default=40.0, metadata={"range": (0.0, 90.0)})
-    """An end arm at a three-arm branch that reaches overhang_min_factor line widths and
-    continues one of the other arms within overhang_deg, while those two meet at a corner, is
-    an overhang (a brush closing a box), not a tick: the branch stays a junction and the
-    strokes through it keep their identity (``planners.extract_corners``; 0 = off)."""
+    """An end arm at a three-arm branch whose ink runs overhang_min_factor line widths past
+    the node (its skeleton length plus its tip's radius, less half the width of the stroke it
+    continues) and continues one of the other arms within overhang_deg, while those two meet
+    at a corner, is an overhang (a brush closing a box), not a tick: the branch stays a
+    junction and the strokes through it keep their identity (``planners.extract_corners``;
+    0 = off). Measured on the ink, not the skeleton, which stops short of an end by a width
+    that varies with the rendering; 0.55 chosen on the tune split (junction precision 0.961
+    → 0.968, Kai glyphs 0.897 → 0.929, recall unchanged)."""
+    overhang_turn_factor: float = field(default=0.5, metadata={"range": (0.0, 10.0)})
+    overhang_turn_deg: float = field(default=20.0, metadata={"range": (0.0, 90.0)})
+    overhang_turn_bulge: float = field(default=1.3, metadata={"range": (0.5, 10.0)})
+    """At a corner one pen path could turn (a 横折's), an end arm is still an overhang, not
+    the brush's shoulder, where it reaches overhang_turn_factor line widths, runs on within
+    overhang_turn_deg of straight and its ink is no wider than overhang_turn_bulge × the
+    arms' (a shoulder is a bulge of ink: 1.6–2.4 × on the tune Kai glyphs; 0 = off). Neutral on
+    the tune split; it is what makes a box whose top and bottom both run past its right side
+    four strokes."""
     corner_split_deg: float = field(default=60.0, metadata={"range": (0.0, 180.0)})
     """A chain bending by at least this much where no pen path of the order rules can turn
     (both arms drawn away from the corner, or both towards it) is two written strokes meeting
     at an L and is cut there (180 = off)."""
+    corner_cross_factor: float = field(default=0.45, metadata={"range": (0.0, 10.0)})
+    """A bend one pen path could turn is still two strokes, crossing at their ends, where the
+    ink runs on past the corner along *both* arms by this many line widths (each stroke run a
+    little past the other: a turn has at most one shoulder; 0 = off). 0.45 on the tune split
+    (junction recall 0.9406 → 0.9425; 0.3 costs precision)."""
     corner_window_factor: float = field(default=2.0, metadata={"range": (0.5, 10.0)})
     """The bend is measured between chords this many line widths long (clipped to 4–40 px)."""
     corner_fit_reach: float = field(default=2.0, metadata={"range": (1.0, 10.0)})
@@ -87,6 +105,18 @@ class ExtractConfig:
     """Also cut a bend down a vertical and on to the right along a level line (a box's
     bottom-left corner written as two strokes; off: a 竖折, one stroke). The order rules allow
     both; the geometry of a line drawing cannot tell them apart."""
+    corner_split_down_deg: float = field(default=15.0, metadata={"range": (0.0, 90.0)})
+    """... where the arm coming down lies within this many degrees of straight down (a box's
+    side is upright; a 撇 slanting into a 撇折, ム's bottom left, is not). 15° chosen on the
+    tune split (0.932 → 0.939 of strokes whole pooled, lines 0.878 → 0.893; 45° is the old
+    "more down than sideways"; below 12° wobbly KanjiVG verticals stop counting)."""
+    junction_split_factor: float = field(default=1.5, metadata={"range": (0.0, 20.0)})
+    """A junction region whose branch points fall in groups further apart than this many line
+    widths is reported as one junction per group (木's crossing and the 撇 and 捺 leaving the
+    stem just below it), each stroke end at the group it heads for; reconnection still pairs
+    the ends across the whole region (0 = one junction per region). 1.5 (the distance the
+    ground truth merges junctions within) chosen on the tune split: junction recall 0.943 →
+    0.956, precision 0.968 → 0.969, strokes unchanged."""
     mic_scale: float = field(default=1.2, metadata={"range": (0.5, 4.0)})
     """Erase skeleton inside discs of mic_scale × MIC radius at each branch pixel (§3.3)."""
     tangent_window_factor: float = field(default=3.5, metadata={"range": (0.5, 20.0)})
@@ -107,6 +137,15 @@ class ExtractConfig:
     """Extend a stroke end left unpaired at a junction straight to the junction centre."""
     smooth_window: int = field(default=5, metadata={"range": (1, 51)})
     """Moving-average window (points) that removes the pixel staircase; 1 = raw pixels."""
+    tail_stub_factor: float = field(default=3.0, metadata={"range": (0.0, 20.0)})
+    tail_stub_deg: float = field(default=135.0, metadata={"range": (0.0, 180.0)})
+    """A junction arm shorter than tail_stub_factor × the line width that runs out to a free
+    end and is left unpaired by Eqn 3.5 is the tail of a stroke that ends there (the pen's
+    exit curl along the stroke it meets) or the kink it starts with, not a stroke of its own:
+    it is joined to the unpaired end it deflects least from, below tail_stub_deg, where one
+    pen path of the order rules runs along both (so a 点 beside a 撇's start stays its own
+    stroke; 0 = off). Chosen on the tune split (lines: 0.862 → 0.878 of strokes whole with
+    exit tails, 0.893 → 0.898 with entry kinks too; nothing else moved)."""
     reconnect: bool = True
     """False: skip §3.3–3.5 (strokes = skeleton-graph edges between nodes: the naive
     baseline)."""
@@ -191,7 +230,7 @@ def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig) -> dic
             spurs = [e for e in spurs if (e.length < config.spur_factor * local_w
                      or _ink_reach(e, node.id, b_xy, dt) < config.spur_mic_factor * r_b)
                      and not (len(inc) == 3 and is_overhang(
-                         e, [x for x in inc if x is not e], node.id, local_w, config))]
+                         e, [x for x in inc if x is not e], node.id, local_w, config, dt))]
             spurs.sort(key=lambda e: e.length)
             deg = g.degree(node.id)
             for e in spurs:
@@ -268,7 +307,7 @@ def _prune_corner_stubs(g: SkeletonGraph, dt: np.ndarray,
         if r[k] >= limit * local_w:
             continue
         stub = inc[k]
-        if is_overhang(stub, [a, b], node.id, local_w, config):
+        if is_overhang(stub, [a, b], node.id, local_w, config, dt):
             continue  # a box's corner closed past the other stroke: a junction
         stub.alive = False
         out[node.id] = stub.pixels if stub.u == node.id else stub.pixels[::-1]
@@ -534,8 +573,57 @@ def _centres_from_tangents(chains: _Chains,
         _refine_centre(root, ends, chains.points, tangents, centre, radius)
 
 
+def _pen_turns(t_stroke: np.ndarray, t_stub: np.ndarray) -> bool:
+    """Whether one pen path of the order rules runs along the stroke's end (tangent
+    ``t_stroke``) and the stub (``t_stub``; xy, a chain end's tangent points out of the chain,
+    into the junction): arriving along the stroke and on into its exit tail (which may leave
+    any way: a hook turns left), or down the stub into the stroke (an entry kink) and away
+    along the stroke."""
+    exit_tail = pen_forward(t_stroke[::-1])
+    entry_kink = pen_forward(t_stub[::-1]) and pen_forward(-t_stroke[::-1])
+    return exit_tail or entry_kink
+
+
+def _link_tails(usable: list[_End], ang: np.ndarray, chains: _Chains, g: SkeletonGraph,
+                link: _Link, width: float, cfg: ExtractConfig,
+                tangents: dict[tuple[int, int], np.ndarray | None]) -> None:
+    """Join each short free-end arm left unpaired at a junction (a stroke's exit tail) to the
+    unpaired end it deflects least from (``tail_stub_factor``)."""
+    def free_len(x: _End) -> float:
+        e = g.edges[x.edge]
+        far = e.v if x.side == 0 else e.u
+        if chains.roots[x.edge][1 - x.side] is not None or g.nodes[far].kind != "end":
+            return np.inf
+        p = chains.points[x.edge]
+        return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+
+    open_ = [i for i, x in enumerate(usable) if (x.edge, x.side) not in link]
+    if len(open_) < 2:
+        return
+    lens = {i: free_len(usable[i]) for i in open_}
+    stubs = sorted((i for i in open_ if lens[i] < cfg.tail_stub_factor * width),
+                   key=lambda i: lens[i])
+    for i in stubs:
+        a = usable[i]
+        if (a.edge, a.side) in link:
+            continue
+        cand = [j for j in open_ if j != i and j not in stubs
+                and (usable[j].edge, usable[j].side) not in link
+                and usable[j].edge != a.edge]
+        if not cand:
+            continue
+        j = min(cand, key=lambda k: ang[i, k])
+        if ang[i, j] >= cfg.tail_stub_deg:
+            continue
+        b = usable[j]
+        if not _pen_turns(tangents[(b.edge, b.side)], tangents[(a.edge, a.side)]):
+            continue  # no pen path arrives along the stroke and leaves along the stub
+        link[(a.edge, a.side)] = (b.edge, b.side)
+        link[(b.edge, b.side)] = (a.edge, a.side)
+
+
 def _link_ends(chains: _Chains, tangents: dict[tuple[int, int], np.ndarray | None],
-               g: SkeletonGraph, cfg: ExtractConfig) -> _Link:
+               g: SkeletonGraph, cfg: ExtractConfig, width_all: float = 1.0) -> _Link:
     """Reconnection across each junction (Eqn 3.3–3.5), and closed loops linked to themselves."""
     link: _Link = {}
     for ends in chains.ends_at.values():
@@ -548,6 +636,8 @@ def _link_ends(chains: _Chains, tangents: dict[tuple[int, int], np.ndarray | Non
             a, b = usable[i], usable[j]
             link[(a.edge, a.side)] = (b.edge, b.side)
             link[(b.edge, b.side)] = (a.edge, a.side)
+        if cfg.tail_stub_factor > 0:
+            _link_tails(usable, ang, chains, g, link, width_all, cfg, tangents)
 
     # a chain that starts and ends on the same non-junction node is a closed loop
     for eid, (ru, rv) in chains.roots.items():
@@ -622,19 +712,21 @@ def _assemble_walks(chains: _Chains, link: _Link, g: SkeletonGraph) -> list[_Wal
 def _walk_stroke(sid: int, w: _Walk, chains: _Chains,
                  tangents: dict[tuple[int, int], np.ndarray | None],
                  centre: dict[int, np.ndarray], dt: np.ndarray, width_all: float,
-                 cfg: ExtractConfig) -> tuple[Stroke, int | None, int | None]:
+                 cfg: ExtractConfig, end_key: dict[tuple[int, int], int] | None = None,
+                 ) -> tuple[Stroke, int | None, int | None]:
     """Stroke ``sid`` along a walk, and the junction roots at its start and end (or None).
 
     An end left unpaired at a junction is extended to the centre; the points are smoothed; the
     width is the stroke's own, from the distance transform along it.
     """
+    end_key = end_key or {}
     pts = w.points
     closed = w.closed
     bare = closed or w.dot
     t_start = None if bare else tangents.get(w.first)
     t_end = None if bare else tangents.get(w.last)
-    start_root = None if bare else chains.roots[w.first[0]][w.first[1]]
-    end_root = None if bare else chains.roots[w.last[0]][w.last[1]]
+    start_root = None if bare else end_key.get(w.first, chains.roots[w.first[0]][w.first[1]])
+    end_root = None if bare else end_key.get(w.last, chains.roots[w.last[0]][w.last[1]])
     if cfg.join_unpaired_to_centre and not closed:
         if start_root is not None and np.linalg.norm(pts[0] - centre[start_root]) > 0.5:
             pts = np.vstack([_segment(pts[0], centre[start_root])[::-1], pts])
@@ -680,13 +772,89 @@ def _add_free_ends(strokes: list[Stroke], junctions: list[Junction], dt: np.ndar
             nid += 1
 
 
+def _split_regions(g: SkeletonGraph, root_of: dict[int, int], chains: _Chains,
+                   tangents: dict[tuple[int, int], np.ndarray | None],
+                   centre: dict[int, np.ndarray], radius: dict[int, float], dt: np.ndarray,
+                   width: float, cfg: ExtractConfig) -> tuple[dict[tuple[int, int], int],
+                                                               dict[int, int]]:
+    """Junction regions whose branch points form groups further apart than
+    ``junction_split_factor`` line widths become one junction per group: new keys in
+    ``centre`` / ``radius`` (the group nearest the region's centre keeps it), each chain end
+    at the one it heads for (``_aimed_at``). Returns each chain end's junction key where it is
+    not its region's root, and each split root's main key (for the strokes that pass
+    through)."""
+    end_key: dict[tuple[int, int], int] = {}
+    main: dict[int, int] = {}
+    if cfg.junction_split_factor <= 0:
+        return end_key, main
+    members: dict[int, list[int]] = {}
+    for nid, root in root_of.items():
+        members.setdefault(root, []).append(nid)
+    gap = cfg.junction_split_factor * width
+    next_key = len(g.nodes)
+    for root, nids in members.items():
+        if len(nids) < 2 or root not in centre:
+            continue
+        xy = np.array([g.nodes[n].pixels.mean(axis=0)[::-1] for n in nids])
+        group = list(range(len(nids)))  # single linkage: merge groups closer than the gap
+        d = np.linalg.norm(xy[:, None] - xy[None], axis=2)
+        for a in range(len(nids)):
+            for b in range(a + 1, len(nids)):
+                if d[a, b] < gap and group[a] != group[b]:
+                    old_g, new_g = group[b], group[a]
+                    group = [new_g if x == old_g else x for x in group]
+        labels = sorted(set(group))
+        if len(labels) < 2:
+            continue
+        c0, r0 = centre.pop(root), radius.pop(root)
+        pos = [xy[[i for i, x in enumerate(group) if x == lab]].mean(axis=0) for lab in labels]
+        k_main = int(np.argmin([np.linalg.norm(p - c0) for p in pos]))
+        keys = []
+        for k, (lab, p) in enumerate(zip(labels, pos)):
+            key = next_key
+            next_key += 1
+            keys.append(key)
+            if k == k_main:
+                centre[key], radius[key] = c0, r0
+            else:
+                pix = np.vstack([g.nodes[nids[i]].pixels for i, x in enumerate(group) if x == lab])
+                centre[key] = p
+                radius[key] = float(dt[pix[:, 0], pix[:, 1]].max())
+        main[root] = keys[k_main]
+        for x in chains.ends_at.get(root, []):
+            end_key[(x.edge, x.side)] = keys[_aimed_at(chains.end_xy(x.edge, x.side),
+                                                       tangents.get((x.edge, x.side)),
+                                                       [centre[kk] for kk in keys], width)]
+    return end_key, main
+
+
+def _aimed_at(q: np.ndarray, t: np.ndarray | None, cands: list[np.ndarray],
+              width: float) -> int:
+    """The candidate junction a chain end at ``q`` heads for: nearest to the line on along its
+    tangent ``t`` (into the junction), among those not behind it; the nearest without one."""
+    if t is None:
+        return int(np.argmin([np.linalg.norm(q - c) for c in cands]))
+    score = []
+    for c in cands:
+        v = c - q
+        along = float(v @ t)
+        score.append(np.inf if along < -0.5 * width else float(np.linalg.norm(v - along * t)))
+    if not np.isfinite(min(score)):
+        return int(np.argmin([np.linalg.norm(q - c) for c in cands]))
+    return int(np.argmin(score))
+
+
 def _strokes_and_nodes(walks: list[_Walk], chains: _Chains,
                        tangents: dict[tuple[int, int], np.ndarray | None],
                        centre: dict[int, np.ndarray], radius: dict[int, float],
                        dt: np.ndarray, width_all: float, cfg: ExtractConfig,
+                       end_key: dict[tuple[int, int], int] | None = None,
+                       main: dict[int, int] | None = None,
                        ) -> tuple[list[Stroke], list[Junction], dict[int, list[int]]]:
     """Strokes numbered by the position of their first point, the junction and free-end nodes
-    listing the stroke ends there, and per junction id the strokes passing through it."""
+    listing the stroke ends there, and per junction id the strokes passing through it.
+    ``end_key`` / ``main``: the junctions of split regions (``_split_regions``)."""
+    main = main or {}
     junctions, jid_of_root = _junctions(centre, radius)
     strokes: list[Stroke] = []
     through_map: dict[int, list[int]] = {}
@@ -694,9 +862,9 @@ def _strokes_and_nodes(walks: list[_Walk], chains: _Chains,
     for sid, i in enumerate(order):
         w = walks[i]
         st, start_root, end_root = _walk_stroke(sid, w, chains, tangents, centre, dt, width_all,
-                                                cfg)
+                                                cfg, end_key)
         for root in w.through:
-            through_map.setdefault(jid_of_root[root], []).append(sid)
+            through_map.setdefault(jid_of_root[main.get(root, root)], []).append(sid)
         if not w.closed:
             for which, root in (("start", start_root), ("end", end_root)):
                 if root is not None:
@@ -733,10 +901,12 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
     tangents = _end_tangents(chains, centre, width_all, cfg)
     if cfg.centre_from_tangents:
         _centres_from_tangents(chains, tangents, centre, radius)
-    link = _link_ends(chains, tangents, g, cfg)
+    link = _link_ends(chains, tangents, g, cfg, width_all)
     walks = _assemble_walks(chains, link, g)
+    end_key, main = _split_regions(g, root_of, chains, tangents, centre, radius, dt, width_all,
+                                   cfg)
     strokes, junctions, through_map = _strokes_and_nodes(walks, chains, tangents, centre, radius,
-                                                         dt, width_all, cfg)
+                                                         dt, width_all, cfg, end_key, main)
     return DrawingPlan(
         image_shape=drawing.shape, px_per_mm=drawing.px_per_mm, strokes=strokes,
         junctions=junctions, source=drawing.source,

@@ -79,12 +79,14 @@ def test_run_exits_non_zero_with_the_reason_when_the_episode_aborts(tmp_path: Pa
         assert emu.motion_lines() == []
 
 
+@pytest.mark.parametrize("policy", ["ilc", "agents/learned/models/residual_ilc.json"])
 def test_ilc_on_the_faithful_task_runs_on_the_emulator_and_its_corrections_reach_the_gcode(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], policy: str) -> None:
     """``robodraw run tiger --backend hardware --policy ilc --env-id robodraw/DrawFaithful-v0
     --max-iterations 3`` with the example profile (port, camera and wire-log folder changed):
     the camera shows the tiger drawn 4 px off and thin, so ILC moves every stroke's path and
-    presses deeper — and the 3rd execution's program carries both."""
+    presses deeper — and the 3rd execution's program carries both. The same for the shipped
+    learned residual on ILC."""
     import re
 
     import gymnasium as gym
@@ -115,7 +117,8 @@ def test_ilc_on_the_faithful_task_runs_on_the_emulator_and_its_corrections_reach
         for k in range(3):  # one photo per execution: the camera sees the same sheet
             cv2.imwrite(str(frames / f"f{k:03d}.png"), render_sheet(layout, ink=ink))
         code = main(["run", "tiger", "--backend", "hardware", "--hardware-profile", str(prof),
-                     "--policy", "ilc", "--env-id", "robodraw/DrawFaithful-v0",
+                     "--policy", str(Path(__file__).resolve().parents[1] / policy)
+                     if policy.endswith(".json") else policy, "--env-id", "robodraw/DrawFaithful-v0",
                      "--max-iterations", "3", "--out", str(tmp_path / "run")])
         err = capsys.readouterr().err
         assert code == 0, err

@@ -689,7 +689,7 @@ TABLES: dict[str, Callable[[Records], list[str]]] = {
     "unseen": unseen_table,
     "tuft_fit": tuft_fit_table,
     "twin": twin_table,
-    # "algos": algos_table,  (added with its record)
+    "algos": algos_table,
 }
 
 

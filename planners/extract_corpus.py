@@ -2,11 +2,15 @@
 
 - ``tune``: the 80 characters of :data:`CORPUS` (KanjiVG), each rendered with varied line width
   (3–12 px), ends that overshoot or stop short of the stroke they meet, wobble and blur
-  (:func:`planners.ground_truth.varied_kanji_drawing`, seed 1). Settings are chosen here only.
+  (:func:`planners.ground_truth.varied_kanji_drawing`, seed 1); with hanzi-writer-data, 100
+  Kai glyphs (:data:`KAI_TUNE_CHARS`) and 280 line drawings along the dataset's medians
+  (:data:`LINE_TUNE_CHARS`, :func:`hanzi_line_drawing`), common characters in no report list.
+  Settings are chosen here only.
 - ``report``: 87 other KanjiVG characters (:data:`REPORT_CHARS`), rendered the same way with
   another seed, plus, when ``hanzi-writer-data`` is present, Kai glyphs of further characters
-  (:data:`KAI_CHARS`): a different source, filled brush outlines skeletonised by the extractor,
-  with the dataset's stroke medians as ground truth. The figures quoted are these.
+  (:data:`KAI_REPORT_CHARS`): filled brush outlines skeletonised by the extractor, with the
+  dataset's stroke medians as ground truth, and line drawings of others
+  (:data:`LINE_REPORT_CHARS`). The figures quoted are these.
 
 :func:`evaluate` scores an extractor against the ground truth: the fraction of true strokes
 recovered whole by one extracted stroke, junction recall/precision and the median time,
@@ -42,11 +46,29 @@ REPORT_CHARS = (
     "思意愛感想兄光元先洗選達通週遠近返追建延庭店席度広底座京都府県市町村区北南春夏秋弓引弱強"
 )
 SPLIT_SEEDS = {"tune": 1, "report": 2}
-# Kai glyphs (hanzi-writer-data, from the Arphic PL KaitiM fonts), none in the sets above
-KAI_TUNE_CHARS = "永之也而不以其为我他你们这那有在是的和与及或又再但如果因所可能会把"
+# Kai glyphs (hanzi-writer-data, from the Arphic PL KaitiM fonts), none in the sets above. The
+# tune ones: the first 33 were the whole Kai tune set until the tune split was enlarged; the
+# rest are common characters (taken in order of use) in no report list and not held out
+KAI_TUNE_CHARS = (
+    "永之也而不以其为我他你们这那有在是的和与及或又再但如果因所可能会把"
+    "人大上地得生去家小天日发作看十本面三动民现将法实美声工儿正女机几最打位第相政口教听气关加却军入五"
+    "万体处场书笑华立命活神件表车路提更合做"
+)
 KAI_REPORT_CHARS = "被让给从到对于自己很还就只常已经没无非每各些点头身心知说问题时间年星期今明昨早晚前后里东高低长短少好坏新旧快慢"
-# Line drawings of hanzi-writer-data's stroke medians with each stroke's own brush width (report
-# only: a dataset, a rendering and widths unlike the tune split's): boxes, hooks, L and T joints
+# Line drawings on the tune side: the first Kai tune characters (the old tune line set), then
+# 247 common characters (every other one, in order of use, of those in no report list and not
+# held out): boxes, hooks, L and T joints as often as writing has them
+LINE_TUNE_CHARS = KAI_TUNE_CHARS[:33] + (
+    "一中来个出下着过她么然起成当文行见公老两样分进此二种全话部定力等业什便走门次海使平世信并化代产山"
+    "太眼别总师比目报马张难数安原应死金反放系利王界制任清台记共战接许特望毛请爱算义怎术六指青连资跟花"
+    "院联权该红决保办武候必父完深求转甚技程江英派式息呢极黄收钱倒持设双越商片研找孩广议委际单导失网似"
+    "专若读飞究造视喜虽集宝拉随尽讲杀怕调曾团终切克哪冷假胜举病参楼养答标助送跑画富雷课胃苗猫负贫贯贸"
+    "赏赛顺颂颜肚肠朋背脚朝闯闷阔尾屏屈弹爬蚂蚊蜜旦旬昆易映晨景暑晃晕省盼眠睛督盲湘味嘴吉含召叶吹咖啊"
+    "吵咬嘛喂嘻圈畏"
+)
+# Line drawings of hanzi-writer-data's stroke medians with each stroke's own brush width on the
+# report side (a dataset, a rendering and widths unlike the KanjiVG tune drawings'): boxes,
+# hooks, L and T joints
 LINE_REPORT_CHARS = (
     "品器闻闭开固困圆围园四酉白百首直真具鼎曲典由甲申电黑量重童章竟音昌晶唱哥司句勺包河何叫"
     "吧吗吃喝员贵贝页顶项须预领君群郡局居届层尺尼巴色邑吕宫官管馆营串患忠虫蛇强弗沸费拂佛兑"
@@ -234,8 +256,10 @@ def line_corpus(split: str = "report", size: int = 580,
                 chars: str | None = None) -> list[SyntheticDrawing]:
     """The hanzi-writer-data line drawings of a split, ``[]`` without the data.
 
-    ``report``: :data:`LINE_REPORT_CHARS`, characters in no tune set. ``tune``: the Kai tune
-    characters drawn this way (another seed), which the corner rules were looked at on.
+    ``report``: :data:`LINE_REPORT_CHARS`, characters in no tune set. ``tune``:
+    :data:`LINE_TUNE_CHARS` (another seed), characters in no report list, on which the corner
+    rules were chosen. Each character draws from its own generator (seed, code point), so the
+    first 33 tune characters render as they did before the tune set was enlarged.
     """
     from planners.stroke_bench import hanzi_data_dir
 
@@ -243,7 +267,7 @@ def line_corpus(split: str = "report", size: int = 580,
         raise ValueError(f"split: expected one of {sorted(SPLIT_SEEDS)}, got {split!r}")
     if hanzi_data_dir() is None:
         return []
-    default = LINE_REPORT_CHARS if split == "report" else KAI_TUNE_CHARS
+    default = LINE_REPORT_CHARS if split == "report" else LINE_TUNE_CHARS
     chars = check_unreserved(chars if chars is not None else default, "line corpus")
     seed = 3 if split == "report" else 4
     return [hanzi_line_drawing(c, np.random.default_rng([seed, ord(c)]), size)

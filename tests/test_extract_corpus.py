@@ -9,6 +9,8 @@ import pytest
 from planners.extract_corpus import (
     KAI_REPORT_CHARS,
     KAI_TUNE_CHARS,
+    LINE_REPORT_CHARS,
+    LINE_TUNE_CHARS,
     REPORT_CHARS,
     TUNE_CHARS,
     kai_corpus,
@@ -31,10 +33,23 @@ def _kanjivg() -> None:
 
 
 def test_the_splits_share_no_character() -> None:
-    tune = set(TUNE_CHARS) | set(KAI_TUNE_CHARS)
-    report = set(REPORT_CHARS) | set(KAI_REPORT_CHARS)
+    tune = set(TUNE_CHARS) | set(KAI_TUNE_CHARS) | set(LINE_TUNE_CHARS)
+    report = set(REPORT_CHARS) | set(KAI_REPORT_CHARS) | set(LINE_REPORT_CHARS)
     assert not tune & report
     assert len(set(REPORT_CHARS)) >= 80 and len(set(KAI_REPORT_CHARS)) >= 50
+
+
+def test_the_tune_line_drawings_outnumber_the_report_ones_and_the_report_lists_are_fixed() -> None:
+    import hashlib
+
+    # choices on the line drawings are made on several times the report's count of them
+    assert len(set(LINE_TUNE_CHARS)) >= 3 * len(set(LINE_REPORT_CHARS))
+    assert len(set(KAI_TUNE_CHARS)) >= len(set(KAI_REPORT_CHARS))
+    # the old tune characters lead the enlarged lists (their renderings are unchanged)
+    assert LINE_TUNE_CHARS.startswith(KAI_TUNE_CHARS[:33])
+    # enlarging the tune side left the report split's characters as they were
+    lists = REPORT_CHARS + "|" + KAI_REPORT_CHARS + "|" + LINE_REPORT_CHARS
+    assert hashlib.sha256(lists.encode()).hexdigest()[:16] == "392cad7ad7aa8b1e"
 
 
 def test_varied_renderings_cover_the_stated_ranges_and_are_reproducible() -> None:
@@ -74,15 +89,16 @@ def test_kai_corpus_is_empty_without_the_data(monkeypatch: pytest.MonkeyPatch, t
 
 def test_the_line_drawings_are_their_own_report_characters_and_none_is_held_out() -> None:
     from planners import bench, stroke_bench
-    from planners.extract_corpus import LINE_REPORT_CHARS
     from planners.reserved import check_unreserved, is_reserved
 
     every = (TUNE_CHARS + REPORT_CHARS + KAI_TUNE_CHARS + KAI_REPORT_CHARS + LINE_REPORT_CHARS
-             + stroke_bench.BENCH_CHARS + stroke_bench.REPORT_CHARS + bench.ORDER_TUNE_CHARS
+             + LINE_TUNE_CHARS + stroke_bench.BENCH_CHARS + stroke_bench.REPORT_CHARS + bench.ORDER_TUNE_CHARS
              + bench.ORDER_REPORT_CHARS)
     assert not any(is_reserved(c) for c in every)
-    tune = set(TUNE_CHARS) | set(KAI_TUNE_CHARS)
+    tune = set(TUNE_CHARS) | set(KAI_TUNE_CHARS) | set(LINE_TUNE_CHARS)
     assert not set(LINE_REPORT_CHARS) & (tune | set(REPORT_CHARS) | set(KAI_REPORT_CHARS))
+    # nor is any report character of the other suites a tune line drawing
+    assert not set(LINE_TUNE_CHARS) & set(stroke_bench.REPORT_CHARS + bench.ORDER_REPORT_CHARS)
     assert len(set(LINE_REPORT_CHARS)) >= 80
     # a held-out character (known here only by its digest) is refused by every corpus
     held = next(chr(c) for c in range(0x4E00, 0xA000) if is_reserved(chr(c)))

@@ -33,6 +33,9 @@ extract:
   corner_hook_ratio: 0.7       # ... as is a short arm flicked up (< this × the other arm)
   corner_split_down_right: true  # a box's bottom-left corner (down, then level right): two strokes
   corner_split_down_deg: 15.0  # ... when the arm comes down within this of vertical (a 撇折 is one stroke)
+  corner_split_down_in_deg: 30.0  # ... or leans in (down to the right) within this, as a box's left side does
+  corner_split_level_deg: 38.0  # ... and the arm leaving right lies within this of level (a steeper 提 is a 竖提)
+  corner_split_closed: true  # ... and both arms lead on to a corner or a junction (a box closes; 凵's 竖折 is one stroke)
   junction_split_factor: 1.5  # a junction region whose branch points group further apart than this × width: one junction per group
   mic_scale: 1.2         # erase skeleton inside mic_scale × MIC radius at junctions
   tangent_window_factor: 3.5   # Bezier tangent window: 3.5 line widths, clipped to [20, 40] px

@@ -110,6 +110,22 @@ class ExtractConfig:
     side is upright; a 撇 slanting into a 撇折, ム's bottom left, is not). 15° chosen on the
     tune split (0.932 → 0.939 of strokes whole pooled, lines 0.878 → 0.893; 45° is the old
     "more down than sideways"; below 12° wobbly KanjiVG verticals stop counting)."""
+    corner_split_down_in_deg: float = field(default=30.0, metadata={"range": (0.0, 90.0)})
+    """... or within this many degrees where it slants down to the right, towards the level
+    arm (a box's left side leaning in at its foot, as a hanzi-writer 口's does; a 撇 slants
+    the other way). 30° chosen on the enlarged tune split (with the two below: 0.893 → 0.896
+    whole pooled; 30–40° alike)."""
+    corner_split_level_deg: float = field(default=38.0, metadata={"range": (0.0, 45.0)})
+    """... and where the arm leaving to the right lies within this many degrees of level (the
+    arm is fitted from just past the corner, where a drawn corner's rounding lifts it: 20° on
+    a 因's bottom). 38° chosen on the enlarged tune split (15° before; with the rule below
+    0.888 → 0.894 whole pooled, 38–45° alike); a steeper 提 (竖提) is no box's foot."""
+    corner_split_closed: bool = True
+    """... and, at a bend of a chain, only where both arms lead on to another corner or a
+    junction: the box closes. The arms of 凵 or 山's 竖折 and 匚's foot run out to a free end
+    and the 竖折 stays one stroke. On the enlarged tune split 0.881 → 0.888 whole pooled
+    (line drawings 0.855 → 0.866, KanjiVG 0.964 → 0.968), where dropping the bottom-left cut
+    altogether costs KanjiVG's boxes 0.08."""
     junction_split_factor: float = field(default=1.5, metadata={"range": (0.0, 20.0)})
     """A junction region whose branch points fall in groups further apart than this many line
     widths is reported as one junction per group (木's crossing and the 撇 and 捺 leaving the

@@ -48,6 +48,9 @@ class ExtractConfig(Protocol):
     corner_hook_ratio: float
     corner_split_down_right: bool
     corner_split_down_deg: float
+    corner_split_down_in_deg: float
+    corner_split_level_deg: float
+    corner_split_closed: bool
 
 
 def _arc(pix: np.ndarray) -> np.ndarray:
@@ -140,14 +143,19 @@ def pen_forward(v: np.ndarray) -> bool:
     return -165.0 <= phi <= 40.0
 
 
-def one_pen_path(da: np.ndarray, db: np.ndarray, cfg: ExtractConfig) -> bool:
+def one_pen_path(da: np.ndarray, db: np.ndarray, cfg: ExtractConfig,
+                 down_right: bool = True) -> bool:
     """Whether one pen path of the order rules turns at a corner whose arms leave it along
-    ``da`` and ``db`` (row, col): in along one arm, out along the other."""
+    ``da`` and ``db`` (row, col): in along one arm, out along the other. With ``down_right``
+    (and ``corner_split_down_right``), not down a vertical and on to the right (a box's
+    bottom left)."""
     a_to_b = pen_forward(-da) and pen_forward(db)
     b_to_a = pen_forward(-db) and pen_forward(da)
-    if cfg.corner_split_down_right:
-        a_to_b = a_to_b and not _down_then_right(-da, db, cfg.corner_split_down_deg)
-        b_to_a = b_to_a and not _down_then_right(-db, da, cfg.corner_split_down_deg)
+    if cfg.corner_split_down_right and down_right:
+        lim = (cfg.corner_split_down_deg, cfg.corner_split_down_in_deg,
+               cfg.corner_split_level_deg)
+        a_to_b = a_to_b and not _down_then_right(-da, db, *lim)
+        b_to_a = b_to_a and not _down_then_right(-db, da, *lim)
     return a_to_b or b_to_a
 
 
@@ -168,13 +176,17 @@ def _hook(free: bool, arm: float, other: float, d: np.ndarray, fold: bool,
                                      * other)
 
 
-def _down_then_right(v_in: np.ndarray, v_out: np.ndarray, down_deg: float = 45.0) -> bool:
-    """A pen path down a vertical (within ``down_deg`` of straight down) and on along a level
-    line to the right: the bottom-left corner of a box (two strokes) as much as a 竖折 (one);
-    a rising 提 is not level, and a 撇 slanting in (撇折, ム) is no box's side."""
+def _down_then_right(v_in: np.ndarray, v_out: np.ndarray, down_deg: float = 45.0,
+                     in_deg: float | None = None, level_deg: float = 15.0) -> bool:
+    """A pen path down a vertical (within ``down_deg`` of straight down, or within ``in_deg``
+    where it slants down to the right, towards the level arm, as a box's left side narrows
+    the box at its foot) and on along a level line to the right: the bottom-left corner of a
+    box (two strokes) as much as a 竖折 (one); a rising 提 is not level, and a 撇 slanting in
+    from the right (撇折, ム) is no box's side."""
     n = float(np.linalg.norm(v_in))
-    down = n > 0 and float(v_in[0]) >= np.cos(np.radians(down_deg)) * n
-    level_right = float(v_out[1]) > 0 and abs(float(v_out[0])) <= np.tan(np.radians(15.0)) * \
+    lim = down_deg if in_deg is None or float(v_in[1]) <= 0 else max(down_deg, in_deg)
+    down = n > 0 and float(v_in[0]) >= np.cos(np.radians(lim)) * n
+    level_right = float(v_out[1]) > 0 and abs(float(v_out[0])) <= np.tan(np.radians(level_deg)) * \
         float(v_out[1])
     return down and level_right
 
@@ -290,7 +302,14 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
             runs = [ink_run(ink, c, -t, 4 * w) - half for t in (ta, tb)]
         crossed = cfg.corner_cross_factor > 0 and len(runs) == 2 and \
             min(runs) >= cfg.corner_cross_factor * 2 * half
-        if one_pen_path(ta, tb, cfg) and not crossed:
+        box = True
+        if cfg.corner_split_closed and not crossed and one_pen_path(ta, tb, cfg, False):
+            # down and on to the right: a box's bottom left only where both arms lead on to
+            # another corner or a junction (the box closes); an arm that runs out to a free
+            # end is a 竖折's (凵, 山, 匚 whose foot is free)
+            box = _arm_closed(ok, s, i, win, -1, ends[0]) and _arm_closed(ok, s, i, win, 1,
+                                                                            ends[1])
+        if (not box or one_pen_path(ta, tb, cfg)) and not crossed:
             continue  # a turn inside one stroke (ink past it is the brush's shoulder)
         if cfg.overhang_min_factor > 0 and runs:
             k = int(np.argmax(runs))
@@ -302,6 +321,15 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
         cuts.append((int(i), "cut", pix[i]))
         last = s[i]
     return cuts
+
+
+def _arm_closed(ok: np.ndarray, s: np.ndarray, i: int, win: float, step: int,
+                end_kind: str) -> bool:
+    """Whether the chain's arm from the bend at ``i`` (towards its start, ``step`` -1, or its
+    end, +1) leads to another sharp bend or to a node that is no free end."""
+    far = s[i] - s if step < 0 else s - s[i]
+    other = ok & (far > 2 * win)
+    return bool(other.any()) or end_kind != "end"
 
 
 def _add_edge(g: SkeletonGraph, u: int, v: int, pixels: np.ndarray) -> None:

@@ -64,17 +64,28 @@ def test_an_overshoot_tick_at_a_tee_is_no_extra_stroke(overshoot_w: float, width
                              width).all()
 
 
+@pytest.mark.parametrize("corner", ["bottom_right", "bottom_left"])
 @pytest.mark.parametrize("overshoot_w", [0.2, 0.35])
 @pytest.mark.parametrize("width", [4.0, 9.0])
-def test_overshoot_ticks_at_an_l_corner_make_no_false_junction(overshoot_w: float, width: float) -> None:
+def test_overshoot_ticks_at_an_l_corner_make_no_false_junction(corner: str, overshoot_w: float,
+                                                                width: float) -> None:
     # two strokes meeting at their ends, each running a little past the other: less than
     # half a line width is a tick (a line width is an overhang, a junction: test_extract_corners)
     t = overshoot_w * width
-    a = np.array([[60.0, 40.0], [60.0, 180.0 + t]])
-    b = np.array([[60.0 - t, 180.0], [200.0, 180.0]])
+    if corner == "bottom_right":  # both end at the corner: no pen path turns it, two strokes
+        a = np.array([[200.0, 40.0], [200.0, 180.0 + t]])
+        b = np.array([[60.0, 180.0], [200.0 + t, 180.0]])
+    else:  # down, then right, both arms free: a 竖折 as much as two strokes
+        a = np.array([[60.0, 40.0], [60.0, 180.0 + t]])
+        b = np.array([[60.0 - t, 180.0], [200.0, 180.0]])
     plan = _plan([a, b], width)
     assert len(_junctions(plan)) == 0
-    assert strokes_recovered([densify(a), densify(b)], [s.points for s in plan.strokes], width).all()
+    found = [s.points for s in plan.strokes]
+    truth = [densify(a), densify(b)]
+    if corner == "bottom_right":
+        assert strokes_recovered(truth, found, width).all()
+    else:  # one stroke or two, the ink is traced and nothing is left over
+        assert strokes_recovered(truth, found, width, alone=False).all() and len(found) <= 2
 
 
 @pytest.mark.parametrize("offset_w", [0.0, 0.4, 0.8])

@@ -174,6 +174,29 @@ def test_a_turn_inside_one_written_stroke_is_one_stroke(shape: str, width: float
         assert strokes_recovered([densify(stroke)], [plan.strokes[0].points], width).all()
 
 
+@pytest.mark.parametrize("shape", ["shu_zhe", "kan", "fang"])
+@pytest.mark.parametrize("width", [5.0, 9.0])
+def test_a_shu_zhe_whose_arm_runs_out_free_stays_one_stroke_where_a_box_would_be_cut(
+        shape: str, width: float) -> None:
+    # down, then level to the right: a box's bottom left (two strokes) only where both arms
+    # lead on to another corner or a junction; 竖折 alone, 凵 (its top free) and 匚 (its foot
+    # free) keep the 竖折 one stroke
+    shu_zhe = np.array([[L, T], [L, B], [R, B]])
+    strokes = {"shu_zhe": [shu_zhe],
+               "kan": [shu_zhe, np.array([[R, T], [R, B]])],
+               "fang": [np.array([[L, T], [R, T]]), shu_zhe]}[shape]
+    plan = _plan(strokes, width)
+    assert len(plan.strokes) == len(strokes) and len(_junctions(plan)) == 0
+    assert strokes_recovered([densify(s) for s in strokes],
+                             [s.points for s in plan.strokes], width).all()
+    # the same corner closing a box is cut: 口 as written (竖, 横折, 横) is three strokes
+    box = _box_3(width, 0.0)
+    plan = _plan(box, width)
+    assert len(plan.strokes) == 3
+    assert strokes_recovered([densify(s) for s in box], [s.points for s in plan.strokes],
+                             width).all()
+
+
 def _tail(width: float) -> list[np.ndarray]:
     """A vertical that runs on below the horizontal starting from it and curls up to the right
     in a short exit tail (how the hanzi medians end), and that horizontal."""

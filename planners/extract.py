@@ -72,7 +72,9 @@ class ExtractConfig:
     junction and the strokes through it keep their identity (``planners.extract_corners``;
     0 = off). Measured on the ink, not the skeleton, which stops short of an end by a width
     that varies with the rendering; 0.55 chosen on the tune split (junction precision 0.961
-    → 0.968, Kai glyphs 0.897 → 0.929, recall unchanged)."""
+    → 0.968, Kai glyphs 0.897 → 0.929, recall unchanged). Re-checked on the enlarged tune
+    split: 0.45 gains 0.0003 of strokes whole for 0.03 of Kai and KanjiVG precision, 0.7
+    loses recall (0.950 → 0.943)."""
     overhang_turn_factor: float = field(default=0.5, metadata={"range": (0.0, 10.0)})
     overhang_turn_deg: float = field(default=20.0, metadata={"range": (0.0, 90.0)})
     overhang_turn_bulge: float = field(default=1.3, metadata={"range": (0.5, 10.0)})
@@ -90,7 +92,8 @@ class ExtractConfig:
     """A bend one pen path could turn is still two strokes, crossing at their ends, where the
     ink runs on past the corner along *both* arms by this many line widths (each stroke run a
     little past the other: a turn has at most one shoulder; 0 = off). 0.45 on the tune split
-    (junction recall 0.9406 → 0.9425; 0.3 costs precision)."""
+    (junction recall 0.9406 → 0.9425; 0.3 costs precision; on the enlarged tune split 0.6
+    moves strokes whole by +0.001 and junction recall by −0.0005: kept)."""
     corner_window_factor: float = field(default=2.0, metadata={"range": (0.5, 10.0)})
     """The bend is measured between chords this many line widths long (clipped to 4–40 px)."""
     corner_fit_reach: float = field(default=2.0, metadata={"range": (1.0, 10.0)})
@@ -109,7 +112,8 @@ class ExtractConfig:
     """... where the arm coming down lies within this many degrees of straight down (a box's
     side is upright; a 撇 slanting into a 撇折, ム's bottom left, is not). 15° chosen on the
     tune split (0.932 → 0.939 of strokes whole pooled, lines 0.878 → 0.893; 45° is the old
-    "more down than sideways"; below 12° wobbly KanjiVG verticals stop counting)."""
+    "more down than sideways"; below 12° wobbly KanjiVG verticals stop counting). On the
+    enlarged tune split 25° costs 0.002–0.005 of strokes whole."""
     corner_split_down_in_deg: float = field(default=30.0, metadata={"range": (0.0, 90.0)})
     """... or within this many degrees where it slants down to the right, towards the level
     arm (a box's left side leaning in at its foot, as a hanzi-writer 口's does; a 撇 slants
@@ -161,7 +165,8 @@ class ExtractConfig:
     it is joined to the unpaired end it deflects least from, below tail_stub_deg, where one
     pen path of the order rules runs along both (so a 点 beside a 撇's start stays its own
     stroke; 0 = off). Chosen on the tune split (lines: 0.862 → 0.878 of strokes whole with
-    exit tails, 0.893 → 0.898 with entry kinks too; nothing else moved)."""
+    exit tails, 0.893 → 0.898 with entry kinks too; nothing else moved; on the enlarged tune
+    split 2 costs 0.003 pooled, 4 trades Kai for line drawings at no net gain)."""
     reconnect: bool = True
     """False: skip §3.3–3.5 (strokes = skeleton-graph edges between nodes: the naive
     baseline)."""

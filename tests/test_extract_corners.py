@@ -51,6 +51,20 @@ def _box_3(width: float, over: float) -> list[np.ndarray]:
             np.array([[L, B], [R + o, B]])]  # bottom, past the right vertical
 
 
+def _assert_strokes_and_corner_junctions(box: list[np.ndarray], width: float, n_strokes: int,
+                                         corners: tuple[tuple[float, float], ...]) -> None:
+    """Exactly ``n_strokes`` strokes, each drawn one recovered whole, and a junction at each
+    of ``corners`` and nowhere else."""
+    plan = _plan(box, width)
+    assert len(plan.strokes) == n_strokes
+    assert strokes_recovered([densify(s) for s in box], [s.points for s in plan.strokes],
+                             width).all()
+    j = _junctions(plan)
+    assert len(j) == len(corners)
+    for corner in corners:
+        assert np.linalg.norm(j - corner, axis=1).min() < 1.5 * width
+
+
 @pytest.mark.parametrize("width", [3.5, 5.0, 8.0, 10.0, 12.0])
 def test_a_box_whose_bottom_overhangs_its_right_side_is_four_strokes_with_two_junctions(
         width: float) -> None:
@@ -58,14 +72,7 @@ def test_a_box_whose_bottom_overhangs_its_right_side_is_four_strokes_with_two_ju
     # right vertical is a stroke of its own (an L there would be a 横折, one stroke); the
     # left corners are Ls of two strokes (both leave the top left; down, then right)
     box = _box(width, 1.0)
-    plan = _plan(box, width)
-    ex = [s.points for s in plan.strokes]
-    assert len(plan.strokes) == 4
-    assert strokes_recovered([densify(s) for s in box], ex, width).all()
-    j = _junctions(plan)
-    assert len(j) == 2  # a junction at each overhanging corner, nowhere else
-    for corner in ((R, T), (R, B)):
-        assert np.linalg.norm(j - corner, axis=1).min() < 1.5 * width
+    _assert_strokes_and_corner_junctions(box, width, 4, ((R, T), (R, B)))
     assert len(true_junctions([densify(s) for s in box], width)) == 2  # the truth agrees
 
 
@@ -74,15 +81,7 @@ def test_a_box_written_with_a_heng_zhe_is_three_strokes_with_two_junctions(
         width: float) -> None:
     # overhangs at the bottom corners, a plain L at the top right: that L is a 横折 (right,
     # then down: one pen path), so the top and the right side are one stroke, as written
-    box = _box_3(width, 1.0)
-    plan = _plan(box, width)
-    ex = [s.points for s in plan.strokes]
-    assert len(plan.strokes) == 3
-    assert strokes_recovered([densify(s) for s in box], ex, width).all()
-    j = _junctions(plan)
-    assert len(j) == 2
-    for corner in ((L, B), (R, B)):
-        assert np.linalg.norm(j - corner, axis=1).min() < 1.5 * width
+    _assert_strokes_and_corner_junctions(_box_3(width, 1.0), width, 3, ((L, B), (R, B)))
 
 
 def test_without_the_overhang_rules_the_box_loses_its_corners() -> None:
@@ -235,7 +234,7 @@ def test_a_stroke_keeps_its_entry_kink_at_the_junction_it_starts_from(width: flo
 
 @pytest.mark.parametrize("width", [6.0, 8.0, 10.0])
 def test_a_short_stroke_leaving_a_junction_is_no_tail(width: float) -> None:
-    # 禾's top: a 撇 and a short 点 both leave the stem's junction downwards, both unpaired,
+    # a stem with a 撇 and a short 点 both leaving its junction downwards, both unpaired,
     # the 点 short enough for a tail; no pen path arrives along the 撇 (it would rise to the
     # right), so the 点 stays a stroke of its own (without that condition it is joined)
     stem = np.array([[124.0, 20.0], [124.0, 220.0]])

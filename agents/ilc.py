@@ -30,9 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from agents.obs import gap_elongation, glob, stroke_col, stroke_stations
+from agents.obs import gap_elongation, glob, stroke_col, stroke_ends, stroke_stations
 from agents.proportional import DEFAULT_CALIBRATION, load_calibration
-from robodraw_env.observation import END_SCALE_MM, TARGET_WIDTH_SCALE_MM, stations_of
+from robodraw_env.observation import TARGET_WIDTH_SCALE_MM, stations_of
 
 
 @dataclass
@@ -170,7 +170,7 @@ class ILCPolicy:
         target_mm = glob(obs, "target_width") * TARGET_WIDTH_SCALE_MM
         ratio = 2.0 * glob(obs, "width_ratio")
         if "strokes" in obs:  # the strokes' cross-sections: finer than the skeleton's median
-            ratio = self._stroke_width_ratio(obs, ratio)
+            ratio = self.stroke_width_ratio(obs, ratio)
         self.learn_brush(z, ratio * target_mm)
         dl = self._dl(obs)
         if "strokes" not in obs:
@@ -189,7 +189,7 @@ class ILCPolicy:
         return np.clip(action, -1.0, 1.0).astype(np.float32)
 
     @staticmethod
-    def _stroke_width_ratio(obs: dict[str, np.ndarray], fallback: float) -> float:
+    def stroke_width_ratio(obs: dict[str, np.ndarray], fallback: float) -> float:
         """The drawing's width ratio as the length-weighted mean over its measured, inked
         strokes (each a median of cross-sections), or ``fallback`` where none is."""
         ok = ((stroke_col(obs, "present") > 0.5) & (stroke_col(obs, "measured") > 0.5)
@@ -238,8 +238,7 @@ class ILCPolicy:
         mm_per_px = stroke_col(obs, "mm_per_px")
         n = len(dl)
         for which in ("start", "end"):
-            err_mm = (stroke_col(obs, f"{which}_error") - 0.5) * 2.0 * END_SCALE_MM
-            slot = np.rint(stroke_col(obs, f"{which}_slot") * (n + 1)).astype(int) - 1
+            err_mm, slot = stroke_ends(obs, which)
             for i in np.flatnonzero(present & (slot >= 0) & (slot < n)):
                 ppm = 1.0 / max(mm_per_px[i], 1e-6)
                 if err_mm[i] > self.over_deadband_mm:

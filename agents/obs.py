@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from robodraw_env.env import GLOBAL_FEATURES, NODE_FEATURES
-from robodraw_env.observation import stations_of, stroke_features
+from robodraw_env.observation import END_SCALE_MM, stations_of, stroke_features
 
 _N = {name: i for i, name in enumerate(NODE_FEATURES)}
 _G = {name: i for i, name in enumerate(GLOBAL_FEATURES)}
@@ -30,6 +30,15 @@ def stroke_col(obs: dict[str, np.ndarray], name: str) -> np.ndarray:
     table = np.asarray(obs["strokes"], np.float64)
     names = stroke_features(stations_of(table.shape[1]))
     return table[:, names.index(name)]
+
+
+def stroke_ends(obs: dict[str, np.ndarray], which: str) -> tuple[np.ndarray, np.ndarray]:
+    """(signed error in mm, past the target's tip positive; node slot, −1 for none) of every
+    stroke's ``which`` end ("start" or "end"), decoded from the per-stroke table."""
+    n = obs["nodes"].shape[0]
+    err_mm = (stroke_col(obs, f"{which}_error") - 0.5) * 2.0 * END_SCALE_MM
+    slot = np.rint(stroke_col(obs, f"{which}_slot") * (n + 1)).astype(int) - 1
+    return err_mm, slot
 
 
 def stroke_stations(obs: dict[str, np.ndarray], prefix: str) -> np.ndarray:

@@ -33,9 +33,9 @@ from typing import Any
 import numpy as np
 
 from agents.ilc import ILCPolicy
-from agents.obs import glob, node_col, stroke_col, stroke_stations
+from agents.obs import glob, node_col, stroke_col, stroke_ends, stroke_stations
 from robodraw_core.errors import InputError
-from robodraw_env.observation import END_SCALE_MM, TARGET_WIDTH_SCALE_MM, stations_of
+from robodraw_env.observation import TARGET_WIDTH_SCALE_MM, stations_of
 
 #: head → (its features, in weight order; the bound of its output)
 HEADS: dict[str, tuple[tuple[str, ...], float]] = {
@@ -133,7 +133,7 @@ class ResidualILCPolicy:
         n = obs["nodes"].shape[0]
         ratio = 2.0 * glob(obs, "width_ratio")
         if "strokes" in obs:
-            ratio = il._stroke_width_ratio(obs, ratio)  # noqa: SLF001 - ILC's own measure
+            ratio = il.stroke_width_ratio(obs, ratio)
         width_gap = float(np.clip(1.0 - ratio, -1.0, 1.0))
         g = np.array([1.0, width_gap, glob(obs, "too_thin"), glob(obs, "iteration")])
         dz_res = float(self._head("depth", g))
@@ -154,9 +154,8 @@ class ResidualILCPolicy:
         free = node_col(obs, "kind") > 0.5
         mm_per_px = np.maximum(stroke_col(obs, "mm_per_px"), 1e-6)
         for which in ("start", "end"):
-            err_mm = np.clip((stroke_col(obs, f"{which}_error") - 0.5) * 2.0 * END_SCALE_MM,
-                             -3.0, 3.0)
-            slot = np.rint(stroke_col(obs, f"{which}_slot") * (n + 1)).astype(int) - 1
+            err_mm, slot = stroke_ends(obs, which)
+            err_mm = np.clip(err_mm, -3.0, 3.0)
             for i in np.flatnonzero(present & (slot >= 0) & (slot < n)):
                 j = int(slot[i])
                 if not free[j]:

@@ -148,7 +148,9 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
     from robodraw_core.records import machine as machine_info
 
     t0 = time.perf_counter()
-    budget = int(gym.make(cfg.env_id, **cfg.env_kwargs).unwrapped.config.max_iterations)
+    probe = gym.make(cfg.env_id, **cfg.env_kwargs)
+    budget = int(probe.unwrapped.config.max_iterations)
+    probe.close()
     rng = np.random.default_rng(cfg.seed)
     x0, stages = _resumed(resume)
     es = cma.CMAEvolutionStrategy(x0, cfg.sigma0,

@@ -13,7 +13,14 @@ import pytest
 
 import robodraw_env  # noqa: F401
 from agents.ilc import ILCPolicy
-from agents.learned.residual import HEADS, ResidualILCPolicy, n_weights, split_weights, to_json
+from agents.learned.residual import (
+    HEADS,
+    ILC_HEADS,
+    ResidualILCPolicy,
+    n_weights,
+    split_weights,
+    to_json,
+)
 from agents.learned.residual_train import ResidualTrainConfig, episode_cost, train_residual
 from agents.obs import node_col, stroke_col
 from agents.policy import make_policy
@@ -54,7 +61,8 @@ def test_heads_stay_inside_their_bounds_whatever_the_weights(faithful_obs) -> No
     base = il.predict(obs)
     n = obs["nodes"].shape[0]
     for w in (1e3, -1e3):
-        res = ResidualILCPolicy.for_env(env, np.full(n_weights(), w)).residual(obs, base)
+        res = ResidualILCPolicy.for_env(env, np.full(n_weights(ILC_HEADS), w),
+                                        heads=ILC_HEADS).residual(obs, base)
         assert abs(res[0]) * il.dz_max_mm <= HEADS["depth"][1] + 1e-9
         mm_per_px = float(stroke_col(obs, "mm_per_px")[0])
         # an end is the end of at most two slotted strokes: at most twice the bound
@@ -82,6 +90,54 @@ def test_the_ends_head_moves_free_ends_only_and_the_depth_head_the_global_z(fait
     assert r2[0] < 0 and not r2[1:].any()  # presses deeper, nothing else
 
 
+SLOT_MODEL = "agents/learned/models/slot_ppo.zip"
+
+
+def test_the_dl_gain_head_scales_the_base_elongation_within_its_bound() -> None:
+    env = gym.make("robodraw/Draw-v0", canvas_px=192, j_max=24, obs_size=64,
+                   rectification="oracle", render_camera=False, split="val").unwrapped
+    obs, _ = env.reset(seed=7003)
+    n = obs["nodes"].shape[0]
+    plain = ResidualILCPolicy.for_env(env, base=SLOT_MODEL, heads=("dl_gain",))
+    base = np.asarray(plain.base.predict(obs), np.float64)
+    # zero weights: the saved model's action, exactly
+    assert np.array_equal(plain.predict(obs), plain.base.predict(obs))
+    present = node_col(obs, "present") > 0.5
+    assert present.any() and np.any(base[1:1 + n][present] != 0)
+    for w, lo, hi in ((-1e3, np.exp(-1.0), np.exp(-1.0)), (1e3, np.exp(1.0), np.exp(1.0)),
+                      (0.3, 1.0, np.exp(1.0))):
+        pol = ResidualILCPolicy.for_env(env, np.array([w, 0, 0, 0, 0.0]), base=SLOT_MODEL,
+                                        heads=("dl_gain",))
+        res = pol.residual(obs, base)
+        scaled = base[1:1 + n] + res[1:1 + n]
+        on = present & (base[1:1 + n] != 0)
+        ratio = scaled[on] / base[1:1 + n][on]
+        assert np.all(ratio >= lo - 1e-9) and np.all(ratio <= hi + 1e-9)  # a gain, bounded
+        assert not res[1:1 + n][~present].any() and res[0] == 0  # padded slots, depth untouched
+    env.close()
+
+
+def test_a_residual_on_the_slot_model_loads_from_its_file_and_acts_at_any_canvas(
+        tmp_path: Path) -> None:
+    p = tmp_path / "r.json"
+    p.write_text(json.dumps(to_json(np.array([0.2, 0.0, 0.0, 0.0, 0.0, -0.5, 0, 0, 0]),
+                                    {"command": "test"}, ("dl_gain", "depth"), SLOT_MODEL)))
+    for kw in ({"canvas_px": 192, "j_max": 24, "obs_size": 64}, {}):
+        env = gym.make("robodraw/Draw-v0", rectification="oracle", render_camera=False, **kw)
+        pol = make_policy(str(p), env)
+        assert isinstance(pol, ResidualILCPolicy) and pol.base_spec == SLOT_MODEL
+        assert np.allclose(pol.weights["dl_gain"], [0.2, 0, 0, 0, 0])
+        assert np.allclose(pol.weights["depth"], [-0.5, 0, 0, 0])
+        assert not pol.weights["ends"].any()  # a head the file lacks does not act
+        obs, _ = env.reset(seed=7004)
+        assert pol.predict(obs).shape == env.action_space.shape
+        env.close()
+    data = json.loads(p.read_text())
+    p.write_text(json.dumps(dict(data, base=str(tmp_path / "none.zip"))))
+    with pytest.raises(InputError, match="not found"):
+        make_policy(str(p), gym.make("robodraw/DrawTrain-v0"))
+
+
 def test_model_files_round_trip_and_bad_ones_are_refused(tmp_path: Path, faithful_obs) -> None:
     env, obs = faithful_obs
     theta = np.linspace(-0.3, 0.3, n_weights())
@@ -91,8 +147,10 @@ def test_model_files_round_trip_and_bad_ones_are_refused(tmp_path: Path, faithfu
     assert isinstance(pol, ResidualILCPolicy)
     assert all(np.allclose(pol.weights[k], v) for k, v in split_weights(theta).items())
     data = json.loads(p.read_text())
-    for field, value, match in (("kind", "ppo", "not a residual ILC model"),
-                                ("heads", {"depth": {}}, "field 'heads'")):
+    for field, value, match in (("kind", "ppo", "not a residual model"),
+                                ("heads", {"depth": {}, "nope": {}}, "field 'heads'"),
+                                ("heads", {}, "field 'heads'"),
+                                ("base", 3, "field 'base'")):
         bad = dict(data, **{field: value})
         p.write_text(json.dumps(bad))
         with pytest.raises(InputError, match=match):
@@ -141,15 +199,32 @@ def test_a_training_run_writes_a_loadable_model_with_its_whole_record(tmp_path: 
     assert json.loads(again.read_text())["heads"] == data["heads"]
 
 
+def test_a_residual_on_the_slot_model_trains_over_both_preliminary_depths(tmp_path: Path) -> None:
+    cfg = ResidualTrainConfig(env_id="robodraw/DrawTrain-v0", generations=1, popsize=4,
+                              episodes=2, val_episodes=2, sigma0=0.2, base=SLOT_MODEL,
+                              heads=("depth", "dl_gain"), f1_weight=20.0,
+                              variants=({"z_start": "fixed"}, {"z_start": "calibrated"}))
+    data = json.loads(train_residual(cfg, tmp_path / "s.json", command="pytest").read_text())
+    assert data["base"] == SLOT_MODEL and set(data["heads"]) == {"depth", "dl_gain"}
+    assert data["algo"] == f"CMA-ES (residual on {SLOT_MODEL})"
+    env = gym.make("robodraw/DrawTrain-v0").unwrapped
+    pol = make_policy(str(tmp_path / "s.json"), env)
+    assert pol.base is not None and not pol.weights["lateral"].any()
+    with pytest.raises(ConfigError, match="heads"):
+        ResidualTrainConfig(heads=("depth", "nope"))
+    with pytest.raises(ConfigError, match="base"):
+        ResidualTrainConfig(base="model.pt")
+
+
 def test_a_resumed_training_starts_from_the_model_and_keeps_its_record(tmp_path: Path) -> None:
     cfg = ResidualTrainConfig(env_id="robodraw/DrawTrain-v0", generations=1, popsize=4,
                               episodes=1, val_episodes=1, sigma0=1e-9)
-    theta = np.linspace(-0.2, 0.2, n_weights())
+    theta = np.linspace(-0.2, 0.2, n_weights(ILC_HEADS))
     start = tmp_path / "start.json"
-    start.write_text(json.dumps(to_json(theta, {"command": "stage 1", "stages": []})))
+    start.write_text(json.dumps(to_json(theta, {"command": "stage 1", "stages": []}, ILC_HEADS)))
     out = train_residual(cfg, tmp_path / "s2.json", command="stage 2", resume=start)
     data = json.loads(out.read_text())
-    got = np.concatenate([data["heads"][h]["weights"] for h in HEADS])
+    got = np.concatenate([data["heads"][h]["weights"] for h in ILC_HEADS])
     assert np.allclose(got, theta, atol=1e-5)  # a vanishing step: still the start's weights
     assert data["resumed_from"] == str(start)
     assert [s["command"] for s in data["stages"]] == ["stage 1"]

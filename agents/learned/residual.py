@@ -18,9 +18,16 @@ Three heads, each a weighted sum of named features squashed by ``tanh`` into a f
 - ``lateral``: the log of a gain on ILC's lateral update of each stroke (an update that keeps
   overshooting wants less, a stubborn offset more).
 
+- ``dl_gain``: the log of a gain on the base's Δl at each node slot (a base that elongates
+  past what closes a junction draws ink outside the target, and loses F1).
+
 The features are scale-free (mm, ratios, fractions of the budget), so the same weights act on
 any canvas and slot count; on ``action="junctions"`` envs (the thesis's task) only the depth
-and the ends heads act, through ILC's thesis-task action.
+and the Δl-gain heads act.
+
+The base is ILC (``"base": "ilc"``, the default) or a saved slot model (``"base":
+"agents/learned/models/slot_ppo.zip"``): the same residual, with the heads the
+training chose (``heads`` in its config; the others are zero), corrects either.
 """
 
 from __future__ import annotations
@@ -42,39 +49,76 @@ HEADS: dict[str, tuple[tuple[str, ...], float]] = {
     "depth": (("bias", "width_gap", "too_thin", "iteration"), 0.6),
     "ends": (("bias", "width_gap_mm", "planned_dz_mm", "end_error_mm"), 1.5),
     "lateral": (("bias", "rms_lateral_mm", "width_gap"), 0.7),
+    "dl_gain": (("bias", "free_end", "ok", "gap", "iteration"), 1.0),
 }
-KIND = "residual_ilc"
+#: the heads of the first residual models (ILC's base, the faithful task)
+ILC_HEADS = ("depth", "ends", "lateral")
+KIND = "residual"
+KINDS = (KIND, "residual_ilc")  # "residual_ilc": the first files, always on ILC
 
 
-def n_weights() -> int:
-    return sum(len(f) for f, _ in HEADS.values())
+def n_weights(heads: tuple[str, ...] | None = None) -> int:
+    return sum(len(HEADS[h][0]) for h in (heads or tuple(HEADS)))
 
 
-def split_weights(theta: np.ndarray) -> dict[str, np.ndarray]:
-    """The flat weight vector → one array per head, in :data:`HEADS` order."""
+def split_weights(theta: np.ndarray, heads: tuple[str, ...] | None = None
+                  ) -> dict[str, np.ndarray]:
+    """The flat weight vector of ``heads`` (default: all, in :data:`HEADS` order) → one array
+    per head of :data:`HEADS`; a head not in ``heads`` gets zeros (it does not act)."""
+    heads = tuple(heads or HEADS)
+    unknown = [h for h in heads if h not in HEADS]
+    if unknown:
+        raise InputError(f"residual heads: unknown {unknown}, expected some of {list(HEADS)}")
     theta = np.asarray(theta, float).reshape(-1)
-    if theta.size != n_weights():
-        raise InputError(f"residual weights: expected {n_weights()} values, got {theta.size}")
-    out, i = {}, 0
-    for name, (feats, _) in HEADS.items():
-        out[name] = theta[i:i + len(feats)]
-        i += len(feats)
+    if theta.size != n_weights(heads):
+        raise InputError(f"residual weights: expected {n_weights(heads)} values, got {theta.size}")
+    out, i = {name: np.zeros(len(f)) for name, (f, _) in HEADS.items()}, 0
+    for name in heads:
+        k = len(HEADS[name][0])
+        out[name] = theta[i:i + k]
+        i += k
     return out
+
+
+def load_base(spec: str, env: Any, model_dir: Path | None = None) -> Any:
+    """The base policy a residual corrects: ``None`` for ILC (the residual's own ILC acts),
+    else the saved SB3 model at ``spec``: relative to ``model_dir`` (the residual's file), the
+    working directory or the repository, the first that has it."""
+    if spec == "ilc":
+        return None
+    from agents.learned.sb3_policy import SB3Policy
+
+    p = Path(spec)
+    if not p.is_absolute():
+        here = [d / p for d in (model_dir, Path.cwd(), Path(__file__).resolve().parents[2])
+                if d is not None]
+        p = next((c for c in here if c.is_file()), p)
+    pol = SB3Policy(p)
+    pol.check_spaces(env)
+    return pol
 
 
 @dataclass
 class ResidualILCPolicy:
-    """ILC plus the learned residual (``weights``: one array per head, :data:`HEADS`)."""
+    """A base corrector plus the learned residual (``weights``: one array per head,
+    :data:`HEADS`). The base is ILC (``base`` None) or a saved model; ``ilc`` gives the
+    action scales in either case."""
 
     ilc: ILCPolicy
     weights: dict[str, np.ndarray]
     record: dict[str, Any] = field(default_factory=dict)
+    base: Any = None
+    base_spec: str = "ilc"
 
     @classmethod
     def for_env(cls, env: Any, theta: np.ndarray | None = None,
-                record: dict[str, Any] | None = None) -> ResidualILCPolicy:
-        w = split_weights(np.zeros(n_weights()) if theta is None else theta)
-        return cls(ILCPolicy.for_env(env), w, dict(record or {}))
+                record: dict[str, Any] | None = None, base: str = "ilc",
+                heads: tuple[str, ...] | None = None, model_dir: Path | None = None
+                ) -> ResidualILCPolicy:
+        heads = tuple(heads or HEADS)
+        w = split_weights(np.zeros(n_weights(heads)) if theta is None else theta, heads)
+        return cls(ILCPolicy.for_env(env), w, dict(record or {}),
+                   load_base(base, env, model_dir), base)
 
     @classmethod
     def load(cls, path: str | Path, env: Any) -> ResidualILCPolicy:
@@ -84,15 +128,16 @@ class ResidualILCPolicy:
             data = json.loads(p.read_text())
         except (OSError, json.JSONDecodeError) as exc:
             raise InputError(f"{p}: cannot read a residual model ({exc})") from None
-        if not isinstance(data, dict) or data.get("kind") != KIND:
-            raise InputError(f"{p}: not a residual ILC model (expected \"kind\": \"{KIND}\", "
+        if not isinstance(data, dict) or data.get("kind") not in KINDS:
+            raise InputError(f"{p}: not a residual model (expected \"kind\": \"{KIND}\", "
                              f"got {data.get('kind') if isinstance(data, dict) else type(data).__name__!r})")
         heads = data.get("heads")
-        if not isinstance(heads, dict) or set(heads) != set(HEADS):
-            raise InputError(f"{p}: field 'heads': expected {sorted(HEADS)}, got "
+        if not isinstance(heads, dict) or not heads or not set(heads) <= set(HEADS):
+            raise InputError(f"{p}: field 'heads': expected some of {sorted(HEADS)}, got "
                              f"{sorted(heads) if isinstance(heads, dict) else heads!r}")
-        theta = []
-        for name, (feats, _) in HEADS.items():
+        theta, names = [], tuple(h for h in HEADS if h in heads)
+        for name in names:
+            feats = HEADS[name][0]
             h = heads[name]
             if not isinstance(h, dict) or list(h.get("features", [])) != list(feats):
                 raise InputError(f"{p}: heads.{name}.features: expected {list(feats)}, got "
@@ -105,20 +150,26 @@ class ResidualILCPolicy:
                 raise InputError(f"{p}: heads.{name}.weights: expected {len(feats)} finite "
                                  f"numbers, got {h.get('weights')!r}")
             theta.append(w)
-        return cls.for_env(env, np.concatenate(theta), data)
+        base = data.get("base", "ilc")
+        if not isinstance(base, str) or not base:
+            raise InputError(f"{p}: field 'base': expected \"ilc\" or a model path, got {base!r}")
+        return cls.for_env(env, np.concatenate(theta), data, base, names, p.parent)
 
     # --- the Policy protocol -----------------------------------------------------------------
     def reset(self) -> None:
         self.ilc.reset()
+        if self.base is not None:
+            self.base.reset()
 
     def get_state(self) -> dict[str, Any]:
-        return self.ilc.get_state()
+        return self.ilc.get_state()  # a saved model base keeps no memory across executions
 
     def set_state(self, state: dict[str, Any]) -> None:
         self.ilc.set_state(state)
 
     def predict(self, obs: dict[str, np.ndarray], deterministic: bool = True) -> np.ndarray:
-        base = self.ilc.predict(obs, deterministic)
+        act = (self.ilc if self.base is None else self.base).predict(obs, deterministic)
+        base = np.asarray(act, np.float64)
         return np.clip(base + self.residual(obs, base), -1.0, 1.0).astype(np.float32)
 
     # --- the residual ------------------------------------------------------------------------
@@ -139,6 +190,13 @@ class ResidualILCPolicy:
         dz_res = float(self._head("depth", g))
         out[0] = dz_res / il.dz_max_mm
         dz_global = float(base[0]) * il.dz_max_mm + dz_res
+        # --- Δl gain: on the base's elongation at every present node slot
+        if np.any(self.weights["dl_gain"]):
+            present_n = node_col(obs, "present") > 0.5
+            x = np.stack([np.ones(n), node_col(obs, "kind"), node_col(obs, "ok"),
+                          node_col(obs, "gap"), np.full(n, glob(obs, "iteration"))], axis=1)
+            gain = np.exp(self._head("dl_gain", x))
+            out[1:1 + n] += np.where(present_n, (gain - 1.0) * base[1:1 + n], 0.0)
         if "strokes" not in obs:
             return out
         present = stroke_col(obs, "present") > 0.5
@@ -174,10 +232,12 @@ class ResidualILCPolicy:
         return out
 
 
-def to_json(theta: np.ndarray, record: dict[str, Any]) -> dict[str, Any]:
-    """A model file's content: the weights by head and feature, and the training record."""
-    w = split_weights(theta)
-    heads = {name: {"features": list(feats), "bound": bound,
-                    "weights": [round(float(v), 6) for v in w[name]]}
-             for name, (feats, bound) in HEADS.items()}
-    return {"kind": KIND, "heads": heads, **record}
+def to_json(theta: np.ndarray, record: dict[str, Any], heads: tuple[str, ...] | None = None,
+            base: str = "ilc") -> dict[str, Any]:
+    """A model file's content: its base, the weights of ``heads`` by feature, and the
+    training record."""
+    heads = tuple(heads or HEADS)
+    w = split_weights(theta, heads)
+    out = {name: {"features": list(HEADS[name][0]), "bound": HEADS[name][1],
+                  "weights": [round(float(v), 6) for v in w[name]]} for name in heads}
+    return {"kind": KIND, "base": base, "heads": out, **record}

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.learned.residual import n_weights, to_json
+from agents.learned.residual import HEADS, ILC_HEADS, n_weights, to_json
 from robodraw_core.errors import ConfigError
 
 _WORKER: dict[str, Any] = {}
@@ -43,6 +43,11 @@ class ResidualTrainConfig:
     f1_weight: float = 2.0  # cost −= this × final strict F1 (a tie-break: F1 moves ~0.01)
     seed: int = 0
     workers: int = 1
+    base: str = "ilc"  # the corrector the residual corrects: ILC or a saved slot model (.zip)
+    heads: tuple[str, ...] = ILC_HEADS  # the heads fitted (the others stay zero)
+    # further env settings merged onto env_kwargs and val_env_kwargs, episode k using variant
+    # k mod len (e.g. both preliminary depths of the thesis task); () is env_kwargs alone
+    variants: tuple[dict[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("generations", "popsize", "episodes", "workers"):
@@ -53,32 +58,51 @@ class ResidualTrainConfig:
             raise ConfigError(f"residual training: popsize must be >= 4 (CMA-ES), got {self.popsize}")
         if not self.sigma0 > 0:
             raise ConfigError(f"residual training: sigma0 must be > 0, got {self.sigma0}")
+        unknown = [h for h in self.heads if h not in HEADS]
+        if not self.heads or unknown:
+            raise ConfigError(f"residual training: heads must be some of {list(HEADS)}, got "
+                              f"{list(self.heads)}")
+        if self.base != "ilc" and not str(self.base).endswith(".zip"):
+            raise ConfigError(f"residual training: base must be 'ilc' or a model .zip, got "
+                              f"{self.base!r}")
 
 
-def _init(env_id: str, env_kwargs: dict[str, Any]) -> None:
+def _variants(cfg: ResidualTrainConfig, env_kwargs: dict[str, Any]) -> list[dict[str, Any]]:
+    return [dict(env_kwargs, **v) for v in cfg.variants] or [dict(env_kwargs)]
+
+
+def _init(env_id: str, variants: list[dict[str, Any]], base: str, heads: tuple[str, ...]
+          ) -> None:
     import gymnasium as gym
 
     import robodraw_env  # noqa: F401
-
-    _WORKER.clear()
-    _WORKER["env"] = gym.make(env_id, **env_kwargs).unwrapped
-
-
-def _episode(args: tuple[np.ndarray | None, int]) -> dict[str, Any]:
-    """One episode of ILC (``theta`` None) or the residual with ``theta``, on ``seed``."""
-    from agents.ilc import ILCPolicy
     from agents.learned.residual import ResidualILCPolicy
 
-    theta, seed = args
-    env = _WORKER["env"]
-    pol = ILCPolicy.for_env(env) if theta is None else ResidualILCPolicy.for_env(env, theta)
+    _WORKER.clear()
+    envs = [gym.make(env_id, **kw).unwrapped for kw in variants]
+    _WORKER["envs"] = envs
+    _WORKER["heads"] = heads
+    # one policy per env, its weights set per episode (a saved base loads once)
+    _WORKER["pols"] = [ResidualILCPolicy.for_env(e, None, base=base, heads=heads) for e in envs]
+
+
+def _episode(args: tuple[np.ndarray | None, int, int]) -> dict[str, Any]:
+    """One episode of the base alone (``theta`` None) or with the residual ``theta``, on
+    ``seed`` in env variant ``v``."""
+    from agents.learned.residual import split_weights
+
+    theta, seed, v = args
+    env = _WORKER["envs"][v]
+    pol = _WORKER["pols"][v]
+    pol.weights = split_weights(np.zeros(n_weights(_WORKER["heads"])) if theta is None
+                                else theta, _WORKER["heads"])
     pol.reset()
     obs, info = env.reset(seed=seed)
     term, trunc = bool(info.get("terminated")), bool(info.get("truncated"))
     while not (term or trunc):
         obs, _, term, trunc, info = env.step(pol.predict(obs))
-    return {"seed": seed, "success": bool(term), "executions": int(info["executions"]),
-            "f1": float(info["f1"])}
+    return {"seed": seed, "variant": v, "success": bool(term),
+            "executions": int(info["executions"]), "f1": float(info["f1"])}
 
 
 def episode_cost(row: dict[str, Any], budget: int, cfg: ResidualTrainConfig) -> float:
@@ -91,13 +115,13 @@ class _Runner:
     """Episodes in this process or in ``workers`` processes, each keeping its env."""
 
     def __init__(self, cfg: ResidualTrainConfig, env_kwargs: dict[str, Any]) -> None:
-        self.pool = (ProcessPoolExecutor(cfg.workers, initializer=_init,
-                                         initargs=(cfg.env_id, env_kwargs))
+        args = (cfg.env_id, _variants(cfg, env_kwargs), cfg.base, tuple(cfg.heads))
+        self.pool = (ProcessPoolExecutor(cfg.workers, initializer=_init, initargs=args)
                      if cfg.workers > 1 else None)
         if self.pool is None:
-            _init(cfg.env_id, env_kwargs)
+            _init(*args)
 
-    def run(self, tasks: list[tuple[np.ndarray | None, int]]) -> list[dict[str, Any]]:
+    def run(self, tasks: list[tuple[np.ndarray | None, int, int]]) -> list[dict[str, Any]]:
         if self.pool is None:
             return [_episode(t) for t in tasks]
         return list(self.pool.map(_episode, tasks))
@@ -115,32 +139,33 @@ def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "mean_f1": round(float(np.mean([r["f1"] for r in rows])), 4)}
 
 
-def _resumed(resume: str | Path | None) -> tuple[np.ndarray, list[dict[str, Any]]]:
-    """(the start weights, the earlier stages' records): zeros (= ILC) and none, or a model
-    file's weights and its record with the stages before it."""
+def _resumed(resume: str | Path | None, heads: tuple[str, ...]
+             ) -> tuple[np.ndarray, list[dict[str, Any]]]:
+    """(the start weights of ``heads``, the earlier stages' records): zeros (= the base) and
+    none, or a model file's weights and its record with the stages before it."""
     if resume is None:
-        return np.zeros(n_weights()), []
-    from agents.learned.residual import HEADS
-
+        return np.zeros(n_weights(heads)), []
     p = Path(resume)
     data = json.loads(p.read_text()) if p.is_file() else None
     if data is None:
         raise ConfigError(f"--resume {p}: no such residual model file")
-    heads = data.get("heads") or {}
+    if not isinstance(data.get("heads"), dict):
+        raise ConfigError(f"--resume {p}: not a residual model (field 'heads')")
     try:
-        theta = np.concatenate([np.asarray(heads[h]["weights"], float) for h in HEADS])
+        theta = np.concatenate([np.asarray(data["heads"][h]["weights"], float) for h in heads])
     except (KeyError, TypeError, ValueError):
-        raise ConfigError(f"--resume {p}: not a residual model (field 'heads')") from None
-    if theta.size != n_weights():
-        raise ConfigError(f"--resume {p}: {theta.size} weights, expected {n_weights()}")
+        raise ConfigError(f"--resume {p}: not a residual model with heads {list(heads)} "
+                          "(field 'heads')") from None
+    if theta.size != n_weights(heads):
+        raise ConfigError(f"--resume {p}: {theta.size} weights, expected {n_weights(heads)}")
     prev = {k: v for k, v in data.items() if k not in ("heads", "kind", "stages")}
     return theta, [*data.get("stages", []), {**prev, "model": str(p)}]
 
 
 def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | None = None,
                    log: Any = None, resume: str | Path | None = None) -> Path:
-    """CMA-ES over the residual's weights from zero (= ILC), or from the weights of the model
-    ``resume`` (its record joins ``stages``); writes ``out`` (the model file)."""
+    """CMA-ES over the residual's weights from zero (= its base), or from the weights of the
+    model ``resume`` (its record joins ``stages``); writes ``out`` (the model file)."""
     import cma
     import gymnasium as gym
 
@@ -152,7 +177,9 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
     budget = int(probe.unwrapped.config.max_iterations)
     probe.close()
     rng = np.random.default_rng(cfg.seed)
-    x0, stages = _resumed(resume)
+    heads = tuple(cfg.heads)
+    x0, stages = _resumed(resume, heads)
+    n_var = len(_variants(cfg, cfg.env_kwargs))
     es = cma.CMAEvolutionStrategy(x0, cfg.sigma0,
                                   {"popsize": cfg.popsize, "seed": cfg.seed + 1, "verbose": -9})
     runner = _Runner(cfg, cfg.env_kwargs)
@@ -163,8 +190,9 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
             seeds = [int(s) for s in rng.integers(0, 2**31 - 1, cfg.episodes)]
             cands = es.ask()
             new = [s for s in seeds if s not in ilc_cache]
-            tasks: list[tuple[np.ndarray | None, int]] = [(None, s) for s in new]
-            tasks += [(np.asarray(c), s) for c in cands for s in seeds]
+            var = {s: k % n_var for k, s in enumerate(seeds)}
+            tasks: list[tuple[np.ndarray | None, int, int]] = [(None, s, var[s]) for s in new]
+            tasks += [(np.asarray(c), s, var[s]) for c in cands for s in seeds]
             rows = runner.run(tasks)
             for r in rows[: len(new)]:
                 ilc_cache[r["seed"]] = r
@@ -176,6 +204,7 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
             es.tell(cands, costs)
             base = [ilc_cache[s] for s in seeds]
             entry = {"generation": gen, "seeds": seeds,
+                     # "ilc": the base alone (ILC, or the saved model the residual corrects)
                      "ilc_cost": round(float(np.mean([episode_cost(r, budget, cfg) for r in base])), 4),
                      "best_cost": round(min(costs), 4), "median_cost": round(float(np.median(costs)), 4),
                      "ilc": _summary(base), "sigma": round(float(es.sigma), 4),
@@ -193,17 +222,20 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
     val_seeds = list(range(cfg.val_seed, cfg.val_seed + cfg.val_episodes))
     runner = _Runner(cfg, cfg.val_env_kwargs)
     try:
-        rows = runner.run([(None, s) for s in val_seeds] + [(theta, s) for s in val_seeds])
+        n_val = len(_variants(cfg, cfg.val_env_kwargs))
+        rows = runner.run([(None, s, k % n_val) for k, s in enumerate(val_seeds)]
+                          + [(theta, s, k % n_val) for k, s in enumerate(val_seeds)])
     finally:
         runner.close()
     val = {"seeds": [val_seeds[0], val_seeds[-1]], "env_kwargs": cfg.val_env_kwargs,
            "ilc": _summary(rows[: len(val_seeds)]), "residual": _summary(rows[len(val_seeds):])}
-    record = {"algo": "CMA-ES (residual on ILC)", "env_id": cfg.env_id, "config": asdict(cfg),
+    algo = "CMA-ES (residual on ILC)" if cfg.base == "ilc" else f"CMA-ES (residual on {cfg.base})"
+    record = {"algo": algo, "env_id": cfg.env_id, "config": asdict(cfg),
               "command": command, "wall_s": round(time.perf_counter() - t0, 1),
               "machine": machine_info(), "episodes_run": len(ilc_cache) + cfg.generations
               * cfg.popsize * cfg.episodes, "resumed_from": None if resume is None else str(resume),
               "curve": curve, "validation": val, "stages": stages}
     path = Path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(to_json(theta, record), indent=1))
+    path.write_text(json.dumps(to_json(theta, record, heads, cfg.base), indent=1))
     return path

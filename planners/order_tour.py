@@ -97,14 +97,25 @@ class Tour:
         lo, hi = self.dirty
         if not (lo > 0 and hi < self.m):
             return self.cost()
-        t, tb = self.tour, ref_tour
         a0, a1 = lo - 1, hi
-        c_new = sum(self.d(t[i], t[i + 1]) for i in range(a0, a1))
-        fl = self.flip
-        self.flip = ref_flip
-        c_old = sum(self.d(tb[i], tb[i + 1]) for i in range(a0, a1))
-        self.flip = fl
+        c_new = self._path(self.tour, self.flip, a0, a1)
+        c_old = self._path(ref_tour, ref_flip, a0, a1)
         return ref_cost + c_new - c_old
+
+    def _path(self, t: list[int], fl: list[bool], i0: int, i1: int) -> float:
+        """Travel along t[i0] → … → t[i1] under flips ``fl``, summed in tour order (the same
+        additions, in the same order, as :meth:`d` edge by edge: results are bit-identical)."""
+        M = self.M
+        c = 0
+        if not self.allow_reverse:  # fixed directions: one matrix (as _try_or3_fixed assumes)
+            D = M[0][0]
+            for i in range(i0, i1):
+                c += D[t[i]][t[i + 1]]
+            return c
+        for i in range(i0, i1):
+            a, b = t[i], t[i + 1]
+            c += M[fl[a]][fl[b]][a][b]
+        return c
 
     def d(self, a: int, b: int) -> float:
         """Travel from the exit of node a to the entry of node b under the current flips."""
@@ -113,7 +124,7 @@ class Tour:
     def cost(self) -> float:
         """Pen-up travel of the whole tour (the depot's edges cost nothing)."""
         t = self.tour
-        return sum(self.d(t[i], t[i + 1]) for i in range(self.m - 1)) + self.d(t[-1], t[0])
+        return self._path(t, self.flip, 0, self.m - 1) + self.d(t[-1], t[0])
 
     def succ(self, x: int) -> int:
         return self.tour[(self.pos[x] + 1) % self.m]

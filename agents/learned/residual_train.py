@@ -212,7 +212,7 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
                      "wall_s": round(time.perf_counter() - t0, 1)}
             curve.append(entry)
             if log is not None:
-                log(f"gen {gen}: ILC {entry['ilc_cost']:.3f}, best {entry['best_cost']:.3f}, "
+                log(f"gen {gen}: base {entry['ilc_cost']:.3f}, best {entry['best_cost']:.3f}, "
                     f"median {entry['median_cost']:.3f}, sigma {entry['sigma']:.3f} "
                     f"({entry['wall_s']:.0f} s)")
     finally:

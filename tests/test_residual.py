@@ -17,6 +17,7 @@ from agents.learned.residual import (
     HEADS,
     ILC_HEADS,
     ResidualILCPolicy,
+    free_mask,
     n_weights,
     split_weights,
     to_json,
@@ -85,7 +86,7 @@ def test_the_ends_head_moves_free_ends_only_and_the_depth_head_the_global_z(fait
     assert free.any() and np.all(res[1:1 + n][free] > 0)  # every free end elongated
     assert np.all(res[1:1 + n][~free] == 0)  # junctions and padded slots untouched
     assert res[0] == 0 and not res[1 + n:].any()
-    deeper = ResidualILCPolicy.for_env(env, _theta(depth=[-1.0, 0.0, 0.0, 0.0]))
+    deeper = ResidualILCPolicy.for_env(env, _theta(depth=[-1.0, 0.0, 0.0, 0.0, 0.0]))
     r2 = deeper.residual(obs, base)
     assert r2[0] < 0 and not r2[1:].any()  # presses deeper, nothing else
 
@@ -120,14 +121,14 @@ def test_the_dl_gain_head_scales_the_base_elongation_within_its_bound() -> None:
 def test_a_residual_on_the_slot_model_loads_from_its_file_and_acts_at_any_canvas(
         tmp_path: Path) -> None:
     p = tmp_path / "r.json"
-    p.write_text(json.dumps(to_json(np.array([0.2, 0.0, 0.0, 0.0, 0.0, -0.5, 0, 0, 0]),
+    p.write_text(json.dumps(to_json(np.array([0.2, 0.0, 0.0, 0.0, 0.0, -0.5, 0, 0, 0, 0]),
                                     {"command": "test"}, ("dl_gain", "depth"), SLOT_MODEL)))
     for kw in ({"canvas_px": 192, "j_max": 24, "obs_size": 64}, {}):
         env = gym.make("robodraw/Draw-v0", rectification="oracle", render_camera=False, **kw)
         pol = make_policy(str(p), env)
         assert isinstance(pol, ResidualILCPolicy) and pol.base_spec == SLOT_MODEL
         assert np.allclose(pol.weights["dl_gain"], [0.2, 0, 0, 0, 0])
-        assert np.allclose(pol.weights["depth"], [-0.5, 0, 0, 0])
+        assert np.allclose(pol.weights["depth"], [-0.5, 0, 0, 0, 0])
         assert not pol.weights["ends"].any()  # a head the file lacks does not act
         obs, _ = env.reset(seed=7004)
         assert pol.predict(obs).shape == env.action_space.shape
@@ -136,6 +137,34 @@ def test_a_residual_on_the_slot_model_loads_from_its_file_and_acts_at_any_canvas
     p.write_text(json.dumps(dict(data, base=str(tmp_path / "none.zip"))))
     with pytest.raises(InputError, match="not found"):
         make_policy(str(p), gym.make("robodraw/DrawTrain-v0"))
+
+
+def test_a_fixed_point_residual_is_zero_on_the_target_and_old_files_still_load(
+        tmp_path: Path, faithful_obs) -> None:
+    env, _ = faithful_obs
+    mask = free_mask(ILC_HEADS, True)
+    theta = np.where(mask, 0.8, 0.0)  # every free weight large, the held ones zero
+    pol = ResidualILCPolicy.for_env(env, theta, heads=ILC_HEADS)
+    it = 0.7  # late in the episode, the drawing on its target: no gap, no error, no depth change
+    assert pol._head("depth", np.array([1.0, 0.0, 0.0, it, 0.0])) == 0
+    assert pol._head("ends", np.array([1.0, 0.0, 0.0, 0.0])) == 0
+    full = ResidualILCPolicy.for_env(env, np.full(n_weights(ILC_HEADS), 0.8), heads=ILC_HEADS)
+    assert full._head("depth", np.array([1.0, 0.0, 0.0, it, 0.0])) != 0  # what it prevents
+    # a file of the first models: four depth features, no late_gap
+    p = tmp_path / "old.json"
+    p.write_text(json.dumps({"kind": "residual_ilc", "heads": {
+        "depth": {"features": ["bias", "width_gap", "too_thin", "iteration"],
+                  "weights": [0.1, -1.0, -0.3, -0.1]},
+        "ends": {"features": list(HEADS["ends"][0]), "weights": [0, 0.05, 0, 0.1]},
+        "lateral": {"features": list(HEADS["lateral"][0]), "weights": [-0.1, 0.6, 0.6]}}}))
+    old = make_policy(str(p), env)
+    assert np.allclose(old.weights["depth"], [0.1, -1.0, -0.3, -0.1, 0.0])
+    bad = json.loads(p.read_text())
+    bad["heads"]["depth"]["features"] = ["width_gap", "bias"]  # out of order
+    bad["heads"]["depth"]["weights"] = [1.0, 0.0]
+    p.write_text(json.dumps(bad))
+    with pytest.raises(InputError, match="in that order"):
+        make_policy(str(p), env)
 
 
 def test_model_files_round_trip_and_bad_ones_are_refused(tmp_path: Path, faithful_obs) -> None:
@@ -202,10 +231,13 @@ def test_a_training_run_writes_a_loadable_model_with_its_whole_record(tmp_path: 
 def test_a_residual_on_the_slot_model_trains_over_both_preliminary_depths(tmp_path: Path) -> None:
     cfg = ResidualTrainConfig(env_id="robodraw/DrawTrain-v0", generations=1, popsize=4,
                               episodes=2, val_episodes=2, sigma0=0.2, base=SLOT_MODEL,
-                              heads=("depth", "dl_gain"), f1_weight=20.0,
+                              heads=("depth", "dl_gain"), f1_weight=20.0, fixed_point=True,
                               variants=({"z_start": "fixed"}, {"z_start": "calibrated"}))
     data = json.loads(train_residual(cfg, tmp_path / "s.json", command="pytest").read_text())
     assert data["base"] == SLOT_MODEL and set(data["heads"]) == {"depth", "dl_gain"}
+    depth = dict(zip(data["heads"]["depth"]["features"], data["heads"]["depth"]["weights"]))
+    assert depth["bias"] == 0 and depth["iteration"] == 0  # held: off the fixed point
+    assert depth["width_gap"] != 0 and depth["late_gap"] != 0  # fitted
     assert data["algo"] == f"CMA-ES (residual on {SLOT_MODEL})"
     env = gym.make("robodraw/DrawTrain-v0").unwrapped
     pol = make_policy(str(tmp_path / "s.json"), env)

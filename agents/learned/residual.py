@@ -46,13 +46,23 @@ from robodraw_env.observation import TARGET_WIDTH_SCALE_MM, stations_of
 
 #: head → (its features, in weight order; the bound of its output)
 HEADS: dict[str, tuple[tuple[str, ...], float]] = {
-    "depth": (("bias", "width_gap", "too_thin", "iteration"), 0.6),
+    "depth": (("bias", "width_gap", "too_thin", "iteration", "late_gap"), 0.6),
     "ends": (("bias", "width_gap_mm", "planned_dz_mm", "end_error_mm"), 1.5),
     "lateral": (("bias", "rms_lateral_mm", "width_gap"), 0.7),
     "dl_gain": (("bias", "free_end", "ok", "gap", "iteration"), 1.0),
 }
 #: the heads of the first residual models (ILC's base, the faithful task)
 ILC_HEADS = ("depth", "ends", "lateral")
+#: features that are not zero where the drawing is on its target: a residual without them
+#: (``fixed_point``) leaves the base's fixed point where it is, so it cannot drift an
+#: accepted-looking drawing away (a gain on the base's update is zero there already)
+OFF_TARGET = frozenset({("depth", "bias"), ("depth", "iteration"), ("ends", "bias")})
+
+
+def free_mask(heads: tuple[str, ...], fixed_point: bool) -> np.ndarray:
+    """Which of the flat weights of ``heads`` a fit may move (all, or the fixed-point ones)."""
+    return np.array([not (fixed_point and (h, f) in OFF_TARGET)
+                     for h in heads for f in HEADS[h][0]], bool)
 KIND = "residual"
 KINDS = (KIND, "residual_ilc")  # "residual_ilc": the first files, always on ILC
 
@@ -139,17 +149,21 @@ class ResidualILCPolicy:
         for name in names:
             feats = HEADS[name][0]
             h = heads[name]
-            if not isinstance(h, dict) or list(h.get("features", [])) != list(feats):
-                raise InputError(f"{p}: heads.{name}.features: expected {list(feats)}, got "
-                                 f"{h.get('features') if isinstance(h, dict) else h!r}")
+            got = list(h.get("features", [])) if isinstance(h, dict) else None
+            # a file may name fewer features (in this order; an older file), the rest are 0
+            if got is None or not got or [f for f in feats if f in got] != got:
+                raise InputError(f"{p}: heads.{name}.features: expected some of {list(feats)} "
+                                 f"in that order, got {got if got is not None else h!r}")
             try:
                 w = np.asarray(h.get("weights", []), float)
             except (TypeError, ValueError):
                 w = np.array([np.nan])
-            if w.shape != (len(feats),) or not np.all(np.isfinite(w)):
-                raise InputError(f"{p}: heads.{name}.weights: expected {len(feats)} finite "
+            if w.shape != (len(got),) or not np.all(np.isfinite(w)):
+                raise InputError(f"{p}: heads.{name}.weights: expected {len(got)} finite "
                                  f"numbers, got {h.get('weights')!r}")
-            theta.append(w)
+            full = np.zeros(len(feats))
+            full[[feats.index(f) for f in got]] = w
+            theta.append(full)
         base = data.get("base", "ilc")
         if not isinstance(base, str) or not base:
             raise InputError(f"{p}: field 'base': expected \"ilc\" or a model path, got {base!r}")
@@ -186,7 +200,8 @@ class ResidualILCPolicy:
         if "strokes" in obs:
             ratio = il.stroke_width_ratio(obs, ratio)
         width_gap = float(np.clip(1.0 - ratio, -1.0, 1.0))
-        g = np.array([1.0, width_gap, glob(obs, "too_thin"), glob(obs, "iteration")])
+        it = glob(obs, "iteration")
+        g = np.array([1.0, width_gap, glob(obs, "too_thin"), it, width_gap * it])
         dz_res = float(self._head("depth", g))
         out[0] = dz_res / il.dz_max_mm
         dz_global = float(base[0]) * il.dz_max_mm + dz_res

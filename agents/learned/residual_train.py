@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.learned.residual import HEADS, ILC_HEADS, n_weights, to_json
+from agents.learned.residual import HEADS, ILC_HEADS, free_mask, n_weights, to_json
 from robodraw_core.errors import ConfigError
 
 _WORKER: dict[str, Any] = {}
@@ -48,6 +48,8 @@ class ResidualTrainConfig:
     # further env settings merged onto env_kwargs and val_env_kwargs, episode k using variant
     # k mod len (e.g. both preliminary depths of the thesis task); () is env_kwargs alone
     variants: tuple[dict[str, Any], ...] = ()
+    # fit only the features that vanish on the target (agents.learned.residual.OFF_TARGET)
+    fixed_point: bool = False
 
     def __post_init__(self) -> None:
         for name in ("generations", "popsize", "episodes", "workers"):
@@ -151,13 +153,19 @@ def _resumed(resume: str | Path | None, heads: tuple[str, ...]
         raise ConfigError(f"--resume {p}: no such residual model file")
     if not isinstance(data.get("heads"), dict):
         raise ConfigError(f"--resume {p}: not a residual model (field 'heads')")
+    parts = []
     try:
-        theta = np.concatenate([np.asarray(data["heads"][h]["weights"], float) for h in heads])
+        for h in heads:  # by feature name: an older file may lack a feature (it starts at 0)
+            entry = data["heads"][h]
+            w = dict(zip(entry.get("features", HEADS[h][0]), np.asarray(entry["weights"], float),
+                         strict=True))
+            if not set(w) <= set(HEADS[h][0]):
+                raise ValueError(h)
+            parts.append(np.array([w.get(f, 0.0) for f in HEADS[h][0]]))
     except (KeyError, TypeError, ValueError):
         raise ConfigError(f"--resume {p}: not a residual model with heads {list(heads)} "
-                          "(field 'heads')") from None
-    if theta.size != n_weights(heads):
-        raise ConfigError(f"--resume {p}: {theta.size} weights, expected {n_weights(heads)}")
+                          "and their features (field 'heads')") from None
+    theta = np.concatenate(parts)
     prev = {k: v for k, v in data.items() if k not in ("heads", "kind", "stages")}
     return theta, [*data.get("stages", []), {**prev, "model": str(p)}]
 
@@ -180,7 +188,14 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
     heads = tuple(cfg.heads)
     x0, stages = _resumed(resume, heads)
     n_var = len(_variants(cfg, cfg.env_kwargs))
-    es = cma.CMAEvolutionStrategy(x0, cfg.sigma0,
+    free = free_mask(heads, cfg.fixed_point)  # CMA-ES searches these; the rest stay at 0
+
+    def full(x: Any) -> np.ndarray:
+        out = np.zeros(free.size)
+        out[free] = np.asarray(x, float)
+        return out
+
+    es = cma.CMAEvolutionStrategy(x0[free], cfg.sigma0,
                                   {"popsize": cfg.popsize, "seed": cfg.seed + 1, "verbose": -9})
     runner = _Runner(cfg, cfg.env_kwargs)
     curve: list[dict[str, Any]] = []
@@ -188,7 +203,8 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
     try:
         for gen in range(cfg.generations):
             seeds = [int(s) for s in rng.integers(0, 2**31 - 1, cfg.episodes)]
-            cands = es.ask()
+            found = es.ask()
+            cands = [full(c) for c in found]
             new = [s for s in seeds if s not in ilc_cache]
             var = {s: k % n_var for k, s in enumerate(seeds)}
             tasks: list[tuple[np.ndarray | None, int, int]] = [(None, s, var[s]) for s in new]
@@ -201,14 +217,14 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
             for i in range(len(cands)):
                 part = rows[i * len(seeds):(i + 1) * len(seeds)]
                 costs.append(float(np.mean([episode_cost(r, budget, cfg) for r in part])))
-            es.tell(cands, costs)
+            es.tell(found, costs)
             base = [ilc_cache[s] for s in seeds]
             entry = {"generation": gen, "seeds": seeds,
                      # "ilc": the base alone (ILC, or the saved model the residual corrects)
                      "ilc_cost": round(float(np.mean([episode_cost(r, budget, cfg) for r in base])), 4),
                      "best_cost": round(min(costs), 4), "median_cost": round(float(np.median(costs)), 4),
                      "ilc": _summary(base), "sigma": round(float(es.sigma), 4),
-                     "mean": [round(float(v), 4) for v in es.mean],
+                     "mean": [round(float(v), 4) for v in full(es.mean)],
                      "wall_s": round(time.perf_counter() - t0, 1)}
             curve.append(entry)
             if log is not None:
@@ -217,7 +233,7 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
                     f"({entry['wall_s']:.0f} s)")
     finally:
         runner.close()
-    theta = np.asarray(es.mean, float)
+    theta = full(es.mean)
     # the fitted mean against ILC on the val split (the same seeds for both)
     val_seeds = list(range(cfg.val_seed, cfg.val_seed + cfg.val_episodes))
     runner = _Runner(cfg, cfg.val_env_kwargs)

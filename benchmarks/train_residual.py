@@ -46,6 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--heads", default=",".join(d.heads), help="comma-separated heads to fit")
     ap.add_argument("--fixed-point", action="store_true",
                     help="fit only features that vanish on the target (the base's fixed point stays)")
+    ap.add_argument("--features", default="",
+                    help="comma-separated head.feature to fit (default: every feature of --heads)")
     ap.add_argument("--resume", default=None, help="start from this model's weights")
     args = ap.parse_args(argv)
     cfg = ResidualTrainConfig(generations=args.generations, popsize=args.popsize,
@@ -56,7 +58,8 @@ def main(argv: list[str] | None = None) -> int:
                               val_env_kwargs=dict(args.val_env_kwargs),
                               variants=tuple(dict(v) for v in args.variants), base=args.base,
                               heads=tuple(h for h in args.heads.split(",") if h),
-                              fixed_point=args.fixed_point)
+                              fixed_point=args.fixed_point,
+                              features=tuple(f for f in args.features.split(",") if f))
     cmd = "python benchmarks/train_residual.py " + " ".join(
         shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
     path = train_residual(cfg, args.out, command=cmd, log=lambda m: print(m, flush=True),

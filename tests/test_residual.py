@@ -167,6 +167,19 @@ def test_a_fixed_point_residual_is_zero_on_the_target_and_old_files_still_load(
         make_policy(str(p), env)
 
 
+def test_a_fit_can_be_restricted_to_named_features() -> None:
+    heads = ("depth", "dl_gain")
+    m = free_mask(heads, False, ("depth.bias", "dl_gain.free_end"))
+    names = [f"{h}.{f}" for h in heads for f in HEADS[h][0]]
+    assert [n for n, free in zip(names, m) if free] == ["depth.bias", "dl_gain.free_end"]
+    assert [n for n, free in zip(names, free_mask(heads, True)) if not free] == \
+        ["depth.bias", "depth.iteration"]
+    with pytest.raises(InputError, match="unknown"):
+        free_mask(heads, False, ("ends.bias",))  # not a feature of the fitted heads
+    with pytest.raises(ConfigError, match="unknown"):
+        train_residual(ResidualTrainConfig(features=("depth.nope",)), "/nonexistent/x.json")
+
+
 def test_model_files_round_trip_and_bad_ones_are_refused(tmp_path: Path, faithful_obs) -> None:
     env, obs = faithful_obs
     theta = np.linspace(-0.3, 0.3, n_weights())

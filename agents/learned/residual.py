@@ -59,9 +59,16 @@ ILC_HEADS = ("depth", "ends", "lateral")
 OFF_TARGET = frozenset({("depth", "bias"), ("depth", "iteration"), ("ends", "bias")})
 
 
-def free_mask(heads: tuple[str, ...], fixed_point: bool) -> np.ndarray:
-    """Which of the flat weights of ``heads`` a fit may move (all, or the fixed-point ones)."""
+def free_mask(heads: tuple[str, ...], fixed_point: bool,
+              features: tuple[str, ...] = ()) -> np.ndarray:
+    """Which of the flat weights of ``heads`` a fit may move: all, or only ``features``
+    ("head.feature"), less the ones off the target when ``fixed_point``."""
+    known = {f"{h}.{f}" for h in heads for f in HEADS[h][0]}
+    unknown = [f for f in features if f not in known]
+    if unknown:
+        raise InputError(f"residual features: unknown {unknown}, expected some of {sorted(known)}")
     return np.array([not (fixed_point and (h, f) in OFF_TARGET)
+                     and (not features or f"{h}.{f}" in features)
                      for h in heads for f in HEADS[h][0]], bool)
 KIND = "residual"
 KINDS = (KIND, "residual_ilc")  # "residual_ilc": the first files, always on ILC

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from agents.learned.residual import HEADS, ILC_HEADS, free_mask, n_weights, to_json
-from robodraw_core.errors import ConfigError
+from robodraw_core.errors import ConfigError, InputError
 
 _WORKER: dict[str, Any] = {}
 
@@ -50,6 +50,7 @@ class ResidualTrainConfig:
     variants: tuple[dict[str, Any], ...] = ()
     # fit only the features that vanish on the target (agents.learned.residual.OFF_TARGET)
     fixed_point: bool = False
+    features: tuple[str, ...] = ()  # "head.feature" to fit (the rest stay 0); (): all of heads
 
     def __post_init__(self) -> None:
         for name in ("generations", "popsize", "episodes", "workers"):
@@ -188,7 +189,10 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
     heads = tuple(cfg.heads)
     x0, stages = _resumed(resume, heads)
     n_var = len(_variants(cfg, cfg.env_kwargs))
-    free = free_mask(heads, cfg.fixed_point)  # CMA-ES searches these; the rest stay at 0
+    try:  # CMA-ES searches these; the rest stay at 0
+        free = free_mask(heads, cfg.fixed_point, tuple(cfg.features))
+    except InputError as exc:
+        raise ConfigError(f"residual training: {exc}") from None
 
     def full(x: Any) -> np.ndarray:
         out = np.zeros(free.size)

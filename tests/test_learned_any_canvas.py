@@ -218,11 +218,13 @@ def test_a_zoo_trained_model_evaluates_without_a_record_beside_it(tmp_path: Path
         make_policy(str(tmp_path / "mlp.zip"), env)  # an MLP is tied to its slot count
 
 
-def test_the_shipped_model_drives_a_3_execution_tiger_episode_on_the_emulator() -> None:
+@pytest.mark.parametrize("model", [SHIPPED, SHIPPED.parent / "residual_slot.json"],
+                         ids=["slot_ppo", "residual_on_slot_ppo"])
+def test_the_shipped_model_drives_a_3_execution_tiger_episode_on_the_emulator(model: Path) -> None:
     from hardware.emulated_episode import run_episode
 
     r = run_episode("tiger", time_scale=0.02, max_iterations=3, planner_blocks=100,
-                    policy=lambda env: make_policy(str(SHIPPED), env))
+                    policy=lambda env: make_policy(str(model), env))
     assert len(r["executions"]) == 3 and r["reason"] == "iteration budget"
     assert all(not e["aborted"] for e in r["executions"]), [e["reason"] for e in r["executions"]]
     assert len(r["actions"]) == 2 and any(abs(x) > 1e-3 for a in r["actions"] for x in a)

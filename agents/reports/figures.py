@@ -354,11 +354,27 @@ def correctors_192_table(rec: Records) -> list[str]:
                                     f"({doc['what'].split(';')[0]}): `{doc['run']['command']}`."]
 
 
+#: (task, record): the 580 px table; a thesis-task record's compare run holds every policy,
+#: the learned residual on the slot model included
 LEARNED_580 = (("thesis, z = 0", "figures/learned_test_580"),
                ("thesis, calibrated", "figures/learned_test_580_calibrated"),
                ("thesis, z = 0, `DrawFull-v0`", "figures/learned_test_580_full"),
                ("faithful (`DrawFaithful-v0`)", "figures/learned_test_580_faithful"),
                ("faithful, residual on ILC", "figures/residual_test_580_faithful"))
+#: the paired table: each record's policy against the others of its run
+LEARNED_PAIRED = (("thesis, z = 0", "figures/residual_slot_test_580"), LEARNED_580[0],
+                  ("thesis, calibrated", "figures/residual_slot_test_580_calibrated"),
+                  LEARNED_580[1],
+                  ("thesis, z = 0, `DrawFull-v0`", "figures/residual_slot_test_580_full"),
+                  *LEARNED_580[2:])
+
+
+def _policy_name(pol: str, task: str) -> str:
+    """The table name of a compare run's policy: "residual" is on the slot model in the
+    thesis-task runs and on ILC in the faithful ones."""
+    if pol == "residual" and task.startswith("thesis"):
+        return "**learned residual on the slot model**"
+    return POLICY_NAMES.get(pol, pol)
 
 
 def learned_580_table(rec: Records) -> list[str]:
@@ -367,7 +383,7 @@ def learned_580_table(rec: Records) -> list[str]:
         doc = rec(name)
         for s in doc["summaries"]:
             pol = s["name"].split(" [")[0]
-            rows.append([task, POLICY_NAMES.get(pol, pol), str(doc["episodes"]),
+            rows.append([task, _policy_name(pol, task), str(doc["episodes"]),
                          ci_cell(s, "success_rate", 2), ci_cell(s, "median_iterations", 1),
                          ci_cell(s, "mean_final_f1", 3), ci_cell(s, "faithful_rate", 2)])
             groups.append(task)
@@ -397,12 +413,17 @@ def _diff(d: dict[str, Any] | None, digits: int) -> str:
 
 
 def learned_paired_table(rec: Records) -> list[str]:
-    rows = []
-    for task, name in LEARNED_580:
+    rows, shown = [], set()
+    for task, name in LEARNED_PAIRED:
         doc = rec(name)
         for a in doc.get("against", []):
+            pair = (task, frozenset((doc["policy"], a["other"])))
+            if pair in shown:  # a − b already given as b − a
+                continue
+            shown.add(pair)
             n = next(iter(a["differences"].values()))["episodes"]
-            rows.append([task, f"{doc['policy']} − {POLICY_NAMES.get(a['other'], a['other'])}",
+            me = _policy_name(doc["policy"], task).strip("*")
+            rows.append([task, f"{me} − {_policy_name(a['other'], task).strip('*')}",
                          str(n), *(_diff(a["differences"].get(k), d) for k, _, d in PAIRED_COLUMNS)])
     return table(["task / start", "difference", "paired episodes",
                   *(f"{h} (95 % CI)" for _, h, _ in PAIRED_COLUMNS)], rows) + [

@@ -1,7 +1,8 @@
 """The extraction evaluation corpus, split into *tune* and *report* parts (see synthetic).
 
-- ``tune``: the 80 characters of :data:`CORPUS` (KanjiVG), each rendered with varied line width
-  (3–12 px), ends that overshoot or stop short of the stroke they meet, wobble and blur
+- ``tune``: the 70 characters of :data:`CORPUS` (KanjiVG) and 223 more
+  (:data:`KANJIVG_TUNE_MORE`), each rendered with varied line width (3–12 px), ends that
+  overshoot or stop short of the stroke they meet, wobble and blur
   (:func:`planners.ground_truth.varied_kanji_drawing`, seed 1); with hanzi-writer-data, 100
   Kai glyphs (:data:`KAI_TUNE_CHARS`) and 280 line drawings along the dataset's medians
   (:data:`LINE_TUNE_CHARS`, :func:`hanzi_line_drawing`), common characters in no report list.
@@ -34,12 +35,22 @@ from planners.ground_truth import (
 )
 from planners.reserved import check_unreserved
 
-# 80 characters: simple to dense, crosses, T/Y/L joints, boxes, hooks and dots
+# 70 characters (two listed twice): simple to dense, crosses, T/Y/L joints, boxes, hooks and dots
 CORPUS = (
     "一二三十土王田口日目木本中大天火水手人入八力刀小山川工上下千万丸口石右左"
     "正生出本米来東車画書金長門雨花見言話語道森林様薬鳥馬魚電学校線飛風曜議織"
 )
-TUNE_CHARS = CORPUS
+# More KanjiVG tune characters: the Kai and line tune characters (common ones, in order of use)
+# that KanjiVG draws and no report list of any suite holds, so that the KanjiVG tune set is not
+# smaller and easier than the report one (the old 70 lead, and render as they did)
+KANJIVG_TUNE_MORE = (
+    "永之也而不以其我他那有在是的和与及或又再但如果因所可能会把地得去家作看面民将法美声儿女机几最打"
+    "位第相政教听气关加却五体笑立命活神件表路提更合做个着然起成当文行公老分此全部定等什便走次海使平"
+    "世信并化代太眼比数安原死反放系利界制任清台共接特望毛算怎六指青跟院决保武候必父完深求甚技程江英"
+    "派式息黄收倒持双越商片研找孩广委失网似若究造喜集宝拉随尽怕曾切克冷假病参楼答助送富雷胃苗猫肚朋"
+    "背脚朝尾屏屈爬蚊蜜旦旬昆易映晨景暑晃省眠睛督盲湘味嘴吉含召叶吹咬嘛圈畏"
+)
+TUNE_CHARS = CORPUS + KANJIVG_TUNE_MORE
 # characters in none of the tune set: hooks, boxes, dense T/L joints, crossings
 REPORT_CHARS = (
     "丁了子字月用九方才寸冬夕外多名回図国園円内肉同向両西要買貝現理球玉主住注柱往性情事争急"

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from planners.extract_corpus import (
+    CORPUS,
     KAI_REPORT_CHARS,
     KAI_TUNE_CHARS,
     LINE_REPORT_CHARS,
@@ -45,6 +46,9 @@ def test_the_tune_line_drawings_outnumber_the_report_ones_and_the_report_lists_a
     # choices on the line drawings are made on several times the report's count of them
     assert len(set(LINE_TUNE_CHARS)) >= 3 * len(set(LINE_REPORT_CHARS))
     assert len(set(KAI_TUNE_CHARS)) >= len(set(KAI_REPORT_CHARS))
+    # KanjiVG too: the tune set is several times the report's, the old tune set leading it
+    assert len(set(TUNE_CHARS)) >= 3 * len(set(REPORT_CHARS))
+    assert TUNE_CHARS.startswith(CORPUS)
     # the old tune characters lead the enlarged lists (their renderings are unchanged)
     assert LINE_TUNE_CHARS.startswith(KAI_TUNE_CHARS[:33])
     # enlarging the tune side left the report split's characters as they were

@@ -31,6 +31,7 @@ extract:
   corner_window_factor: 2.0    # ... measured between chords of this × width
   corner_hook_factor: 4.0      # a bend this × width from a free end is a hook or tick: kept
   corner_hook_ratio: 0.7       # ... as is a short arm flicked up (< this × the other arm)
+  corner_hook_rise_deg: 6.0    # a bend no pen path makes is a 竖钩's hook where an arm leaves an upright one leftwards rising this much
   corner_split_down_right: true  # a box's bottom-left corner (down, then level right): two strokes
   corner_split_down_deg: 15.0  # ... when the arm comes down within this of vertical (a 撇折 is one stroke)
   corner_split_down_in_deg: 30.0  # ... or leans in (down to the right) within this, as a box's left side does

@@ -104,6 +104,12 @@ class ExtractConfig:
     corner_hook_ratio: float = field(default=0.7, metadata={"range": (0.0, 1.0)})
     """A bend whose free arm rises diagonally and is shorter than this fraction of the other
     arm is a hook (亅, 乚): kept."""
+    corner_hook_rise_deg: float = field(default=6.0, metadata={"range": (0.0, 90.0)})
+    """A bend no pen path of the order rules makes is still one stroke, a 竖钩's hook, where an
+    arm leaves an upright one to the left rising by at least this much: a hook is the one
+    stroke end written against the rules, while a 横 run into a box's bottom-right corner is
+    level or falls to the left (0 = off). On the tune split 0.9112 → 0.9148 of strokes whole
+    pooled (line drawings 0.8775 → 0.8845: the hanzi-writer hooks are long; 3–10° alike)."""
     corner_split_down_right: bool = True
     """Also cut a bend down a vertical and on to the right along a level line (a box's
     bottom-left corner written as two strokes; off: a 竖折, one stroke). The order rules allow

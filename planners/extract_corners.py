@@ -46,6 +46,7 @@ class ExtractConfig(Protocol):
     corner_fit_reach: float
     corner_hook_factor: float
     corner_hook_ratio: float
+    corner_hook_rise_deg: float
     corner_split_down_right: bool
     corner_split_down_deg: float
     corner_split_down_in_deg: float
@@ -176,6 +177,20 @@ def _hook(free: bool, arm: float, other: float, d: np.ndarray, fold: bool,
                                      * other)
 
 
+def _hook_against_rules(ta: np.ndarray, tb: np.ndarray, cfg: ExtractConfig) -> bool:
+    """Whether a bend no pen path of the order rules makes (arms leaving it along the fitted
+    ``ta`` / ``tb``, row, col) is a 竖钩's hook, the one stroke end written against them: an
+    arm leaving an upright one to the left and *rising* by ``corner_hook_rise_deg``. A 横 run
+    into a box's bottom-right corner from the left is level or falls to the left (a 横 rises
+    to the right), so that corner is still two strokes."""
+    if cfg.corner_hook_rise_deg <= 0:
+        return False
+    rise = np.sin(np.radians(cfg.corner_hook_rise_deg))
+    up = np.cos(np.radians(32.0))
+    return any(other[0] < -up and hk[1] < -0.8 and hk[0] < -rise
+               for other, hk in ((ta, tb), (tb, ta)))
+
+
 def _down_then_right(v_in: np.ndarray, v_out: np.ndarray, down_deg: float = 45.0,
                      in_deg: float | None = None, level_deg: float = 15.0) -> bool:
     """A pen path down a vertical (within ``down_deg`` of straight down, or within ``in_deg``
@@ -291,6 +306,8 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
         # the arms' directions from lines fitted beyond the bend (a rounded corner's chords
         # point across it)
         c, ta, tb = _corner_geometry(pix, s, int(i), win, cfg.corner_fit_reach)
+        if not one_pen_path(ta, tb, cfg, False) and _hook_against_rules(ta, tb, cfg):
+            continue  # a 竖钩's hook: the one end written against the order rules
         runs: list[float] = []
         half = 0.5 * w
         if turn[i] < cfg.hook_deflection_deg:

@@ -196,6 +196,34 @@ def test_a_shu_zhe_whose_arm_runs_out_free_stays_one_stroke_where_a_box_would_be
                              width).all()
 
 
+@pytest.mark.parametrize("width", [5.0, 7.0, 9.0])
+def test_a_long_hook_rising_to_the_left_is_one_stroke_with_its_vertical(width: float) -> None:
+    # 寸's 竖钩 as the hanzi medians draw it: down from the 横 that crosses it, then a long
+    # hook out to the left, rising: no pen path of the order rules turns there (the hook is
+    # the one end written against them), and yet it is one written stroke
+    heng = np.array([[40.0, 60.0], [200.0, 60.0]])
+    rise = np.tan(np.radians(18.0)) * 70.0
+    gou = np.array([[150.0, 30.0], [150.0, 200.0], [80.0, 200.0 - rise]])
+    plan = _plan([heng, gou], width)
+    assert len(plan.strokes) == 2
+    assert strokes_recovered([densify(heng), densify(gou)], [s.points for s in plan.strokes],
+                             width).all()
+    # without the rule the hook is cut off as a stroke of its own
+    assert len(_plan([heng, gou], width, ExtractConfig(corner_hook_rise_deg=0.0)).strokes) == 3
+
+
+@pytest.mark.parametrize("width", [5.0, 9.0])
+def test_a_heng_run_into_a_boxs_bottom_right_corner_is_still_two_strokes(width: float) -> None:
+    # the same corner with the arm to the left falling as it goes left (a 横 rises to the
+    # right): the bottom of a box meeting its right side, two written strokes
+    fall = np.tan(np.radians(6.0)) * (R - L)
+    strokes = [np.array([[R, T], [R, B]]), np.array([[L, B + fall], [R, B]])]
+    plan = _plan(strokes, width)
+    assert len(plan.strokes) == 2
+    assert strokes_recovered([densify(s) for s in strokes], [s.points for s in plan.strokes],
+                             width).all()
+
+
 def _tail(width: float) -> list[np.ndarray]:
     """A vertical that runs on below the horizontal starting from it and curls up to the right
     in a short exit tail (how the hanzi medians end), and that horizontal."""

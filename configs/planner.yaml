@@ -28,6 +28,9 @@ extract:
   tail_stub_deg: 135.0         # ... of the unpaired stroke end a pen arrives along, deflecting less than this
   corner_split_deg: 60.0       # a bend this sharp that no pen path of the order rules makes: two strokes
   corner_cross_factor: 0.45    # ... or one it could make, where ink runs this × width past the corner along both arms
+  corner_run_factor: 0.15      # ... or, in a drawing of one line width, where ink runs this × width past the corner along one arm
+  corner_run_bulge: 1.5        # ... no wider than this × the arms
+  corner_run_spread: 0.25      # ... (one width: the 10-90% spread of the line's half width under this × its median)
   corner_window_factor: 2.0    # ... measured between chords of this × width
   corner_hook_factor: 4.0      # a bend this × width from a free end is a hook or tick: kept
   corner_hook_ratio: 0.7       # ... as is a short arm flicked up (< this × the other arm)

@@ -94,6 +94,18 @@ class ExtractConfig:
     little past the other: a turn has at most one shoulder; 0 = off). 0.45 on the tune split
     (junction recall 0.9406 → 0.9425; 0.3 costs precision; on the enlarged tune split 0.6
     moves strokes whole by +0.001 and junction recall by −0.0005: kept)."""
+    corner_run_factor: float = field(default=0.15, metadata={"range": (0.0, 10.0)})
+    corner_run_bulge: float = field(default=1.5, metadata={"range": (0.5, 10.0)})
+    corner_run_spread: float = field(default=0.25, metadata={"range": (0.0, 10.0)})
+    """... or, in a drawing of one line width (the 10–90 % spread of its skeleton's distance to
+    the edge under corner_run_spread × the median: a round pen's), where the ink runs on past
+    the corner along *one* arm by corner_run_factor line widths, no wider than
+    corner_run_bulge × the arms: one stroke's end run past the start of the next (阝's 横撇
+    past its 弯钩, 子's 横撇 past its 竖钩). A pen's turn has a round outside; a brush presses
+    ink into the corners of its turns (the tune Kai glyphs and line drawings, spread 0.3–1.0,
+    where this would cost 0.013 of strokes whole; the KanjiVG ones ≤ 0.15; 0 = off). On the
+    tune split KanjiVG 0.9471 → 0.9592 of strokes whole (0.9148 → 0.9202 pooled; 0.1–0.25
+    alike, bulge 1.0–1.5 within 0.001)."""
     corner_window_factor: float = field(default=2.0, metadata={"range": (0.5, 10.0)})
     """The bend is measured between chords this many line widths long (clipped to 4–40 px)."""
     corner_fit_reach: float = field(default=2.0, metadata={"range": (1.0, 10.0)})

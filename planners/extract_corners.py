@@ -16,8 +16,11 @@ Two decisions the skeleton graph cannot make from its topology alone:
   from the left, out downwards). Where both arms would be drawn *away* from the corner (the
   top-left of 口: the vertical and the top both start there) or both *towards* it (its bottom
   right: both end there), no single pen path makes the corner: two strokes meet and the chain
-  is cut (:func:`split_two_stroke_corners`). A hook (a short last arm against the rules) and
-  a corner inside a junction's ink are left alone.
+  is cut (:func:`split_two_stroke_corners`). A hook (a short last arm against the rules, or
+  a 竖钩's long one leaving left and rising) and a corner inside a junction's ink are left
+  alone. Where one pen path could turn, ink run on past the corner along one arm of a line
+  of one width (:func:`pen_drawn`) is one stroke's end past the next one's start: two
+  strokes (a round pen's turn has a round outside; a brush presses ink into its corners).
 """
 
 from __future__ import annotations
@@ -42,6 +45,9 @@ class ExtractConfig(Protocol):
     overhang_turn_bulge: float
     corner_split_deg: float
     corner_cross_factor: float
+    corner_run_factor: float
+    corner_run_bulge: float
+    corner_run_spread: float
     corner_window_factor: float
     corner_fit_reach: float
     corner_hook_factor: float
@@ -266,12 +272,42 @@ def ink_run(ink: np.ndarray, p: np.ndarray, d: np.ndarray, limit: float) -> floa
     return limit
 
 
+def pen_drawn(g: SkeletonGraph, dt: np.ndarray, spread: float) -> bool:
+    """Whether the drawing's lines are all of one width, as a round pen draws them: the
+    10–90 % spread of the skeleton's distance to the edge is below ``spread`` × its median. A
+    pen's turn has a round outside, so ink run on past a corner is one stroke's end; a brush
+    presses ink into its corners and widens and thins along a stroke."""
+    if spread <= 0:
+        return False
+    px = [e.pixels for e in g.alive_edges()]
+    if not px:
+        return False
+    allp = np.vstack(px)
+    v = dt[allp[:, 0], allp[:, 1]]
+    v = v[v > 1.0]
+    if v.size < 10:
+        return False
+    lo, mid, hi = np.quantile(v, [0.1, 0.5, 0.9])
+    return bool(hi - lo < spread * mid)
+
+
+def _run_width(dt: np.ndarray, p: np.ndarray, d: np.ndarray, lo: float, hi: float) -> float:
+    """The widest the ink is (distance transform) along ``p + u·d`` for u in [lo, hi]."""
+    h, w = dt.shape
+    u = np.arange(lo, max(lo, hi) + 0.25, 0.5)
+    q = np.round(p[None, :] + u[:, None] * d[None, :]).astype(int)
+    q = q[(q[:, 0] >= 0) & (q[:, 0] < h) & (q[:, 1] >= 0) & (q[:, 1] < w)]
+    return float(dt[q[:, 0], q[:, 1]].max()) if len(q) else 0.0
+
+
 def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt: np.ndarray,
-                 w: float, cfg: ExtractConfig) -> list[tuple[int, str, np.ndarray]]:
+                 w: float, cfg: ExtractConfig, pen: bool = False,
+                 ) -> list[tuple[int, str, np.ndarray]]:
     """Where along a chain two written strokes meet: (index, kind, tip) with kind ``"cut"``
     (an L: both pieces end there) or ``"overhang"`` (one stroke runs past the corner: a
     junction, with the overhang's tip (row, col)). ``ends``: the kinds of the chain's end
-    nodes (``"end"`` a free end, ``"branch"``, or anything else: a closed loop's seam)."""
+    nodes (``"end"`` a free end, ``"branch"``, or anything else: a closed loop's seam).
+    ``pen``: the drawing's lines are of one width (``pen_drawn``)."""
     pix = pixels.astype(np.float64)
     if len(pix) < 5:
         return []
@@ -319,14 +355,21 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
             runs = [ink_run(ink, c, -t, 4 * w) - half for t in (ta, tb)]
         crossed = cfg.corner_cross_factor > 0 and len(runs) == 2 and \
             min(runs) >= cfg.corner_cross_factor * 2 * half
+        # one stroke's end run on past the start of the next, a line no wider than its arms
+        # (a brush's shoulder at a turn is a bulge of ink)
+        two = crossed
+        if not two and pen and cfg.corner_run_factor > 0 and len(runs) == 2:
+            k = int(np.argmax(runs))
+            two = runs[k] >= cfg.corner_run_factor * 2 * half and _run_width(
+                dt, c, -(ta, tb)[k], half, half + runs[k]) <= cfg.corner_run_bulge * (half + 0.5)
         box = True
-        if cfg.corner_split_closed and not crossed and one_pen_path(ta, tb, cfg, False):
+        if cfg.corner_split_closed and not two and one_pen_path(ta, tb, cfg, False):
             # down and on to the right: a box's bottom left only where both arms lead on to
             # another corner or a junction (the box closes); an arm that runs out to a free
             # end is a 竖折's (凵, 山, 匚 whose foot is free)
             box = _arm_closed(ok, s, i, win, -1, ends[0]) and _arm_closed(ok, s, i, win, 1,
                                                                             ends[1])
-        if (not box or one_pen_path(ta, tb, cfg)) and not crossed:
+        if (not box or one_pen_path(ta, tb, cfg)) and not two:
             continue  # a turn inside one stroke (ink past it is the brush's shoulder)
         if cfg.overhang_min_factor > 0 and runs:
             k = int(np.argmax(runs))
@@ -371,6 +414,7 @@ def split_two_stroke_corners(g: SkeletonGraph, ink: np.ndarray, dt: np.ndarray, 
     """
     if cfg.corner_split_deg >= 180.0:
         return 0
+    pen = pen_drawn(g, dt, cfg.corner_run_spread)
     count = 0
     for e in list(g.alive_edges()):
         free_loop = e.u == e.v and sum(1 for x in g.nodes[e.u].edges
@@ -392,7 +436,7 @@ def split_two_stroke_corners(g: SkeletonGraph, ink: np.ndarray, dt: np.ndarray, 
                 k0 = 0
             core = np.roll(core, -k0, axis=0)
             cuts = _corner_cuts(np.vstack([core, core[:1]]), ("seam", "seam"), ink, dt, width,
-                                cfg)
+                                cfg, pen)
             if not cuts:
                 continue
             i0 = cuts[0][0]
@@ -402,7 +446,7 @@ def split_two_stroke_corners(g: SkeletonGraph, ink: np.ndarray, dt: np.ndarray, 
             cuts = [((i - i0) % len(core), kind, tip) for i, kind, tip in cuts[1:]]
         else:
             cuts = _corner_cuts(pixels, (g.nodes[e.u].kind, g.nodes[e.v].kind), ink, dt, width,
-                                cfg)
+                                cfg, pen)
             if not cuts:
                 continue
         e.alive = False

@@ -89,7 +89,9 @@ def test_without_the_overhang_rules_the_box_loses_its_corners() -> None:
     # right, as the brush's shoulder), the overhangs leave L bends
     assert len(_junctions(_plan(_box(8.0, 1.0), 8.0, ExtractConfig(overhang_min_factor=0.0)))) \
         == 0
-    turn_off = _plan(_box(8.0, 1.0), 8.0, ExtractConfig(overhang_turn_factor=0.0))
+    # (ink run on past a pen's corner along one arm splits it too: off as well)
+    turn_off = _plan(_box(8.0, 1.0), 8.0, ExtractConfig(overhang_turn_factor=0.0,
+                                                        corner_run_factor=0.0))
     assert len(_junctions(turn_off)) == 1 and len(turn_off.strokes) == 3
     assert len(_junctions(_plan(_box(8.0, 1.0), 8.0))) == 2
 
@@ -123,8 +125,30 @@ def test_strokes_crossing_at_their_ends_are_two_even_where_one_pen_could_turn(
     j = _junctions(plan)
     assert len(j) == 1 and np.linalg.norm(j[0] - (R, T)) < 1.5 * width
     assert len(true_junctions([densify(top), densify(right)], width)) == 1
-    # read as a turn, the corner is walked round: one stroke
-    assert len(_plan([top, right], width, ExtractConfig(corner_cross_factor=0.0)).strokes) == 1
+    # read as a turn, the corner is walked round: one stroke (without the rule for ink run on
+    # along one arm of a pen's corner, too)
+    assert len(_plan([top, right], width, ExtractConfig(corner_cross_factor=0.0,
+                                                        corner_run_factor=0.0)).strokes) == 1
+
+
+@pytest.mark.parametrize("width", [4.0, 6.0, 8.0, 10.0])
+def test_an_end_run_past_the_start_of_the_next_stroke_makes_two_strokes(width: float) -> None:
+    # a 横 run a little past where a vertical starts below it, drawn with one pen width. One
+    # pen path could turn there (a 横折 is one stroke), but a pen's turn has a round outside
+    # and this corner has ink run on along one arm, as wide as the line: two strokes
+    o = 0.45 * _drawn_width(width)
+    heng, shu = np.array([[L, T], [R + o, T]]), np.array([[R, T], [R, B]])
+    plan = _plan([heng, shu], width)
+    assert len(plan.strokes) == 2
+    assert strokes_recovered([densify(heng), densify(shu)], [s.points for s in plan.strokes],
+                             width).all()
+    assert len(_plan([heng, shu], width, ExtractConfig(corner_run_factor=0.0)).strokes) == 1
+    # the same corner drawn by a brush (the line's width varies along it) is a turn
+    brush = render([densify(heng)], (240, 240), width)
+    for k, p in enumerate(densify(shu)):
+        r = width * (0.5 + 0.5 * k / len(densify(shu)))
+        cv2.circle(brush, (int(round(p[0])), int(round(p[1]))), int(round(r)), 0, -1)
+    assert len(extract_plan(Drawing(ink=brush < 128)).strokes) == 1
 
 
 def test_a_tick_on_a_curve_is_still_pruned() -> None:

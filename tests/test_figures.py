@@ -45,7 +45,7 @@ def test_a_hand_edited_figure_fails_the_check(tmp_path, capsys) -> None:
     text = readme.read_text(encoding="utf-8")
     # the tuned rule's success at 580 px, typed over by hand
     body = next(m for m in MARK.finditer(text) if m.group("name") == "learned_580").group("body")
-    edited = body.replace("| rule, tuned | 60 | 0.95", "| rule, tuned | 60 | 0.97", 1)
+    edited = body.replace("| rule, tuned | 60 | 0.93", "| rule, tuned | 60 | 0.97", 1)
     assert edited != body
     readme.write_text(text.replace(body, edited), encoding="utf-8")
     assert check(readme, docs) == ["learned_580"]

@@ -41,6 +41,20 @@ def _until(cond: object, timeout: float = 5.0) -> None:
         time.sleep(0.005)
 
 
+def _settled(emu: ProtocolEmulator, quiet_s: float = 0.3, timeout: float = 5.0) -> None:
+    """Wait until the emulator has read every line already on the wire (its log stops
+    growing): lines the driver wrote before it saw an alarm still arrive after it, as they
+    do at a real controller, which answers them with error:9."""
+    deadline = time.monotonic() + timeout
+    n, since = len(emu.log), time.monotonic()
+    while time.monotonic() < deadline:
+        time.sleep(0.01)
+        if len(emu.log) != n:
+            n, since = len(emu.log), time.monotonic()
+        elif time.monotonic() - since >= quiet_s:
+            return
+
+
 def assert_inside(emu: ProtocolEmulator, prof: HardwareProfile) -> None:
     """No byte outside the envelope or the controller's axes ever reached the emulator."""
     env = SafetyEnvelope.from_profile(prof)
@@ -286,6 +300,7 @@ def test_reset_in_motion_raises_alarm_3_and_is_not_unlocked(tmp_path: Path) -> N
         assert result.aborted and "ALARM:3" in result.reason and "reset while in motion" in result.reason
         assert "NOT unlocked" in result.reason and "re-home the machine ($H)" in result.reason
         assert emu.state == "Alarm" and "$X" not in emu.log and emu.resets_in_motion == 1
+        _settled(emu)  # lines in flight when the alarm came are the first execution's
         n_moves = len(emu.motion_lines())
         again = ex.execute(small_plan(), RNG)  # refused: the operator must re-home first
         assert again.aborted and "not Idle" in again.reason and "ALARM:3" in again.reason

@@ -24,6 +24,7 @@ extract:
   overhang_turn_factor: 0.5    # ... at a 横折-like corner too, if it runs this × width on, straight and
   overhang_turn_deg: 20.0      # ... within this angle,
   overhang_turn_bulge: 1.3     # ... no wider than this × the arms (a brush's shoulder is a bulge)
+  overhang_blob_tip: 0.85      # in a brush drawing, an end arm whose skeleton stops in ink this × the half width from the edge: a blob, no overhang
   tail_stub_factor: 3.0        # a free arm shorter than this × width left unpaired at a junction: the exit tail
   tail_stub_deg: 135.0         # ... of the unpaired stroke end a pen arrives along, deflecting less than this
   corner_split_deg: 60.0       # a bend this sharp that no pen path of the order rules makes: two strokes

@@ -19,7 +19,7 @@ from scipy import ndimage
 from skimage.morphology import skeletonize
 
 from planners.bezier import end_tangent
-from planners.extract_corners import is_overhang, pen_forward, split_two_stroke_corners
+from planners.extract_corners import is_overhang, pen_drawn, pen_forward, split_two_stroke_corners
 from planners.reconnect import cross_angle_matrix, mutual_best_pairs
 from planners.skeleton_graph import Edge, SkeletonGraph, build_graph
 from planners.types import Drawing, DrawingPlan, Junction, Stroke
@@ -84,6 +84,12 @@ class ExtractConfig:
     arms' (a shoulder is a bulge of ink: 1.6–2.4 × on the tune Kai glyphs; 0 = off). Neutral on
     the tune split; it is what makes a box whose top and bottom both run past its right side
     four strokes."""
+    overhang_blob_tip: float = field(default=0.85, metadata={"range": (0.0, 10.0)})
+    """In a brush drawing (not of one line width, ``corner_run_spread``), an end arm whose
+    skeleton stops where the ink is still this fraction of the continued line's half width
+    from the edge is the fat middle of a blob (a hook's pressed corner, a stroke end's knob),
+    not a line run on past a crossing, which a brush thins to its tip: no overhang (0 = off;
+    ``planners.extract_corners``)."""
     corner_split_deg: float = field(default=60.0, metadata={"range": (0.0, 180.0)})
     """A chain bending by at least this much where no pen path of the order rules can turn
     (both arms drawn away from the corner, or both towards it) is two written strokes meeting
@@ -236,7 +242,8 @@ def _ink_reach(e: Edge, nid: int, centre_rc: np.ndarray, dt: np.ndarray) -> floa
     return float(np.linalg.norm(tip - centre_rc)) + float(dt[tip[0], tip[1]])
 
 
-def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig) -> dict[int, np.ndarray]:
+def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig,
+                 brush: bool = False) -> dict[int, np.ndarray]:
     """Drop end branches shorter than the local line width; a node of degree 2 is no junction.
 
     Returns, per node left with two arms that fold back (a hook, ``hook_deflection_deg``)
@@ -269,7 +276,8 @@ def _prune_spurs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig) -> dic
             spurs = [e for e in spurs if (e.length < config.spur_factor * local_w
                      or _ink_reach(e, node.id, b_xy, dt) < config.spur_mic_factor * r_b)
                      and not (len(inc) == 3 and is_overhang(
-                         e, [x for x in inc if x is not e], node.id, local_w, config, dt))]
+                         e, [x for x in inc if x is not e], node.id, local_w, config, dt,
+                         brush))]
             spurs.sort(key=lambda e: e.length)
             deg = g.degree(node.id)
             for e in spurs:
@@ -305,8 +313,8 @@ def _arm_direction(e: Edge, nid: int, reach: float) -> np.ndarray:
     return d / n if n > 0 else d
 
 
-def _prune_corner_stubs(g: SkeletonGraph, dt: np.ndarray,
-                        config: ExtractConfig) -> dict[int, np.ndarray]:
+def _prune_corner_stubs(g: SkeletonGraph, dt: np.ndarray, config: ExtractConfig,
+                        brush: bool = False) -> dict[int, np.ndarray]:
     """Cut the tick, shoulder or hook-tip stub at corners inside one stroke.
 
     Returns, per node whose stub was cut, the stub's pixels from the node outward: the merged
@@ -346,7 +354,7 @@ def _prune_corner_stubs(g: SkeletonGraph, dt: np.ndarray,
         if r[k] >= limit * local_w:
             continue
         stub = inc[k]
-        if is_overhang(stub, [a, b], node.id, local_w, config, dt):
+        if is_overhang(stub, [a, b], node.id, local_w, config, dt, brush):
             continue  # a box's corner closed past the other stroke: a junction
         stub.alive = False
         out[node.id] = stub.pixels if stub.u == node.id else stub.pixels[::-1]
@@ -494,10 +502,12 @@ def _pruned_graph(skel: np.ndarray, dt: np.ndarray, cfg: ExtractConfig,
     """The skeleton graph without spurs and corner stubs, degree-2 nodes merged away, and
     chains cut where two written strokes meet at an L (``planners.extract_corners``)."""
     g = build_graph(skel)
-    _dissolve_degree_two(g, _prune_spurs(g, dt, cfg))
+    # a brush's lines widen and thin (the overhang's blob test applies to them only)
+    brush = cfg.corner_run_spread > 0 and not pen_drawn(g, dt, cfg.corner_run_spread)
+    _dissolve_degree_two(g, _prune_spurs(g, dt, cfg, brush))
     # after the first merge: a stub that hung off a branch point a few pixels away (two branch
     # points closer than a line width) now hangs off the junction it belongs to
-    _dissolve_degree_two(g, _prune_corner_stubs(g, dt, cfg))
+    _dissolve_degree_two(g, _prune_corner_stubs(g, dt, cfg, brush))
     if cfg.reconnect:
         split_two_stroke_corners(g, ink, dt, width, cfg)
     return g

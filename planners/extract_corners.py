@@ -43,6 +43,7 @@ class ExtractConfig(Protocol):
     overhang_turn_factor: float
     overhang_turn_deg: float
     overhang_turn_bulge: float
+    overhang_blob_tip: float
     corner_split_deg: float
     corner_cross_factor: float
     corner_run_factor: float
@@ -91,7 +92,7 @@ def _straight_run_on(stub: Edge, others: list[Edge], nid: int, local_w: float,
 
 
 def is_overhang(stub: Edge, others: list[Edge], nid: int, local_w: float,
-                cfg: ExtractConfig, dt: np.ndarray | None = None) -> bool:
+                cfg: ExtractConfig, dt: np.ndarray | None = None, brush: bool = False) -> bool:
     """Whether the free-end arm ``stub`` at a three-arm node is an overhang, not a tick.
 
     It must reach ``overhang_min_factor`` line widths, continue one of the two ``others``
@@ -99,7 +100,9 @@ def is_overhang(stub: Edge, others: list[Edge], nid: int, local_w: float,
     continue each other: that is a tick on a stroke, or the stem of a T) that is no hook.
     At a corner one pen path could turn (a 横折) it must also be a straight line as wide as
     the arms (``_straight_run_on``, which needs the distance transform ``dt``): a box's top
-    run past its right side, not the brush's shoulder.
+    run past its right side, not the brush's shoulder. In a ``brush`` drawing (not
+    :func:`pen_drawn`) its skeleton must also end in thinner ink than the line's
+    (``_blob_tip``).
     """
     if cfg.overhang_min_factor <= 0 or len(others) != 2:
         return False
@@ -133,13 +136,29 @@ def is_overhang(stub: Edge, others: list[Edge], nid: int, local_w: float,
         past = stub.length + float(dt[tip[0], tip[1]]) - 0.5 * w_run
     if past < cfg.overhang_min_factor * w_run:
         return False
-    if one_pen_path(da, db, cfg) and not _straight_run_on(stub, others, nid, w_run,
-                                                          straight[k], dt, cfg):
-        return False  # a turn inside one stroke: the stub is its shoulder
+    if one_pen_path(da, db, cfg):
+        if not _straight_run_on(stub, others, nid, w_run, straight[k], dt, cfg):
+            return False  # a turn inside one stroke: the stub is its shoulder
+    elif brush and dt is not None and _blob_tip(stub, nid, w_run, dt, cfg):
+        return False  # the bulk of a brush's blob (a hook's pressed corner, an end's knob)
     # the arm the stub does not continue: a hook's tip when short and flicked up (永's 亅)
     cont, third = (others[k], others[1 - k])
     d_third = (da, db)[1 - k]
     return not (third.length < cfg.corner_hook_ratio * cont.length and _flicks_up(d_third))
+
+
+def _blob_tip(stub: Edge, nid: int, w_run: float, dt: np.ndarray, cfg: ExtractConfig) -> bool:
+    """Whether a brush drawing's end arm stops in ink as wide as a blob's: its skeleton tip
+    still ``overhang_blob_tip`` × the continued line's half width from the edge. A brush
+    thins a stroke run on past a crossing to its tip (on the tune Kai glyphs the true
+    overhangs' tips lie at ≤ 0.74 × the half width); the stub of a blob (the pressed corner of
+    a hook, the knob at a stroke's end) ends in its fat middle (0.87–1.6 ×). Asked only at a
+    corner no pen path turns, where the arms stay two strokes either way (the corner rules
+    cut the L): what it decides is whether the corner is a junction, not the strokes."""
+    if cfg.overhang_blob_tip <= 0:
+        return False
+    tip = stub.pixels[-1] if stub.u == nid else stub.pixels[0]
+    return float(dt[tip[0], tip[1]]) >= cfg.overhang_blob_tip * 0.5 * w_run
 
 
 def pen_forward(v: np.ndarray) -> bool:

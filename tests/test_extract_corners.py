@@ -319,3 +319,48 @@ def test_junctions_of_one_region_further_apart_than_the_truth_merges_are_reporte
     w = sd.stroke_widths
     assert (strokes_recovered(sd.strokes, found["split"][1], w)
             == strokes_recovered(sd.strokes, found["one"][1], w)).all()
+
+
+def _brush(strokes: list[tuple[list[list[float]], list[float]]], size: int = 240) -> np.ndarray:
+    """Ink of strokes drawn as a brush draws them: discs along each median whose diameter
+    runs linearly between the widths given at its points (a line that widens and thins)."""
+    yy, xx = np.mgrid[0:size, 0:size]
+    ink = np.zeros((size, size), bool)
+    for pts, widths in strokes:
+        p = np.asarray(pts, float)
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+        u = np.arange(0.0, s[-1] + 0.25, 0.5)
+        for x, y, d in zip(np.interp(u, s, p[:, 0]), np.interp(u, s, p[:, 1]),
+                           np.interp(u, s, widths)):
+            ink |= (xx - x) ** 2 + (yy - y) ** 2 <= (d / 2) ** 2
+    return ink
+
+
+def _hook(width: float) -> tuple[list[list[float]], list[float]]:
+    """A brush stroke running right and turning up into a short hook at (175, 150)."""
+    return ([[40.0, 150.0], [175.0, 150.0], [177.0, 150.0 - 3.2 * width]],
+            [0.9 * width, 1.1 * width, 0.5 * width])
+
+
+@pytest.mark.parametrize("width", [12.0, 14.0, 16.0, 20.0])
+def test_a_brush_blob_at_a_hooks_corner_is_no_junction(width: float) -> None:
+    # the brush presses a knob of ink into the corner of its hook: the knob's skeleton stub
+    # runs on past the corner as an overhang would, but it stops in the knob's fat middle: a
+    # blob, pruned, one stroke and no junction (taken for an overhang it made one)
+    yy, xx = np.mgrid[0:240, 0:240]
+    c = (175.0 + 0.5 * width * np.cos(np.radians(35.0)),
+         150.0 + 0.5 * width * np.sin(np.radians(35.0)))
+    ink = _brush([_hook(width)]) | ((xx - c[0]) ** 2 + (yy - c[1]) ** 2 <= (0.75 * width) ** 2)
+    plan = extract_plan(Drawing(ink=ink))
+    assert len(plan.strokes) == 1 and len(_junctions(plan)) == 0
+    assert len(_junctions(extract_plan(Drawing(ink=ink), ExtractConfig(overhang_blob_tip=0.0)))) \
+        == 1
+
+
+@pytest.mark.parametrize("width", [12.0, 14.0, 16.0, 20.0])
+def test_a_brush_line_run_on_past_the_same_corner_is_still_a_junction(width: float) -> None:
+    # as far past the corner as the knob above, but a line that thins to its tip, as a brush
+    # runs a stroke on past the one it crosses: an overhang, a junction at the corner
+    run = ([[175.0, 150.0], [175.0 + 1.4 * width, 150.0]], [1.1 * width, 0.2 * width])
+    j = _junctions(extract_plan(Drawing(ink=_brush([_hook(width), run]))))
+    assert len(j) == 1 and np.linalg.norm(j[0] - (175.0, 150.0)) < width

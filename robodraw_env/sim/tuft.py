@@ -23,7 +23,11 @@ length along the drag (the touching nodes spread behind the ferrule) come out of
 Speed: every stroke of a plan lives in one space and is stepped together (strokes do not
 interact); the ferrules are driven and the drag applied through pymunk's batch API (two C calls
 per sub-step for all bodies), and a friction joint's ``max_force`` is touched only when its
-depth changes by more than a few percent — no Python callback per body per step.
+depth changes by more than a few percent — no Python callback per body per step. Even so most
+of a pymunk run is Python around each step, so by default the same space is stepped by
+``tuft_kernel``: Chipmunk's solver for these joints compiled with numba, which gives the same
+node paths bit for bit (``tests/test_sim_tuft_kernel.py``) about ten times faster; pymunk stays
+the reference and the fallback where numba is not installed.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ import numpy as np
 from robodraw_env.sim.brush import BrushParams, _pad
 
 _FORCE_RTOL = 0.04  # re-set a friction joint's max_force when it moves by more than this
+_ITERATIONS = 8  # the solver's passes per sub-step
 
 
 @dataclass(frozen=True)
@@ -202,7 +207,7 @@ class _TuftSpace:
 
         self.n_nodes = params.segments
         self.space = space = pymunk.Space()
-        space.iterations = 8
+        space.iterations = _ITERATIONS
         self.ferrules: list = []
         self.nodes: list[list] = []
         self.fricts: list[list] = []
@@ -297,16 +302,35 @@ def _advance(space, vf: np.ndarray, drag: np.ndarray, f_idx: np.ndarray, n_idx: 
     return np.frombuffer(pbuf.float_buf(), dtype=np.float64).reshape(nb_total, 2)
 
 
+def tuft_engine(engine: str = "auto") -> str:
+    """The engine that steps the tuft: ``"compiled"`` (``tuft_kernel``, pymunk's solver in
+    numba, the same node paths bit for bit) or ``"pymunk"``; ``"auto"``: compiled where numba
+    imports, else pymunk. ``ROBODRAW_TUFT_ENGINE`` overrides ``"auto"``."""
+    import os
+
+    if engine == "auto":
+        engine = os.environ.get("ROBODRAW_TUFT_ENGINE", "auto")
+    if engine == "auto":
+        try:
+            import numba  # noqa: F401
+        except ImportError:
+            return "pymunk"
+        return "compiled"
+    if engine not in ("compiled", "pymunk"):
+        raise ValueError(f"tuft engine: expected 'auto', 'compiled' or 'pymunk', got {engine!r}")
+    return engine
+
+
 def simulate_tuft(holders: list[np.ndarray], depths: list[np.ndarray], params: BrushParams,
                   dt: float, settle_steps: int, lean_mm: list[np.ndarray] | None = None,
-                  substeps: int | None = None) -> TuftResult:
+                  substeps: int | None = None, engine: str = "auto") -> TuftResult:
     """Step every stroke's tuft together in one pymunk space.
 
     ``holders[i]`` (Ni, 2) mm sampled every ``dt`` s, ``depths[i]`` (Ni,) the brush depth
     below the local paper surface; ``lean_mm[i]`` (Ni, 2) the rest offset of the hairs from the
     ferrule axis (pitch and rotation of the holder; ``None``: upright). After the last sample
     the ferrule dwells ``settle_steps`` samples, still pressed. Each stroke starts with the
-    tuft at rest under the ferrule.
+    tuft at rest under the ferrule. ``engine``: see ``tuft_engine`` (both give the same paths).
     """
     import pymunk.batch as batch
 
@@ -317,6 +341,14 @@ def simulate_tuft(holders: list[np.ndarray], depths: list[np.ndarray], params: B
     T, S, n_nodes = drv.node_depth.shape
     k_sec, c_sec, m_node, substeps = _sections(params, dt, substeps)
     h_dt = dt / substeps
+    Q = drv.node_depth
+    if tuft_engine(engine) == "compiled":
+        from robodraw_env.sim.tuft_kernel import run_tuft
+
+        out = run_tuft(Hm, drv.drag, drv.friction, ends, k_sec, c_sec, m_node, substeps, dt,
+                       params.bend_max_mm, _ITERATIONS, _FORCE_RTOL)
+        return TuftResult([out[: ends[j], j].copy() for j in range(S)],
+                          [Q[: ends[j], j].copy() for j in range(S)])
     tuft = _TuftSpace(Hm[0], params, k_sec, c_sec, m_node)
     space = tuft.space
 
@@ -343,6 +375,5 @@ def simulate_tuft(holders: list[np.ndarray], depths: list[np.ndarray], params: B
         pos = _advance(space, vf, drag, f_idx, n_idx, vset, sbuf, nb_total, substeps, h_dt,
                        vbuf, pbuf)
         out[t, act] = pos[n_idx]
-    Q = drv.node_depth
     return TuftResult([out[: ends[j], j].copy() for j in range(S)],
                       [Q[: ends[j], j].copy() for j in range(S)])

@@ -50,6 +50,27 @@ def _steps_per_s(env_id: str, episodes: int, steps: int, seed: int = 0) -> tuple
     return float(np.median(whole)), float(np.median(rates)), float(np.median(resets))
 
 
+def _vec_steps_per_s(env_id: str, workers: int, steps: int, seed: int = 0) -> float:
+    """Transitions per second of ``workers`` envs in subprocesses, resets included (after one
+    warm-up step: the workers' imports and compiled kernels load once per process)."""
+    import gymnasium as gym
+
+    envs = gym.vector.AsyncVectorEnv(
+        [lambda: gym.make(f"robodraw_env:{env_id}") for _ in range(workers)],
+        autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    try:
+        rng = np.random.default_rng(seed)
+        envs.reset(seed=seed)
+        shape = envs.single_action_space.shape
+        envs.step(rng.uniform(-0.3, 0.3, (workers, *shape)).astype(np.float32))
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            envs.step(rng.uniform(-0.3, 0.3, (workers, *shape)).astype(np.float32))
+        return workers * steps / (time.perf_counter() - t0)
+    finally:
+        envs.close()
+
+
 def _assess_ms(repeats: int) -> tuple[float, float]:
     import cv2
     import gymnasium as gym
@@ -80,6 +101,7 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
     # the reset is amortised over as many steps as a real episode has
     train, train_steps, train_reset = _steps_per_s("robodraw/DrawTrain-v0", _TRAIN_EPS[quick], 1000)
     full, full_steps, full_reset = _steps_per_s("robodraw/DrawFull-v0", _FULL_EPS[quick], 1000)
+    vec2 = _vec_steps_per_s("robodraw/DrawFull-v0", 2, _VEC_STEPS[quick])
     thesis_ms, faithful_ms = _assess_ms(3 if quick else 9)
     return {
         "assess_ms_thesis": round(thesis_ms, 1),
@@ -92,10 +114,12 @@ def run_benchmarks(quick: bool = False) -> dict[str, Any]:
         "env_steps_per_s_full_steps_only": round(full_steps, 2),
         "env_reset_s_full": round(full_reset, 3),
         "env_full_over_train": round(full / train, 4),
+        "env_steps_per_s_full_vec2": round(vec2, 2),
     }
 
 
 _TRAIN_EPS, _FULL_EPS = (10, 2), (5, 1)  # episodes (full, quick): index by ``quick``
+_VEC_STEPS = (40, 5)  # steps of the two-worker vector env (each: one transition per worker)
 _RANDOM = "random actions, uniform in [-0.3, 0.3]; whole episodes, reset included"
 FIGURES = Described(
     patterns=(
@@ -103,6 +127,10 @@ FIGURES = Described(
                                              "robodraw/DrawTrain-v0, " + _RANDOM)),
         ("env_steps_per_s_full", FigureSpec("median", "episodes", _FULL_EPS, "steps/s", "all",
                                             "robodraw/DrawFull-v0, " + _RANDOM)),
+        ("env_steps_per_s_full_vec2", FigureSpec(
+            "rate", "steps", (2 * _VEC_STEPS[0], 2 * _VEC_STEPS[1]), "steps/s", "all",
+            "robodraw/DrawFull-v0 in 2 worker processes (AsyncVectorEnv, resets in the step), "
+            "transitions per second over a fixed run of steps, " + _RANDOM.split(";")[0])),
         ("env_steps_per_s_train_steps_only", FigureSpec("median", "episodes", _TRAIN_EPS, "steps/s",
                                                         "all", "steps alone, the reset left out")),
         ("env_steps_per_s_full_steps_only", FigureSpec("median", "episodes", _FULL_EPS, "steps/s",

@@ -2,8 +2,10 @@
 
 ``sim_execute_ms`` is the fast surrogate's brush + ink + camera (target ≤ 50 ms);
 ``sim_execute_train_ms`` the training configuration (no camera); ``sim_pavilion_tuft_ms`` the
-pymunk tuft on the bundled pavilion with the camera (target ≤ 300 ms), with the surrogate on
-the same plan and their ratio; medians over repeats, after a warm-up run (caches).
+tuft on the bundled pavilion with the camera (target ≤ 300 ms), stepped by the default
+compiled engine, beside the same tuft stepped by pymunk (``sim_pavilion_tuft_pymunk_ms``, the
+same ink bit for bit) and the surrogate on the same plan, and their ratios; medians over
+repeats, after a warm-up run (caches).
 ``*_cpu_ms`` are the same in process CPU time, which other jobs on a shared machine inflate
 less than wall time.
 """
@@ -84,15 +86,30 @@ def run_benchmarks(quick: bool = False) -> dict[str, float]:
                                       order="best", allow_reverse=True,
                                       rng=np.random.default_rng(0)))
     pav.z_offset_mm = -1.2
-    for name, cfg in (("sim_pavilion_tuft_ms", SimConfig()), ("sim_pavilion_fast_ms", fast_cam)):
-        ex = SimExecutor(cfg)
-        ex.reset(np.random.default_rng(1))
-        rng = np.random.default_rng(2)
-        out[name] = round(_median_ms(lambda ex=ex, rng=rng: ex.execute(pav, rng), max(3, reps // 3)), 1)
-        out[name.replace("_ms", "_cpu_ms")] = round(_median_ms(
-            lambda ex=ex, rng=rng: ex.execute(pav, rng), max(3, reps // 3), time.process_time), 1)
+    import os
+
+    for name, cfg, engine in (("sim_pavilion_tuft_ms", SimConfig(), "auto"),
+                              ("sim_pavilion_tuft_pymunk_ms", SimConfig(), "pymunk"),
+                              ("sim_pavilion_fast_ms", fast_cam, "auto")):
+        before = os.environ.get("ROBODRAW_TUFT_ENGINE")
+        os.environ["ROBODRAW_TUFT_ENGINE"] = engine
+        try:
+            ex = SimExecutor(cfg)
+            ex.reset(np.random.default_rng(1))
+            rng = np.random.default_rng(2)
+            out[name] = round(_median_ms(lambda ex=ex, rng=rng: ex.execute(pav, rng),
+                                         max(3, reps // 3)), 1)
+            out[name.replace("_ms", "_cpu_ms")] = round(_median_ms(
+                lambda ex=ex, rng=rng: ex.execute(pav, rng), max(3, reps // 3), time.process_time), 1)
+        finally:
+            if before is None:
+                os.environ.pop("ROBODRAW_TUFT_ENGINE", None)
+            else:
+                os.environ["ROBODRAW_TUFT_ENGINE"] = before
     out["sim_pavilion_tuft_over_fast"] = round(out["sim_pavilion_tuft_cpu_ms"]
                                                / max(out["sim_pavilion_fast_cpu_ms"], 1e-9), 1)
+    out["sim_pavilion_pymunk_over_compiled"] = round(
+        out["sim_pavilion_tuft_pymunk_cpu_ms"] / max(out["sim_pavilion_tuft_cpu_ms"], 1e-9), 1)
     # the one-body pymunk reference engine vs the vectorised one, same single stroke
     p = BrushParams.from_config(BrushConfig())
     hold = [np.stack([np.arange(0, 30, 0.3), np.zeros(100)], axis=1)]
@@ -122,7 +139,10 @@ FIGURES = Described(
         ("sim_pavilion_*_ms", FigureSpec("median", "repeats", _P, "ms", None,
                                          "the bundled pavilion, camera included")),
         ("sim_pavilion_tuft_over_fast", FigureSpec("ratio", "repeats", _P, "x", None,
-                                                   "CPU time, pymunk tuft over the surrogate, same plan")),
+                                                   "CPU time, the tuft over the surrogate, same plan")),
+        ("sim_pavilion_pymunk_over_compiled", FigureSpec(
+            "ratio", "repeats", _P, "x", None,
+            "CPU time, the tuft stepped by pymunk over the compiled engine, same plan and ink")),
         ("sim_*_ms", FigureSpec("median", "repeats", _R, "ms", None,
                                 "part of sim_execute_ms (both clocks' runs)")),
     ),

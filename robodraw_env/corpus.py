@@ -102,6 +102,14 @@ class _Sheet:
         self.min_sep = min_sep
         self.ink = np.zeros((size, size), np.uint8)
         self.junctions: list[np.ndarray] = []
+        self._dist: np.ndarray | None = None  # distance to the ink, until the next stroke
+
+    def _distance(self) -> np.ndarray:
+        """Distance of every pixel to the accepted ink: computed once per accepted stroke,
+        not once per candidate (most candidates are refused)."""
+        if self._dist is None:
+            self._dist = cv2.distanceTransform((self.ink == 0).astype(np.uint8), cv2.DIST_L2, 3)
+        return self._dist
 
     def try_add(self, poly: np.ndarray, max_junctions: int = 1 << 30, near_ok: bool = False,
                 min_sep: float | None = None) -> bool:
@@ -112,7 +120,7 @@ class _Sheet:
         if len(pts) < 10:
             return False
         if self.junctions or self.ink.any():
-            dt = cv2.distanceTransform((self.ink == 0).astype(np.uint8), cv2.DIST_L2, 3)
+            dt = self._distance()
             ij = np.clip(np.round(pts).astype(int), 0, self.size - 1)
             d = dt[ij[:, 1], ij[:, 0]]
         else:
@@ -145,6 +153,7 @@ class _Sheet:
                     return False
         p = np.round(pts * 16).astype(np.int32).reshape(-1, 1, 2)
         cv2.polylines(self.ink, [p], False, 1, 1, cv2.LINE_8, shift=4)
+        self._dist = None
         self.junctions.extend(new_j)
         return True
 

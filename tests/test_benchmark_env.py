@@ -35,6 +35,17 @@ def test_generated_drawings_fall_in_one_split_each() -> None:
     assert np.array_equal(a.ink, b.ink)
 
 
+def test_generated_drawings_do_not_change_with_the_code() -> None:
+    """Every split, tuned setting and recorded figure rests on ``drawing_by_id``: a speed-up of
+    the generator must give the same drawings (pinned by the hash of their ink)."""
+    import hashlib
+
+    pinned = {7: "902a5ca6d5f8e3a4", 1234: "3b5c274872e471eb", 99991: "3a49b02b51bab803"}
+    got = {i: hashlib.sha1(np.packbits(drawing_by_id(i).ink).tobytes()).hexdigest()[:16]
+           for i in pinned}
+    assert got == pinned
+
+
 def test_files_are_split_by_name_and_an_empty_split_is_an_error(tmp_path) -> None:
     names = [f"d{i}" for i in range(30)]
     for n in names:

@@ -231,7 +231,8 @@ def test_a_training_run_writes_a_loadable_model_with_its_whole_record(tmp_path: 
     assert data["command"] == "pytest" and data["config"]["popsize"] == 4
     assert len(data["curve"]) == 2 and all(len(g["seeds"]) == 2 for g in data["curve"])
     assert data["curve"][0]["seeds"] != data["curve"][1]["seeds"]  # new episodes each generation
-    assert {"ilc", "residual"} <= set(data["validation"])
+    assert {"base", "residual"} <= set(data["validation"])
+    assert all({"base_cost", "base", "best_cost"} <= set(g) for g in data["curve"])
     env = gym.make("robodraw/DrawTrain-v0").unwrapped
     pol = make_policy(str(out), env)
     o, _ = env.reset(seed=0)
@@ -274,5 +275,25 @@ def test_a_resumed_training_starts_from_the_model_and_keeps_its_record(tmp_path:
     assert data["resumed_from"] == str(start)
     assert [s["command"] for s in data["stages"]] == ["stage 1"]
     (tmp_path / "bad.json").write_text(json.dumps({"heads": {"depth": {"weights": [1]}}}))
-    with pytest.raises(ConfigError, match="not a residual model"):
+    with pytest.raises(ConfigError, match="heads.depth.features"):
         train_residual(cfg, tmp_path / "x.json", resume=tmp_path / "bad.json")
+    (tmp_path / "bad.json").write_text("[1, 2")
+    with pytest.raises(ConfigError, match="cannot read a residual model"):
+        train_residual(cfg, tmp_path / "x.json", resume=tmp_path / "bad.json")
+
+
+@pytest.mark.parametrize("name", ["residual_ilc.json", "residual_slot.json"])
+def test_resume_and_load_read_a_model_file_alike(name: str) -> None:
+    """One reader of the format: ``--resume`` starts from exactly the weights a loaded policy
+    acts with (the shipped files, one of them older than some features)."""
+    from agents.learned.residual_train import _resumed
+
+    path = Path(__file__).resolve().parents[1] / "agents" / "learned" / "models" / name
+    env = gym.make("robodraw/DrawTrain-v0").unwrapped
+    pol = ResidualILCPolicy.load(path, env)
+    heads = tuple(h for h in pol.weights if pol.weights[h].any())
+    theta, stages = _resumed(path, heads)
+    assert np.array_equal(theta, np.concatenate([pol.weights[h] for h in heads]))
+    assert stages[-1]["model"] == str(path)
+    with pytest.raises(ConfigError, match="missing"):
+        _resumed(path, ("depth", "ends", "lateral", "dl_gain"))

@@ -97,6 +97,36 @@ def split_weights(theta: np.ndarray, heads: tuple[str, ...] | None = None
     return out
 
 
+def read_heads(data: dict[str, Any], where: str) -> dict[str, np.ndarray]:
+    """The heads of a residual model file: each named head's full weight vector (in
+    ``HEADS`` order; a feature the file does not name is 0 — an older file), heads in
+    ``HEADS`` order. The one reader of the format: loading and ``--resume`` both use it."""
+    heads = data.get("heads")
+    if not isinstance(heads, dict) or not heads or not set(heads) <= set(HEADS):
+        raise InputError(f"{where}: field 'heads': expected some of {sorted(HEADS)}, got "
+                         f"{sorted(heads) if isinstance(heads, dict) else heads!r}")
+    out: dict[str, np.ndarray] = {}
+    for name in (h for h in HEADS if h in heads):
+        feats = HEADS[name][0]
+        h = heads[name]
+        got = list(h.get("features", [])) if isinstance(h, dict) else None
+        # a file may name fewer features (in this order; an older file), the rest are 0
+        if got is None or not got or [f for f in feats if f in got] != got:
+            raise InputError(f"{where}: heads.{name}.features: expected some of {list(feats)} "
+                             f"in that order, got {got if got is not None else h!r}")
+        try:
+            w = np.asarray(h.get("weights", []), float)
+        except (TypeError, ValueError):
+            w = np.array([np.nan])
+        if w.shape != (len(got),) or not np.all(np.isfinite(w)):
+            raise InputError(f"{where}: heads.{name}.weights: expected {len(got)} finite "
+                             f"numbers, got {h.get('weights')!r}")
+        full = np.zeros(len(feats))
+        full[[feats.index(f) for f in got]] = w
+        out[name] = full
+    return out
+
+
 def load_base(spec: str, env: Any, model_dir: Path | None = None) -> Any:
     """The base policy a residual corrects: ``None`` for ILC (the residual's own ILC acts),
     else the saved SB3 model at ``spec``: relative to ``model_dir`` (the residual's file), the
@@ -148,29 +178,9 @@ class ResidualILCPolicy:
         if not isinstance(data, dict) or data.get("kind") not in KINDS:
             raise InputError(f"{p}: not a residual model (expected \"kind\": \"{KIND}\", "
                              f"got {data.get('kind') if isinstance(data, dict) else type(data).__name__!r})")
-        heads = data.get("heads")
-        if not isinstance(heads, dict) or not heads or not set(heads) <= set(HEADS):
-            raise InputError(f"{p}: field 'heads': expected some of {sorted(HEADS)}, got "
-                             f"{sorted(heads) if isinstance(heads, dict) else heads!r}")
-        theta, names = [], tuple(h for h in HEADS if h in heads)
-        for name in names:
-            feats = HEADS[name][0]
-            h = heads[name]
-            got = list(h.get("features", [])) if isinstance(h, dict) else None
-            # a file may name fewer features (in this order; an older file), the rest are 0
-            if got is None or not got or [f for f in feats if f in got] != got:
-                raise InputError(f"{p}: heads.{name}.features: expected some of {list(feats)} "
-                                 f"in that order, got {got if got is not None else h!r}")
-            try:
-                w = np.asarray(h.get("weights", []), float)
-            except (TypeError, ValueError):
-                w = np.array([np.nan])
-            if w.shape != (len(got),) or not np.all(np.isfinite(w)):
-                raise InputError(f"{p}: heads.{name}.weights: expected {len(got)} finite "
-                                 f"numbers, got {h.get('weights')!r}")
-            full = np.zeros(len(feats))
-            full[[feats.index(f) for f in got]] = w
-            theta.append(full)
+        read = read_heads(data, str(p))
+        names = tuple(read)
+        theta = [read[name] for name in names]
         base = data.get("base", "ilc")
         if not isinstance(base, str) or not base:
             raise InputError(f"{p}: field 'base': expected \"ilc\" or a model path, got {base!r}")

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.learned.residual import HEADS, ILC_HEADS, free_mask, n_weights, to_json
+from agents.learned.residual import HEADS, ILC_HEADS, free_mask, n_weights, read_heads, to_json
 from robodraw_core.errors import ConfigError, InputError
 
 _WORKER: dict[str, Any] = {}
@@ -149,23 +149,23 @@ def _resumed(resume: str | Path | None, heads: tuple[str, ...]
     if resume is None:
         return np.zeros(n_weights(heads)), []
     p = Path(resume)
-    data = json.loads(p.read_text()) if p.is_file() else None
-    if data is None:
+    if not p.is_file():
         raise ConfigError(f"--resume {p}: no such residual model file")
-    if not isinstance(data.get("heads"), dict):
-        raise ConfigError(f"--resume {p}: not a residual model (field 'heads')")
-    parts = []
     try:
-        for h in heads:  # by feature name: an older file may lack a feature (it starts at 0)
-            entry = data["heads"][h]
-            w = dict(zip(entry.get("features", HEADS[h][0]), np.asarray(entry["weights"], float),
-                         strict=True))
-            if not set(w) <= set(HEADS[h][0]):
-                raise ValueError(h)
-            parts.append(np.array([w.get(f, 0.0) for f in HEADS[h][0]]))
-    except (KeyError, TypeError, ValueError):
-        raise ConfigError(f"--resume {p}: not a residual model with heads {list(heads)} "
-                          "and their features (field 'heads')") from None
+        data = json.loads(p.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ConfigError(f"--resume {p}: cannot read a residual model ({exc})") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"--resume {p}: not a residual model (a JSON object)")
+    try:
+        read = read_heads(data, f"--resume {p}")
+    except InputError as exc:
+        raise ConfigError(str(exc)) from None
+    missing = [h for h in heads if h not in read]
+    if missing:
+        raise ConfigError(f"--resume {p}: field 'heads': the fit's heads {list(heads)} "
+                          f"are not all in the file (missing {missing})")
+    parts = [read[h] for h in heads]
     theta = np.concatenate(parts)
     prev = {k: v for k, v in data.items() if k not in ("heads", "kind", "stages")}
     return theta, [*data.get("stages", []), {**prev, "model": str(p)}]
@@ -224,21 +224,22 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
             es.tell(found, costs)
             base = [ilc_cache[s] for s in seeds]
             entry = {"generation": gen, "seeds": seeds,
-                     # "ilc": the base alone (ILC, or the saved model the residual corrects)
-                     "ilc_cost": round(float(np.mean([episode_cost(r, budget, cfg) for r in base])), 4),
+                     # the base alone (ILC, or the saved model the residual corrects); the
+                     # first models' records call these "ilc_cost" and "ilc"
+                     "base_cost": round(float(np.mean([episode_cost(r, budget, cfg) for r in base])), 4),
                      "best_cost": round(min(costs), 4), "median_cost": round(float(np.median(costs)), 4),
-                     "ilc": _summary(base), "sigma": round(float(es.sigma), 4),
+                     "base": _summary(base), "sigma": round(float(es.sigma), 4),
                      "mean": [round(float(v), 4) for v in full(es.mean)],
                      "wall_s": round(time.perf_counter() - t0, 1)}
             curve.append(entry)
             if log is not None:
-                log(f"gen {gen}: base {entry['ilc_cost']:.3f}, best {entry['best_cost']:.3f}, "
+                log(f"gen {gen}: base {entry['base_cost']:.3f}, best {entry['best_cost']:.3f}, "
                     f"median {entry['median_cost']:.3f}, sigma {entry['sigma']:.3f} "
                     f"({entry['wall_s']:.0f} s)")
     finally:
         runner.close()
     theta = full(es.mean)
-    # the fitted mean against ILC on the val split (the same seeds for both)
+    # the fitted mean against its base on the val split (the same seeds for both)
     val_seeds = list(range(cfg.val_seed, cfg.val_seed + cfg.val_episodes))
     runner = _Runner(cfg, cfg.val_env_kwargs)
     try:
@@ -248,7 +249,7 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
     finally:
         runner.close()
     val = {"seeds": [val_seeds[0], val_seeds[-1]], "env_kwargs": cfg.val_env_kwargs,
-           "ilc": _summary(rows[: len(val_seeds)]), "residual": _summary(rows[len(val_seeds):])}
+           "base": _summary(rows[: len(val_seeds)]), "residual": _summary(rows[len(val_seeds):])}
     algo = "CMA-ES (residual on ILC)" if cfg.base == "ilc" else f"CMA-ES (residual on {cfg.base})"
     record = {"algo": algo, "env_id": cfg.env_id, "config": asdict(cfg),
               "command": command, "wall_s": round(time.perf_counter() - t0, 1),

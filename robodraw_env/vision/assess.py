@@ -245,9 +245,21 @@ def _arm_points(pts: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarra
     return pts[k + 1] if len(k) else np.zeros((0, 2))
 
 
+def _box_near(boxes: dict[int, np.ndarray] | None, sid: int, cx: float, cy: float,
+              reach: float) -> bool:
+    """False only when stroke ``sid``'s bounding box (x0, y0, x1, y1) is farther than
+    ``reach`` from (cx, cy) along x or y — then so is every point of it (the test skips the
+    stroke's points without changing what is kept)."""
+    if boxes is None:
+        return True
+    b = boxes[sid]
+    return not (b[0] - cx > reach or cx - b[2] > reach or b[1] - cy > reach or cy - b[3] > reach)
+
+
 def _junction_connected(executed: np.ndarray, skel: np.ndarray, dense: dict[int, np.ndarray],
                         j, cfg: AssessConfig, half_width: float,
-                        target: np.ndarray | None = None) -> bool:
+                        target: np.ndarray | None = None,
+                        boxes: dict[int, np.ndarray] | None = None) -> bool:
     h, w = executed.shape
     R = max(j.radius * cfg.junction_disc_scale, cfg.junction_disc_min_px)
     # arms are sampled beyond the other strokes' ink: a missing arm must not be "found" on the
@@ -262,8 +274,9 @@ def _junction_connected(executed: np.ndarray, skel: np.ndarray, dense: dict[int,
     r2 = (xx - cx) ** 2 + (yy - cy) ** 2
     # every stroke near the junction is an arm, the ones passing through as well as the ones
     # ending here: a T whose stem stops short is open even though the bar crosses the disc
-    arms = {sid: _arm_points(pts, j.xy, R2) for sid, pts in dense.items()
-            if len(pts) and np.min(np.abs(pts - j.xy).max(axis=1)) <= R2 + 1.0}
+    near = [sid for sid, pts in dense.items() if len(pts) and _box_near(boxes, sid, cx, cy, R2 + 1.0)]
+    arms = {sid: _arm_points(dense[sid], j.xy, R2) for sid in near
+            if np.min(np.abs(dense[sid] - j.xy).max(axis=1)) <= R2 + 1.0}
     # a stub that ends just past the junction (a free end, or another junction's end) is
     # judged at its own end, not here: its arm is left out
     ends_here = set(j.ends)
@@ -387,7 +400,8 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
     width_px = _widths(ex, skel)
     half = 0.5 * max(width_px, info.width_px)
     dense = {s.id: resample_polyline(s.points, 0.5)[0] for s in plan.strokes}
-    connected = {j.id: _junction_connected(ex, skel, dense, j, cfg, half, tg)
+    boxes = {sid: np.r_[p.min(axis=0), p.max(axis=0)] for sid, p in dense.items() if len(p)}
+    connected = {j.id: _junction_connected(ex, skel, dense, j, cfg, half, tg, boxes)
                  for j in plan.junctions if j.kind == "junction"}
 
     reach = max(3.0 * info.width_px, 6.0)

@@ -14,6 +14,8 @@ The same section measures the target, so the width ratio carries no bias of the 
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -129,26 +131,44 @@ def resample_polyline(poly: np.ndarray, step: float) -> tuple[np.ndarray, np.nda
     return np.stack([np.interp(s, cum, poly[:, 0]), np.interp(s, cum, poly[:, 1])], 1), s
 
 
-def measure_stroke(combined: np.ndarray, stroke: Stroke, target_width_px: float,
-                   px_per_mm: float, avoid: np.ndarray, cfg: StrokeMeasureConfig
-                   ) -> StrokeMeasure:
-    """Cross-sections of one stroke. ``combined`` is uint8, bit 0 the target's ink and bit 1
-    the execution's; ``avoid`` (n, 3) the junction centres and radii to skip."""
-    k = cfg.stations
-    points = np.asarray(stroke.points, float)
-    pts, s = resample_polyline(points, ALONG_STEP_PX)
-    total = float(arc_length(points)[-1])
-    empty = StrokeMeasure(stroke.id, total, 0, 0.0, 0.0, 0.0, np.full(k, np.nan), 0.0, 0.0)
-    if total < 2.0 or len(pts) < 3:
-        return empty
+@dataclass(frozen=True)
+class _Sections:
+    """The target's side of one stroke's cross-sections — the same at every execution of an
+    episode (the plan's centreline and the target do not change), so computed once."""
+
+    pixels: tuple[np.ndarray, np.ndarray, np.ndarray]  # (y, x, inside) of every section sample
+    offsets: np.ndarray
+    valid: np.ndarray  # the sections that can be judged
+    t_centre: np.ndarray
+    target_w: float
+    station: np.ndarray
+    wt: float
+
+
+_SECTIONS: OrderedDict[bytes, _Sections | None] = OrderedDict()
+_SECTIONS_MAX = 512
+
+
+def _sections(target: np.ndarray, target_key: bytes, stroke: Stroke, pts: np.ndarray,
+              s: np.ndarray, total: float, target_width_px: float, px_per_mm: float,
+              avoid: np.ndarray, cfg: StrokeMeasureConfig) -> _Sections | None:
+    """The stroke's judged cross-sections on the target (``None``: too few to measure),
+    cached by everything they depend on."""
+    key = hashlib.blake2b(b"".join([
+        target_key, np.ascontiguousarray(stroke.points, float).tobytes(), bytes([stroke.closed]),
+        np.array([target_width_px, px_per_mm], float).tobytes(),
+        np.ascontiguousarray(avoid, float).tobytes(), repr(cfg).encode()]), digest_size=16).digest()
+    if key in _SECTIONS:
+        _SECTIONS.move_to_end(key)
+        return _SECTIONS[key]
     wt = max(float(target_width_px), 1.0)
     normals = path_normals(pts, span_px=max(3.0, 0.75 * wt))
     half_range = 0.5 * wt + cfg.search_mm * px_per_mm
     offsets = np.arange(-half_range, half_range + 1e-9, ACROSS_STEP_PX)
     grid = pts[:, None, :] + offsets[None, :, None] * normals[:, None, :]
-    both = sample_mask(combined, grid)  # one gather for both masks: bit 0 target, bit 1 executed
-    t_found, t_centre, t_width, t_clip = _central_runs((both & 1) > 0, offsets)
-    e_found, e_centre, e_width, e_clip = _central_runs((both & 2) > 0, offsets)
+    pixels = _pixels(target.shape, grid)
+    t_found, t_centre, t_width, t_clip = _central_runs(target[pixels[0], pixels[1]] & pixels[2],
+                                                       offsets)
     cap = 0.5 * wt + 1.0
     valid = t_found & ~t_clip & (np.abs(t_centre) <= 0.5 * wt + 1.0)
     if not stroke.closed:
@@ -159,29 +179,75 @@ def measure_stroke(combined: np.ndarray, stroke: Stroke, target_width_px: float,
     if valid.sum() >= cfg.min_samples:
         med_t = float(np.median(t_width[valid]))
         valid &= t_width <= cfg.blob_ratio * med_t
-    n = int(valid.sum())
-    if n < cfg.min_samples:
+    out = None
+    if int(valid.sum()) >= cfg.min_samples:
+        k = cfg.stations
+        out = _Sections(pixels=pixels, offsets=offsets, valid=valid, t_centre=t_centre,
+                        target_w=float(np.median(t_width[valid])), wt=wt,
+                        station=np.minimum((station_coordinate(pts) * k).astype(int), k - 1))
+    _SECTIONS[key] = out
+    while len(_SECTIONS) > _SECTIONS_MAX:
+        _SECTIONS.popitem(last=False)
+    return out
+
+
+def _pixels(shape: tuple[int, ...], pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The nearest pixel of each point and whether it is inside the image (``sample_mask``'s
+    lookup, kept to read other masks at the same points)."""
+    h, w = shape
+    x, y = pts[..., 0], pts[..., 1]
+    ok = (x > -0.5) & (x < w - 0.5) & (y > -0.5) & (y < h - 0.5)
+    xi = np.clip(np.rint(x).astype(np.intp), 0, w - 1)
+    yi = np.clip(np.rint(y).astype(np.intp), 0, h - 1)
+    return yi, xi, ok
+
+
+def measure_stroke(target: np.ndarray, executed: np.ndarray, stroke: Stroke,
+                   target_width_px: float, px_per_mm: float, avoid: np.ndarray,
+                   cfg: StrokeMeasureConfig, target_key: bytes | None = None) -> StrokeMeasure:
+    """Cross-sections of one stroke on the bool masks ``target`` and ``executed``; ``avoid``
+    (n, 3) the junction centres and radii to skip; ``target_key`` identifies ``target`` for
+    the cache of its side (hashed here when not given)."""
+    k = cfg.stations
+    points = np.asarray(stroke.points, float)
+    pts, s = resample_polyline(points, ALONG_STEP_PX)
+    total = float(arc_length(points)[-1])
+    empty = StrokeMeasure(stroke.id, total, 0, 0.0, 0.0, 0.0, np.full(k, np.nan), 0.0, 0.0)
+    if total < 2.0 or len(pts) < 3:
         return empty
-    target_w = float(np.median(t_width[valid]))
+    if target_key is None:
+        target_key = mask_key(target)
+    sec = _sections(target, target_key, stroke, pts, s, total, target_width_px, px_per_mm,
+                    avoid, cfg)
+    if sec is None:
+        return empty
+    yi, xi, ok = sec.pixels
+    e_found, e_centre, e_width, e_clip = _central_runs(executed[yi, xi] & ok, sec.offsets)
+    valid, n = sec.valid, int(sec.valid.sum())
     hit = valid & e_found
     # the deviation of the executed run from the target's own section centre
-    dev = e_centre - t_centre
+    dev = e_centre - sec.t_centre
     widths = e_width[hit & ~e_clip]
     lateral = np.full(k, np.nan)
-    station = np.minimum((station_coordinate(pts) * k).astype(int), k - 1)
     for i in range(k):
-        sel = hit & (station == i)
+        sel = hit & (sec.station == i)
         if sel.sum() >= cfg.station_min_samples:
             lateral[i] = float(np.median(dev[sel]))
     # the executed centreline as a curve: a running median over one target width along the
     # stroke takes out the half-pixel steps of a binarised edge, not a bend of the stroke
-    absdev = np.abs(_running_median(dev[hit], max(1, int(round(wt / ALONG_STEP_PX)) | 1)))
+    absdev = np.abs(_running_median(dev[hit], max(1, int(round(sec.wt / ALONG_STEP_PX)) | 1)))
     return StrokeMeasure(
         stroke_id=stroke.id, length_px=total, samples=n, coverage=float(hit.sum()) / n,
-        width_px=float(np.median(widths)) if len(widths) else 0.0, target_width_px=target_w,
+        width_px=float(np.median(widths)) if len(widths) else 0.0, target_width_px=sec.target_w,
         lateral_px=lateral,
         deviation_p95_px=float(np.percentile(absdev, 95)) if len(absdev) else 0.0,
         deviation_mean_px=float(np.mean(absdev)) if len(absdev) else 0.0)
+
+
+def mask_key(mask: np.ndarray) -> bytes:
+    """A digest of a bool mask and its shape (cache keys)."""
+    return hashlib.blake2b(np.packbits(mask).tobytes() + bytes(str(mask.shape), "ascii"),
+                           digest_size=16).digest()
 
 
 def _running_median(x: np.ndarray, window: int) -> np.ndarray:
@@ -232,10 +298,31 @@ def end_error(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: s
     path, _ = resample_polyline(np.vstack([(e + tip * t)[None], inward]), 0.5)
     if len(path) < 2:
         return EndError(short_px=0.0, over_px=0.0)
-    on_e = _corridor(executed, path, path_normals(path, span_px=max(3.0, 0.75 * wt)), 0.5 * wt)
-    hit = np.flatnonzero(on_e)
-    short = float(len(path) * 0.5) if len(hit) == 0 else float(hit[0]) * 0.5
+    hit = _first_on(executed, path, max(3.0, 0.75 * wt), 0.5 * wt)
+    short = float(len(path) * 0.5) if hit is None else float(hit) * 0.5
     return EndError(short_px=short, over_px=0.0)
+
+
+def _first_on(mask: np.ndarray, path: np.ndarray, span_px: float, half: float,
+              chunk: int = 48) -> int | None:
+    """The first point of ``path`` whose section (±``half`` px along its normal) has ink —
+    ``_corridor(mask, path, path_normals(path, span_px), half)``'s first True, or ``None`` —
+    reading only as far along the path as it must: a point's normal depends on the path
+    within ``span_px`` of arc of it, so a prefix gives the same normals short of its last
+    ``span_px`` (a stroke end usually finds the ink within a few px of its tip)."""
+    m = chunk
+    while m < len(path):
+        pre = path[:m]
+        s = arc_length(pre)
+        settled = int(np.count_nonzero(s + span_px < s[-1]))  # these normals are the path's
+        if settled:
+            on = _corridor(mask, pre[:settled], path_normals(pre, span_px)[:settled], half)
+            hit = np.flatnonzero(on)
+            if len(hit):
+                return int(hit[0])
+        m *= 2
+    hit = np.flatnonzero(_corridor(mask, path, path_normals(path, span_px), half))
+    return int(hit[0]) if len(hit) else None
 
 
 def measure_strokes(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
@@ -247,8 +334,10 @@ def measure_strokes(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
     ppm = float(plan.px_per_mm)
     avoid = np.array([[j.xy[0], j.xy[1], j.radius] for j in plan.junctions
                       if j.kind == "junction"], float).reshape(-1, 3)
-    combined = target.astype(np.uint8) | (executed.astype(np.uint8) << 1)
-    strokes = {s.id: measure_stroke(combined, s, target_width_px, ppm, avoid, cfg)
+    target = np.asarray(target, bool)
+    executed = np.asarray(executed, bool)
+    tkey = mask_key(target)
+    strokes = {s.id: measure_stroke(target, executed, s, target_width_px, ppm, avoid, cfg, tkey)
                for s in plan.strokes}
     free = {(sid, e) for j in plan.junctions if j.kind == "free_end" for sid, e in j.ends}
     ends: dict[EndKey, EndError] = {}

@@ -1,0 +1,65 @@
+"""The stroke measures' shortcuts change nothing: the target's cross-sections cached across
+executions give the measures of a cold cache, and the search for the first inked section along
+a stroke end reads a prefix of the path but finds the point the whole path's normals find."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from planners.types import DrawingPlan, Junction, Stroke, path_normals
+from robodraw_env.vision import strokes as S
+
+
+def _drawing(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, DrawingPlan]:
+    """A few wavy strokes, a target drawn 7 px wide and an execution drawn thinner, shifted
+    and broken, as a brush draws it."""
+    target = np.zeros((200, 200), np.uint8)
+    executed = np.zeros((200, 200), np.uint8)
+    strokes = []
+    for i in range(4):
+        t = np.linspace(0, 1, 60)[:, None]
+        p0, p1 = rng.uniform(20, 180, 2), rng.uniform(20, 180, 2)
+        pts = p0 + t * (p1 - p0) + np.sin(np.pi * t) * rng.uniform(-15, 15, 2)
+        strokes.append(Stroke(i, pts, z_mm=-1.0))
+        cv2.polylines(target, [np.round(pts).astype(np.int32)], False, 1, 7)
+        shifted = pts[5: -int(rng.integers(3, 15))] + rng.normal(0, 1.5, 2)
+        cv2.polylines(executed, [np.round(shifted).astype(np.int32)], False, 1, 4)
+    junctions = [Junction(0, tuple(strokes[0].points[30]), 4.0)]
+    return target > 0, executed > 0, DrawingPlan((200, 200), 3.33, strokes, junctions)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_cached_sections_give_the_cold_cache_measures(seed: int) -> None:
+    target, executed, plan = _drawing(np.random.default_rng(seed))
+    S._SECTIONS.clear()
+    cold = S.measure_strokes(target, executed, plan, 7.0)
+    assert S._SECTIONS  # the target's side was kept
+    warm = S.measure_strokes(target, executed, plan, 7.0)
+    for sid, m in cold[0].items():
+        w = warm[0][sid]
+        assert m.to_dict() == w.to_dict()
+    assert {k: (e.short_px, e.over_px) for k, e in cold[1].items()} == \
+        {k: (e.short_px, e.over_px) for k, e in warm[1].items()}
+    assert any(m.measured for m in cold[0].values())
+    # a different execution of the same target reuses the sections and is measured anew
+    other = np.roll(executed, 3, axis=1)
+    moved = S.measure_strokes(target, other, plan, 7.0)
+    S._SECTIONS.clear()
+    assert moved[0][0].to_dict() == S.measure_strokes(target, other, plan, 7.0)[0][0].to_dict()
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_first_inked_section_is_the_whole_paths(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 400))
+    path = np.cumsum(rng.normal(0.0, 0.5, (n, 2)) + [0.4, 0.1], axis=0) + 20
+    mask = np.zeros((300, 300), bool)
+    if seed % 3:  # ink somewhere along the path (or nowhere)
+        k = int(rng.integers(0, n))
+        x, y = np.round(path[k]).astype(int)
+        mask[max(y - 2, 0): y + 3, max(x - 2, 0): x + 3] = True
+    full = np.flatnonzero(S._corridor(mask, path, path_normals(path, 4.0), 2.0))
+    got = S._first_on(mask, path, 4.0, 2.0, chunk=16)
+    assert got == (int(full[0]) if len(full) else None)

@@ -6,17 +6,24 @@ within a kick budget: a count, not a clock, so the same input and seed give the 
 any machine. Instances of fewer than ten strokes are solved exactly instead, by a dynamic
 programme over subsets (Held–Karp, orientations included): 9 strokes take about as long as the
 old try-every-order search took on 5, where 7 took seconds (5040 orders, each re-oriented).
+
+Two engines run the same search (see :func:`order_engine`): this module's Python loop over
+:class:`planners.order_tour.Tour`, the reference, and :mod:`planners.order_kernel`, the same
+moves compiled with numba, which returns the same order, flips and cost and leaves ``rng`` in
+the same state (``tests/test_order_kernel.py``).
 """
 
 from __future__ import annotations
 
+import os
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from planners.order_config import OrderConfig
-from planners.order_tour import Tour
+from planners.order_tour import Tour, candidate_lists, travel_matrices
 from planners.order_travel import greedy_order, orient_dp, path_cost
 
 _EXACT_BELOW = 10
@@ -53,14 +60,18 @@ class _Search:
 
 
 def _greedy_start(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool,
-                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """The shortest greedy order from the top-left stroke or one of three random strokes."""
+                  rng: np.random.Generator,
+                  greedy: Callable[[np.ndarray, np.ndarray, bool, int],
+                                   tuple[np.ndarray, np.ndarray]] = greedy_order,
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The shortest greedy order from the top-left stroke or one of three random strokes;
+    ``greedy``: :func:`planners.order_travel.greedy_order` or its compiled twin."""
     n = len(starts)
     best_o, best_f, best_c = None, None, np.inf
     firsts = {int(np.argmin(starts[:, 1] * 1e6 + starts[:, 0]))}
     firsts |= {int(x) for x in rng.choice(n, size=min(n, 3), replace=False)}
     for f0 in sorted(firsts):
-        o, fl = greedy_order(starts, ends, allow_reverse, f0)
+        o, fl = greedy(starts, ends, allow_reverse, f0)
         c = path_cost(starts, ends, o, fl)
         if c < best_c:
             best_o, best_f, best_c = o, fl, c
@@ -193,10 +204,66 @@ def _final_orientation(starts: np.ndarray, ends: np.ndarray, order: np.ndarray,
     return flip
 
 
+def order_engine(engine: str = "auto") -> str:
+    """The engine that runs the ``best`` search: ``"compiled"`` (:mod:`planners.order_kernel`,
+    the same search in numba, the same results bit for bit) or ``"python"`` (the reference);
+    ``"auto"``: compiled where numba imports, else Python. ``ROBODRAW_ORDER_ENGINE`` overrides
+    ``"auto"``."""
+    if engine == "auto":
+        engine = os.environ.get("ROBODRAW_ORDER_ENGINE", "auto")
+    if engine == "auto":
+        try:
+            import numba  # noqa: F401
+        except ImportError:
+            return "python"
+        return "compiled"
+    if engine not in ("compiled", "python"):
+        raise ValueError(f"order engine: expected 'auto', 'compiled' or 'python', got {engine!r}")
+    return engine
+
+
+def _solve_compiled(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool,
+                    rng: np.random.Generator, cfg: OrderConfig,
+                    stats: dict[str, float | int | bool] | None,
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`solve_best`'s search in :mod:`planners.order_kernel`: the greedy start and the
+    last re-orientation stay here (numpy, as in the reference), all the rest is compiled."""
+    from planners.order_kernel import greedy_order as greedy_compiled
+    from planners.order_kernel import solve
+
+    n = len(starts)
+    starts = np.ascontiguousarray(starts, dtype=np.float64)
+    ends = np.ascontiguousarray(ends, dtype=np.float64)
+    M = travel_matrices(starts, ends)
+    cand = candidate_lists(M, allow_reverse, cfg.neighbours)
+    nlen = np.array([len(c) for c in cand], np.int64)
+    N = np.zeros((n + 1, max(1, int(nlen.max()))), np.int64)
+    for k, c in enumerate(cand):
+        N[k, :len(c)] = c
+    order, flip = _greedy_start(starts, ends, allow_reverse, rng, greedy_compiled)
+    budget = min(cfg.max_kicks, int(round(cfg.kicks_per_stroke * n)))
+    stall_limit = min(cfg.max_stall_kicks, cfg.stall_kicks_per_stroke * n)
+    g_tour, g_flip, g_cost, kicks = solve(M, N, nlen, starts, ends, order, flip, allow_reverse,
+                                          n >= _EXACT_BELOW, budget, stall_limit,
+                                          cfg.restarts_without_gain, rng)
+    if n < _EXACT_BELOW:  # _exact: the optimum taken as Tour.set takes it (flips by position)
+        o, fl, c = held_karp(starts, ends, allow_reverse)
+        if c < g_cost - 1e-9:
+            g_tour = np.concatenate([[0], o + 1])
+            g_flip = np.concatenate([[0], fl.astype(np.int64)])
+    if stats is not None:
+        stats.update({"kicks": int(kicks), "kick_budget": budget, "time_capped": False})
+    i = int(np.flatnonzero(g_tour == 0)[0])  # Tour.result: read from the depot on
+    t = np.concatenate([g_tour[i + 1:], g_tour[:i]])
+    o, fl = (t - 1).astype(np.int64), g_flip[t].astype(bool)
+    return o, _final_orientation(starts, ends, o, fl, allow_reverse)
+
+
 def solve_best(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool = True,
                rng: np.random.Generator | None = None,
                config: OrderConfig | None = None,
                stats: dict[str, float | int | bool] | None = None,
+               engine: str = "auto",
                ) -> tuple[np.ndarray, np.ndarray]:
     """Order and flips minimising plain pen-up travel (open ATSP path over stroke ends).
 
@@ -206,7 +273,9 @@ def solve_best(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool = True,
     ``restarts_without_gain`` restarts in a row found nothing better. Everything it does is
     counted, never timed, so the result depends only on the input, the settings and ``rng``
     (unless the optional ``time_budget_s`` cap is set and hit). ``stats``, when given, receives
-    the kicks made and whether the time cap ended the search.
+    the kicks made and whether the time cap ended the search. ``engine``: see
+    :func:`order_engine` (both give the same result; a time cap runs the Python engine, whose
+    loop reads the clock).
     """
     cfg = config or OrderConfig()
     rng = rng if rng is not None else np.random.default_rng(0)
@@ -215,6 +284,8 @@ def solve_best(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool = True,
         return np.zeros(0, np.int64), np.zeros(0, bool)
     if n == 1:
         return np.zeros(1, np.int64), np.zeros(1, bool)
+    if cfg.time_budget_s is None and order_engine(engine) == "compiled":
+        return _solve_compiled(starts, ends, allow_reverse, rng, cfg, stats)
     t0 = time.perf_counter()
     tour = Tour(starts, ends, allow_reverse, cfg.neighbours)
     _descend(tour, *_greedy_start(starts, ends, allow_reverse, rng), starts, ends, allow_reverse)

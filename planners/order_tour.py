@@ -13,6 +13,37 @@ import numpy as np
 from planners.order_travel import pairwise_distances
 
 
+def travel_matrices(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """(2, 2, n+1, n+1) travel ``M[flip_a, flip_b, a, b]`` from the exit of node a to the entry
+    of node b; node 0 is the depot (all zeros). Shared by :class:`Tour` and the compiled solver
+    (:mod:`planners.order_kernel`) so that both read the very same distances."""
+    n = len(starts)
+    out = np.zeros((2, 2, n + 1, n + 1))
+    out[0, 0, 1:, 1:] = pairwise_distances(ends, starts)
+    out[0, 1, 1:, 1:] = pairwise_distances(ends, ends)
+    out[1, 0, 1:, 1:] = pairwise_distances(starts, starts)
+    out[1, 1, 1:, 1:] = pairwise_distances(starts, ends)
+    return out
+
+
+def candidate_lists(M: np.ndarray, allow_reverse: bool, k: int) -> list[list[int]]:
+    """Each node's candidate successors: the depot and the ``k`` nearest strokes (in their best
+    orientation where reversal is allowed); the depot's: the strokes hardest to arrive at.
+    ``M``: :func:`travel_matrices`."""
+    n = M.shape[2] - 1
+    base = M[0, 0, 1:, 1:].copy()
+    if allow_reverse:
+        base = np.minimum.reduce([base, M[0, 1, 1:, 1:], M[1, 0, 1:, 1:], M[1, 1, 1:, 1:]])
+    np.fill_diagonal(base, np.inf)
+    kk = min(k, n - 1)
+    nb = np.argsort(base, axis=1)[:, :kk] + 1
+    cand: list[list[int]] = [[]] + [[0] + row.tolist() for row in nb]
+    # first-stroke candidates: strokes whose start is far from every other stroke's end
+    inc = base.min(axis=0) if n > 1 else np.zeros(n)
+    cand[0] = (np.argsort(-inc)[:kk] + 1).tolist()
+    return cand
+
+
 class Tour:
     """A cyclic tour over node 0 (the depot: pen off the sheet, free start and end) and the
     strokes 1..n, each with a flip bit. Local search by reversal-free 3-opt "segment
@@ -24,27 +55,10 @@ class Tour:
         n = len(starts)
         self.n, self.m = n, n + 1
         self.allow_reverse = allow_reverse
-        z = np.zeros((n + 1, n + 1))
-
-        def mat(a: np.ndarray, b: np.ndarray) -> list[list[float]]:
-            out = z.copy()
-            out[1:, 1:] = pairwise_distances(a, b)
-            return out.tolist()
-
         # d(a, b) = M[flip_a][flip_b][a][b]: from the exit of a to the entry of b
-        self.M = [[mat(ends, starts), mat(ends, ends)], [mat(starts, starts), mat(starts, ends)]]
-        base = pairwise_distances(ends, starts)
-        if allow_reverse:
-            base = np.minimum.reduce([base, pairwise_distances(ends, ends),
-                                      pairwise_distances(starts, starts),
-                                      pairwise_distances(starts, ends)])
-        np.fill_diagonal(base, np.inf)
-        kk = min(k, n - 1)
-        nb = np.argsort(base, axis=1)[:, :kk] + 1
-        self.N: list[list[int]] = [[]] + [[0] + row.tolist() for row in nb]
-        # first-stroke candidates: strokes whose start is far from every other stroke's end
-        inc = base.min(axis=0) if n > 1 else np.zeros(n)
-        self.N[0] = (np.argsort(-inc)[:kk] + 1).tolist()
+        travel = travel_matrices(starts, ends)
+        self.M: list[list[list[list[float]]]] = travel.tolist()
+        self.N: list[list[int]] = candidate_lists(travel, allow_reverse, k)
         self.tour: list[int] = []
         self.pos: list[int] = []
         self.flip: list[bool] = [False] * (n + 1)

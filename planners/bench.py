@@ -20,7 +20,9 @@ Every figure is on a *report* split, never on the data its settings were chosen 
   report instances (the kick budget was chosen on :func:`order_instances` ``"tune"``);
   ``order_ce_vs_optimum`` the same for the thesis's CE (N = 1000, ρ = 0.05, α = 0.8, on the
   plain distance); ``order_greedy_vs_optimum`` the nearest-neighbour start.
-- ``order_ms_200``: median time of the ``best`` solver on 200 strokes.
+- ``order_ms_200``: median time of the ``best`` solver on 200 strokes, at its default engine
+  (``order_engine``: compiled where numba imports); ``order_ms_200_python`` the same for the
+  Python reference engine (the same orders), timed in alternation with it.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import time
 import numpy as np
 
 from planners.order import OrderConfig, path_cost, solve_best, solve_ce
+from planners.order_best import order_engine
 from planners.order_travel import greedy_order
 from robodraw_core.records import Described, FigureSpec
 
@@ -119,20 +122,34 @@ def _order_figures(quick: bool) -> dict:
 
 
 def _order_timing(quick: bool) -> dict:
-    """The ``best`` solver's time: the slowest report instance, and 200 strokes (median)."""
+    """The ``best`` solver's time at its default engine: the slowest report instance, and 200
+    strokes (median); beside it the Python reference engine on the same 200 strokes, timed in
+    alternation with the default one (the same results: ``tests/test_order_kernel.py``)."""
+    s, e = random_instance(20, np.random.default_rng(1))
+    solve_best(s, e, allow_reverse=False)  # load the compiled search before any timing
     times = []
     for k, (s, e) in enumerate(order_instances("report", quick)):
         t0 = time.perf_counter()
         solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(k))
         times.append(time.perf_counter() - t0)
     s, e = random_instance(200, np.random.default_rng(7))
-    tt = []
+    tt, tp = [], []
     for r in range(3 if quick else 5):
         t0 = time.perf_counter()
         solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(r))
         tt.append(time.perf_counter() - t0)
+        if r < _PYTHON_REPEATS[quick]:
+            t0 = time.perf_counter()
+            solve_best(s, e, allow_reverse=False, rng=np.random.default_rng(r), engine="python")
+            tp.append(time.perf_counter() - t0)
     return {"order_best_seconds_max": round(float(max(times)), 3),
-            "order_ms_200": round(float(np.median(tt)) * 1000, 1)}
+            "order_ms_200": round(float(np.median(tt)) * 1000, 1),
+            "order_ms_200_python": round(float(np.median(tp)) * 1000, 1),
+            "order_engine": order_engine()}
+
+
+_PYTHON_REPEATS = {False: 3, True: 1}
+"""Repeats of the Python engine's 200-stroke timing (about a second each), full and quick."""
 
 
 def _extract_items(quick: bool) -> dict[str, list]:
@@ -277,7 +294,9 @@ FIGURES = Described(
                                                "the nearest-neighbour start")),
         ("order_best_seconds_max", FigureSpec("worst", "instances", 4, "s", _REPORT)),
         ("order_ms_200", FigureSpec("median", "repeats", (5, 3), "ms", None, "200 random strokes")),
+        ("order_ms_200_python", FigureSpec("median", "repeats", (3, 1), "ms", None,
+                                           "200 random strokes, the Python reference engine")),
     ),
     info=("extract_split", "extract_corpus", "extract_theta_default_deg", "extract_drawings",
-          "extract_timed_drawings", "order_instances", "extract_true_*"),
+          "extract_timed_drawings", "order_instances", "extract_true_*", "order_engine"),
 )

@@ -10,10 +10,10 @@ It is the same search, not a look-alike: the same moves tried in the same order 
 candidate lists, the same gains summed in the same order (so the same floating-point values
 and the same tie-breaks), the same don't-look queue, the same positions and "dirty" range
 bookkeeping, and the same random numbers: kicks are drawn from the caller's
-``numpy.random.Generator`` itself, through numba's ``Generator.integers`` (numpy's own bounded
-Lemire algorithm on the same bit generator), and ``rng.choice(..., 3, replace=False)`` is
-replayed as numpy does it (Floyd's algorithm, then its shuffle's two draws), so the generator
-leaves in the same state too. :class:`planners.order_tour.Tour` and
+``numpy.random.Generator`` itself (its bit generator's 32-bit outputs, through numba's
+``Generator.integers``), bounded as numpy bounds them (Lemire's rejection), and
+``rng.choice(..., 3, replace=False)`` is replayed as numpy does it (Floyd's algorithm, then its
+shuffle's two draws), so the generator leaves in the same state too. :class:`planners.order_tour.Tour` and
 :func:`planners.order_best.solve_best`'s Python loop stay the reference;
 ``tests/test_order_kernel.py`` checks orders, flips, costs and generator states against them.
 
@@ -31,6 +31,7 @@ from numba import njit
 _GAIN = 1e-9  # a candidate edge must shorten the tour by more than this to be tried further
 _MOVE = 1e-7  # a move is made when it gains more than this
 _BETTER = 1e-9  # a kick's tour replaces the basin's best when shorter by more than this
+_DESCEND, _REORIENTED, _RESTART, _KICK = 0, 1, 2, 3  # what the last local search followed
 
 
 @njit(cache=True)
@@ -50,6 +51,13 @@ def _wrap(i: int, m: int) -> int:
 
 
 @njit(cache=True)
+def _copy(dst: np.ndarray, src: np.ndarray) -> None:
+    """``dst[:] = src`` as a loop: numba's slice assignment costs seconds of compile time."""
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+@njit(cache=True)
 def _reindex(tour: np.ndarray, pos: np.ndarray, dirty: np.ndarray, lo: int, hi: int) -> None:
     """``Tour.reindex``: refresh the positions of tour[lo:hi] and widen the dirty range."""
     for i in range(lo, hi):
@@ -63,8 +71,8 @@ def _restore(tour: np.ndarray, pos: np.ndarray, flip: np.ndarray, dirty: np.ndar
              ref_tour: np.ndarray, ref_flip: np.ndarray) -> None:
     """``Tour.restore``: back to a saved tour differing only in the dirty range."""
     m = tour.shape[0]
-    tour[:] = ref_tour
-    flip[:] = ref_flip
+    _copy(tour, ref_tour)
+    _copy(flip, ref_flip)
     for i in range(dirty[0], dirty[1]):
         pos[ref_tour[i]] = i
     dirty[0] = m
@@ -109,10 +117,11 @@ def _cost_against(M: np.ndarray, tour: np.ndarray, flip: np.ndarray, dirty: np.n
 
 @njit(cache=True)
 def _apply_or3(tour: np.ndarray, pos: np.ndarray, dirty: np.ndarray, buf: np.ndarray,
-               touched: np.ndarray, a: int, a1: int, b: int, b1: int, c: int, c1: int,
-               rb1: int, rc1: int) -> int:
-    """``Tour._apply_or3``: swap the segments a1..b and b1..c; 6 nodes touched."""
+               touched: np.ndarray, mv: np.ndarray) -> int:
+    """``Tour._apply_or3``: swap the segments a1..b and b1..c of the move ``mv``; 6 nodes
+    touched."""
     m = tour.shape[0]
+    a, a1, b, b1, c, c1, rb1, rc1 = mv[0], mv[1], mv[2], mv[3], mv[4], mv[5], mv[6], mv[7]
     i = pos[a]
     if i + rc1 <= m:  # in place: t[i+1:i+rc1] = t[i+rb1:i+rc1] + t[i+1:i+rb1]
         k = 0
@@ -147,9 +156,17 @@ def _apply_or3(tour: np.ndarray, pos: np.ndarray, dirty: np.ndarray, buf: np.nda
 
 
 @njit(cache=True)
+def _found(mv: np.ndarray, a: int, a1: int, b: int, b1: int, c: int, c1: int, rb1: int,
+           rc1: int) -> bool:
+    """Record an improving segment swap in ``mv`` for :func:`_apply_or3`."""
+    mv[0], mv[1], mv[2], mv[3] = a, a1, b, b1
+    mv[4], mv[5], mv[6], mv[7] = c, c1, rb1, rc1
+    return True
+
+
+@njit(cache=True)
 def _try_or3_fixed(M: np.ndarray, N: np.ndarray, nlen: np.ndarray, tour: np.ndarray,
-                   pos: np.ndarray, dirty: np.ndarray, buf: np.ndarray, touched: np.ndarray,
-                   a: int) -> int:
+                   pos: np.ndarray, mv: np.ndarray, a: int) -> bool:
     """``Tour._try_or3_fixed``: segment insertion with fixed directions (sorted lists)."""
     m = tour.shape[0]
     pa = pos[a]
@@ -176,17 +193,16 @@ def _try_or3_fixed(M: np.ndarray, N: np.ndarray, nlen: np.ndarray, tour: np.ndar
                 continue
             c = tour[_wrap(pos[c1] - 1, m)]
             if g2 + M[0, 0, c, c1] - M[0, 0, c, a1] > _MOVE:
-                return _apply_or3(tour, pos, dirty, buf, touched, a, a1, b, b1, c, c1, rb1, rc1)
-    return 0
+                return _found(mv, a, a1, b, b1, c, c1, rb1, rc1)
+    return False
 
 
 @njit(cache=True)
 def _try_or3(M: np.ndarray, N: np.ndarray, nlen: np.ndarray, tour: np.ndarray, pos: np.ndarray,
-             flip: np.ndarray, dirty: np.ndarray, buf: np.ndarray, touched: np.ndarray,
-             a: int, allow_reverse: bool) -> int:
-    """``Tour._try_or3``: reversal-free 3-opt from a; the number of nodes touched (0: none)."""
+             flip: np.ndarray, mv: np.ndarray, a: int, allow_reverse: bool) -> bool:
+    """``Tour._try_or3``: the first improving reversal-free 3-opt move from a, into ``mv``."""
     if not allow_reverse:
-        return _try_or3_fixed(M, N, nlen, tour, pos, dirty, buf, touched, a)
+        return _try_or3_fixed(M, N, nlen, tour, pos, mv, a)
     m = tour.shape[0]
     pa = pos[a]
     a1 = tour[_wrap(pa + 1, m)]
@@ -210,8 +226,8 @@ def _try_or3(M: np.ndarray, N: np.ndarray, nlen: np.ndarray, tour: np.ndarray, p
                 continue
             c = tour[_wrap(pos[c1] - 1, m)]
             if g2 + _d(M, flip, c, c1) - _d(M, flip, c, a1) > _MOVE:
-                return _apply_or3(tour, pos, dirty, buf, touched, a, a1, b, b1, c, c1, rb1, rc1)
-    return 0
+                return _found(mv, a, a1, b, b1, c, c1, rb1, rc1)
+    return False
 
 
 @njit(cache=True)
@@ -266,11 +282,16 @@ def _try_2opt(M: np.ndarray, N: np.ndarray, nlen: np.ndarray, tour: np.ndarray, 
 def _local_search(M: np.ndarray, N: np.ndarray, nlen: np.ndarray, tour: np.ndarray,
                   pos: np.ndarray, flip: np.ndarray, dirty: np.ndarray, buf: np.ndarray,
                   queue: np.ndarray, nq: int, allow_reverse: bool) -> None:
-    """``Tour.local_search`` from the first ``nq`` nodes of ``queue`` (the last one first)."""
+    """``Tour.local_search`` from the first ``nq`` nodes of ``queue`` (the last one first).
+
+    Each move function has one call site (the three tries are one loop): LLVM inlines every
+    call, and one copy of each function keeps the compile time to seconds.
+    """
     m = tour.shape[0]
     active = np.zeros(m, np.bool_)
     q = np.empty(m, np.int64)
     touched = np.empty(6, np.int64)
+    mv = np.empty(8, np.int64)
     top = 0
     for i in range(nq):  # list(dict.fromkeys(queue)): first occurrences, in order
         x = queue[i]
@@ -282,12 +303,17 @@ def _local_search(M: np.ndarray, N: np.ndarray, nlen: np.ndarray, tour: np.ndarr
         top -= 1
         a = q[top]
         active[a] = False
-        k = _try_or3(M, N, nlen, tour, pos, flip, dirty, buf, touched, a, allow_reverse)
-        if k == 0 and allow_reverse:
-            k = _try_2opt(M, N, nlen, tour, pos, flip, dirty, buf, touched, a)
-        if k == 0:
-            p = tour[_wrap(pos[a] - 1, m)]
-            k = _try_or3(M, N, nlen, tour, pos, flip, dirty, buf, touched, p, allow_reverse)
+        k = 0
+        for step in range(3):  # segment swap from a, 2-opt from a, segment swap from pred(a)
+            if step == 1:
+                if allow_reverse:
+                    k = _try_2opt(M, N, nlen, tour, pos, flip, dirty, buf, touched, a)
+            else:
+                x = a if step == 0 else tour[_wrap(pos[a] - 1, m)]
+                if _try_or3(M, N, nlen, tour, pos, flip, mv, x, allow_reverse):
+                    k = _apply_or3(tour, pos, dirty, buf, touched, mv)
+            if k > 0:
+                break
         if k > 0:
             for j in range(k):
                 x = touched[j]
@@ -302,12 +328,29 @@ def _local_search(M: np.ndarray, N: np.ndarray, nlen: np.ndarray, tour: np.ndarr
 
 
 @njit(cache=True)
-def _search_all(M: np.ndarray, N: np.ndarray, nlen: np.ndarray, tour: np.ndarray,
-                pos: np.ndarray, flip: np.ndarray, dirty: np.ndarray, buf: np.ndarray,
-                allow_reverse: bool) -> None:
-    """``Tour.local_search(list(range(m)))``."""
-    m = tour.shape[0]
-    _local_search(M, N, nlen, tour, pos, flip, dirty, buf, np.arange(m), m, allow_reverse)
+def _next_uint32(rng: np.random.Generator) -> int:
+    """The bit generator's next 32-bit output: what ``integers`` over 2^32 values returns
+    (numpy and numba both take ``next_uint32`` as it is for that range)."""
+    return rng.integers(0, 4294967296)
+
+
+@njit(cache=True)
+def _bounded(rng: np.random.Generator, r: int) -> int:
+    """``rng.integers(0, r + 1)`` for 0 <= r < 2^31, drawn as numpy draws it (its
+    ``random_bounded_uint64`` → Lemire's rejection on 32-bit outputs; none drawn for r = 0).
+    One call site of numba's ``Generator.integers`` instead of one per draw: each costs seconds
+    of compile time."""
+    if r == 0:
+        return 0
+    excl = r + 1
+    x = _next_uint32(rng) * excl
+    left = x & 0xFFFFFFFF
+    if left < excl:
+        threshold = (0xFFFFFFFF - r) % excl
+        while left < threshold:
+            x = _next_uint32(rng) * excl
+            left = x & 0xFFFFFFFF
+    return x >> 32
 
 
 @njit(cache=True)
@@ -318,15 +361,21 @@ def _choice3(rng: np.random.Generator, m: int) -> tuple[int, int, int]:
     v = np.empty(3, np.int64)
     for k in range(3):
         j = pop - 3 + k
-        x = rng.integers(0, j + 1)
+        x = _bounded(rng, j)
         for q in range(k):
             if v[q] == x:
                 x = j
         v[k] = x
-    rng.integers(0, 3)
-    rng.integers(0, 2)
-    v.sort()
-    return v[0] + 1, v[1] + 1, v[2] + 1
+    for r in range(2, 0, -1):  # the shuffle of 3: a draw for 2, then for 1
+        _bounded(rng, r)
+    a, b, c = v[0], v[1], v[2]  # sorted by hand: numba's sort costs seconds to compile
+    if a > b:
+        a, b = b, a
+    if b > c:
+        b, c = c, b
+    if a > b:
+        a, b = b, a
+    return a + 1, b + 1, c + 1
 
 
 @njit(cache=True)
@@ -337,12 +386,12 @@ def _double_bridge(tour: np.ndarray, pos: np.ndarray, dirty: np.ndarray, buf: np
     if m - 1 <= 3 * span:
         p1, p2, p3 = _choice3(rng, m)
     else:
-        p1 = rng.integers(1, m - 2)
-        p2 = min(m - 2, p1 + rng.integers(1, span + 1))
-        p3 = min(m - 1, p2 + rng.integers(1, span + 1))
+        p1 = 1 + _bounded(rng, m - 4)  # rng.integers(1, m - 2)
+        p2 = min(m - 2, p1 + 1 + _bounded(rng, span - 1))  # + rng.integers(1, span + 1)
+        p3 = min(m - 1, p2 + 1 + _bounded(rng, span - 1))
         if not p1 < p2 < p3:
             p1, p2, p3 = m - 3, m - 2, m - 1
-    buf[:] = tour
+    _copy(buf, tour)
     k = p1
     for j in range(p2, p3):
         tour[k] = buf[j]
@@ -471,46 +520,60 @@ def solve(M: np.ndarray, N: np.ndarray, nlen: np.ndarray, starts: np.ndarray, en
     dirty = np.array([0, m], np.int64)
     buf = np.empty(m, np.int64)
     kicked = np.empty(8, np.int64)
+    queue = np.arange(m)
     _set(order, order_flip, tour, pos, flip, dirty)  # _descend
-    _search_all(M, N, nlen, tour, pos, flip, dirty, buf, allow_reverse)
-    if allow_reverse:
-        _orient(starts, ends, tour, pos, flip, dirty)
-        _search_all(M, N, nlen, tour, pos, flip, dirty, buf, allow_reverse)
-    cost = _cost(M, tour, flip, allow_reverse)  # _Search.at
-    b_tour, b_flip = tour.copy(), flip.copy()
-    glob_cost, g_tour, g_flip = cost, tour.copy(), flip.copy()
+    cost, glob_cost = 0.0, 0.0
+    b_tour, b_flip = tour.copy(), flip.copy()  # the basin's best
+    g_tour, g_flip = tour.copy(), flip.copy()  # the overall best
     stall, fruitless, kicks = 0, 0, 0
-    while iterate and kicks < budget:  # _iterated_local_search
+    phase = _DESCEND
+    while True:  # one local-search call site for every phase (see _local_search)
+        todo, nq = (kicked, 8) if phase == _KICK else (queue, m)
+        _local_search(M, N, nlen, tour, pos, flip, dirty, buf, todo, nq, allow_reverse)
+        if phase == _DESCEND and allow_reverse:
+            _orient(starts, ends, tour, pos, flip, dirty)
+            phase = _REORIENTED
+            continue
+        if phase in (_DESCEND, _REORIENTED):  # _Search.at
+            cost = _cost(M, tour, flip, allow_reverse)
+            _copy(b_tour, tour)
+            _copy(b_flip, flip)
+            glob_cost = cost
+            _copy(g_tour, tour)
+            _copy(g_flip, flip)
+        elif phase == _RESTART:  # take_basin
+            cost = _cost(M, tour, flip, allow_reverse)
+            _copy(b_tour, tour)
+            _copy(b_flip, flip)
+            stall = 0
+        else:  # the kick's verdict
+            c = _cost_against(M, tour, flip, dirty, b_tour, b_flip, cost, allow_reverse)
+            if c < cost - _BETTER:
+                cost = _cost(M, tour, flip, allow_reverse)
+                _copy(b_tour, tour)
+                _copy(b_flip, flip)
+                stall = 0
+                if cost < glob_cost - _BETTER:
+                    glob_cost = cost
+                    _copy(g_tour, b_tour)
+                    _copy(g_flip, b_flip)
+                    fruitless = 0
+            else:
+                _restore(tour, pos, flip, dirty, b_tour, b_flip)
+                stall += 1
+        if not (iterate and kicks < budget):  # _iterated_local_search
+            break
         kicks += 1
         if stall >= stall_limit:
             if fruitless >= restarts_without_gain:
                 break
-            fruitless += 1  # _restart
+            fruitless += 1  # _restart: the overall best, shaken by global double bridges
             _restore(tour, pos, flip, dirty, g_tour, g_flip)
             _reindex(tour, pos, dirty, 0, m)
-            for _k in range(max(3, n // 20)):
-                _double_bridge(tour, pos, dirty, buf, rng, m, kicked)
-            _search_all(M, N, nlen, tour, pos, flip, dirty, buf, allow_reverse)
-            cost = _cost(M, tour, flip, allow_reverse)
-            b_tour[:] = tour
-            b_flip[:] = flip
-            stall = 0
-            continue
-        dirty[0], dirty[1] = m, 0  # _kick
-        _double_bridge(tour, pos, dirty, buf, rng, 30, kicked)
-        _local_search(M, N, nlen, tour, pos, flip, dirty, buf, kicked, 8, allow_reverse)
-        c = _cost_against(M, tour, flip, dirty, b_tour, b_flip, cost, allow_reverse)
-        if c < cost - _BETTER:
-            cost = _cost(M, tour, flip, allow_reverse)
-            b_tour[:] = tour
-            b_flip[:] = flip
-            stall = 0
-            if cost < glob_cost - _BETTER:
-                glob_cost = cost
-                g_tour[:] = b_tour
-                g_flip[:] = b_flip
-                fruitless = 0
+            bridges, span, phase = max(3, n // 20), m, _RESTART
         else:
-            _restore(tour, pos, flip, dirty, b_tour, b_flip)
-            stall += 1
+            dirty[0], dirty[1] = m, 0  # _kick: one local double bridge
+            bridges, span, phase = 1, 30, _KICK
+        for _k in range(bridges):
+            _double_bridge(tour, pos, dirty, buf, rng, span, kicked)
     return g_tour, g_flip, glob_cost, kicks

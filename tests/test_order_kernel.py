@@ -93,6 +93,23 @@ def test_same_plan_through_order_strokes() -> None:
     assert a.meta["order"]["pen_up_px"] == b.meta["order"]["pen_up_px"]
 
 
+def test_kick_draws_are_numpys() -> None:
+    # the kernel's own bounded draws and 3-of-m choice against the Generator's, and the
+    # generator states after them (ranges up to 2^31 - 1, where Lemire's rejection repeats)
+    from planners.order_kernel import _bounded, _choice3
+
+    ranges = (0, 1, 2, 5, 29, 89, 1000, 2**31 - 1, 2**31 - 3, 3 * 2**29)
+    for seed in range(40):
+        a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+        a.integers(0, 7), b.integers(0, 7)  # start off a half-used 64-bit output
+        for r in ranges:
+            assert int(a.integers(0, r + 1)) == _bounded(b, r)
+        for m in (4, 5, 11, 91, 5000):
+            assert np.sort(a.choice(np.arange(1, m), size=3, replace=False)).tolist() == \
+                list(_choice3(b, m))
+        assert a.bit_generator.state == b.bit_generator.state
+
+
 def test_compiled_greedy_start_is_the_reference() -> None:
     from planners.order_kernel import greedy_order as greedy_compiled
 

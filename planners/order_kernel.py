@@ -13,9 +13,10 @@ bookkeeping, and the same random numbers: kicks are drawn from the caller's
 ``numpy.random.Generator`` itself (its bit generator's 32-bit outputs, through numba's
 ``Generator.integers``), bounded as numpy bounds them (Lemire's rejection), and
 ``rng.choice(..., 3, replace=False)`` is replayed as numpy does it (Floyd's algorithm, then its
-shuffle's two draws), so the generator leaves in the same state too. :class:`planners.order_tour.Tour` and
-:func:`planners.order_best.solve_best`'s Python loop stay the reference;
-``tests/test_order_kernel.py`` checks orders, flips, costs and generator states against them.
+shuffle's two draws), so the generator leaves in the same state too.
+:class:`planners.order_tour.Tour` and :func:`planners.order_best.solve_best`'s Python loop stay
+the reference; ``tests/test_order_kernel.py`` checks orders, flips, costs and generator states
+against them.
 
 Arrays: ``M`` (2, 2, m, m) the travel of :func:`planners.order_tour.travel_matrices`, ``N``
 (m, k) the candidate lists padded, ``nlen`` their lengths; a tour is ``tour`` (node at each

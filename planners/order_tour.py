@@ -65,7 +65,12 @@ class Tour:
         self.dirty = (0, n + 1)
 
     def set(self, order: np.ndarray, flip: np.ndarray) -> None:
-        """Take a stroke order (0-based) and its flips; the depot goes first."""
+        """Take a stroke order (0-based) and its flips; the depot goes first.
+
+        Note: ``flip`` is stored by stroke (node k + 1 gets ``flip[k]``) though it is given by
+        position in ``order``; the search starts from those flips. Kept as it is so that orders
+        stay as recorded (``planners.order_kernel`` reproduces it).
+        """
         self.tour = [0] + [int(x) + 1 for x in order]
         self.flip = [False] + [bool(x) for x in flip]
         self.reindex()

@@ -32,9 +32,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True)
     d = ResidualTrainConfig()
-    for name in ("generations", "popsize", "episodes", "val_episodes", "seed", "workers"):
+    for name in ("generations", "popsize", "episodes", "val_episodes", "seed", "workers",
+                 "exec_target"):
         ap.add_argument("--" + name.replace("_", "-"), type=int, default=getattr(d, name))
-    for name in ("sigma0", "f1_weight", "fail_cost"):
+    for name in ("sigma0", "f1_weight", "fail_cost", "over_cost"):
         ap.add_argument("--" + name.replace("_", "-"), type=float, default=getattr(d, name))
     ap.add_argument("--env-id", default=d.env_id)
     ap.add_argument("--env-kwargs", type=json.loads, default=d.env_kwargs, help="JSON object")
@@ -54,6 +55,7 @@ def main(argv: list[str] | None = None) -> int:
                               episodes=args.episodes, val_episodes=args.val_episodes,
                               seed=args.seed, workers=args.workers, sigma0=args.sigma0,
                               f1_weight=args.f1_weight, fail_cost=args.fail_cost,
+                              over_cost=args.over_cost, exec_target=args.exec_target,
                               env_id=args.env_id, env_kwargs=dict(args.env_kwargs),
                               val_env_kwargs=dict(args.val_env_kwargs),
                               variants=tuple(dict(v) for v in args.variants), base=args.base,

@@ -221,6 +221,16 @@ def test_episode_cost_orders_fewer_executions_then_failures() -> None:
         ResidualTrainConfig(popsize=2)
     with pytest.raises(ConfigError, match="generations"):
         ResidualTrainConfig(generations=0)
+    # a median target is a threshold: past exec_target each execution costs over_cost more
+    steep = ResidualTrainConfig(f1_weight=60.0, over_cost=1.0)
+    two = episode_cost({"success": True, "executions": 2, "f1": 0.84}, 10, steep)
+    three = episode_cost({"success": True, "executions": 3, "f1": 0.86}, 10, steep)
+    flat = ResidualTrainConfig(f1_weight=60.0)
+    assert two < three  # +0.02 F1 no longer pays for a third execution
+    assert episode_cost({"success": True, "executions": 3, "f1": 0.86}, 10, flat) < \
+        episode_cost({"success": True, "executions": 2, "f1": 0.84}, 10, flat)
+    with pytest.raises(ConfigError, match="over_cost"):
+        ResidualTrainConfig(over_cost=-1.0)
 
 
 def test_a_training_run_writes_a_loadable_model_with_its_whole_record(tmp_path: Path) -> None:

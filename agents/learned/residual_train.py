@@ -41,6 +41,10 @@ class ResidualTrainConfig:
     val_seed: int = 7000
     fail_cost: float = 3.0  # a failed episode costs the budget plus this many executions
     f1_weight: float = 2.0  # cost −= this × final strict F1 (a tie-break: F1 moves ~0.01)
+    # each execution past ``exec_target`` costs this much more (a median target of 2
+    # executions is a threshold, not a mean: 0 leaves the cost linear)
+    over_cost: float = 0.0
+    exec_target: int = 2
     seed: int = 0
     workers: int = 1
     base: str = "ilc"  # the corrector the residual corrects: ILC or a saved slot model (.zip)
@@ -59,6 +63,9 @@ class ResidualTrainConfig:
                                   f"{getattr(self, name)}")
         if self.popsize < 4:
             raise ConfigError(f"residual training: popsize must be >= 4 (CMA-ES), got {self.popsize}")
+        if self.over_cost < 0 or self.exec_target < 1:
+            raise ConfigError(f"residual training: over_cost must be >= 0 and exec_target >= 1, "
+                              f"got {self.over_cost} and {self.exec_target}")
         if not self.sigma0 > 0:
             raise ConfigError(f"residual training: sigma0 must be > 0, got {self.sigma0}")
         unknown = [h for h in self.heads if h not in HEADS]
@@ -109,9 +116,11 @@ def _episode(args: tuple[np.ndarray | None, int, int]) -> dict[str, Any]:
 
 
 def episode_cost(row: dict[str, Any], budget: int, cfg: ResidualTrainConfig) -> float:
-    """Executions to acceptance (a failure: the budget + ``fail_cost``), minus the F1 tie-break."""
+    """Executions to acceptance (a failure: the budget + ``fail_cost``), each past
+    ``exec_target`` ``over_cost`` more, minus the F1 weight."""
     execs = row["executions"] if row["success"] else budget + cfg.fail_cost
-    return float(execs - cfg.f1_weight * row["f1"])
+    over = max(float(execs) - cfg.exec_target, 0.0)
+    return float(execs + cfg.over_cost * over - cfg.f1_weight * row["f1"])
 
 
 class _Runner:

@@ -218,8 +218,9 @@ def test_a_zoo_trained_model_evaluates_without_a_record_beside_it(tmp_path: Path
         make_policy(str(tmp_path / "mlp.zip"), env)  # an MLP is tied to its slot count
 
 
-@pytest.mark.parametrize("model", [SHIPPED, SHIPPED.parent / "residual_slot.json"],
-                         ids=["slot_ppo", "residual_on_slot_ppo"])
+@pytest.mark.parametrize("model", [SHIPPED, SHIPPED.parent / "residual_slot.json",
+                                   SHIPPED.parent / "residual_slot_dl.json"],
+                         ids=["slot_ppo", "residual_on_slot_ppo", "dl_gain_residual_on_slot_ppo"])
 def test_the_shipped_model_drives_a_3_execution_tiger_episode_on_the_emulator(model: Path) -> None:
     from hardware.emulated_episode import run_episode
 

@@ -292,7 +292,7 @@ def test_a_resumed_training_starts_from_the_model_and_keeps_its_record(tmp_path:
         train_residual(cfg, tmp_path / "x.json", resume=tmp_path / "bad.json")
 
 
-@pytest.mark.parametrize("name", ["residual_ilc.json", "residual_slot.json"])
+@pytest.mark.parametrize("name", ["residual_ilc.json", "residual_slot.json", "residual_slot_dl.json"])
 def test_resume_and_load_read_a_model_file_alike(name: str) -> None:
     """One reader of the format: ``--resume`` starts from exactly the weights a loaded policy
     acts with (the shipped files, one of them older than some features)."""

@@ -140,6 +140,8 @@ BENCH_ROWS: tuple[Row, ...] = (
     ("… the thesis's CE, same instances", "planners.quality",
      ("order_ce_vs_optimum", "order_ce_vs_optimum_worst"), "value", ""),
     ("… the order solver's time, 200 strokes", "planners.timing", ("order_ms_200",), "time", "≤ 1 s"),
+    ("… the same search in the Python reference engine (the same orders), alternated", "planners.timing",
+     ("order_ms_200_python",), "time", ""),
     ("rectification, dense drawing, ECC on the content from ±20 px corners", "vision",
      ("rectify_corner_err_px", "rectify_corner_err_px_worst"), "value", "≤ 0.15 / 0.5 px"),
     ("… its time", "vision", ("rectify_ms_580",), "time", "≤ 0.5 s"),
@@ -150,14 +152,18 @@ BENCH_ROWS: tuple[Row, ...] = (
     ("… the project's GA, time", "vision", ("ga_seconds_580",), "time", "≤ 5 s"),
     ("sim execution, 30 strokes, fast surrogate + camera", "sim", ("sim_execute_ms",), "time",
      "≤ 50 ms"),
-    ("sim execution, bundled pavilion, pymunk tuft + camera", "sim", ("sim_pavilion_tuft_ms",),
-     "time", "≤ 300 ms"),
+    ("sim execution, bundled pavilion, the tuft (compiled engine) + camera", "sim",
+     ("sim_pavilion_tuft_ms",), "time", "≤ 300 ms"),
+    ("… the same tuft stepped by pymunk over the compiled engine, same plan and ink (CPU time)",
+     "sim", ("sim_pavilion_pymunk_over_compiled",), "value", ""),
     ("… the tuft over the surrogate, same plan (CPU time)", "sim",
      ("sim_pavilion_tuft_over_fast",), "value", ""),
     ("env steps/s, `DrawTrain-v0` (192 px, surrogate, no camera)", "env",
      ("env_steps_per_s_train",), "time", "≥ 100 steps/s"),
     ("env steps/s, `DrawFull-v0` (580 px, tuft, camera, full vision pipeline)", "env",
      ("env_steps_per_s_full",), "time", "≥ 10 steps/s"),
+    ("… `DrawFull-v0` in two worker processes (the machine's 2 cores), resets included", "env",
+     ("env_steps_per_s_full_vec2",), "time", "≥ 10 steps/s"),
     ("… `DrawFull-v0` over `DrawTrain-v0`, same run", "env", ("env_full_over_train",), "value", ""),
     ("assessment of one execution, bundled pavilion: thesis / with the per-stroke measures",
      "env", ("assess_ms_thesis", "assess_ms_faithful"), "time", ""),
@@ -308,7 +314,8 @@ def rectify_table(rec: Records) -> list[str]:
 POLICY_NAMES = {"rule": "rule (thesis: −0.3 mm, 3 px)", "rule-tuned": "rule, tuned",
                 "proportional": "proportional", "proportional-tuned": "proportional, tuned",
                 "ilc": "ILC", "learned": "**learned**",
-                "residual": "**learned residual on ILC**"}
+                "residual": "**learned residual on ILC**",
+                "residual_dl": "**learned Δl-gain residual on the slot model**"}
 
 
 def _split_name(name: str) -> tuple[str, str]:
@@ -361,8 +368,14 @@ LEARNED_580 = (("thesis, z = 0", "figures/learned_test_580"),
                ("thesis, z = 0, `DrawFull-v0`", "figures/learned_test_580_full"),
                ("faithful (`DrawFaithful-v0`)", "figures/learned_test_580_faithful"),
                ("faithful, residual on ILC", "figures/residual_test_580_faithful"))
+#: later runs on the same seeds that add one policy: only that policy's row is shown, in the
+#: group of the task it ran (the other policies' rows repeat those above, figure for figure)
+LEARNED_580_ADDED = (("thesis, z = 0", "figures/residual_dl_test_580"),
+                     ("thesis, calibrated", "figures/residual_dl_test_580_calibrated"))
 #: the paired table: each record's policy against the others of its run
-LEARNED_PAIRED = (("thesis, z = 0", "figures/residual_slot_test_580"), LEARNED_580[0],
+LEARNED_PAIRED = (("thesis, z = 0", "figures/residual_dl_test_580"),
+                  ("thesis, z = 0", "figures/residual_slot_test_580"), LEARNED_580[0],
+                  ("thesis, calibrated", "figures/residual_dl_test_580_calibrated"),
                   ("thesis, calibrated", "figures/residual_slot_test_580_calibrated"),
                   LEARNED_580[1],
                   ("thesis, z = 0, `DrawFull-v0`", "figures/residual_slot_test_580_full"),
@@ -379,15 +392,21 @@ def _policy_name(pol: str, task: str) -> str:
 
 def learned_580_table(rec: Records) -> list[str]:
     rows, groups, cmds = [], [], []
+    added = {task: [] for task, _ in LEARNED_580}
+    for task, name in LEARNED_580_ADDED:
+        added[task].append(name)
     for task, name in LEARNED_580:
-        doc = rec(name)
-        for s in doc["summaries"]:
-            pol = s["name"].split(" [")[0]
-            rows.append([task, _policy_name(pol, task), str(doc["episodes"]),
-                         ci_cell(s, "success_rate", 2), ci_cell(s, "median_iterations", 1),
-                         ci_cell(s, "mean_final_f1", 3), ci_cell(s, "faithful_rate", 2)])
-            groups.append(task)
-        cmds.append(f"- {task}: `docs/{name}.json`, `{doc['run']['command']}`")
+        for rname in (name, *added[task]):
+            doc = rec(rname)
+            for s in doc["summaries"]:
+                pol = s["name"].split(" [")[0]
+                if rname != name and pol != doc["policy"]:
+                    continue
+                rows.append([task, _policy_name(pol, task), str(doc["episodes"]),
+                             ci_cell(s, "success_rate", 2), ci_cell(s, "median_iterations", 1),
+                             ci_cell(s, "mean_final_f1", 3), ci_cell(s, "faithful_rate", 2)])
+                groups.append(task)
+            cmds.append(f"- {task}: `docs/{rname}.json`, `{doc['run']['command']}`")
     _bold_best(rows, groups, 3, max)
     _bold_best(rows, groups, 4, min)
     _bold_best(rows, groups, 5, max)

@@ -94,8 +94,9 @@ def sample_mask(mask: np.ndarray, pts: np.ndarray) -> np.ndarray:
     h, w = mask.shape
     x, y = pts[..., 0], pts[..., 1]
     ok = (x > -0.5) & (x < w - 0.5) & (y > -0.5) & (y < h - 0.5)
-    xi = np.clip(np.rint(x).astype(np.intp), 0, w - 1)
-    yi = np.clip(np.rint(y).astype(np.intp), 0, h - 1)
+    # np.minimum/np.maximum: np.clip's result on integers, without its per-call overhead
+    xi = np.minimum(np.maximum(np.rint(x).astype(np.intp), 0), w - 1)
+    yi = np.minimum(np.maximum(np.rint(y).astype(np.intp), 0), h - 1)
     v = mask[yi, xi]
     return v & ok if v.dtype == bool else v * ok
 
@@ -197,8 +198,8 @@ def _pixels(shape: tuple[int, ...], pts: np.ndarray) -> tuple[np.ndarray, np.nda
     h, w = shape
     x, y = pts[..., 0], pts[..., 1]
     ok = (x > -0.5) & (x < w - 0.5) & (y > -0.5) & (y < h - 0.5)
-    xi = np.clip(np.rint(x).astype(np.intp), 0, w - 1)
-    yi = np.clip(np.rint(y).astype(np.intp), 0, h - 1)
+    xi = np.minimum(np.maximum(np.rint(x).astype(np.intp), 0), w - 1)
+    yi = np.minimum(np.maximum(np.rint(y).astype(np.intp), 0), h - 1)
     return yi, xi, ok
 
 
@@ -307,22 +308,17 @@ def _first_on(mask: np.ndarray, path: np.ndarray, span_px: float, half: float,
               chunk: int = 48) -> int | None:
     """The first point of ``path`` whose section (±``half`` px along its normal) has ink —
     ``_corridor(mask, path, path_normals(path, span_px), half)``'s first True, or ``None`` —
-    reading only as far along the path as it must: a point's normal depends on the path
-    within ``span_px`` of arc of it, so a prefix gives the same normals short of its last
-    ``span_px`` (a stroke end usually finds the ink within a few px of its tip)."""
-    m = chunk
-    while m < len(path):
-        pre = path[:m]
-        s = arc_length(pre)
-        settled = int(np.count_nonzero(s + span_px < s[-1]))  # these normals are the path's
-        if settled:
-            on = _corridor(mask, pre[:settled], path_normals(pre, span_px)[:settled], half)
-            hit = np.flatnonzero(on)
-            if len(hit):
-                return int(hit[0])
-        m *= 2
-    hit = np.flatnonzero(_corridor(mask, path, path_normals(path, span_px), half))
-    return int(hit[0]) if len(hit) else None
+    reading the sections in growing chunks and stopping at the first with ink (a stroke end
+    usually finds the ink within a few px of its tip; every section stands alone)."""
+    normals = path_normals(path, span_px)
+    i = 0
+    while i < len(path):
+        j = min(len(path), max(chunk, 2 * i))
+        hit = np.flatnonzero(_corridor(mask, path[i:j], normals[i:j], half))
+        if len(hit):
+            return i + int(hit[0])
+        i = j
+    return None
 
 
 def measure_strokes(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,

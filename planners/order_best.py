@@ -15,7 +15,6 @@ the same state (``tests/test_order_kernel.py``).
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -209,17 +208,9 @@ def order_engine(engine: str = "auto") -> str:
     the same search in numba, the same results bit for bit) or ``"python"`` (the reference);
     ``"auto"``: compiled where numba imports, else Python. ``ROBODRAW_ORDER_ENGINE`` overrides
     ``"auto"``."""
-    if engine == "auto":
-        engine = os.environ.get("ROBODRAW_ORDER_ENGINE", "auto")
-    if engine == "auto":
-        try:
-            import numba  # noqa: F401
-        except ImportError:
-            return "python"
-        return "compiled"
-    if engine not in ("compiled", "python"):
-        raise ValueError(f"order engine: expected 'auto', 'compiled' or 'python', got {engine!r}")
-    return engine
+    from robodraw_core.engines import pick_engine
+
+    return pick_engine(engine, "ROBODRAW_ORDER_ENGINE", "python", "order engine")
 
 
 def _solve_compiled(starts: np.ndarray, ends: np.ndarray, allow_reverse: bool,

@@ -306,19 +306,9 @@ def tuft_engine(engine: str = "auto") -> str:
     """The engine that steps the tuft: ``"compiled"`` (``tuft_kernel``, pymunk's solver in
     numba, the same node paths bit for bit) or ``"pymunk"``; ``"auto"``: compiled where numba
     imports, else pymunk. ``ROBODRAW_TUFT_ENGINE`` overrides ``"auto"``."""
-    import os
+    from robodraw_core.engines import pick_engine
 
-    if engine == "auto":
-        engine = os.environ.get("ROBODRAW_TUFT_ENGINE", "auto")
-    if engine == "auto":
-        try:
-            import numba  # noqa: F401
-        except ImportError:
-            return "pymunk"
-        return "compiled"
-    if engine not in ("compiled", "pymunk"):
-        raise ValueError(f"tuft engine: expected 'auto', 'compiled' or 'pymunk', got {engine!r}")
-    return engine
+    return pick_engine(engine, "ROBODRAW_TUFT_ENGINE", "pymunk", "tuft engine")
 
 
 def simulate_tuft(holders: list[np.ndarray], depths: list[np.ndarray], params: BrushParams,

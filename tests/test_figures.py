@@ -88,7 +88,7 @@ def test_every_bench_row_names_its_statistic_and_n() -> None:
     assert len(rows) >= 20
     for row in rows:
         stat = row.split(" | ")[1]
-        assert re.match(r"(median|mean|worst|fraction|count|value|ratio|paired mean)", stat), row
+        assert re.match(r"(median|mean|worst|best|fraction|count|value|ratio|rate|paired mean)", stat), row
         assert "n = " in stat, row
     timed = [r for r in rows if " ms)" in r or " s)" in r or "steps/s)" in r]
     # the ratio first (with its spread where the suite ran several times), the time after

@@ -10,7 +10,6 @@ from an uncovered end to where the ink stops (§5.2B), and stroke widths (Fig 4.
 
 from __future__ import annotations
 
-import hashlib
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Literal
@@ -25,6 +24,7 @@ from robodraw_env.vision.strokes import (
     EndError,
     StrokeMeasure,
     StrokeMeasureConfig,
+    mask_key,
     measure_strokes,
     resample_polyline,
     sample_mask,
@@ -218,8 +218,7 @@ _CACHE: OrderedDict[bytes, _TargetInfo] = OrderedDict()
 
 def _target_info(target: np.ndarray) -> _TargetInfo:
     """Per-target analysis, cached: the env assesses the same target every step."""
-    key = hashlib.blake2b(np.packbits(target).tobytes() + bytes(str(target.shape), "ascii"),
-                          digest_size=16).digest()
+    key = mask_key(target)
     info = _CACHE.get(key)
     if info is None:
         info = _TargetInfo(int(np.count_nonzero(target)), _widths(target, _skeleton(target)))

@@ -91,12 +91,7 @@ class EndError:
 
 def sample_mask(mask: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """``mask`` at the nearest pixel of each point (0 / False outside the image)."""
-    h, w = mask.shape
-    x, y = pts[..., 0], pts[..., 1]
-    ok = (x > -0.5) & (x < w - 0.5) & (y > -0.5) & (y < h - 0.5)
-    # np.minimum/np.maximum: np.clip's result on integers, without its per-call overhead
-    xi = np.minimum(np.maximum(np.rint(x).astype(np.intp), 0), w - 1)
-    yi = np.minimum(np.maximum(np.rint(y).astype(np.intp), 0), h - 1)
+    yi, xi, ok = _pixels(mask.shape, pts)
     v = mask[yi, xi]
     return v & ok if v.dtype == bool else v * ok
 
@@ -198,6 +193,7 @@ def _pixels(shape: tuple[int, ...], pts: np.ndarray) -> tuple[np.ndarray, np.nda
     h, w = shape
     x, y = pts[..., 0], pts[..., 1]
     ok = (x > -0.5) & (x < w - 0.5) & (y > -0.5) & (y < h - 0.5)
+    # np.minimum/np.maximum: np.clip's result on integers, without its per-call overhead
     xi = np.minimum(np.maximum(np.rint(x).astype(np.intp), 0), w - 1)
     yi = np.minimum(np.maximum(np.rint(y).astype(np.intp), 0), h - 1)
     return yi, xi, ok

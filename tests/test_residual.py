@@ -22,7 +22,12 @@ from agents.learned.residual import (
     split_weights,
     to_json,
 )
-from agents.learned.residual_train import ResidualTrainConfig, episode_cost, train_residual
+from agents.learned.residual_train import (
+    RECORD_KEYS,
+    ResidualTrainConfig,
+    episode_cost,
+    train_residual,
+)
 from agents.obs import node_col, stroke_col
 from agents.policy import make_policy
 from robodraw_core.errors import ConfigError, InputError
@@ -239,6 +244,7 @@ def test_a_training_run_writes_a_loadable_model_with_its_whole_record(tmp_path: 
     out = train_residual(cfg, tmp_path / "r.json", command="pytest")
     data = json.loads(out.read_text())
     assert data["command"] == "pytest" and data["config"]["popsize"] == 4
+    assert set(data) == set(RECORD_KEYS)  # the keys a shipped file may hold (tests/test_train.py)
     assert len(data["curve"]) == 2 and all(len(g["seeds"]) == 2 for g in data["curve"])
     assert data["curve"][0]["seeds"] != data["curve"][1]["seeds"]  # new episodes each generation
     assert {"base", "residual"} <= set(data["validation"])

@@ -58,6 +58,9 @@ def test_slot_policy_with_behaviour_cloning_trains_and_resumes(tmp_path):
     path = train("robodraw/DrawTrain-v0", tmp_path / "a", hp, seed=0)
     meta = __import__("json").loads((tmp_path / "a" / "model.json").read_text())
     assert meta["bc_samples"] >= 3 and meta["wall_s"] > 0
+    from agents.learned.train import RECORD_KEYS
+
+    assert set(meta) <= set(RECORD_KEYS)  # the keys a shipped record may hold
     ckpt = sorted((tmp_path / "a" / "checkpoints").glob("*.zip"))
     assert ckpt, "checkpoints are written"
     # resume: continues from the checkpoint's step count up to the new total
@@ -103,3 +106,23 @@ def test_training_is_reproducible_from_its_seed(tmp_path):
         params.append(PPO.load(str(path)).policy.state_dict())
     assert params[0].keys() == params[1].keys()
     assert all(torch.equal(params[0][k], params[1][k]) for k in params[0])
+
+
+def test_the_shipped_records_hold_only_what_training_writes():
+    """Every key of a shipped model's record is one ``train()`` / ``train_residual()`` writes:
+    a note added by hand (a merged stage, a selection remark) would pass for a measurement."""
+    import json
+    from pathlib import Path
+
+    from agents.learned.residual_train import RECORD_KEYS as RESIDUAL_KEYS
+    from agents.learned.train import RECORD_KEYS
+
+    models = Path(__file__).resolve().parents[1] / "agents" / "learned" / "models"
+    seen = 0
+    for f in sorted(models.glob("*.json")):
+        data = json.loads(f.read_text())
+        allowed = set(RESIDUAL_KEYS) if data.get("kind", "").startswith("residual") else set(RECORD_KEYS)
+        assert set(data) <= allowed, f"{f.name}: keys no code writes: {sorted(set(data) - allowed)}"
+        assert data["command"] and data["wall_s"] > 0, f.name
+        seen += 1
+    assert seen >= 2

@@ -28,6 +28,12 @@ from robodraw_core.errors import ConfigError, InputError
 _WORKER: dict[str, Any] = {}
 
 
+#: the keys of a residual model file, all written by :func:`train_residual` (with
+#: :func:`agents.learned.residual.to_json`'s "kind", "base" and "heads")
+RECORD_KEYS = ("kind", "base", "heads", "algo", "env_id", "config", "command", "wall_s",
+               "machine", "episodes_run", "resumed_from", "curve", "validation", "stages")
+
+
 @dataclass(frozen=True)
 class ResidualTrainConfig:
     env_id: str = "robodraw/DrawFaithful-v0"

@@ -1,6 +1,6 @@
-"""The stroke measures' shortcuts change nothing: the target's cross-sections cached across
-executions give the measures of a cold cache, and the search for the first inked section along
-a stroke end reads a prefix of the path but finds the point the whole path's normals find."""
+"""The stroke measures' shortcuts change nothing: the target's cross-sections and free-end
+geometry cached across executions give the measures of a cold cache, and a section's pixels
+read once give the corridor sampled anew."""
 
 from __future__ import annotations
 
@@ -34,8 +34,9 @@ def _drawing(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, DrawingP
 def test_cached_sections_give_the_cold_cache_measures(seed: int) -> None:
     target, executed, plan = _drawing(np.random.default_rng(seed))
     S._SECTIONS.clear()
+    S._ENDS.clear()
     cold = S.measure_strokes(target, executed, plan, 7.0)
-    assert S._SECTIONS  # the target's side was kept
+    assert S._SECTIONS and S._ENDS  # the target's side was kept
     warm = S.measure_strokes(target, executed, plan, 7.0)
     for sid, m in cold[0].items():
         w = warm[0][sid]
@@ -47,11 +48,16 @@ def test_cached_sections_give_the_cold_cache_measures(seed: int) -> None:
     other = np.roll(executed, 3, axis=1)
     moved = S.measure_strokes(target, other, plan, 7.0)
     S._SECTIONS.clear()
-    assert moved[0][0].to_dict() == S.measure_strokes(target, other, plan, 7.0)[0][0].to_dict()
+    S._ENDS.clear()
+    again = S.measure_strokes(target, other, plan, 7.0)
+    assert moved[0][0].to_dict() == again[0][0].to_dict()
+    assert {k: (e.short_px, e.over_px) for k, e in moved[1].items()} == \
+        {k: (e.short_px, e.over_px) for k, e in again[1].items()}
+    assert moved[1] != cold[1] or moved[0] != cold[0]  # the moved execution is measured anew
 
 
 @pytest.mark.parametrize("seed", range(12))
-def test_the_first_inked_section_is_the_whole_paths(seed: int) -> None:
+def test_section_pixels_read_once_are_the_corridor(seed: int) -> None:
     rng = np.random.default_rng(seed)
     n = int(rng.integers(2, 400))
     path = np.cumsum(rng.normal(0.0, 0.5, (n, 2)) + [0.4, 0.1], axis=0) + 20
@@ -60,6 +66,6 @@ def test_the_first_inked_section_is_the_whole_paths(seed: int) -> None:
         k = int(rng.integers(0, n))
         x, y = np.round(path[k]).astype(int)
         mask[max(y - 2, 0): y + 3, max(x - 2, 0): x + 3] = True
-    full = np.flatnonzero(S._corridor(mask, path, path_normals(path, 4.0), 2.0))
-    got = S._first_on(mask, path, 4.0, 2.0, chunk=16)
-    assert got == (int(full[0]) if len(full) else None)
+    normals = path_normals(path, 4.0)
+    got = S._any_on(mask, S._section_pixels(mask.shape, path, normals, 2.0))
+    assert np.array_equal(got, S._corridor(mask, path, normals, 2.0))

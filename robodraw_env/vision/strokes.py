@@ -141,15 +141,15 @@ class _Sections:
     wt: float
 
 
-_SECTIONS: OrderedDict[bytes, _Sections | None] = OrderedDict()
+_SECTIONS: OrderedDict[bytes, tuple[float, _Sections | None]] = OrderedDict()
 _SECTIONS_MAX = 512
 
 
-def _sections(target: np.ndarray, target_key: bytes, stroke: Stroke, pts: np.ndarray,
-              s: np.ndarray, total: float, target_width_px: float, px_per_mm: float,
-              avoid: np.ndarray, cfg: StrokeMeasureConfig) -> _Sections | None:
-    """The stroke's judged cross-sections on the target (``None``: too few to measure),
-    cached by everything they depend on."""
+def _sections(target: np.ndarray, target_key: bytes, stroke: Stroke, target_width_px: float,
+              px_per_mm: float, avoid: np.ndarray, cfg: StrokeMeasureConfig
+              ) -> tuple[float, _Sections | None]:
+    """The stroke's length and its judged cross-sections on the target (``None``: too short
+    or too few to measure), cached by everything they depend on."""
     key = hashlib.blake2b(b"".join([
         target_key, np.ascontiguousarray(stroke.points, float).tobytes(), bytes([stroke.closed]),
         np.array([target_width_px, px_per_mm], float).tobytes(),
@@ -157,6 +157,20 @@ def _sections(target: np.ndarray, target_key: bytes, stroke: Stroke, pts: np.nda
     if key in _SECTIONS:
         _SECTIONS.move_to_end(key)
         return _SECTIONS[key]
+    points = np.asarray(stroke.points, float)
+    pts, s = resample_polyline(points, ALONG_STEP_PX)
+    total = float(arc_length(points)[-1])
+    out = None if total < 2.0 or len(pts) < 3 else _judged_sections(
+        target, stroke, pts, s, total, target_width_px, px_per_mm, avoid, cfg)
+    _SECTIONS[key] = (total, out)
+    while len(_SECTIONS) > _SECTIONS_MAX:
+        _SECTIONS.popitem(last=False)
+    return total, out
+
+
+def _judged_sections(target: np.ndarray, stroke: Stroke, pts: np.ndarray, s: np.ndarray,
+                     total: float, target_width_px: float, px_per_mm: float,
+                     avoid: np.ndarray, cfg: StrokeMeasureConfig) -> _Sections | None:
     wt = max(float(target_width_px), 1.0)
     normals = path_normals(pts, span_px=max(3.0, 0.75 * wt))
     half_range = 0.5 * wt + cfg.search_mm * px_per_mm
@@ -181,9 +195,6 @@ def _sections(target: np.ndarray, target_key: bytes, stroke: Stroke, pts: np.nda
         out = _Sections(pixels=pixels, offsets=offsets, valid=valid, t_centre=t_centre,
                         target_w=float(np.median(t_width[valid])), wt=wt,
                         station=np.minimum((station_coordinate(pts) * k).astype(int), k - 1))
-    _SECTIONS[key] = out
-    while len(_SECTIONS) > _SECTIONS_MAX:
-        _SECTIONS.popitem(last=False)
     return out
 
 
@@ -206,18 +217,11 @@ def measure_stroke(target: np.ndarray, executed: np.ndarray, stroke: Stroke,
     (n, 3) the junction centres and radii to skip; ``target_key`` identifies ``target`` for
     the cache of its side (hashed here when not given)."""
     k = cfg.stations
-    points = np.asarray(stroke.points, float)
-    pts, s = resample_polyline(points, ALONG_STEP_PX)
-    total = float(arc_length(points)[-1])
-    empty = StrokeMeasure(stroke.id, total, 0, 0.0, 0.0, 0.0, np.full(k, np.nan), 0.0, 0.0)
-    if total < 2.0 or len(pts) < 3:
-        return empty
     if target_key is None:
         target_key = mask_key(target)
-    sec = _sections(target, target_key, stroke, pts, s, total, target_width_px, px_per_mm,
-                    avoid, cfg)
+    total, sec = _sections(target, target_key, stroke, target_width_px, px_per_mm, avoid, cfg)
     if sec is None:
-        return empty
+        return StrokeMeasure(stroke.id, total, 0, 0.0, 0.0, 0.0, np.full(k, np.nan), 0.0, 0.0)
     yi, xi, ok = sec.pixels
     e_found, e_centre, e_width, e_clip = _central_runs(executed[yi, xi] & ok, sec.offsets)
     valid, n = sec.valid, int(sec.valid.sum())
@@ -264,11 +268,46 @@ def _corridor(mask: np.ndarray, path: np.ndarray, normals: np.ndarray, half: flo
     return sample_mask(mask, grid).any(axis=1)
 
 
-def end_error(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: str,
-              target_width_px: float, px_per_mm: float, search_mm: float) -> EndError:
-    """A free end against the target's ink tip, measured in a corridor one target width wide
-    (so a laterally displaced stroke still has its end found)."""
-    wt = max(float(target_width_px), 1.0)
+@dataclass(frozen=True)
+class _EndGeometry:
+    """The target's side of one free end's measure: the outward ray, where the target's tip
+    is on it and how far out an overshoot may be counted, and the inward path with its
+    section pixels — the same at every execution of an episode, so computed once."""
+
+    steps: np.ndarray
+    ray_pixels: tuple[np.ndarray, np.ndarray, np.ndarray]  # sections ±wt/2 across the ray
+    k: int  # the first ray point off the target's tip corridor
+    tip: float
+    limit: int
+    path_len: int
+    path_pixels: tuple[np.ndarray, np.ndarray, np.ndarray] | None  # inward sections ±wt/2
+
+
+_ENDS: OrderedDict[bytes, _EndGeometry] = OrderedDict()
+_ENDS_MAX = 2048
+
+
+def _section_pixels(shape: tuple[int, ...], path: np.ndarray, normals: np.ndarray,
+                    half: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_corridor``'s sample pixels, to read any mask of ``shape`` on the same sections."""
+    offs = np.arange(-half, half + 1e-9, ACROSS_STEP_PX)
+    return _pixels(shape, path[:, None, :] + offs[None, :, None] * normals[:, None, :])
+
+
+def _any_on(mask: np.ndarray, pixels: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    """Per section: whether ``mask`` has ink at any of its pixels (``_corridor``'s answer)."""
+    yi, xi, ok = pixels
+    return (mask[yi, xi] & ok).any(axis=1)
+
+
+def _end_geometry(target: np.ndarray, target_key: bytes, stroke: Stroke, which: str,
+                  wt: float, px_per_mm: float, search_mm: float) -> _EndGeometry:
+    key = hashlib.blake2b(b"".join([
+        target_key, np.ascontiguousarray(stroke.points, float).tobytes(), which.encode(),
+        np.array([wt, px_per_mm, search_mm], float).tobytes()]), digest_size=16).digest()
+    if key in _ENDS:
+        _ENDS.move_to_end(key)
+        return _ENDS[key]
     e = stroke.start if which == "start" else stroke.end
     t = stroke.outward_tangent(which)
     nrm = np.array([-t[1], t[0]])
@@ -279,42 +318,46 @@ def end_error(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: s
     on_t = _corridor(target, ray, nr, 0.25 * wt)
     k = int(np.argmin(on_t)) if not on_t.all() else len(on_t)
     tip = float(steps[max(k - 1, 0)])
-    # past the tip: the executed ink continuing outward from the tip without a break
-    beyond = _corridor(executed, ray, nr, 0.5 * wt)
     i0 = max(k - 1, 0)
     # where the target has ink again further out (another stroke), ink there is that
     # stroke's: the overshoot is counted up to half a width before it
     again = np.flatnonzero(_corridor(target, ray, nr, 0.5 * wt)[k:])
     limit = len(steps) if len(again) == 0 else max(i0 + 1, k + int(again[0]) - int(wt))
-    if beyond[i0]:
-        run = beyond[i0:limit]
-        stop = int(np.argmin(run)) if not run.all() else len(run)
-        return EndError(short_px=0.0, over_px=max(0.0, float(steps[i0 + stop - 1]) - tip))
-    # short of it: from the tip inward along the stroke to the first executed ink
     inward = stroke.points if which == "start" else stroke.points[::-1]
     path, _ = resample_polyline(np.vstack([(e + tip * t)[None], inward]), 0.5)
-    if len(path) < 2:
+    path_pixels = (None if len(path) < 2 else
+                   _section_pixels(target.shape, path, path_normals(path, max(3.0, 0.75 * wt)),
+                                   0.5 * wt))
+    out = _EndGeometry(steps=steps, ray_pixels=_section_pixels(target.shape, ray, nr, 0.5 * wt),
+                       k=k, tip=tip, limit=limit, path_len=len(path), path_pixels=path_pixels)
+    _ENDS[key] = out
+    while len(_ENDS) > _ENDS_MAX:
+        _ENDS.popitem(last=False)
+    return out
+
+
+def end_error(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: str,
+              target_width_px: float, px_per_mm: float, search_mm: float,
+              target_key: bytes | None = None) -> EndError:
+    """A free end against the target's ink tip, measured in a corridor one target width wide
+    (so a laterally displaced stroke still has its end found). The target's side is cached
+    by ``target_key`` (hashed here when not given)."""
+    wt = max(float(target_width_px), 1.0)
+    g = _end_geometry(target, mask_key(target) if target_key is None else target_key, stroke,
+                      which, wt, px_per_mm, search_mm)
+    # past the tip: the executed ink continuing outward from the tip without a break
+    i0 = max(g.k - 1, 0)
+    beyond = _any_on(executed, g.ray_pixels)
+    if beyond[i0]:
+        run = beyond[i0:g.limit]
+        stop = int(np.argmin(run)) if not run.all() else len(run)
+        return EndError(short_px=0.0, over_px=max(0.0, float(g.steps[i0 + stop - 1]) - g.tip))
+    # short of it: from the tip inward along the stroke to the first executed ink
+    if g.path_pixels is None:
         return EndError(short_px=0.0, over_px=0.0)
-    hit = _first_on(executed, path, max(3.0, 0.75 * wt), 0.5 * wt)
-    short = float(len(path) * 0.5) if hit is None else float(hit) * 0.5
+    hit = np.flatnonzero(_any_on(executed, g.path_pixels))
+    short = float(g.path_len * 0.5) if len(hit) == 0 else float(hit[0]) * 0.5
     return EndError(short_px=short, over_px=0.0)
-
-
-def _first_on(mask: np.ndarray, path: np.ndarray, span_px: float, half: float,
-              chunk: int = 48) -> int | None:
-    """The first point of ``path`` whose section (±``half`` px along its normal) has ink —
-    ``_corridor(mask, path, path_normals(path, span_px), half)``'s first True, or ``None`` —
-    reading the sections in growing chunks and stopping at the first with ink (a stroke end
-    usually finds the ink within a few px of its tip; every section stands alone)."""
-    normals = path_normals(path, span_px)
-    i = 0
-    while i < len(path):
-        j = min(len(path), max(chunk, 2 * i))
-        hit = np.flatnonzero(_corridor(mask, path[i:j], normals[i:j], half))
-        if len(hit):
-            return i + int(hit[0])
-        i = j
-    return None
 
 
 def measure_strokes(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
@@ -341,5 +384,6 @@ def measure_strokes(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
                 continue
             m = strokes[s.id]
             w = m.target_width_px if m.measured else target_width_px
-            ends[(s.id, which)] = end_error(target, executed, s, which, w, ppm, cfg.search_mm)
+            ends[(s.id, which)] = end_error(target, executed, s, which, w, ppm, cfg.search_mm,
+                                             tkey)
     return strokes, ends

@@ -112,7 +112,7 @@ def test_the_dl_gain_head_scales_the_base_elongation_within_its_bound() -> None:
     assert present.any() and np.any(base[1:1 + n][present] != 0)
     for w, lo, hi in ((-1e3, np.exp(-1.0), np.exp(-1.0)), (1e3, np.exp(1.0), np.exp(1.0)),
                       (0.3, 1.0, np.exp(1.0))):
-        pol = ResidualILCPolicy.for_env(env, np.array([w, 0, 0, 0, 0.0]), base=SLOT_MODEL,
+        pol = ResidualILCPolicy.for_env(env, np.r_[w, np.zeros(6)], base=SLOT_MODEL,
                                         heads=("dl_gain",))
         res = pol.residual(obs, base)
         scaled = base[1:1 + n] + res[1:1 + n]
@@ -123,16 +123,49 @@ def test_the_dl_gain_head_scales_the_base_elongation_within_its_bound() -> None:
     env.close()
 
 
+def test_the_dl_gain_shortens_free_ends_only_when_the_pen_goes_deeper() -> None:
+    """``free_planned_dz_mm``: a positive weight cuts the base's Δl at free ends when the
+    depth step about to be executed presses deeper (negative), and leaves junctions alone."""
+    env = gym.make("robodraw/Draw-v0", canvas_px=192, j_max=24, obs_size=64,
+                   rectification="oracle", render_camera=False, split="val").unwrapped
+    obs, _ = env.reset(seed=7003)
+    n = obs["nodes"].shape[0]
+    names = HEADS["dl_gain"][0]
+    w = np.zeros(len(names))
+    w[names.index("free_planned_dz_mm")] = 0.3
+    pol = ResidualILCPolicy.for_env(env, w, base=SLOT_MODEL, heads=("dl_gain",))
+    present = node_col(obs, "present") > 0.5
+    free = present & (node_col(obs, "kind") > 0.5)
+    junction = present & ~free
+    assert free.any() and junction.any()
+    for dz in (-0.8, 0.0, 0.8):  # the base's depth step, in action units
+        base = np.asarray(pol.base.predict(obs), np.float64)
+        base[0] = dz
+        res = pol.residual(obs, base)[1:1 + n]
+        dl = base[1:1 + n]
+        assert not res[junction].any()
+        on = free & (dl != 0)
+        assert on.any()
+        ratio = (dl[on] + res[on]) / dl[on]
+        if dz < 0:
+            assert np.all(ratio < 1.0)  # deeper: shorter elongation at the ends
+        elif dz == 0:
+            assert np.allclose(ratio, 1.0)
+        else:
+            assert np.all(ratio > 1.0)
+    env.close()
+
+
 def test_a_residual_on_the_slot_model_loads_from_its_file_and_acts_at_any_canvas(
         tmp_path: Path) -> None:
     p = tmp_path / "r.json"
-    p.write_text(json.dumps(to_json(np.array([0.2, 0.0, 0.0, 0.0, 0.0, -0.5, 0, 0, 0, 0]),
+    p.write_text(json.dumps(to_json(np.array([0.2, 0, 0, 0, 0, 0, 0, -0.5, 0, 0, 0, 0]),
                                     {"command": "test"}, ("dl_gain", "depth"), SLOT_MODEL)))
     for kw in ({"canvas_px": 192, "j_max": 24, "obs_size": 64}, {}):
         env = gym.make("robodraw/Draw-v0", rectification="oracle", render_camera=False, **kw)
         pol = make_policy(str(p), env)
         assert isinstance(pol, ResidualILCPolicy) and pol.base_spec == SLOT_MODEL
-        assert np.allclose(pol.weights["dl_gain"], [0.2, 0, 0, 0, 0])
+        assert np.allclose(pol.weights["dl_gain"], [0.2, 0, 0, 0, 0, 0, 0])
         assert np.allclose(pol.weights["depth"], [-0.5, 0, 0, 0, 0])
         assert not pol.weights["ends"].any()  # a head the file lacks does not act
         obs, _ = env.reset(seed=7004)

@@ -19,7 +19,10 @@ Three heads, each a weighted sum of named features squashed by ``tanh`` into a f
   overshooting wants less, a stubborn offset more).
 
 - ``dl_gain``: the log of a gain on the base's Δl at each node slot (a base that elongates
-  past what closes a junction draws ink outside the target, and loses F1).
+  past what closes a junction draws ink outside the target, and loses F1). Its features
+  include the depth step about to be executed (mm, negative is deeper), alone and at free
+  ends: a deeper brush lays a longer footprint at a stroke's end by itself, so an end gap
+  measured on a thin line asks for less elongation when the pen goes down with it.
 
 The features are scale-free (mm, ratios, fractions of the budget), so the same weights act on
 any canvas and slot count; on ``action="junctions"`` envs (the thesis's task) only the depth
@@ -49,7 +52,8 @@ HEADS: dict[str, tuple[tuple[str, ...], float]] = {
     "depth": (("bias", "width_gap", "too_thin", "iteration", "late_gap"), 0.6),
     "ends": (("bias", "width_gap_mm", "planned_dz_mm", "end_error_mm"), 1.5),
     "lateral": (("bias", "rms_lateral_mm", "width_gap"), 0.7),
-    "dl_gain": (("bias", "free_end", "ok", "gap", "iteration"), 1.0),
+    "dl_gain": (("bias", "free_end", "ok", "gap", "iteration", "planned_dz_mm",
+                 "free_planned_dz_mm"), 1.0),
 }
 #: the heads of the first residual models (ILC's base, the faithful task)
 ILC_HEADS = ("depth", "ends", "lateral")
@@ -225,8 +229,10 @@ class ResidualILCPolicy:
         # --- Δl gain: on the base's elongation at every present node slot
         if np.any(self.weights["dl_gain"]):
             present_n = node_col(obs, "present") > 0.5
-            x = np.stack([np.ones(n), node_col(obs, "kind"), node_col(obs, "ok"),
-                          node_col(obs, "gap"), np.full(n, glob(obs, "iteration"))], axis=1)
+            kind = node_col(obs, "kind")
+            x = np.stack([np.ones(n), kind, node_col(obs, "ok"), node_col(obs, "gap"),
+                          np.full(n, glob(obs, "iteration")), np.full(n, dz_global),
+                          kind * dz_global], axis=1)
             gain = np.exp(self._head("dl_gain", x))
             out[1:1 + n] += np.where(present_n, (gain - 1.0) * base[1:1 + n], 0.0)
         if "strokes" not in obs:

@@ -315,7 +315,8 @@ POLICY_NAMES = {"rule": "rule (thesis: −0.3 mm, 3 px)", "rule-tuned": "rule, t
                 "proportional": "proportional", "proportional-tuned": "proportional, tuned",
                 "ilc": "ILC", "learned": "**learned**",
                 "residual": "**learned residual on ILC**",
-                "residual_dl": "**learned Δl-gain residual on the slot model**"}
+                "residual_dl": "**learned Δl-gain residual on the slot model**",
+                "residual_fe": "**learned free-end residual on the slot model**"}
 
 
 def _split_name(name: str) -> tuple[str, str]:
@@ -371,14 +372,20 @@ LEARNED_580 = (("thesis, z = 0", "figures/learned_test_580"),
 #: later runs on the same seeds that add one policy: only that policy's row is shown, in the
 #: group of the task it ran (the other policies' rows repeat those above, figure for figure)
 LEARNED_580_ADDED = (("thesis, z = 0", "figures/residual_dl_test_580"),
+                     ("thesis, z = 0", "figures/residual_fe_test_580"),
                      ("thesis, calibrated", "figures/residual_dl_test_580_calibrated"),
-                     ("thesis, z = 0, `DrawFull-v0`", "figures/residual_dl_test_580_full"))
+                     ("thesis, calibrated", "figures/residual_fe_test_580_calibrated"),
+                     ("thesis, z = 0, `DrawFull-v0`", "figures/residual_dl_test_580_full"),
+                     ("thesis, z = 0, `DrawFull-v0`", "figures/residual_fe_test_580_full"))
 #: the paired table: each record's policy against the others of its run
-LEARNED_PAIRED = (("thesis, z = 0", "figures/residual_dl_test_580"),
+LEARNED_PAIRED = (("thesis, z = 0", "figures/residual_fe_test_580"),
+                  ("thesis, z = 0", "figures/residual_dl_test_580"),
                   ("thesis, z = 0", "figures/residual_slot_test_580"), LEARNED_580[0],
+                  ("thesis, calibrated", "figures/residual_fe_test_580_calibrated"),
                   ("thesis, calibrated", "figures/residual_dl_test_580_calibrated"),
                   ("thesis, calibrated", "figures/residual_slot_test_580_calibrated"),
                   LEARNED_580[1],
+                  ("thesis, z = 0, `DrawFull-v0`", "figures/residual_fe_test_580_full"),
                   ("thesis, z = 0, `DrawFull-v0`", "figures/residual_dl_test_580_full"),
                   ("thesis, z = 0, `DrawFull-v0`", "figures/residual_slot_test_580_full"),
                   *LEARNED_580[2:])

@@ -1,11 +1,13 @@
 # The canvas-independent learned corrector: the slot network seeing every canvas at 0.9 mm per
 # overlap pixel (agents/learned/scale.py), fine-tuned from the 192 px model on a mixture of
-# canvases and slot counts (192 px / 24 slots, 288 / 36) on the fast surrogate, train split;
-# validated on the same mixture's val split. On --resume the step count continues from the
-# resumed model's (70000 for the shipped 192 px model), so n_timesteps is the total: 30000 more.
-# (A 384 px variant made the mixture run at 4 steps/s on the 2 cores: episodes are 1-2
-# executions long, so the resets, which plan each new drawing, dominate.) A small learning
-# rate: the first update at 1e-4 moved the policy by a KL of 0.07 (clip fraction 0.7).
+# canvases and slot counts (192 px / 24 slots, 288 / 36, and the thesis's 580 / 48) on the
+# fast surrogate, train split; validated on the same mixture's val split. On --resume the step
+# count continues from the resumed model's (70000 for the shipped 192 px model), so
+# n_timesteps is the total: 30000 more. (The 580 px variant resets in ~0.2 s, a 192 px one in
+# 0.05 s: episodes are 1-3 executions long, so the resets, which plan each new drawing, set
+# the pace; with the compiled order search the mixture runs at ~20 steps/s on the 2 cores.)
+# A small learning rate: the first update at 1e-4 moved the policy by a KL of 0.07 (clip
+# fraction 0.7).
 # In rl-baselines3-zoo's format: the env id's section is what `python -m rl_zoo3.train
 # --algo ppo --env ENV --gym-packages robodraw_env -conf FILE` reads (zoo keys and PPO's
 # arguments: the zoo trains on one canvas through the wrapper); `robodraw train --config FILE`
@@ -31,6 +33,7 @@ robodraw:
     canvas_mix:
       - {canvas_px: 192, j_max: 24, obs_size: 64}
       - {canvas_px: 288, j_max: 36, obs_size: 96}
+      - {canvas_px: 580, j_max: 48, obs_size: 128}
     env_kwargs: {split: train, reward: {w_overlap: 6.0}}
     eval_env_kwargs: {split: val, reward: {w_overlap: 6.0}}
     eval_freq: 5000

@@ -69,3 +69,29 @@ def test_section_pixels_read_once_are_the_corridor(seed: int) -> None:
     normals = path_normals(path, 4.0)
     got = S._any_on(mask, S._section_pixels(mask.shape, path, normals, 2.0))
     assert np.array_equal(got, S._corridor(mask, path, normals, 2.0))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_warm_assessment_is_the_cold_one(seed: int) -> None:
+    """The assessment's caches (the target's analysis and free-end paths, the plan's
+    resampled strokes) give what a cold start gives, for every execution of the target."""
+    from robodraw_env.vision import assess as A
+
+    target, executed, plan = _drawing(np.random.default_rng(seed))
+    runs = [executed, np.roll(executed, 2, axis=0), np.zeros_like(executed)]
+
+    def cold(ex: np.ndarray) -> A.Assessment:
+        A._CACHE.clear()
+        A._DENSE.clear()
+        S._SECTIONS.clear()
+        S._ENDS.clear()
+        return A.assess(target, ex, plan)
+
+    want = [cold(ex) for ex in runs]
+    A.assess(target, executed, plan)  # warm every cache on one execution
+    for ex, w in zip(runs, want):
+        got = A.assess(target, ex, plan)
+        assert got.end_gap_px == w.end_gap_px and got.end_covered == w.end_covered
+        assert got.junction_connected == w.junction_connected and got.reasons == w.reasons
+        assert got.f1 == w.f1 and got.f1_tolerant == w.f1_tolerant
+    assert want[0].end_gap_px != want[2].end_gap_px  # the executions differ where it counts

@@ -25,6 +25,7 @@ from robodraw_env.vision.strokes import (
     StrokeMeasure,
     StrokeMeasureConfig,
     mask_key,
+    mask_pixels,
     measure_strokes,
     resample_polyline,
     sample_mask,
@@ -211,6 +212,11 @@ class _TargetInfo:
     n_ink: int
     width_px: float
     dist: np.ndarray | None = None  # px from the nearest target ink (for the tolerant F1)
+    # a free end's inward path from the target's tip: (its pixels, its arc length), by
+    # (stroke points, end, reach) — only the executed ink on it changes between executions
+    end_paths: dict[tuple[bytes, str, float],
+                    tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] = field(
+        default_factory=dict)
 
 
 _CACHE: OrderedDict[bytes, _TargetInfo] = OrderedDict()
@@ -348,19 +354,58 @@ def _junction_end_gap(executed: np.ndarray, stroke: Stroke, which: str, reach: f
     return float(s[a + back[0]] - s[a])
 
 
+_END_PATHS_MAX = 4096
+_DENSE: OrderedDict[bytes, tuple[np.ndarray, np.ndarray | None]] = OrderedDict()
+_DENSE_MAX = 4096
+
+
+def _dense(plan: DrawingPlan) -> tuple[dict[int, np.ndarray], dict[int, np.ndarray]]:
+    """Every stroke resampled every 0.5 px and its bounding box (x0, y0, x1, y1), cached by
+    its points: the plan's strokes are the same at every execution of an episode."""
+    dense: dict[int, np.ndarray] = {}
+    boxes: dict[int, np.ndarray] = {}
+    for st in plan.strokes:
+        key = np.ascontiguousarray(st.points, float).tobytes()
+        hit = _DENSE.get(key)
+        if hit is None:
+            p = resample_polyline(st.points, 0.5)[0]
+            p.setflags(write=False)  # shared by every later assessment of the stroke
+            hit = (p, np.r_[p.min(axis=0), p.max(axis=0)] if len(p) else None)
+            _DENSE[key] = hit
+            while len(_DENSE) > _DENSE_MAX:
+                _DENSE.popitem(last=False)
+        dense[st.id] = hit[0]
+        if hit[1] is not None:
+            boxes[st.id] = hit[1]
+    return dense, boxes
+
+
 def _end_gap(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: str,
-             max_reach: float) -> float:
-    """Arc length from the original's ink tip at this end to the first executed ink inward."""
-    e = stroke.start if which == "start" else stroke.end
-    t = stroke.outward_tangent(which)
-    ray = e[None] + np.arange(0.0, max_reach, 0.5)[:, None] * t[None]
-    on = sample_mask(target, ray)
-    # the tip: last target-ink sample of the first run along the outward ray
-    k = int(np.argmin(on)) if not on.all() else len(on)
-    tip = ray[max(k - 1, 0)]
-    inward = stroke.points if which == "start" else stroke.points[::-1]
-    path, s = resample_polyline(np.vstack([tip[None], inward]), 0.5)
-    hit = np.nonzero(sample_mask(executed, path))[0]
+             max_reach: float,
+             cache: dict[tuple[bytes, str, float],
+                         tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] | None = None
+             ) -> float:
+    """Arc length from the original's ink tip at this end to the first executed ink inward.
+    ``cache`` (the target's) keeps the tip and the inward path between executions."""
+    key = (np.ascontiguousarray(stroke.points, float).tobytes(), which, float(max_reach))
+    geo = cache.get(key) if cache is not None else None
+    if geo is None:
+        e = stroke.start if which == "start" else stroke.end
+        t = stroke.outward_tangent(which)
+        ray = e[None] + np.arange(0.0, max_reach, 0.5)[:, None] * t[None]
+        on = sample_mask(target, ray)
+        # the tip: last target-ink sample of the first run along the outward ray
+        k = int(np.argmin(on)) if not on.all() else len(on)
+        tip = ray[max(k - 1, 0)]
+        inward = stroke.points if which == "start" else stroke.points[::-1]
+        path, s = resample_polyline(np.vstack([tip[None], inward]), 0.5)
+        geo = (mask_pixels(target.shape, path), s)
+        if cache is not None:
+            if len(cache) >= _END_PATHS_MAX:
+                cache.clear()
+            cache[key] = geo
+    (yi, xi, ok), s = geo
+    hit = np.nonzero(executed[yi, xi] & ok)[0]
     if len(hit) == 0:
         return float(s[-1]) if len(s) else 0.0
     return float(s[hit[0]])
@@ -398,8 +443,7 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
     skel = _skeleton(ex) if n_ex else np.zeros_like(ex)
     width_px = _widths(ex, skel)
     half = 0.5 * max(width_px, info.width_px)
-    dense = {s.id: resample_polyline(s.points, 0.5)[0] for s in plan.strokes}
-    boxes = {sid: np.r_[p.min(axis=0), p.max(axis=0)] for sid, p in dense.items() if len(p)}
+    dense, boxes = _dense(plan)
     connected = {j.id: _junction_connected(ex, skel, dense, j, cfg, half, tg, boxes)
                  for j in plan.junctions if j.kind == "junction"}
 
@@ -414,7 +458,7 @@ def assess(target: np.ndarray, executed: np.ndarray, plan: DrawingPlan,
             key = (s.id, which)
             if node is not None and key not in free:
                 continue  # this end meets a junction: judged there
-            g = _end_gap(tg, ex, s, which, reach)
+            g = _end_gap(tg, ex, s, which, reach, info.end_paths)
             gaps[key] = g if g > cfg.end_tolerance_px else 0.0
             covered[key] = g <= cfg.end_tolerance_px
 

@@ -91,7 +91,7 @@ class EndError:
 
 def sample_mask(mask: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """``mask`` at the nearest pixel of each point (0 / False outside the image)."""
-    yi, xi, ok = _pixels(mask.shape, pts)
+    yi, xi, ok = mask_pixels(mask.shape, pts)
     v = mask[yi, xi]
     return v & ok if v.dtype == bool else v * ok
 
@@ -176,7 +176,7 @@ def _judged_sections(target: np.ndarray, stroke: Stroke, pts: np.ndarray, s: np.
     half_range = 0.5 * wt + cfg.search_mm * px_per_mm
     offsets = np.arange(-half_range, half_range + 1e-9, ACROSS_STEP_PX)
     grid = pts[:, None, :] + offsets[None, :, None] * normals[:, None, :]
-    pixels = _pixels(target.shape, grid)
+    pixels = mask_pixels(target.shape, grid)
     t_found, t_centre, t_width, t_clip = _central_runs(target[pixels[0], pixels[1]] & pixels[2],
                                                        offsets)
     cap = 0.5 * wt + 1.0
@@ -198,7 +198,7 @@ def _judged_sections(target: np.ndarray, stroke: Stroke, pts: np.ndarray, s: np.
     return out
 
 
-def _pixels(shape: tuple[int, ...], pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mask_pixels(shape: tuple[int, ...], pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The nearest pixel of each point and whether it is inside the image (``sample_mask``'s
     lookup, kept to read other masks at the same points)."""
     h, w = shape
@@ -291,7 +291,7 @@ def _section_pixels(shape: tuple[int, ...], path: np.ndarray, normals: np.ndarra
                     half: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``_corridor``'s sample pixels, to read any mask of ``shape`` on the same sections."""
     offs = np.arange(-half, half + 1e-9, ACROSS_STEP_PX)
-    return _pixels(shape, path[:, None, :] + offs[None, :, None] * normals[:, None, :])
+    return mask_pixels(shape, path[:, None, :] + offs[None, :, None] * normals[:, None, :])
 
 
 def _any_on(mask: np.ndarray, pixels: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:

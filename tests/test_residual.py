@@ -271,6 +271,40 @@ def test_episode_cost_orders_fewer_executions_then_failures() -> None:
         ResidualTrainConfig(over_cost=-1.0)
 
 
+def test_an_interrupted_fit_goes_on_to_the_uninterrupted_fits_weights(tmp_path: Path) -> None:
+    """A fit killed after its 2nd generation and run again with the same command continues
+    from its state file and ends where a run without the interruption ends; a state file of
+    other settings is refused, and the finished fit removes its own."""
+    from agents.learned.residual_train import checkpoint_path
+
+    cfg = ResidualTrainConfig(env_id="robodraw/DrawTrain-v0", generations=3, popsize=4,
+                              episodes=2, val_episodes=1, sigma0=0.2, seed=3)
+    whole = json.loads(train_residual(cfg, tmp_path / "whole.json", command="t").read_text())
+    assert not checkpoint_path(tmp_path / "whole.json").exists()
+
+    class Killed(Exception):
+        pass
+
+    def kill_after_two(msg: str) -> None:
+        if msg.startswith("gen 1:"):
+            raise Killed(msg)
+
+    out = tmp_path / "cut.json"
+    with pytest.raises(Killed):
+        train_residual(cfg, out, command="t", log=kill_after_two)
+    assert checkpoint_path(out).is_file() and not out.exists()
+    other = ResidualTrainConfig(**{**cfg.__dict__, "sigma0": 0.3})
+    with pytest.raises(ConfigError, match="other settings"):
+        train_residual(other, out, command="t")
+    said: list[str] = []
+    cut = json.loads(train_residual(cfg, out, command="t", log=said.append).read_text())
+    assert "going on from generation 2" in said[0]
+    assert cut["heads"] == whole["heads"]
+    assert [g["seeds"] for g in cut["curve"]] == [g["seeds"] for g in whole["curve"]]
+    assert [g["mean"] for g in cut["curve"]] == [g["mean"] for g in whole["curve"]]
+    assert not checkpoint_path(out).exists()
+
+
 def test_a_training_run_writes_a_loadable_model_with_its_whole_record(tmp_path: Path) -> None:
     cfg = ResidualTrainConfig(env_id="robodraw/DrawTrain-v0", generations=2, popsize=4,
                               episodes=2, val_episodes=2, sigma0=0.1)

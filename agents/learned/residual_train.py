@@ -14,6 +14,8 @@ machine, wall time and the per-generation curve against ILC on the same episodes
 from __future__ import annotations
 
 import json
+import os
+import pickle
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -186,10 +188,46 @@ def _resumed(resume: str | Path | None, heads: tuple[str, ...]
     return theta, [*data.get("stages", []), {**prev, "model": str(p)}]
 
 
+def checkpoint_path(out: str | Path) -> Path:
+    """Where a fit writing ``out`` keeps its state after every generation."""
+    return Path(str(out) + ".partial.pkl")
+
+
+def _load_checkpoint(path: Path, cfg: ResidualTrainConfig, resume: str | Path | None
+                     ) -> dict[str, Any] | None:
+    """The state an interrupted fit left (None: none), refused when it is another fit's."""
+    if not path.is_file():
+        return None
+    try:
+        state = pickle.loads(path.read_bytes())
+    except Exception as exc:  # noqa: BLE001 - any unreadable state is the same error
+        raise ConfigError(f"{path}: an interrupted fit's state that cannot be read ({exc}); "
+                          "delete it to start afresh") from None
+    want = {"config": asdict(cfg), "resume": None if resume is None else str(resume)}
+    got = {k: state.get(k) for k in want}
+    if got != want:
+        diff = sorted(k for k in want["config"] if (got["config"] or {}).get(k) != want["config"][k])
+        raise ConfigError(f"{path}: an interrupted fit of other settings (differs in "
+                          f"{diff or ['resume']}); delete it or write to another --out")
+    return state
+
+
+def _save_checkpoint(path: Path, state: dict[str, Any]) -> None:
+    """Written whole or not at all (a kill mid-write leaves the previous generation's)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(pickle.dumps(state))
+    os.replace(tmp, path)
+
+
 def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | None = None,
                    log: Any = None, resume: str | Path | None = None) -> Path:
     """CMA-ES over the residual's weights from zero (= its base), or from the weights of the
-    model ``resume`` (its record joins ``stages``); writes ``out`` (the model file)."""
+    model ``resume`` (its record joins ``stages``); writes ``out`` (the model file).
+
+    After every generation the whole search state (CMA-ES, the episode generator, the curve,
+    the base's episodes) is kept in :func:`checkpoint_path` ``(out)``: run the same command
+    again after an interruption and the fit goes on from the last finished generation, to
+    the weights an uninterrupted run gives; the file is removed when ``out`` is written."""
     import cma
     import gymnasium as gym
 
@@ -216,11 +254,23 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
 
     es = cma.CMAEvolutionStrategy(x0[free], cfg.sigma0,
                                   {"popsize": cfg.popsize, "seed": cfg.seed + 1, "verbose": -9})
-    runner = _Runner(cfg, cfg.env_kwargs)
     curve: list[dict[str, Any]] = []
     ilc_cache: dict[int, dict[str, Any]] = {}
+    ckpt = checkpoint_path(out)
+    state = _load_checkpoint(ckpt, cfg, resume)
+    first, before = 0, 0.0
+    if state is not None:
+        es, curve, ilc_cache = state["es"], state["curve"], state["base_episodes"]
+        rng.bit_generator.state = state["rng"]
+        # cma samples its candidates from numpy's global generator (seeded by its "seed")
+        np.random.set_state(state["cma_rng"])
+        first, before = len(curve), float(state["wall_s"])
+        t0 -= before
+        if log is not None:
+            log(f"{ckpt}: going on from generation {first} ({before:.0f} s run before)")
+    runner = _Runner(cfg, cfg.env_kwargs)
     try:
-        for gen in range(cfg.generations):
+        for gen in range(first, cfg.generations):
             seeds = [int(s) for s in rng.integers(0, 2**31 - 1, cfg.episodes)]
             found = es.ask()
             cands = [full(c) for c in found]
@@ -247,6 +297,11 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
                      "mean": [round(float(v), 4) for v in full(es.mean)],
                      "wall_s": round(time.perf_counter() - t0, 1)}
             curve.append(entry)
+            _save_checkpoint(ckpt, {"config": asdict(cfg), "resume": None if resume is None
+                                    else str(resume), "es": es, "rng": rng.bit_generator.state,
+                                    "cma_rng": np.random.get_state(),
+                                    "curve": curve, "base_episodes": ilc_cache,
+                                    "wall_s": time.perf_counter() - t0})
             if log is not None:
                 log(f"gen {gen}: base {entry['base_cost']:.3f}, best {entry['best_cost']:.3f}, "
                     f"median {entry['median_cost']:.3f}, sigma {entry['sigma']:.3f} "
@@ -274,4 +329,5 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
     path = Path(out)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(to_json(theta, record, heads, cfg.base), indent=1))
+    ckpt.unlink(missing_ok=True)
     return path

@@ -380,3 +380,26 @@ def test_resume_and_load_read_a_model_file_alike(name: str) -> None:
     assert stages[-1]["model"] == str(path)
     with pytest.raises(ConfigError, match="missing"):
         _resumed(path, ("depth", "ends", "lateral", "dl_gain"))
+
+
+def test_the_gain_scan_sets_the_gains_it_names() -> None:
+    """``benchmarks/residual_gain_scan.py``'s grid points: the ``dl_gain`` head gives exactly
+    the junction and free-end gains asked for, and a gain out of the head's bound is refused."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "residual_gain_scan.py"
+    spec = importlib.util.spec_from_file_location("residual_gain_scan", path)
+    assert spec is not None and spec.loader is not None
+    scan = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(scan)
+    bound = HEADS["dl_gain"][1]
+    for gj, gf in ((0.6, 0.6), (0.8, 1.0), (1.0, 0.68)):
+        w = np.asarray(scan.gain_weights(gj, gf))
+        names = HEADS["dl_gain"][0]
+        at = {kind: np.exp(bound * np.tanh(w @ np.array([1.0 if n == "bias" else
+                                                        kind if n == "free_end" else 0.0
+                                                        for n in names])))
+              for kind in (0.0, 1.0)}
+        assert at[0.0] == pytest.approx(gj) and at[1.0] == pytest.approx(gf)
+    with pytest.raises(SystemExit, match="gain"):
+        scan.gain_weights(0.2, 1.0)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections import OrderedDict
 from dataclasses import asdict, replace
 from pathlib import Path
 from typing import Any
@@ -23,6 +22,7 @@ from planners.nodes import node_slots
 from planners.types import Drawing, DrawingPlan
 from robodraw_core.configio import from_dict, load_config
 from robodraw_core.errors import InputError
+from robodraw_core.lru import LRU
 from robodraw_env.corpus import Corpus, load_image_drawing, make_corpus
 from robodraw_env.env_config import EnvConfig
 from robodraw_env.episode import Episode
@@ -138,7 +138,7 @@ class RoboDrawEnv(gym.Env):
             n_act += config.s_max * (1 + config.stations)
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)
         self.observation_space = self.observation_type.space()
-        self._plans: OrderedDict[str, DrawingPlan] = OrderedDict()
+        self._plans: LRU[DrawingPlan] = LRU(_PLAN_CACHE_SIZE)
         self._episode: Episode | None = None
         self._twin_corrector: Any = None
         self._twin_executor: Executor | None = None
@@ -187,19 +187,15 @@ class RoboDrawEnv(gym.Env):
         """The preliminary scheme for ``drawing`` (cached: planning is deterministic)."""
         key = hashlib.sha1(np.packbits(drawing.ink).tobytes() + str(drawing.shape).encode()
                            + str(drawing.px_per_mm).encode()).hexdigest()
-        if key in self._plans:
-            self._plans.move_to_end(key)
-        else:
+
+        def make() -> DrawingPlan:
             from planners import plan_drawing
             from robodraw_env.corners import split_hairpins
 
-            plan = plan_drawing(drawing, order="best", allow_reverse=True,
-                                rng=np.random.default_rng(0))
-            plan = split_hairpins(plan)
-            self._plans[key] = plan
-            if len(self._plans) > _PLAN_CACHE_SIZE:
-                self._plans.popitem(last=False)
-        return self._plans[key].copy()
+            return split_hairpins(plan_drawing(drawing, order="best", allow_reverse=True,
+                                               rng=np.random.default_rng(0)))
+
+        return self._plans.get_or_make(key, make).copy()
 
     # --- gym API -------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -95,3 +95,23 @@ def test_a_warm_assessment_is_the_cold_one(seed: int) -> None:
         assert got.junction_connected == w.junction_connected and got.reasons == w.reasons
         assert got.f1 == w.f1 and got.f1_tolerant == w.f1_tolerant
     assert want[0].end_gap_px != want[2].end_gap_px  # the executions differ where it counts
+
+
+def test_the_lru_memo_drops_the_least_recently_used_and_makes_once() -> None:
+    from robodraw_core.lru import LRU
+
+    made: list[str] = []
+    memo: LRU[str] = LRU(2)
+
+    def make(k: str):  # noqa: ANN202
+        return lambda: made.append(k) or k.upper()
+
+    assert memo.get_or_make("a", make("a")) == "A"
+    assert memo.get_or_make("b", make("b")) == "B"
+    assert memo.get_or_make("a", make("a")) == "A"  # kept: not made again, and now recent
+    memo.get_or_make("c", make("c"))  # full: "b", the least recently used, goes
+    assert made == ["a", "b", "c"] and "a" in memo and "b" not in memo and len(memo) == 2
+    memo.clear()
+    assert len(memo) == 0 and not memo
+    with pytest.raises(ValueError, match="maxsize"):
+        LRU(0)

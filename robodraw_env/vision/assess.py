@@ -10,7 +10,6 @@ from an uncovered end to where the ink stops (§5.2B), and stroke widths (Fig 4.
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -20,6 +19,7 @@ from skimage.morphology import skeletonize
 
 from planners.types import DrawingPlan, Stroke
 from robodraw_core.errors import InputError
+from robodraw_core.lru import LRU
 from robodraw_env.vision.strokes import (
     EndError,
     StrokeMeasure,
@@ -214,24 +214,17 @@ class _TargetInfo:
     dist: np.ndarray | None = None  # px from the nearest target ink (for the tolerant F1)
     # a free end's inward path from the target's tip: (its pixels, its arc length), by
     # (stroke points, end, reach) — only the executed ink on it changes between executions
-    end_paths: dict[tuple[bytes, str, float],
-                    tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] = field(
-        default_factory=dict)
+    end_paths: LRU[tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] = field(
+        default_factory=lambda: LRU(4096))
 
 
-_CACHE: OrderedDict[bytes, _TargetInfo] = OrderedDict()
+_CACHE: LRU[_TargetInfo] = LRU(32)
 
 
 def _target_info(target: np.ndarray) -> _TargetInfo:
     """Per-target analysis, cached: the env assesses the same target every step."""
-    key = mask_key(target)
-    info = _CACHE.get(key)
-    if info is None:
-        info = _TargetInfo(int(np.count_nonzero(target)), _widths(target, _skeleton(target)))
-        _CACHE[key] = info
-        while len(_CACHE) > 32:
-            _CACHE.popitem(last=False)
-    return info
+    return _CACHE.get_or_make(mask_key(target), lambda: _TargetInfo(
+        int(np.count_nonzero(target)), _widths(target, _skeleton(target))))
 
 
 # --- junctions --------------------------------------------------------------------------------
@@ -354,9 +347,13 @@ def _junction_end_gap(executed: np.ndarray, stroke: Stroke, which: str, reach: f
     return float(s[a + back[0]] - s[a])
 
 
-_END_PATHS_MAX = 4096
-_DENSE: OrderedDict[bytes, tuple[np.ndarray, np.ndarray | None]] = OrderedDict()
-_DENSE_MAX = 4096
+_DENSE: LRU[tuple[np.ndarray, np.ndarray | None]] = LRU(4096)
+
+
+def _resampled(points: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    p = resample_polyline(points, 0.5)[0]
+    p.setflags(write=False)  # shared by every later assessment of the stroke
+    return p, (np.r_[p.min(axis=0), p.max(axis=0)] if len(p) else None)
 
 
 def _dense(plan: DrawingPlan) -> tuple[dict[int, np.ndarray], dict[int, np.ndarray]]:
@@ -365,15 +362,8 @@ def _dense(plan: DrawingPlan) -> tuple[dict[int, np.ndarray], dict[int, np.ndarr
     dense: dict[int, np.ndarray] = {}
     boxes: dict[int, np.ndarray] = {}
     for st in plan.strokes:
-        key = np.ascontiguousarray(st.points, float).tobytes()
-        hit = _DENSE.get(key)
-        if hit is None:
-            p = resample_polyline(st.points, 0.5)[0]
-            p.setflags(write=False)  # shared by every later assessment of the stroke
-            hit = (p, np.r_[p.min(axis=0), p.max(axis=0)] if len(p) else None)
-            _DENSE[key] = hit
-            while len(_DENSE) > _DENSE_MAX:
-                _DENSE.popitem(last=False)
+        hit = _DENSE.get_or_make(np.ascontiguousarray(st.points, float).tobytes(),
+                                 lambda st=st: _resampled(st.points))
         dense[st.id] = hit[0]
         if hit[1] is not None:
             boxes[st.id] = hit[1]
@@ -382,14 +372,12 @@ def _dense(plan: DrawingPlan) -> tuple[dict[int, np.ndarray], dict[int, np.ndarr
 
 def _end_gap(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: str,
              max_reach: float,
-             cache: dict[tuple[bytes, str, float],
-                         tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] | None = None
-             ) -> float:
+             cache: LRU[tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]] | None
+             = None) -> float:
     """Arc length from the original's ink tip at this end to the first executed ink inward.
     ``cache`` (the target's) keeps the tip and the inward path between executions."""
-    key = (np.ascontiguousarray(stroke.points, float).tobytes(), which, float(max_reach))
-    geo = cache.get(key) if cache is not None else None
-    if geo is None:
+
+    def make() -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
         e = stroke.start if which == "start" else stroke.end
         t = stroke.outward_tangent(which)
         ray = e[None] + np.arange(0.0, max_reach, 0.5)[:, None] * t[None]
@@ -399,12 +387,10 @@ def _end_gap(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: st
         tip = ray[max(k - 1, 0)]
         inward = stroke.points if which == "start" else stroke.points[::-1]
         path, s = resample_polyline(np.vstack([tip[None], inward]), 0.5)
-        geo = (mask_pixels(target.shape, path), s)
-        if cache is not None:
-            if len(cache) >= _END_PATHS_MAX:
-                cache.clear()
-            cache[key] = geo
-    (yi, xi, ok), s = geo
+        return mask_pixels(target.shape, path), s
+
+    key = (np.ascontiguousarray(stroke.points, float).tobytes(), which, float(max_reach))
+    (yi, xi, ok), s = make() if cache is None else cache.get_or_make(key, make)
     hit = np.nonzero(executed[yi, xi] & ok)[0]
     if len(hit) == 0:
         return float(s[-1]) if len(s) else 0.0

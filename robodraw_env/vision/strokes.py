@@ -15,13 +15,13 @@ The same section measures the target, so the width ratio carries no bias of the 
 from __future__ import annotations
 
 import hashlib
-from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from planners.types import DrawingPlan, Stroke, arc_length, path_normals, station_coordinate
+from robodraw_core.lru import LRU
 
 EndKey = tuple[int, str]
 
@@ -141,8 +141,7 @@ class _Sections:
     wt: float
 
 
-_SECTIONS: OrderedDict[bytes, tuple[float, _Sections | None]] = OrderedDict()
-_SECTIONS_MAX = 512
+_SECTIONS: LRU[tuple[float, _Sections | None]] = LRU(512)
 
 
 def _sections(target: np.ndarray, target_key: bytes, stroke: Stroke, target_width_px: float,
@@ -154,18 +153,15 @@ def _sections(target: np.ndarray, target_key: bytes, stroke: Stroke, target_widt
         target_key, np.ascontiguousarray(stroke.points, float).tobytes(), bytes([stroke.closed]),
         np.array([target_width_px, px_per_mm], float).tobytes(),
         np.ascontiguousarray(avoid, float).tobytes(), repr(cfg).encode()]), digest_size=16).digest()
-    if key in _SECTIONS:
-        _SECTIONS.move_to_end(key)
-        return _SECTIONS[key]
-    points = np.asarray(stroke.points, float)
-    pts, s = resample_polyline(points, ALONG_STEP_PX)
-    total = float(arc_length(points)[-1])
-    out = None if total < 2.0 or len(pts) < 3 else _judged_sections(
-        target, stroke, pts, s, total, target_width_px, px_per_mm, avoid, cfg)
-    _SECTIONS[key] = (total, out)
-    while len(_SECTIONS) > _SECTIONS_MAX:
-        _SECTIONS.popitem(last=False)
-    return total, out
+
+    def make() -> tuple[float, _Sections | None]:
+        points = np.asarray(stroke.points, float)
+        pts, s = resample_polyline(points, ALONG_STEP_PX)
+        total = float(arc_length(points)[-1])
+        return total, (None if total < 2.0 or len(pts) < 3 else _judged_sections(
+            target, stroke, pts, s, total, target_width_px, px_per_mm, avoid, cfg))
+
+    return _SECTIONS.get_or_make(key, make)
 
 
 def _judged_sections(target: np.ndarray, stroke: Stroke, pts: np.ndarray, s: np.ndarray,
@@ -283,8 +279,7 @@ class _EndGeometry:
     path_pixels: tuple[np.ndarray, np.ndarray, np.ndarray] | None  # inward sections ±wt/2
 
 
-_ENDS: OrderedDict[bytes, _EndGeometry] = OrderedDict()
-_ENDS_MAX = 2048
+_ENDS: LRU[_EndGeometry] = LRU(2048)
 
 
 def _section_pixels(shape: tuple[int, ...], path: np.ndarray, normals: np.ndarray,
@@ -305,9 +300,12 @@ def _end_geometry(target: np.ndarray, target_key: bytes, stroke: Stroke, which: 
     key = hashlib.blake2b(b"".join([
         target_key, np.ascontiguousarray(stroke.points, float).tobytes(), which.encode(),
         np.array([wt, px_per_mm, search_mm], float).tobytes()]), digest_size=16).digest()
-    if key in _ENDS:
-        _ENDS.move_to_end(key)
-        return _ENDS[key]
+    return _ENDS.get_or_make(key, lambda: _measure_end_geometry(target, stroke, which, wt,
+                                                                px_per_mm, search_mm))
+
+
+def _measure_end_geometry(target: np.ndarray, stroke: Stroke, which: str, wt: float,
+                          px_per_mm: float, search_mm: float) -> _EndGeometry:
     e = stroke.start if which == "start" else stroke.end
     t = stroke.outward_tangent(which)
     nrm = np.array([-t[1], t[0]])
@@ -319,21 +317,19 @@ def _end_geometry(target: np.ndarray, target_key: bytes, stroke: Stroke, which: 
     k = int(np.argmin(on_t)) if not on_t.all() else len(on_t)
     tip = float(steps[max(k - 1, 0)])
     i0 = max(k - 1, 0)
+    # the sections ±wt/2 across the ray, read on the target here and on every execution later
+    ray_pixels = _section_pixels(target.shape, ray, nr, 0.5 * wt)
     # where the target has ink again further out (another stroke), ink there is that
     # stroke's: the overshoot is counted up to half a width before it
-    again = np.flatnonzero(_corridor(target, ray, nr, 0.5 * wt)[k:])
+    again = np.flatnonzero(_any_on(target, ray_pixels)[k:])
     limit = len(steps) if len(again) == 0 else max(i0 + 1, k + int(again[0]) - int(wt))
     inward = stroke.points if which == "start" else stroke.points[::-1]
     path, _ = resample_polyline(np.vstack([(e + tip * t)[None], inward]), 0.5)
     path_pixels = (None if len(path) < 2 else
                    _section_pixels(target.shape, path, path_normals(path, max(3.0, 0.75 * wt)),
                                    0.5 * wt))
-    out = _EndGeometry(steps=steps, ray_pixels=_section_pixels(target.shape, ray, nr, 0.5 * wt),
-                       k=k, tip=tip, limit=limit, path_len=len(path), path_pixels=path_pixels)
-    _ENDS[key] = out
-    while len(_ENDS) > _ENDS_MAX:
-        _ENDS.popitem(last=False)
-    return out
+    return _EndGeometry(steps=steps, ray_pixels=ray_pixels, k=k, tip=tip, limit=limit,
+                        path_len=len(path), path_pixels=path_pixels)
 
 
 def end_error(target: np.ndarray, executed: np.ndarray, stroke: Stroke, which: str,

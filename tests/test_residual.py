@@ -378,8 +378,12 @@ def test_resume_and_load_read_a_model_file_alike(name: str) -> None:
     theta, stages = _resumed(path, heads)
     assert np.array_equal(theta, np.concatenate([pol.weights[h] for h in heads]))
     assert stages[-1]["model"] == str(path)
-    with pytest.raises(ConfigError, match="missing"):
-        _resumed(path, ("depth", "ends", "lateral", "dl_gain"))
+    # a head the file lacks starts at zero, so the fit starts from the file's own policy
+    more = ("depth", "ends", "lateral", "dl_gain")
+    theta2, _ = _resumed(path, more)
+    start = split_weights(theta2, more)
+    for h in more:
+        assert np.array_equal(start[h], pol.weights[h])
 
 
 def test_the_gain_scan_sets_the_gains_it_names() -> None:

@@ -162,7 +162,8 @@ def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
 def _resumed(resume: str | Path | None, heads: tuple[str, ...]
              ) -> tuple[np.ndarray, list[dict[str, Any]]]:
     """(the start weights of ``heads``, the earlier stages' records): zeros (= the base) and
-    none, or a model file's weights and its record with the stages before it."""
+    none, or a model file's weights (zeros for a head it lacks) and its record with the
+    stages before it."""
     if resume is None:
         return np.zeros(n_weights(heads)), []
     p = Path(resume)
@@ -178,11 +179,9 @@ def _resumed(resume: str | Path | None, heads: tuple[str, ...]
         read = read_heads(data, f"--resume {p}")
     except InputError as exc:
         raise ConfigError(str(exc)) from None
-    missing = [h for h in heads if h not in read]
-    if missing:
-        raise ConfigError(f"--resume {p}: field 'heads': the fit's heads {list(heads)} "
-                          f"are not all in the file (missing {missing})")
-    parts = [read[h] for h in heads]
+    # a head the file lacks starts at zero: it does not act, so the fit starts from exactly
+    # the policy the file gives (a new head added to a fitted residual)
+    parts = [read[h] if h in read else np.zeros(len(HEADS[h][0])) for h in heads]
     theta = np.concatenate(parts)
     prev = {k: v for k, v in data.items() if k not in ("heads", "kind", "stages")}
     return theta, [*data.get("stages", []), {**prev, "model": str(p)}]

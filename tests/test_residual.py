@@ -91,7 +91,7 @@ def test_the_ends_head_moves_free_ends_only_and_the_depth_head_the_global_z(fait
     assert free.any() and np.all(res[1:1 + n][free] > 0)  # every free end elongated
     assert np.all(res[1:1 + n][~free] == 0)  # junctions and padded slots untouched
     assert res[0] == 0 and not res[1 + n:].any()
-    deeper = ResidualILCPolicy.for_env(env, _theta(depth=[-1.0, 0.0, 0.0, 0.0, 0.0]))
+    deeper = ResidualILCPolicy.for_env(env, _theta(depth=[-1.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
     r2 = deeper.residual(obs, base)
     assert r2[0] < 0 and not r2[1:].any()  # presses deeper, nothing else
 
@@ -156,17 +156,50 @@ def test_the_dl_gain_shortens_free_ends_only_when_the_pen_goes_deeper() -> None:
     env.close()
 
 
+def test_the_depth_head_presses_deeper_only_where_a_junction_is_open_with_no_gap() -> None:
+    """``stuck_open``: a junction that elongation cannot close (open, no gap at its ends, as
+    a crossing) makes a negative weight press deeper; an open junction with a gap, or none
+    open, leaves the base's depth step alone."""
+    from agents.learned.residual import stuck_open
+    from robodraw_env.observation import NODE_FEATURES
+
+    env = gym.make("robodraw/Draw-v0", canvas_px=192, j_max=24, obs_size=64,
+                   rectification="oracle", render_camera=False, split="val").unwrapped
+    obs, _ = env.reset(seed=7003)
+    names = HEADS["depth"][0]
+    w = np.zeros(len(names))
+    w[names.index("stuck_open")] = -1.0
+    pol = ResidualILCPolicy.for_env(env, w, base=SLOT_MODEL, heads=("depth",))
+    col = {f: i for i, f in enumerate(NODE_FEATURES)}
+    nodes = obs["nodes"].copy()
+    present = nodes[:, col["present"]] > 0.5
+    junction = np.flatnonzero(present & (nodes[:, col["kind"]] < 0.5))
+    assert junction.size
+    nodes[present, col["ok"]] = 1.0
+    base = np.zeros(1 + nodes.shape[0])
+    closed = {**obs, "nodes": nodes.copy()}
+    assert stuck_open(closed) == 0 and pol.residual(closed, base)[0] == 0
+    nodes[junction[0], col["ok"]] = 0.0
+    nodes[junction[0], col["gap"]] = 0.2  # open, with a gap: elongation's job
+    gap = {**obs, "nodes": nodes.copy()}
+    assert stuck_open(gap) == 0 and pol.residual(gap, base)[0] == 0
+    nodes[junction[0], col["gap"]] = 0.0  # open, nothing to elongate across
+    stuck = {**obs, "nodes": nodes.copy()}
+    assert stuck_open(stuck) == 1 and pol.residual(stuck, base)[0] < 0  # deeper
+    env.close()
+
+
 def test_a_residual_on_the_slot_model_loads_from_its_file_and_acts_at_any_canvas(
         tmp_path: Path) -> None:
     p = tmp_path / "r.json"
-    p.write_text(json.dumps(to_json(np.array([0.2, 0, 0, 0, 0, 0, 0, -0.5, 0, 0, 0, 0]),
+    p.write_text(json.dumps(to_json(np.array([0.2, 0, 0, 0, 0, 0, 0, -0.5, 0, 0, 0, 0, 0]),
                                     {"command": "test"}, ("dl_gain", "depth"), SLOT_MODEL)))
     for kw in ({"canvas_px": 192, "j_max": 24, "obs_size": 64}, {}):
         env = gym.make("robodraw/Draw-v0", rectification="oracle", render_camera=False, **kw)
         pol = make_policy(str(p), env)
         assert isinstance(pol, ResidualILCPolicy) and pol.base_spec == SLOT_MODEL
         assert np.allclose(pol.weights["dl_gain"], [0.2, 0, 0, 0, 0, 0, 0])
-        assert np.allclose(pol.weights["depth"], [-0.5, 0, 0, 0, 0])
+        assert np.allclose(pol.weights["depth"], [-0.5, 0, 0, 0, 0, 0])
         assert not pol.weights["ends"].any()  # a head the file lacks does not act
         obs, _ = env.reset(seed=7004)
         assert pol.predict(obs).shape == env.action_space.shape
@@ -184,10 +217,10 @@ def test_a_fixed_point_residual_is_zero_on_the_target_and_old_files_still_load(
     theta = np.where(mask, 0.8, 0.0)  # every free weight large, the held ones zero
     pol = ResidualILCPolicy.for_env(env, theta, heads=ILC_HEADS)
     it = 0.7  # late in the episode, the drawing on its target: no gap, no error, no depth change
-    assert pol._head("depth", np.array([1.0, 0.0, 0.0, it, 0.0])) == 0
+    assert pol._head("depth", np.array([1.0, 0.0, 0.0, it, 0.0, 0.0])) == 0
     assert pol._head("ends", np.array([1.0, 0.0, 0.0, 0.0])) == 0
     full = ResidualILCPolicy.for_env(env, np.full(n_weights(ILC_HEADS), 0.8), heads=ILC_HEADS)
-    assert full._head("depth", np.array([1.0, 0.0, 0.0, it, 0.0])) != 0  # what it prevents
+    assert full._head("depth", np.array([1.0, 0.0, 0.0, it, 0.0, 0.0])) != 0  # what it prevents
     # a file of the first models: four depth features, no late_gap
     p = tmp_path / "old.json"
     p.write_text(json.dumps({"kind": "residual_ilc", "heads": {
@@ -196,7 +229,7 @@ def test_a_fixed_point_residual_is_zero_on_the_target_and_old_files_still_load(
         "ends": {"features": list(HEADS["ends"][0]), "weights": [0, 0.05, 0, 0.1]},
         "lateral": {"features": list(HEADS["lateral"][0]), "weights": [-0.1, 0.6, 0.6]}}}))
     old = make_policy(str(p), env)
-    assert np.allclose(old.weights["depth"], [0.1, -1.0, -0.3, -0.1, 0.0])
+    assert np.allclose(old.weights["depth"], [0.1, -1.0, -0.3, -0.1, 0.0, 0.0])
     bad = json.loads(p.read_text())
     bad["heads"]["depth"]["features"] = ["width_gap", "bias"]  # out of order
     bad["heads"]["depth"]["weights"] = [1.0, 0.0]
@@ -225,7 +258,8 @@ def test_model_files_round_trip_and_bad_ones_are_refused(tmp_path: Path, faithfu
     p.write_text(json.dumps(to_json(theta, {"command": "test"})))
     pol = make_policy(str(p), env)
     assert isinstance(pol, ResidualILCPolicy)
-    assert all(np.allclose(pol.weights[k], v) for k, v in split_weights(theta).items())
+    assert all(np.allclose(pol.weights[k], v, atol=1e-6)
+               for k, v in split_weights(theta).items())  # the file keeps 6 decimals
     data = json.loads(p.read_text())
     for field, value, match in (("kind", "ppo", "not a residual model"),
                                 ("heads", {"depth": {}, "nope": {}}, "field 'heads'"),
@@ -357,6 +391,14 @@ def test_a_resumed_training_starts_from_the_model_and_keeps_its_record(tmp_path:
     assert np.allclose(got, theta, atol=1e-5)  # a vanishing step: still the start's weights
     assert data["resumed_from"] == str(start)
     assert [s["command"] for s in data["stages"]] == ["stage 1"]
+    # a fit of some features only: the others keep the resumed file's weights, not 0
+    some = ResidualTrainConfig(env_id="robodraw/DrawTrain-v0", generations=1, popsize=4,
+                               episodes=1, val_episodes=1, sigma0=0.3,
+                               features=("depth.bias", "lateral.bias"))
+    data = json.loads(train_residual(some, tmp_path / "s3.json", resume=start).read_text())
+    got = np.concatenate([data["heads"][h]["weights"] for h in ILC_HEADS])
+    moved = free_mask(ILC_HEADS, False, some.features)
+    assert np.allclose(got[~moved], theta[~moved], atol=1e-6)
     (tmp_path / "bad.json").write_text(json.dumps({"heads": {"depth": {"weights": [1]}}}))
     with pytest.raises(ConfigError, match="heads.depth.features"):
         train_residual(cfg, tmp_path / "x.json", resume=tmp_path / "bad.json")

@@ -12,7 +12,8 @@ action would need far more episodes than the 2 cores give.
 Three heads, each a weighted sum of named features squashed by ``tanh`` into a fixed bound
 (so no weight can send more than the bound, whatever the input):
 
-- ``depth``: Δz added to ILC's global depth step (mm);
+- ``depth``: Δz added to ILC's global depth step (mm); its ``stuck_open`` feature marks a
+  junction open with no gap at its ends, which only a deeper brush can join;
 - ``ends``: Δl added at every free end of a stroke (mm along its tangent) — e.g. a stroke about
   to be pressed deeper grows longer at its ends by itself;
 - ``lateral``: the log of a gain on ILC's lateral update of each stroke (an update that keeps
@@ -49,7 +50,7 @@ from robodraw_env.observation import TARGET_WIDTH_SCALE_MM, stations_of
 
 #: head → (its features, in weight order; the bound of its output)
 HEADS: dict[str, tuple[tuple[str, ...], float]] = {
-    "depth": (("bias", "width_gap", "too_thin", "iteration", "late_gap"), 0.6),
+    "depth": (("bias", "width_gap", "too_thin", "iteration", "late_gap", "stuck_open"), 0.6),
     "ends": (("bias", "width_gap_mm", "planned_dz_mm", "end_error_mm"), 1.5),
     "lateral": (("bias", "rms_lateral_mm", "width_gap"), 0.7),
     "dl_gain": (("bias", "free_end", "ok", "gap", "iteration", "planned_dz_mm",
@@ -222,7 +223,8 @@ class ResidualILCPolicy:
             ratio = il.stroke_width_ratio(obs, ratio)
         width_gap = float(np.clip(1.0 - ratio, -1.0, 1.0))
         it = glob(obs, "iteration")
-        g = np.array([1.0, width_gap, glob(obs, "too_thin"), it, width_gap * it])
+        g = np.array([1.0, width_gap, glob(obs, "too_thin"), it, width_gap * it,
+                      stuck_open(obs)])
         dz_res = float(self._head("depth", g))
         out[0] = dz_res / il.dz_max_mm
         dz_global = float(base[0]) * il.dz_max_mm + dz_res
@@ -268,6 +270,21 @@ class ResidualILCPolicy:
         res[:, 1:] = np.where(measured[:, None], (gain[:, None] - 1.0) * du, 0.0)
         out[1 + n:] = res.reshape(-1)
         return out
+
+
+def stuck_open(obs: dict[str, np.ndarray]) -> float:
+    """1 when some junction is open while none of its ends shows a gap, else 0.
+
+    Elongation closes a junction by running an end on across the gap it measures; a crossing
+    with no end there, or ends that already reach, shows no gap, and only a wider line (a
+    deeper brush) can join it. A base that elongates such a junction execution after
+    execution never closes it: the depth head may press deeper there instead.
+    """
+    present = node_col(obs, "present") > 0.5
+    junction = node_col(obs, "kind") < 0.5
+    open_ = node_col(obs, "ok") < 0.5
+    no_gap = node_col(obs, "gap") <= 1e-6
+    return float(np.any(present & junction & open_ & no_gap))
 
 
 def to_json(theta: np.ndarray, record: dict[str, Any], heads: tuple[str, ...] | None = None,

@@ -241,13 +241,13 @@ def train_residual(cfg: ResidualTrainConfig, out: str | Path, command: str | Non
     heads = tuple(cfg.heads)
     x0, stages = _resumed(resume, heads)
     n_var = len(_variants(cfg, cfg.env_kwargs))
-    try:  # CMA-ES searches these; the rest stay at 0
+    try:  # CMA-ES searches these; the rest stay where the fit starts (0, or the resumed file's)
         free = free_mask(heads, cfg.fixed_point, tuple(cfg.features))
     except InputError as exc:
         raise ConfigError(f"residual training: {exc}") from None
 
     def full(x: Any) -> np.ndarray:
-        out = np.zeros(free.size)
+        out = np.array(x0, float)
         out[free] = np.asarray(x, float)
         return out
 

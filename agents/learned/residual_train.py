@@ -62,7 +62,7 @@ class ResidualTrainConfig:
     variants: tuple[dict[str, Any], ...] = ()
     # fit only the features that vanish on the target (agents.learned.residual.OFF_TARGET)
     fixed_point: bool = False
-    features: tuple[str, ...] = ()  # "head.feature" to fit (the rest stay 0); (): all of heads
+    features: tuple[str, ...] = ()  # "head.feature" to fit (the rest keep their start: 0, or the resumed file's); (): all of heads
 
     def __post_init__(self) -> None:
         for name in ("generations", "popsize", "episodes", "workers"):

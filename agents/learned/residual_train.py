@@ -62,7 +62,8 @@ class ResidualTrainConfig:
     variants: tuple[dict[str, Any], ...] = ()
     # fit only the features that vanish on the target (agents.learned.residual.OFF_TARGET)
     fixed_point: bool = False
-    features: tuple[str, ...] = ()  # "head.feature" to fit (the rest keep their start: 0, or the resumed file's); (): all of heads
+    # "head.feature" to fit, () = all of heads; the rest keep their start (0, or the resumed file's)
+    features: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("generations", "popsize", "episodes", "workers"):

@@ -178,10 +178,12 @@ def _extract_figures(quick: bool) -> dict:
     parts = _extract_items(quick)
     items = [sd for part in parts.values() for sd in part]
     default = evaluate(items, ExtractConfig())
-    t10 = evaluate(items, ExtractConfig(theta_thre_deg=10.0))
+    learned = evaluate(items, ExtractConfig(pairing="learned"))
+    t10 = evaluate(items, ExtractConfig(theta_thre_deg=10.0, pairing="rules"))
     naive = evaluate(items, naive=True)
     out = {
         "extract_recovered_whole": round(default.recovered, 4),
+        "extract_recovered_whole_learned": round(learned.recovered, 4),
         "extract_recovered_whole_theta10": round(t10.recovered, 4),
         "naive_recovered_whole": round(naive.recovered, 4),
         "extract_junction_recall": round(default.junction_recall, 4),
@@ -195,6 +197,7 @@ def _extract_figures(quick: bool) -> dict:
         "extract_true_strokes": default.n_strokes,
         "extract_true_junctions": default.n_junctions,
         "extract_theta_default_deg": ExtractConfig().theta_thre_deg,
+        "extract_pairing_default": ExtractConfig().pairing,
     }
     for name, part in parts.items():
         if part:
@@ -202,6 +205,8 @@ def _extract_figures(quick: bool) -> dict:
             out[f"extract_{name}_whole_recall_precision"] = [
                 round(sc.recovered, 4), round(sc.junction_recall, 4),
                 round(sc.junction_precision, 4)]
+            out[f"extract_{name}_whole_learned"] = round(
+                evaluate(part, ExtractConfig(pairing="learned")).recovered, 4)
     return out
 
 
@@ -280,6 +285,8 @@ FIGURES = Described(
         ("extract_*_whole_recall_precision", FigureSpec("fraction", "drawings", _source_drawings,
                                                         "", _REPORT,
                                                         "whole, junction recall, precision")),
+        ("extract_*_whole_learned", FigureSpec("fraction", "drawings", _source_drawings, "",
+                                               _REPORT, "whole, the learned pairing")),
         ("order_vs_optimum", FigureSpec("worst", "instances", "order_instances", "x", _REPORT,
                                         "pen-up travel over the LKH optimum")),
         ("order_vs_optimum_mean", FigureSpec("mean", "instances", "order_instances", "x", _REPORT,
@@ -297,6 +304,7 @@ FIGURES = Described(
         ("order_ms_200_python", FigureSpec("median", "repeats", (3, 1), "ms", None,
                                            "200 random strokes, the Python reference engine")),
     ),
-    info=("extract_split", "extract_corpus", "extract_theta_default_deg", "extract_drawings",
+    info=("extract_split", "extract_corpus", "extract_theta_default_deg",
+          "extract_pairing_default", "extract_drawings",
           "extract_timed_drawings", "order_instances", "extract_true_*", "order_engine"),
 )

@@ -12,6 +12,7 @@ free stroke ends, each listing the stroke ends that meet there.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import cv2
 import numpy as np
@@ -20,6 +21,7 @@ from skimage.morphology import skeletonize
 
 from planners.bezier import end_tangent
 from planners.extract_corners import is_overhang, pen_drawn, pen_forward, split_two_stroke_corners
+from planners.pairing import EndGeometry, PairingModel, greedy_pairs, load_model, pair_features
 from planners.reconnect import cross_angle_matrix, mutual_best_pairs
 from planners.skeleton_graph import Edge, SkeletonGraph, build_graph
 from planners.types import Drawing, DrawingPlan, Junction, Stroke
@@ -191,6 +193,22 @@ class ExtractConfig:
     stroke; 0 = off). Chosen on the tune split (lines: 0.862 → 0.878 of strokes whole with
     exit tails, 0.893 → 0.898 with entry kinks too; nothing else moved; on the enlarged tune
     split 2 costs 0.003 pooled, 4 trades Kai for line drawings at no net gain)."""
+    pairing: Literal["rules", "learned"] = "rules"
+    """How the ends at a junction are paired: ``rules`` (Eqn 3.5's mutual best angle below
+    θ_thre, then the exit-tail rule: the thesis's way, the default) or ``learned``
+    (``planners.pairing``: every candidate pair scored from the junction's geometry, the rule
+    pairing among its inputs, by the model fitted on the tune split's characters; ``robodraw
+    plan --pairing learned``). For characters: fitted on one half of the tune drawings and
+    scored on the other, the learned pairing recovered 0.928 / 0.933 of strokes whole where
+    the rules recovered 0.919 / 0.922 (junctions unchanged). It is not the default because
+    it was fitted on characters only: on the bundled pavilion it joins the roof's two slopes
+    over the ridge into one stroke, which the thesis's case study draws as two."""
+    pairing_model: str = ""
+    """The learned pairing's model file ('' = the shipped ``configs/pairing_model.json``)."""
+    pairing_max_deg: float = field(default=90.0, metadata={"range": (0.0, 180.0)})
+    """The learned pairing joins no two ends deflecting by this much or more: on the tune
+    split 10 of 3872 true continuations turn further, and past the angles it was fitted on
+    a network's guess is no evidence (it joined an arrow head's two barbs)."""
     reconnect: bool = True
     """False: skip §3.3–3.5 (strokes = skeleton-graph edges between nodes: the naive
     baseline)."""
@@ -671,22 +689,86 @@ def _link_tails(usable: list[_End], ang: np.ndarray, chains: _Chains, g: Skeleto
         link[(b.edge, b.side)] = (a.edge, a.side)
 
 
-def _link_ends(chains: _Chains, tangents: dict[tuple[int, int], np.ndarray | None],
-               g: SkeletonGraph, cfg: ExtractConfig, width_all: float = 1.0) -> _Link:
-    """Reconnection across each junction (Eqn 3.3–3.5), and closed loops linked to themselves."""
+def end_geometry(chains: _Chains, g: SkeletonGraph, x: _End, tangent: np.ndarray,
+                 dt: np.ndarray, width: float) -> EndGeometry:
+    """What the learned pairing reads of a cut chain end (``planners.pairing``)."""
+    pts = chains.points[x.edge]
+    seq = pts if x.side == 0 else pts[::-1]
+    steps = np.linalg.norm(np.diff(seq, axis=0), axis=1)
+    length = float(steps.sum())
+    e = g.edges[x.edge]
+    far = e.v if x.side == 0 else e.u
+    free = chains.roots[x.edge][1 - x.side] is None and g.nodes[far].kind == "end"
+    s = np.concatenate([[0.0], np.cumsum(steps)])
+    near = seq[(s >= 0.5 * width) & (s <= 3.0 * width)]
+    if len(near) == 0:
+        near = seq
+    rc = np.clip(np.round(near[:, ::-1]).astype(int), 0, np.array(dt.shape) - 1)
+    w_end = 2.0 * float(np.median(dt[rc[:, 0], rc[:, 1]])) - 1.0
+    t = np.asarray(tangent, float)
+    back = seq[min(len(seq) - 1, int(np.searchsorted(s, 6.0 * width)))]
+    chord = seq[0] - back
+    nc = float(np.linalg.norm(chord))
+    bend = float(np.arctan2(chord[0] * t[1] - chord[1] * t[0], chord @ t)) if nc > 1e-9 else 0.0
+    return EndGeometry(t, seq[0].copy(), length / width, free, max(w_end, 0.5) / width, bend)
+
+
+def _learned_pairs(usable: list[_End], ang: np.ndarray, chains: _Chains, g: SkeletonGraph,
+                   tangents: dict[tuple[int, int], np.ndarray | None], dt: np.ndarray,
+                   width: float, rule: list[tuple[int, int]], model: PairingModel,
+                   max_deg: float = 180.0) -> list[tuple[int, int]]:
+    """The pairs the learned scorer takes at one junction (``planners.pairing``)."""
+    geo = [end_geometry(chains, g, x, tangents[(x.edge, x.side)], dt, width) for x in usable]
+    cand = [(i, j) for i in range(len(usable)) for j in range(i + 1, len(usable))
+            if usable[i].edge != usable[j].edge and ang[i, j] < max_deg]
+    if not cand:
+        return []
+    rs = set(rule)
+    feats = np.stack([pair_features(geo, ang, i, j, rs) for i, j in cand])
+    return greedy_pairs(model.prob(feats), cand, model.threshold)
+
+
+def _rule_pairs(usable: list[_End], ang: np.ndarray, chains: _Chains, g: SkeletonGraph,
+                cfg: ExtractConfig, width_all: float,
+                tangents: dict[tuple[int, int], np.ndarray | None]) -> list[tuple[int, int]]:
+    """Eqn 3.5's pairs at one junction, then the exit tails' (``_link_tails``)."""
     link: _Link = {}
+    pairs = mutual_best_pairs(ang, cfg.theta_thre_deg, repeat=cfg.repeat_pairing)
+    for i, j in pairs:
+        a, b = usable[i], usable[j]
+        link[(a.edge, a.side)] = (b.edge, b.side)
+        link[(b.edge, b.side)] = (a.edge, a.side)
+    if cfg.tail_stub_factor > 0:
+        _link_tails(usable, ang, chains, g, link, width_all, cfg, tangents)
+    index = {(x.edge, x.side): k for k, x in enumerate(usable)}
+    return sorted({tuple(sorted((index[a], index[b]))) for a, b in link.items()})
+
+
+def _link_ends(chains: _Chains, tangents: dict[tuple[int, int], np.ndarray | None],
+               g: SkeletonGraph, cfg: ExtractConfig, width_all: float = 1.0,
+               dt: np.ndarray | None = None) -> _Link:
+    """Reconnection across each junction (Eqn 3.3–3.5, or the learned pairing where
+    ``cfg.pairing`` says so; it needs ``dt``), and closed loops linked to themselves."""
+    link: _Link = {}
+    model = None
+    if cfg.pairing == "learned":
+        if dt is None:
+            raise ValueError("the learned pairing needs the distance transform")
+        model = load_model(cfg.pairing_model or None)
     for ends in chains.ends_at.values():
         usable = [x for x in ends if tangents.get((x.edge, x.side)) is not None]
         if len(usable) < 2:
             continue
         tan = np.stack([tangents[(x.edge, x.side)] for x in usable])
         ang = cross_angle_matrix(tan)
-        for i, j in mutual_best_pairs(ang, cfg.theta_thre_deg, repeat=cfg.repeat_pairing):
+        pairs = _rule_pairs(usable, ang, chains, g, cfg, width_all, tangents)
+        if model is not None:
+            pairs = _learned_pairs(usable, ang, chains, g, tangents, dt, width_all, pairs, model,
+                                   cfg.pairing_max_deg)
+        for i, j in pairs:
             a, b = usable[i], usable[j]
             link[(a.edge, a.side)] = (b.edge, b.side)
             link[(b.edge, b.side)] = (a.edge, a.side)
-        if cfg.tail_stub_factor > 0:
-            _link_tails(usable, ang, chains, g, link, width_all, cfg, tangents)
 
     # a chain that starts and ends on the same non-junction node is a closed loop
     for eid, (ru, rv) in chains.roots.items():
@@ -931,15 +1013,9 @@ def _strokes_and_nodes(walks: list[_Walk], chains: _Chains,
     return strokes, junctions, through_map
 
 
-def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> DrawingPlan:
-    """Strokes, junctions and free ends of a line drawing (thesis chapter 3), in no set order.
-
-    Stroke ``id``s follow the top-to-bottom, left-to-right position of the stroke's first
-    point; tangents are outward unit Bezier tangents; every node lists the stroke ends that
-    *end* there (a stroke that passes through a junction has no end there; those strokes are
-    listed in ``meta["junction_through"]``).
-    """
-    cfg = config or ExtractConfig()
+def _cut_graph(drawing: Drawing, cfg: ExtractConfig):
+    """§3.2–3.4: the pruned skeleton graph, its junction regions, the chains cut back at them,
+    their end tangents and the junctions' centres and radii: everything reconnection reads."""
     ink, dt = _ink_and_distance(drawing, cfg)
     skel = skeletonize(ink)
     width_all = _line_width(dt, skel)
@@ -950,7 +1026,60 @@ def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> Drawi
     tangents = _end_tangents(chains, centre, width_all, cfg)
     if cfg.centre_from_tangents:
         _centres_from_tangents(chains, tangents, centre, radius)
-    link = _link_ends(chains, tangents, g, cfg, width_all)
+    return g, root_of, chains, tangents, centre, radius, dt, width_all
+
+
+@dataclass
+class PairingSample:
+    """One junction's candidate pairs, as the learned pairing sees them (for fitting it)."""
+
+    pairs: list[tuple[int, int]]
+    features: np.ndarray
+    """(len(pairs), len(planners.pairing.FEATURES))"""
+    rule: list[tuple[int, int]]
+    """The pairs the rule pairing takes."""
+    ends_xy: list[np.ndarray]
+    """Per end, the cut chain's points (xy) from that end on into the chain."""
+    width: float
+
+
+def pairing_samples(drawing: Drawing, config: ExtractConfig | None = None) -> list[PairingSample]:
+    """Every junction's candidate pairs and their features, to fit ``planners.pairing``."""
+    cfg = config or ExtractConfig()
+    g, _, chains, tangents, _, _, dt, width_all = _cut_graph(drawing, cfg)
+    out = []
+    for ends in chains.ends_at.values():
+        usable = [x for x in ends if tangents.get((x.edge, x.side)) is not None]
+        if len(usable) < 2:
+            continue
+        tan = np.stack([tangents[(x.edge, x.side)] for x in usable])
+        ang = cross_angle_matrix(tan)
+        rule = _rule_pairs(usable, ang, chains, g, cfg, width_all, tangents)
+        geo = [end_geometry(chains, g, x, tangents[(x.edge, x.side)], dt, width_all)
+               for x in usable]
+        cand = [(i, j) for i in range(len(usable)) for j in range(i + 1, len(usable))
+                if usable[i].edge != usable[j].edge and ang[i, j] < cfg.pairing_max_deg]
+        if not cand:
+            continue
+        rs = set(rule)
+        feats = np.stack([pair_features(geo, ang, i, j, rs) for i, j in cand])
+        pts = [chains.points[x.edge] if x.side == 0 else chains.points[x.edge][::-1]
+               for x in usable]
+        out.append(PairingSample(cand, feats, rule, pts, width_all))
+    return out
+
+
+def extract_plan(drawing: Drawing, config: ExtractConfig | None = None) -> DrawingPlan:
+    """Strokes, junctions and free ends of a line drawing (thesis chapter 3), in no set order.
+
+    Stroke ``id``s follow the top-to-bottom, left-to-right position of the stroke's first
+    point; tangents are outward unit Bezier tangents; every node lists the stroke ends that
+    *end* there (a stroke that passes through a junction has no end there; those strokes are
+    listed in ``meta["junction_through"]``).
+    """
+    cfg = config or ExtractConfig()
+    g, root_of, chains, tangents, centre, radius, dt, width_all = _cut_graph(drawing, cfg)
+    link = _link_ends(chains, tangents, g, cfg, width_all, dt)
     walks = _assemble_walks(chains, link, g)
     end_key, main = _split_regions(g, root_of, chains, tangents, centre, radius, dt, width_all,
                                    cfg)

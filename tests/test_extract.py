@@ -105,7 +105,7 @@ def test_thesis_threshold_misses_a_gentle_continuation_that_the_default_keeps() 
     side = np.array([[100, 100], [30, 50]], float)
     gray = render([np.vstack([trunk, cont[1:]]), side], (size, size), w)
     d = Drawing(ink=gray < 128)
-    strict = extract_plan(d, ExtractConfig(theta_thre_deg=10.0))
+    strict = extract_plan(d, ExtractConfig(theta_thre_deg=10.0, pairing="rules"))
     default = extract_plan(d)
     assert len(strict.strokes) == 3 and len(default.strokes) == 2  # 20° deflection
     longest = max(default.strokes, key=lambda s: s.length_px)

@@ -115,6 +115,18 @@ def test_theta_option_changes_the_reconnection(tmp_path: Path, capsys) -> None:
     assert len(json.loads(capsys.readouterr().out)["strokes"]) == 3
 
 
+def test_pairing_option_selects_the_learned_pairing(tmp_path: Path, capsys) -> None:
+    from planners.ground_truth import kanji_drawing
+
+    sd = kanji_drawing("越", 580, 8.0)  # 12 strokes; the angle rule joins two of them
+    p = tmp_path / "yue.png"
+    Image.fromarray(sd.gray).save(p)
+    main(["plan", str(p), "--json"])
+    assert len(json.loads(capsys.readouterr().out)["strokes"]) == 11
+    main(["plan", str(p), "--json", "--pairing", "learned"])
+    assert len(json.loads(capsys.readouterr().out)["strokes"]) == 12
+
+
 def test_demo_runs_the_loop_on_the_bundled_drawing(tmp_path: Path, capsys) -> None:
     assert main(["demo", "--out", str(tmp_path / "demo"), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)

@@ -23,6 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                                       "off for tablet recordings; turn off for calligraphy)")
     p.add_argument("--config", help="planner YAML (default: the bundled configs/planner.yaml)")
     p.add_argument("--theta", type=float, help="override extract.theta_thre_deg (degrees)")
+    p.add_argument("--pairing", choices=("rules", "learned"), default=None,
+                   help="override extract.pairing: the thesis's angle rule, or the pairing "
+                        "learned on characters (planners.pairing; better on calligraphy)")
     p.add_argument("--px-per-mm", type=float, help="override image.px_per_mm")
     p.add_argument("--seed", type=int, default=0, help="seed of the order solvers")
     p.add_argument("--json", action="store_true", help="one JSON object per input per line")
@@ -60,6 +63,9 @@ def run(args: argparse.Namespace) -> int:
             raise ConfigError(f"--theta: expected degrees in [0, 180], got {args.theta}")
         cfg = dataclasses.replace(cfg, extract=dataclasses.replace(cfg.extract,
                                                                    theta_thre_deg=args.theta))
+    if args.pairing is not None:
+        cfg = dataclasses.replace(cfg, extract=dataclasses.replace(cfg.extract,
+                                                                   pairing=args.pairing))
     if args.px_per_mm is not None:
         if not args.px_per_mm > 0:
             raise ConfigError(f"--px-per-mm: expected a positive number, got {args.px_per_mm}")

@@ -15,6 +15,8 @@ and precision (pooled) and the median extraction time, per source and overall, f
 
     PYTHONPATH=$PWD python benchmarks/extraction_eval.py --split report [--json] [--theta 10 45]
     PYTHONPATH=$PWD python benchmarks/extraction_eval.py --split tune --set spur_mic_factor=2.0
+    PYTHONPATH=$PWD python benchmarks/extraction_eval.py --split tune --half 1 --theta 45 \
+        --set pairing=learned --set pairing_model=/tmp/half0.json   # fitted on --half 0
 """
 
 from __future__ import annotations
@@ -41,6 +43,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3, help="timing repeats per drawing (min)")
     ap.add_argument("--no-kai", action="store_true",
                     help="KanjiVG renderings only (no hanzi-writer-data sources)")
+    ap.add_argument("--half", type=int, choices=(0, 1), default=None,
+                    help="every other drawing only, starting at this one (KanjiVG, Kai, lines "
+                         "pooled in that order, as benchmarks/fit_pairing.py --half counts "
+                         "them): score a pairing model fitted on one half on the other")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     over = {}
@@ -53,6 +59,12 @@ def main(argv: list[str] | None = None) -> int:
         for name, part in (("kai", kai_corpus(args.split)), ("lines", line_corpus(args.split))):
             if part:
                 sources[name] = part
+    if args.half is not None:
+        k = 0
+        for name in list(sources):
+            part = sources[name]
+            sources[name] = [sd for i, sd in enumerate(part, start=k) if i % 2 == args.half]
+            k += len(part)
     items = [sd for part in sources.values() for sd in part]
     rows = []
     default = base.theta_thre_deg

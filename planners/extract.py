@@ -11,6 +11,7 @@ free stroke ends, each listing the stroke ends that meet there.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -21,7 +22,14 @@ from skimage.morphology import skeletonize
 
 from planners.bezier import end_tangent
 from planners.extract_corners import is_overhang, pen_drawn, pen_forward, split_two_stroke_corners
-from planners.pairing import EndGeometry, PairingModel, greedy_pairs, load_model, pair_features
+from planners.pairing import (
+    FEATURES,
+    EndGeometry,
+    PairingModel,
+    greedy_pairs,
+    load_model,
+    pair_features,
+)
 from planners.reconnect import cross_angle_matrix, mutual_best_pairs
 from planners.skeleton_graph import Edge, SkeletonGraph, build_graph
 from planners.types import Drawing, DrawingPlan, Junction, Stroke
@@ -713,19 +721,42 @@ def end_geometry(chains: _Chains, g: SkeletonGraph, x: _End, tangent: np.ndarray
     return EndGeometry(t, seq[0].copy(), length / width, free, max(w_end, 0.5) / width, bend)
 
 
+def _candidates(usable: list[_End], ang: np.ndarray, chains: _Chains, g: SkeletonGraph,
+                tangents: dict[tuple[int, int], np.ndarray | None], dt: np.ndarray,
+                width: float, rule: list[tuple[int, int]], max_deg: float,
+                ) -> tuple[list[tuple[int, int]], np.ndarray]:
+    """One junction's candidate pairs (ends of two chains deflecting by less than
+    ``max_deg``) and their features (``planners.pairing``)."""
+    cand = [(i, j) for i in range(len(usable)) for j in range(i + 1, len(usable))
+            if usable[i].edge != usable[j].edge and ang[i, j] < max_deg]
+    if not cand:
+        return [], np.zeros((0, len(FEATURES)))
+    geo = [end_geometry(chains, g, x, tangents[(x.edge, x.side)], dt, width) for x in usable]
+    rs = set(rule)
+    return cand, np.stack([pair_features(geo, ang, i, j, rs) for i, j in cand])
+
+
 def _learned_pairs(usable: list[_End], ang: np.ndarray, chains: _Chains, g: SkeletonGraph,
                    tangents: dict[tuple[int, int], np.ndarray | None], dt: np.ndarray,
                    width: float, rule: list[tuple[int, int]], model: PairingModel,
                    max_deg: float = 180.0) -> list[tuple[int, int]]:
     """The pairs the learned scorer takes at one junction (``planners.pairing``)."""
-    geo = [end_geometry(chains, g, x, tangents[(x.edge, x.side)], dt, width) for x in usable]
-    cand = [(i, j) for i in range(len(usable)) for j in range(i + 1, len(usable))
-            if usable[i].edge != usable[j].edge and ang[i, j] < max_deg]
+    cand, feats = _candidates(usable, ang, chains, g, tangents, dt, width, rule, max_deg)
     if not cand:
         return []
-    rs = set(rule)
-    feats = np.stack([pair_features(geo, ang, i, j, rs) for i, j in cand])
     return greedy_pairs(model.prob(feats), cand, model.threshold)
+
+
+def _junction_ends(chains: _Chains, tangents: dict[tuple[int, int], np.ndarray | None],
+                   ) -> Iterator[tuple[list[_End], np.ndarray]]:
+    """Per junction with two or more ends that have a tangent: those ends and their
+    cross-angle matrix (Eqn 3.3–3.4)."""
+    for ends in chains.ends_at.values():
+        usable = [x for x in ends if tangents.get((x.edge, x.side)) is not None]
+        if len(usable) < 2:
+            continue
+        tan = np.stack([tangents[(x.edge, x.side)] for x in usable])
+        yield usable, cross_angle_matrix(tan)
 
 
 def _rule_pairs(usable: list[_End], ang: np.ndarray, chains: _Chains, g: SkeletonGraph,
@@ -755,12 +786,7 @@ def _link_ends(chains: _Chains, tangents: dict[tuple[int, int], np.ndarray | Non
         if dt is None:
             raise ValueError("the learned pairing needs the distance transform")
         model = load_model(cfg.pairing_model or None)
-    for ends in chains.ends_at.values():
-        usable = [x for x in ends if tangents.get((x.edge, x.side)) is not None]
-        if len(usable) < 2:
-            continue
-        tan = np.stack([tangents[(x.edge, x.side)] for x in usable])
-        ang = cross_angle_matrix(tan)
+    for usable, ang in _junction_ends(chains, tangents):
         pairs = _rule_pairs(usable, ang, chains, g, cfg, width_all, tangents)
         if model is not None:
             pairs = _learned_pairs(usable, ang, chains, g, tangents, dt, width_all, pairs, model,
@@ -1013,7 +1039,9 @@ def _strokes_and_nodes(walks: list[_Walk], chains: _Chains,
     return strokes, junctions, through_map
 
 
-def _cut_graph(drawing: Drawing, cfg: ExtractConfig):
+def _cut_graph(drawing: Drawing, cfg: ExtractConfig) -> tuple[
+        SkeletonGraph, dict[int, int], _Chains, dict[tuple[int, int], np.ndarray | None],
+        dict[int, np.ndarray], dict[int, float], np.ndarray, float]:
     """§3.2–3.4: the pruned skeleton graph, its junction regions, the chains cut back at them,
     their end tangents and the junctions' centres and radii: everything reconnection reads."""
     ink, dt = _ink_and_distance(drawing, cfg)
@@ -1048,21 +1076,12 @@ def pairing_samples(drawing: Drawing, config: ExtractConfig | None = None) -> li
     cfg = config or ExtractConfig()
     g, _, chains, tangents, _, _, dt, width_all = _cut_graph(drawing, cfg)
     out = []
-    for ends in chains.ends_at.values():
-        usable = [x for x in ends if tangents.get((x.edge, x.side)) is not None]
-        if len(usable) < 2:
-            continue
-        tan = np.stack([tangents[(x.edge, x.side)] for x in usable])
-        ang = cross_angle_matrix(tan)
+    for usable, ang in _junction_ends(chains, tangents):
         rule = _rule_pairs(usable, ang, chains, g, cfg, width_all, tangents)
-        geo = [end_geometry(chains, g, x, tangents[(x.edge, x.side)], dt, width_all)
-               for x in usable]
-        cand = [(i, j) for i in range(len(usable)) for j in range(i + 1, len(usable))
-                if usable[i].edge != usable[j].edge and ang[i, j] < cfg.pairing_max_deg]
+        cand, feats = _candidates(usable, ang, chains, g, tangents, dt, width_all, rule,
+                                  cfg.pairing_max_deg)
         if not cand:
             continue
-        rs = set(rule)
-        feats = np.stack([pair_features(geo, ang, i, j, rs) for i, j in cand])
         pts = [chains.points[x.edge] if x.side == 0 else chains.points[x.edge][::-1]
                for x in usable]
         out.append(PairingSample(cand, feats, rule, pts, width_all))

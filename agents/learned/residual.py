@@ -9,7 +9,7 @@ faithful task instead of from scratch, and a few dozen weights can be fitted on 
 (:mod:`agents.learned.residual_train`, derivative-free) where an SB3 network of the 409-element
 action would need far more episodes than the 2 cores give.
 
-Three heads, each a weighted sum of named features squashed by ``tanh`` into a fixed bound
+Four heads, each a weighted sum of named features squashed by ``tanh`` into a fixed bound
 (so no weight can send more than the bound, whatever the input):
 
 - ``depth``: Δz added to ILC's global depth step (mm); its ``stuck_open`` feature marks a
@@ -17,8 +17,7 @@ Three heads, each a weighted sum of named features squashed by ``tanh`` into a f
 - ``ends``: Δl added at every free end of a stroke (mm along its tangent) — e.g. a stroke about
   to be pressed deeper grows longer at its ends by itself;
 - ``lateral``: the log of a gain on ILC's lateral update of each stroke (an update that keeps
-  overshooting wants less, a stubborn offset more).
-
+  overshooting wants less, a stubborn offset more);
 - ``dl_gain``: the log of a gain on the base's Δl at each node slot (a base that elongates
   past what closes a junction draws ink outside the target, and loses F1). Its features
   include the depth step about to be executed (mm, negative is deeper), alone and at free

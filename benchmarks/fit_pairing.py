@@ -98,11 +98,10 @@ def fit(x: np.ndarray, y: np.ndarray, rng: np.random.Generator, hidden: int = 16
     return PairingModel(mean, scale, w1, b1, w2, float(b2[0]))
 
 
-def tune_items(half: int | None = None) -> list[SyntheticDrawing]:
-    items = [*split_corpus("tune"), *kai_corpus("tune"), *line_corpus("tune")]
-    if half is None:
-        return items
-    return [sd for k, sd in enumerate(items) if k % 2 == half]
+def tune_items() -> list[SyntheticDrawing]:
+    """The tune drawings, KanjiVG, Kai and lines pooled in that order (``--half`` counts them
+    so, as ``benchmarks/extraction_eval.py --half`` does)."""
+    return [*split_corpus("tune"), *kai_corpus("tune"), *line_corpus("tune")]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -125,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         x, y, grp, rule = collect(tune_items())
         if args.cache:
             np.savez(args.cache, x=x, y=y, g=grp, r=rule)
-    if args.half is not None:  # every other drawing, as tune_items(half) lists them
+    if args.half is not None:  # every other drawing of tune_items()
         keep = grp % 2 == args.half
         x, y, grp, rule = x[keep], y[keep], grp[keep] // 2, rule[keep]
     rng = np.random.default_rng(args.seed)

@@ -55,6 +55,11 @@ class EndGeometry:
     end tangent: how the arm curves into the junction (a 撇's sweep, a hook)."""
 
 
+def _log_len(e: EndGeometry) -> float:
+    """An arm's length (line widths), capped at 30 and log-scaled."""
+    return float(np.log1p(min(e.length, 30.0)))
+
+
 def _forward(v_xy: np.ndarray) -> bool:
     return pen_forward(np.asarray(v_xy, dtype=np.float64)[::-1])
 
@@ -75,7 +80,7 @@ def pair_features(ends: list[EndGeometry], ang: np.ndarray, i: int, j: int,
     best_j = int(np.argmin(ang[j]))
     rest = [k for k in range(n) if k not in (i, j)]
     rest_ang = min((float(ang[p, q]) for p in rest for q in rest if p < q), default=180.0)
-    la, lb = np.log1p(min(a.length, 30.0)), np.log1p(min(b.length, 30.0))
+    la, lb = _log_len(a), _log_len(b)
     wa, wb = max(a.width, 0.05), max(b.width, 0.05)
     # a pen path in along one arm and out along the other, by the order rules
     pen = (_forward(b.tangent) and _forward(-a.tangent)) or \
@@ -95,7 +100,7 @@ def pair_features(ends: list[EndGeometry], ang: np.ndarray, i: int, j: int,
         k3 = max(rest, key=lambda k: min(float(ang[i, k]), float(ang[j, k])))
         c = ends[k3]
         t3 = np.array([float(c.tangent @ d), float(c.tangent[1] * d[0] - c.tangent[0] * d[1])])
-        third = [t3[0], t3[1], np.log1p(min(c.length, 30.0)), float(c.free),
+        third = [t3[0], t3[1], _log_len(c), float(c.free),
                  min(float(ang[i, k3]), float(ang[j, k3])) / 180.0]
     else:
         third = [0.0, 0.0, 0.0, 0.0, 0.0]
@@ -106,8 +111,8 @@ def pair_features(ends: list[EndGeometry], ang: np.ndarray, i: int, j: int,
         float(a.free) + float(b.free), short_free, abs(float(np.log(wa / wb))), float(pen),
         rest_ang / 180.0, float(not rest), horiz, vert, falls_left, min(gap, 10.0) / 10.0,
         float(e_in.tangent[0]), float(e_in.tangent[1]), float(e_out.tangent[0]),
-        float(e_out.tangent[1]), np.log1p(min(e_in.length, 30.0)),
-        np.log1p(min(e_out.length, 30.0)), float(e_in.free), float(e_out.free),
+        float(e_out.tangent[1]), _log_len(e_in), _log_len(e_out), float(e_in.free),
+        float(e_out.free),
         e_in.width, e_out.width, *third, e_in.bend, e_out.bend,
     ], dtype=np.float64)
 
@@ -138,6 +143,8 @@ class PairingModel:
 
     @classmethod
     def from_json(cls, d: dict, source: str = "pairing model") -> PairingModel:
+        if not isinstance(d, dict):
+            raise ConfigError(f"{source}: expected a JSON object, got {type(d).__name__}")
         feats = d.get("features")
         if feats != list(FEATURES):
             raise ConfigError(f"{source}: features: expected {list(FEATURES)}, got {feats}")
@@ -148,6 +155,9 @@ class PairingModel:
                     d.get("meta"))
         except KeyError as e:
             raise ConfigError(f"{source}: missing key {e.args[0]!r}") from None
+        except (TypeError, ValueError) as e:
+            raise ConfigError(f"{source}: expected numbers (lists of them) for the weights: "
+                              f"{e}") from None
         k, h = len(FEATURES), m.w1.shape[-1] if m.w1.ndim == 2 else -1
         shapes = {"mean": (m.mean.shape, (k,)), "scale": (m.scale.shape, (k,)),
                   "w1": (m.w1.shape, (k, h)), "b1": (m.b1.shape, (h,)), "w2": (m.w2.shape, (h,))}
@@ -172,6 +182,8 @@ def load_model(path: str | None = None) -> PairingModel:
         raise ConfigError(f"{p}: no pairing model (fit one: benchmarks/fit_pairing.py)") from None
     except json.JSONDecodeError as e:
         raise ConfigError(f"{p}: not JSON: {e}") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{p}: cannot read the pairing model: {e}") from None
     return PairingModel.from_json(d, str(p))
 
 

@@ -72,6 +72,15 @@ def test_model_file_errors_name_the_file_and_field(tmp_path) -> None:
     bad.write_text("{not json")
     with pytest.raises(ConfigError, match="not JSON"):
         load_model(str(bad))
+    for name, text, msg in (("list", "[1, 2]", "expected a JSON object, got list"),
+                            ("words", json.dumps({**good, "b1": ["a"] * len(good["b1"])}),
+                             "expected numbers")):
+        p = tmp_path / f"{name}.json"
+        p.write_text(text)
+        with pytest.raises(ConfigError, match=msg):
+            load_model(str(p))
+    with pytest.raises(ConfigError, match="cannot read"):
+        load_model(str(tmp_path))  # a directory
     m = PairingModel.from_json(good)
     x = np.zeros((3, len(FEATURES)))
     assert np.allclose(m.prob(x), load_model().prob(x))

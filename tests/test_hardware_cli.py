@@ -79,14 +79,16 @@ def test_run_exits_non_zero_with_the_reason_when_the_episode_aborts(tmp_path: Pa
         assert emu.motion_lines() == []
 
 
-@pytest.mark.parametrize("policy", ["ilc", "agents/learned/models/residual_ilc.json"])
+@pytest.mark.parametrize("policy", ["ilc", "agents/learned/models/residual_ilc.json",
+                                    "agents/learned/models/corrector.json"])
 def test_ilc_on_the_faithful_task_runs_on_the_emulator_and_its_corrections_reach_the_gcode(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], policy: str) -> None:
     """``robodraw run tiger --backend hardware --policy ilc --env-id robodraw/DrawFaithful-v0
     --max-iterations 3`` with the example profile (port, camera and wire-log folder changed):
     the camera shows the tiger drawn 4 px off and thin, so ILC moves every stroke's path and
     presses deeper — and the 3rd execution's program carries both. The same for the shipped
-    learned residual on ILC."""
+    learned residual on ILC, and for the one file of both tasks (``corrector.json``), which
+    acts with its faithful section there."""
     import re
 
     import gymnasium as gym

@@ -220,9 +220,10 @@ def test_a_zoo_trained_model_evaluates_without_a_record_beside_it(tmp_path: Path
 
 @pytest.mark.parametrize("model", [SHIPPED, SHIPPED.parent / "residual_slot.json",
                                    SHIPPED.parent / "residual_slot_dl.json",
-                                   SHIPPED.parent / "residual_slot_fe.json"],
+                                   SHIPPED.parent / "residual_slot_fe.json",
+                                   SHIPPED.parent / "corrector.json"],
                          ids=["slot_ppo", "residual_on_slot_ppo", "dl_gain_residual_on_slot_ppo",
-                              "free_end_residual_on_slot_ppo"])
+                              "free_end_residual_on_slot_ppo", "one_file_for_both_tasks"])
 def test_the_shipped_model_drives_a_3_execution_tiger_episode_on_the_emulator(model: Path) -> None:
     from hardware.emulated_episode import run_episode
 

@@ -449,3 +449,48 @@ def test_the_gain_scan_sets_the_gains_it_names() -> None:
         assert at[0.0] == pytest.approx(gj) and at[1.0] == pytest.approx(gf)
     with pytest.raises(SystemExit, match="gain"):
         scan.gain_weights(0.2, 1.0)
+
+
+def test_one_file_acts_as_each_tasks_own_model() -> None:
+    """The shipped bundle (``corrector.json``) is each task's model: on the thesis's task it
+    acts exactly as the free-end residual on the slot model, on the faithful task exactly as
+    the residual on ILC, over a whole episode; and it holds those files' current content."""
+    models = Path(__file__).resolve().parents[1] / "agents" / "learned" / "models"
+    data = json.loads((models / "corrector.json").read_text())
+    for task, name in (("junctions", "residual_slot_fe.json"), ("strokes", "residual_ilc.json")):
+        assert data["tasks"][task] == json.loads((models / name).read_text()), task
+    for env, own in ((gym.make("robodraw/Draw-v0", canvas_px=192, j_max=24, obs_size=64,
+                               split="val").unwrapped, "residual_slot_fe.json"),
+                     (_faithful(split="val"), "residual_ilc.json")):
+        one = make_policy(str(models / "corrector.json"), env)
+        ref = make_policy(str(models / own), env)
+        obs, _ = env.reset(seed=7003)
+        one.reset()
+        ref.reset()
+        for _ in range(3):
+            a = one.predict(obs)
+            assert np.array_equal(a, ref.predict(obs))
+            obs, _, term, trunc, _ = env.step(a)
+            if term or trunc:
+                break
+        env.close()
+
+
+def test_a_bundle_names_its_tasks(tmp_path: Path) -> None:
+    from agents.learned.residual import bundle, task_of
+
+    env = gym.make("robodraw/DrawTrain-v0").unwrapped
+    assert task_of(env) == "junctions"
+    fe = json.loads((Path(__file__).resolve().parents[1] / "agents" / "learned" / "models"
+                     / "residual_ilc.json").read_text())
+    p = tmp_path / "only_strokes.json"
+    p.write_text(json.dumps(bundle({"strokes": fe}, {"strokes": "x.json"})))
+    with pytest.raises(InputError, match=r"tasks.*'junctions'"):
+        ResidualILCPolicy.load(p, env)
+    with pytest.raises(InputError, match="tasks: expected some of"):
+        bundle({"thesis": fe}, {"thesis": "x.json"})
+    with pytest.raises(InputError, match="y.json: not a residual model"):
+        bundle({"strokes": {"kind": "other"}}, {"strokes": "y.json"})
+    p.write_text(json.dumps({"kind": "residual_tasks", "tasks": {"junctions": {"kind": "x"}}}))
+    with pytest.raises(InputError, match=r"tasks.junctions: not a residual model"):
+        ResidualILCPolicy.load(p, env)

@@ -76,6 +76,33 @@ def free_mask(heads: tuple[str, ...], fixed_point: bool,
                      for h in heads for f in HEADS[h][0]], bool)
 KIND = "residual"
 KINDS = (KIND, "residual_ilc")  # "residual_ilc": the first files, always on ILC
+#: a file holding one residual model per task, keyed by :data:`TASKS`
+BUNDLE_KIND = "residual_tasks"
+#: the tasks an env poses (its ``action``): the thesis's junction-level corrections, or the
+#: faithful task's stroke-level ones
+TASKS = ("junctions", "strokes")
+
+
+def task_of(env: Any) -> str:
+    """The task an env poses: ``"strokes"`` where its observation has the per-stroke table
+    (the faithful task, ``action="strokes"``), else ``"junctions"`` (the thesis's)."""
+    spaces = getattr(env.observation_space, "spaces", {})
+    return "strokes" if "strokes" in spaces else "junctions"
+
+
+def bundle(models: dict[str, dict[str, Any]], sources: dict[str, str]) -> dict[str, Any]:
+    """One file for both tasks: each task's residual model (the content of its own file,
+    ``sources`` naming it), loaded by :meth:`ResidualILCPolicy.load` for the env's task."""
+    unknown = sorted(set(models) - set(TASKS))
+    if unknown or not models:
+        raise InputError(f"residual bundle: tasks: expected some of {list(TASKS)}, got "
+                         f"{sorted(models)}")
+    for task, m in models.items():
+        if not isinstance(m, dict) or m.get("kind") not in KINDS:
+            raise InputError(f"residual bundle: {sources.get(task, task)}: not a residual "
+                             f"model (kind {m.get('kind') if isinstance(m, dict) else m!r})")
+    return {"kind": BUNDLE_KIND, "sources": {t: sources[t] for t in models},
+            "tasks": {t: models[t] for t in TASKS if t in models}}
 
 
 def n_weights(heads: tuple[str, ...] | None = None) -> int:
@@ -173,21 +200,33 @@ class ResidualILCPolicy:
 
     @classmethod
     def load(cls, path: str | Path, env: Any) -> ResidualILCPolicy:
-        """A model file written by :func:`agents.learned.residual_train.train_residual`."""
+        """A model file written by :func:`agents.learned.residual_train.train_residual`, or a
+        bundle of one per task (``"kind": "residual_tasks"``, :func:`bundle`): the section
+        for the task ``env`` poses (:func:`task_of`)."""
         p = Path(path)
         try:
             data = json.loads(p.read_text())
         except (OSError, json.JSONDecodeError) as exc:
             raise InputError(f"{p}: cannot read a residual model ({exc})") from None
+        where = str(p)
+        if isinstance(data, dict) and data.get("kind") == BUNDLE_KIND:
+            tasks = data.get("tasks")
+            task = task_of(env)
+            if not isinstance(tasks, dict) or task not in tasks:
+                raise InputError(f"{p}: field 'tasks': expected a section for the env's task "
+                                 f"{task!r} (one of {list(TASKS)}), got "
+                                 f"{sorted(tasks) if isinstance(tasks, dict) else tasks!r}")
+            data, where = tasks[task], f"{p}: tasks.{task}"
         if not isinstance(data, dict) or data.get("kind") not in KINDS:
-            raise InputError(f"{p}: not a residual model (expected \"kind\": \"{KIND}\", "
+            raise InputError(f"{where}: not a residual model (expected \"kind\": \"{KIND}\", "
                              f"got {data.get('kind') if isinstance(data, dict) else type(data).__name__!r})")
-        read = read_heads(data, str(p))
+        read = read_heads(data, where)
         names = tuple(read)
         theta = [read[name] for name in names]
         base = data.get("base", "ilc")
         if not isinstance(base, str) or not base:
-            raise InputError(f"{p}: field 'base': expected \"ilc\" or a model path, got {base!r}")
+            raise InputError(f"{where}: field 'base': expected \"ilc\" or a model path, "
+                             f"got {base!r}")
         return cls.for_env(env, np.concatenate(theta), data, base, names, p.parent)
 
     # --- the Policy protocol -----------------------------------------------------------------

@@ -9,6 +9,7 @@ cross-validated by drawing (k folds), and written as JSON with its record.
 
     PYTHONPATH=$PWD python benchmarks/fit_pairing.py --out configs/pairing_model.json
     PYTHONPATH=$PWD python benchmarks/fit_pairing.py --half 0 --out /tmp/half0.json
+    PYTHONPATH=$PWD python benchmarks/fit_pairing.py --set corners=learned --out /tmp/pc.json
 """
 
 from __future__ import annotations
@@ -25,10 +26,13 @@ from scipy.spatial import cKDTree
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from planners.extract import pairing_samples  # noqa: E402
+import yaml  # noqa: E402
+
+from planners.extract import ExtractConfig, pairing_samples  # noqa: E402
 from planners.extract_corpus import kai_corpus, line_corpus, split_corpus  # noqa: E402
 from planners.ground_truth import SyntheticDrawing, densify  # noqa: E402
 from planners.pairing import PairingModel  # noqa: E402
+from robodraw_core.configio import from_dict  # noqa: E402
 
 
 def end_labels(sd: SyntheticDrawing, ends: list[np.ndarray], width: float) -> list[int | None]:
@@ -51,11 +55,13 @@ def end_labels(sd: SyntheticDrawing, ends: list[np.ndarray], width: float) -> li
     return out
 
 
-def collect(items: list[SyntheticDrawing]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Features, labels, drawing index and the rule pairing's choice of every labelled pair."""
+def collect(items: list[SyntheticDrawing], config: ExtractConfig | None = None,
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Features, labels, drawing index and the rule pairing's choice of every labelled pair
+    (the junctions of extraction with ``config``: e.g. after the learned corners)."""
     xs, ys, gs, rs = [], [], [], []
     for k, sd in enumerate(items):
-        for smp in pairing_samples(sd.drawing()):
+        for smp in pairing_samples(sd.drawing(), config):
             labs = end_labels(sd, smp.ends_xy, smp.width)
             rule = set(smp.rule)
             for (i, j), f in zip(smp.pairs, smp.features):
@@ -115,13 +121,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--folds", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cache", default="", help="npz of collected samples (reused if present)")
+    ap.add_argument("--set", action="append", default=[],
+                    help="KEY=VALUE extract override for the junctions it is fitted on (e.g. "
+                         "corners=learned); repeat")
     args = ap.parse_args(argv)
+    over = {k: yaml.safe_load(v) for k, _, v in (kv.partition("=") for kv in args.set)}
+    config = from_dict(ExtractConfig, over, "extract")
     t0 = time.time()
     if args.cache and Path(args.cache).exists():
         d = np.load(args.cache)
         x, y, grp, rule = d["x"], d["y"], d["g"], d["r"]
     else:
-        x, y, grp, rule = collect(tune_items())
+        x, y, grp, rule = collect(tune_items(), config)
         if args.cache:
             np.savez(args.cache, x=x, y=y, g=grp, r=rule)
     if args.half is not None:  # every other drawing of tune_items()

@@ -21,7 +21,14 @@ from scipy import ndimage
 from skimage.morphology import skeletonize
 
 from planners.bezier import end_tangent
-from planners.extract_corners import is_overhang, pen_drawn, pen_forward, split_two_stroke_corners
+from planners.extract_corners import (
+    CORNER_FEATURES,
+    CornerSample,
+    is_overhang,
+    pen_drawn,
+    pen_forward,
+    split_two_stroke_corners,
+)
 from planners.pairing import (
     FEATURES,
     EndGeometry,
@@ -34,6 +41,9 @@ from planners.reconnect import cross_angle_matrix, mutual_best_pairs
 from planners.skeleton_graph import Edge, SkeletonGraph, build_graph
 from planners.types import Drawing, DrawingPlan, Junction, Stroke
 from robodraw_core.errors import InputError
+
+CORNER_MODEL_FILE = "corner_model.json"
+"""The shipped learned corners (``configs/``)."""
 
 
 @dataclass(frozen=True)
@@ -217,6 +227,23 @@ class ExtractConfig:
     """The learned pairing joins no two ends deflecting by this much or more: on the tune
     split 10 of 3872 true continuations turn further, and past the angles it was fitted on
     a network's guess is no evidence (it joined an arrow head's two barbs)."""
+    corners: Literal["rules", "learned"] = "rules"
+    """How a sharp bend of a chain is read, one written stroke turning or two meeting:
+    ``rules`` (the order rules' pen paths, the ink run past the corner, the box rule:
+    ``planners.extract_corners``, the default) or ``learned`` (a small network over the
+    bend's geometry and those rules' verdicts, ``corner_model``, fitted on the tune split's
+    characters by ``benchmarks/fit_corners.py``; ``robodraw plan --corners learned``)."""
+    corner_model: str = ""
+    """The learned corners' model file ('' = the shipped ``configs/corner_model.json``)."""
+    corner_learned_deg: float = field(default=40.0, metadata={"range": (0.0, 180.0)})
+    """The learned corners read every bend of at least this much (and of corner_split_deg,
+    the rules' own): a 横 run on into the next stroke's start at 45° is as much two strokes
+    as an L."""
+    corner_learned_margin: float = field(default=0.3, metadata={"range": (0.0, 0.5)})
+    """The learned corners overrule the rules only where the network is this sure (its
+    probability this far from its threshold; 0 = always): on the tune split, by 5-fold
+    cross-validation, 0.3 keeps 30 of the 44 right overrulings and drops 19 of the 33 wrong
+    ones."""
     reconnect: bool = True
     """False: skip §3.3–3.5 (strokes = skeleton-graph edges between nodes: the naive
     baseline)."""
@@ -524,7 +551,8 @@ def _ink_and_distance(drawing: Drawing, cfg: ExtractConfig) -> tuple[np.ndarray,
 
 
 def _pruned_graph(skel: np.ndarray, dt: np.ndarray, cfg: ExtractConfig,
-                  width: float, ink: np.ndarray) -> SkeletonGraph:
+                  width: float, ink: np.ndarray,
+                  corner_log: list[CornerSample] | None = None) -> SkeletonGraph:
     """The skeleton graph without spurs and corner stubs, degree-2 nodes merged away, and
     chains cut where two written strokes meet at an L (``planners.extract_corners``)."""
     g = build_graph(skel)
@@ -535,7 +563,9 @@ def _pruned_graph(skel: np.ndarray, dt: np.ndarray, cfg: ExtractConfig,
     # points closer than a line width) now hangs off the junction it belongs to
     _dissolve_degree_two(g, _prune_corner_stubs(g, dt, cfg, brush))
     if cfg.reconnect:
-        split_two_stroke_corners(g, ink, dt, width, cfg)
+        model = load_model(cfg.corner_model or None, CORNER_MODEL_FILE, CORNER_FEATURES,
+                           "benchmarks/fit_corners.py") if cfg.corners == "learned" else None
+        split_two_stroke_corners(g, ink, dt, width, cfg, model, corner_log)
     return g
 
 
@@ -1037,6 +1067,17 @@ def _strokes_and_nodes(walks: list[_Walk], chains: _Chains,
         strokes.append(st)
     _add_free_ends(strokes, junctions, dt)
     return strokes, junctions, through_map
+
+
+def corner_samples(drawing: Drawing, config: ExtractConfig | None = None) -> list[CornerSample]:
+    """Every sharp bend the corner decision reads, with its features, to fit the learned
+    corners (``planners.extract_corners.CORNER_FEATURES``)."""
+    cfg = config or ExtractConfig()
+    ink, dt = _ink_and_distance(drawing, cfg)
+    skel = skeletonize(ink)
+    log: list[CornerSample] = []
+    _pruned_graph(skel, dt, cfg, _line_width(dt, skel), ink, log)
+    return log
 
 
 def _cut_graph(drawing: Drawing, cfg: ExtractConfig) -> tuple[

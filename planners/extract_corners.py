@@ -25,7 +25,8 @@ Two decisions the skeleton graph cannot make from its topology alone:
 
 from __future__ import annotations
 
-from typing import Protocol
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -59,6 +60,36 @@ class ExtractConfig(Protocol):
     corner_split_down_in_deg: float
     corner_split_level_deg: float
     corner_split_closed: bool
+    corner_learned_deg: float
+    corner_learned_margin: float
+
+
+CORNER_FEATURES = (
+    "turn", "turn_small", "turn_large", "fold", "pen_path", "pen_path_box", "down_right",
+    "hook_against", "hook_first", "hook_second", "first_x", "first_y", "second_x", "second_y",
+    "run_first", "run_second", "run_bisector", "run_bulge", "pen_drawn", "spread",
+    "len_first", "len_second", "free_first", "free_second", "branch_first", "branch_second",
+    "closed_first", "closed_second", "corner_fat", "width_ratio", "crossed", "run_on", "box",
+    "rule_two",
+)
+"""What the learned corners read of a sharp bend (:func:`corner_features`), in order."""
+
+
+@dataclass(frozen=True)
+class CornerSample:
+    """One sharp bend of a chain that the corner decision saw: the chain's pixels (row, col)
+    as the decision read them, the bend's index, its features and the rules' decision."""
+
+    pixels: np.ndarray
+    index: int
+    win: float
+    features: np.ndarray
+    rule_two: bool
+    corner: np.ndarray
+    """Where the arms' lines meet (row, col): the junction, if the bend is one."""
+    rule_junction: bool
+    """Where two strokes meet there: the rules make the corner a junction (one stroke runs on
+    past the other), not an L."""
 
 
 def _arc(pix: np.ndarray) -> np.ndarray:
@@ -291,6 +322,21 @@ def ink_run(ink: np.ndarray, p: np.ndarray, d: np.ndarray, limit: float) -> floa
     return limit
 
 
+def width_spread(g: SkeletonGraph, dt: np.ndarray) -> float:
+    """The 10–90 % spread of the skeleton's distance to the edge over its median (inf where
+    too little skeleton is left to say)."""
+    px = [e.pixels for e in g.alive_edges()]
+    if not px:
+        return float("inf")
+    allp = np.vstack(px)
+    v = dt[allp[:, 0], allp[:, 1]]
+    v = v[v > 1.0]
+    if v.size < 10:
+        return float("inf")
+    lo, mid, hi = np.quantile(v, [0.1, 0.5, 0.9])
+    return float((hi - lo) / mid)
+
+
 def pen_drawn(g: SkeletonGraph, dt: np.ndarray, spread: float) -> bool:
     """Whether the drawing's lines are all of one width, as a round pen draws them: the
     10–90 % spread of the skeleton's distance to the edge is below ``spread`` × its median. A
@@ -298,16 +344,7 @@ def pen_drawn(g: SkeletonGraph, dt: np.ndarray, spread: float) -> bool:
     presses ink into its corners and widens and thins along a stroke."""
     if spread <= 0:
         return False
-    px = [e.pixels for e in g.alive_edges()]
-    if not px:
-        return False
-    allp = np.vstack(px)
-    v = dt[allp[:, 0], allp[:, 1]]
-    v = v[v > 1.0]
-    if v.size < 10:
-        return False
-    lo, mid, hi = np.quantile(v, [0.1, 0.5, 0.9])
-    return bool(hi - lo < spread * mid)
+    return bool(width_spread(g, dt) < spread)
 
 
 def _run_width(dt: np.ndarray, p: np.ndarray, d: np.ndarray, lo: float, hi: float) -> float:
@@ -320,13 +357,17 @@ def _run_width(dt: np.ndarray, p: np.ndarray, d: np.ndarray, lo: float, hi: floa
 
 
 def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt: np.ndarray,
-                 w: float, cfg: ExtractConfig, pen: bool = False,
+                 w: float, cfg: ExtractConfig, pen: bool = False, model: Any = None,
+                 log: list[CornerSample] | None = None, spread: float = 0.0,
                  ) -> list[tuple[int, str, np.ndarray]]:
     """Where along a chain two written strokes meet: (index, kind, tip) with kind ``"cut"``
     (an L: both pieces end there) or ``"overhang"`` (one stroke runs past the corner: a
     junction, with the overhang's tip (row, col)). ``ends``: the kinds of the chain's end
     nodes (``"end"`` a free end, ``"branch"``, or anything else: a closed loop's seam).
-    ``pen``: the drawing's lines are of one width (``pen_drawn``)."""
+    ``pen``: the drawing's lines are of one width (``pen_drawn``; ``spread`` its measure).
+    ``model``: the learned corners' scorer (``planners.pairing.PairingModel`` over
+    :data:`CORNER_FEATURES`), which decides one stroke or two in the rules' place; ``log``
+    collects every bend decided (:class:`CornerSample`)."""
     pix = pixels.astype(np.float64)
     if len(pix) < 5:
         return []
@@ -344,8 +385,14 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
     branch_u, branch_v = (k == "branch" for k in ends)
     near = 1.5 * w  # a bend this close to a branch lies in a junction's ink
     hook = cfg.corner_hook_factor * w
+    learned = model is not None or log is not None
+    # the learned corners also read the gentler bends the rules never cut
+    cand = turn >= min(cfg.corner_split_deg, cfg.corner_learned_deg) if learned else ok
+    if learned:
+        t_small = _turn_profile(pix, s, 0.5 * win)[0]
+        t_large = _turn_profile(pix, s, 2.0 * win)[0]
     last = -np.inf
-    for i in np.nonzero(ok)[0]:
+    for i in np.nonzero(cand)[0]:
         lo, hi = max(0, int(np.searchsorted(s, s[i] - win))), int(np.searchsorted(s, s[i] + win))
         if turn[i] < turn[lo:hi + 1].max() or s[i] - last < 2 * win:
             continue  # not the sharpest point of this bend, or the same bend
@@ -355,23 +402,26 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
         if (free_u and to_u < hook) or (free_v and to_v < hook):
             continue  # a hook, or a tick at the stroke's end
         fold = turn[i] >= cfg.hook_deflection_deg
-        if _hook(free_u, to_u, to_v, back[i], fold, cfg) or \
-                _hook(free_v, to_v, to_u, fwd[i], fold, cfg):
+        hooks = (_hook(free_u, to_u, to_v, back[i], fold, cfg),
+                 _hook(free_v, to_v, to_u, fwd[i], fold, cfg))
+        if any(hooks) and model is None:
             continue  # a short last arm folded back or flicked: a hook (亅, 乚, 门's 钩)
         # the arms' directions from lines fitted beyond the bend (a rounded corner's chords
         # point across it)
         c, ta, tb = _corner_geometry(pix, s, int(i), win, cfg.corner_fit_reach)
-        if not one_pen_path(ta, tb, cfg, False) and _hook_against_rules(ta, tb, cfg):
+        against = not one_pen_path(ta, tb, cfg, False) and _hook_against_rules(ta, tb, cfg)
+        if against and model is None:
             continue  # a 竖钩's hook: the one end written against the order rules
+        near_px = np.abs(s - s[i])
+        sel = (near_px >= 0.5 * win) & (near_px <= 2 * win)
+        r = e_dt[sel] if sel.any() else np.array([0.5 * w + 0.5])
+        half_m = max(0.5, float(np.median(r)) - 0.5)
+        runs_all = [ink_run(ink, c, -t, 4 * w) - half_m for t in (ta, tb)]
         runs: list[float] = []
         half = 0.5 * w
         if turn[i] < cfg.hook_deflection_deg:
             # how far each arm's ink runs on past the corner, beyond the other arm's half width
-            near_px = np.abs(s - s[i])
-            sel = (near_px >= 0.5 * win) & (near_px <= 2 * win)
-            r = e_dt[sel] if e_dt is not None and sel.any() else np.array([0.5 * w + 0.5])
-            half = max(0.5, float(np.median(r)) - 0.5)
-            runs = [ink_run(ink, c, -t, 4 * w) - half for t in (ta, tb)]
+            half, runs = half_m, runs_all
         crossed = cfg.corner_cross_factor > 0 and len(runs) == 2 and \
             min(runs) >= cfg.corner_cross_factor * 2 * half
         # one stroke's end run on past the start of the next, a line no wider than its arms
@@ -388,18 +438,97 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
             # end is a 竖折's (凵, 山, 匚 whose foot is free)
             box = _arm_closed(ok, s, i, win, -1, ends[0]) and _arm_closed(ok, s, i, win, 1,
                                                                             ends[1])
-        if (not box or one_pen_path(ta, tb, cfg)) and not two:
+        rule_two = bool(ok[i]) and not (any(hooks) or against) and \
+            not ((not box or one_pen_path(ta, tb, cfg)) and not two)
+        decide = rule_two
+        k_run = int(np.argmax(runs)) if runs else 0
+        over = cfg.overhang_min_factor > 0 and bool(runs) and (
+            runs[k_run] >= cfg.overhang_min_factor * 2 * half or crossed)
+        if learned:
+            feats = corner_features(
+                turn=float(turn[i]), turn_small=float(t_small[i]), turn_large=float(t_large[i]),
+                fold=fold, ta=ta, tb=tb, hooks=hooks, against=against, runs=runs_all,
+                half=half_m, c=c, dt=dt, pen=pen, spread=spread, lengths=(to_u, to_v),
+                ends=ends, closed=(_arm_closed(ok, s, i, win, -1, ends[0]),
+                                   _arm_closed(ok, s, i, win, 1, ends[1])),
+                corner_dt=float(e_dt[i]), w=w, ink=ink, crossed=crossed, two=two, box=box,
+                rule_two=rule_two, cfg=cfg)
+            if log is not None:
+                log.append(CornerSample(pix.copy(), int(i), win, feats, bool(rule_two),
+                                        np.asarray(c, float).copy(), over))
+            if model is not None and not (any(hooks) or against or _shoulder(
+                    ta, tb, runs_all, half_m, c, dt, cfg)):
+                # the order rules' vetoes stand (a hook, a 竖钩, a brush's shoulder at a
+                # turn); elsewhere the network overrules the rules where it is sure
+                p = float(model.prob(feats)[0])
+                if abs(p - model.threshold) > cfg.corner_learned_margin:
+                    decide = p > model.threshold
+        if not decide:
             continue  # a turn inside one stroke (ink past it is the brush's shoulder)
-        if cfg.overhang_min_factor > 0 and runs:
-            k = int(np.argmax(runs))
-            if runs[k] >= cfg.overhang_min_factor * 2 * half or crossed:
-                tip = c - (ta, tb)[k] * max(1.0, runs[k])
-                cuts.append((int(i), "overhang", tip))
-                last = s[i]
-                continue
+        if over:
+            tip = c - (ta, tb)[k_run] * max(1.0, runs[k_run])
+            cuts.append((int(i), "overhang", tip))
+            last = s[i]
+            continue
         cuts.append((int(i), "cut", pix[i]))
         last = s[i]
     return cuts
+
+
+def _shoulder(ta: np.ndarray, tb: np.ndarray, runs: list[float], half: float, c: np.ndarray,
+              dt: np.ndarray, cfg: ExtractConfig) -> bool:
+    """Whether a bend one pen path could turn has a brush's pressed shoulder: the ink run on
+    past it along an arm is wider than ``corner_run_bulge`` × the line (a line run on past a
+    corner is as wide as the line)."""
+    if not one_pen_path(ta, tb, cfg):
+        return False
+    k = int(np.argmax(runs))
+    if runs[k] <= 0:
+        return False
+    return _run_width(dt, c, -(ta, tb)[k], half, half + runs[k]) > cfg.corner_run_bulge * (half + 0.5)
+
+
+def corner_features(*, turn: float, turn_small: float, turn_large: float, fold: bool,
+                    ta: np.ndarray, tb: np.ndarray, hooks: tuple[bool, bool], against: bool,
+                    runs: list[float], half: float, c: np.ndarray, dt: np.ndarray, pen: bool,
+                    spread: float, lengths: tuple[float, float], ends: tuple[str, str],
+                    closed: tuple[bool, bool], corner_dt: float, w: float, ink: np.ndarray,
+                    crossed: bool, two: bool, box: bool, rule_two: bool, cfg: ExtractConfig,
+                    ) -> np.ndarray:
+    """:data:`CORNER_FEATURES` of a bend whose arms leave the corner ``c`` along ``ta`` and
+    ``tb`` (row, col): the turn at three scales, the order rules' verdicts, how far the ink
+    runs on past the corner along each arm and across its outside (line widths), the arms'
+    lengths and ends, the ink's width at the corner and along the line, and the rules' own
+    reading. The arms come in pen order: the one a pen path of the order rules arrives
+    along first, else the upper (then the left) one."""
+    a_to_b = pen_forward(-ta) and pen_forward(tb)
+    b_to_a = pen_forward(-tb) and pen_forward(ta)
+    if a_to_b != b_to_a:
+        first = 0 if a_to_b else 1
+    else:
+        first = 0 if (ta[0], ta[1]) <= (tb[0], tb[1]) else 1
+    order = (first, 1 - first)
+    arms = (ta, tb)
+    lw = max(1.0, 2.0 * half)
+    bis = ta + tb
+    nb = float(np.linalg.norm(bis))
+    run_bis = (ink_run(ink, c, -bis / nb, 4 * w) - half) / lw if nb > 0.1 else 0.0
+    k = int(np.argmax(runs))
+    bulge = _run_width(dt, c, -arms[k], half, half + max(runs[k], 0.5)) / (half + 0.5)
+    down_right = _down_then_right(-ta, tb) or _down_then_right(-tb, ta)
+    return np.array([
+        turn / 180.0, turn_small / 180.0, turn_large / 180.0, float(fold),
+        float(one_pen_path(ta, tb, cfg, False)), float(one_pen_path(ta, tb, cfg)),
+        float(down_right), float(against), float(hooks[order[0]]), float(hooks[order[1]]),
+        float(arms[order[0]][1]), float(arms[order[0]][0]), float(arms[order[1]][1]),
+        float(arms[order[1]][0]), runs[order[0]] / lw, runs[order[1]] / lw, run_bis, bulge,
+        float(pen), spread, float(np.log1p(lengths[order[0]] / lw)),
+        float(np.log1p(lengths[order[1]] / lw)), float(ends[order[0]] == "end"),
+        float(ends[order[1]] == "end"), float(ends[order[0]] == "branch"),
+        float(ends[order[1]] == "branch"), float(closed[order[0]]), float(closed[order[1]]),
+        corner_dt / (half + 0.5), lw / max(w, 1.0), float(crossed), float(two), float(box),
+        float(rule_two),
+    ], dtype=np.float64)
 
 
 def _arm_closed(ok: np.ndarray, s: np.ndarray, i: int, win: float, step: int,
@@ -424,16 +553,20 @@ def _node(g: SkeletonGraph, kind: str, pixel: np.ndarray) -> int:
 
 
 def split_two_stroke_corners(g: SkeletonGraph, ink: np.ndarray, dt: np.ndarray, width: float,
-                             cfg: ExtractConfig) -> int:
+                             cfg: ExtractConfig, model: Any = None,
+                             log: list[CornerSample] | None = None) -> int:
     """Cut every chain at the corners where two written strokes meet; returns the count.
 
     At an L both pieces get a free end at the corner pixel (node kind ``end``); where one
     stroke's ink runs on past the corner, the corner becomes a branch node with a third arm
-    out to the overhang's tip, so that it is a junction like any crossing.
+    out to the overhang's tip, so that it is a junction like any crossing. ``model`` and
+    ``log``: as :func:`_corner_cuts`'s (the learned corners).
     """
     if cfg.corner_split_deg >= 180.0:
         return 0
-    pen = pen_drawn(g, dt, cfg.corner_run_spread)
+    spread = width_spread(g, dt)
+    pen = cfg.corner_run_spread > 0 and spread < cfg.corner_run_spread
+    spread = min(spread, 10.0)
     count = 0
     for e in list(g.alive_edges()):
         free_loop = e.u == e.v and sum(1 for x in g.nodes[e.u].edges
@@ -455,7 +588,7 @@ def split_two_stroke_corners(g: SkeletonGraph, ink: np.ndarray, dt: np.ndarray, 
                 k0 = 0
             core = np.roll(core, -k0, axis=0)
             cuts = _corner_cuts(np.vstack([core, core[:1]]), ("seam", "seam"), ink, dt, width,
-                                cfg, pen)
+                                cfg, pen, model, log, spread)
             if not cuts:
                 continue
             i0 = cuts[0][0]
@@ -465,7 +598,7 @@ def split_two_stroke_corners(g: SkeletonGraph, ink: np.ndarray, dt: np.ndarray, 
             cuts = [((i - i0) % len(core), kind, tip) for i, kind, tip in cuts[1:]]
         else:
             cuts = _corner_cuts(pixels, (g.nodes[e.u].kind, g.nodes[e.v].kind), ink, dt, width,
-                                cfg, pen)
+                                cfg, pen, model, log, spread)
             if not cuts:
                 continue
         e.alive = False

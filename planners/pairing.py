@@ -119,7 +119,8 @@ def pair_features(ends: list[EndGeometry], ang: np.ndarray, i: int, j: int,
 
 @dataclass(frozen=True)
 class PairingModel:
-    """A one-hidden-layer network over standardised :data:`FEATURES`."""
+    """A one-hidden-layer network over standardised features: :data:`FEATURES` (the pairing),
+    or ``names`` (the learned corners' ``planners.extract_corners.CORNER_FEATURES``)."""
 
     mean: np.ndarray
     scale: np.ndarray
@@ -129,6 +130,7 @@ class PairingModel:
     b2: float
     threshold: float = 0.5
     meta: dict | None = None
+    names: tuple[str, ...] = FEATURES
 
     def prob(self, x: np.ndarray) -> np.ndarray:
         z = (np.atleast_2d(x) - self.mean) / self.scale
@@ -136,29 +138,30 @@ class PairingModel:
         return 1.0 / (1.0 + np.exp(-(h @ self.w2 + self.b2)))
 
     def to_json(self) -> dict:
-        return {"features": list(FEATURES), "mean": self.mean.tolist(),
+        return {"features": list(self.names), "mean": self.mean.tolist(),
                 "scale": self.scale.tolist(), "w1": self.w1.tolist(), "b1": self.b1.tolist(),
                 "w2": self.w2.tolist(), "b2": float(self.b2), "threshold": self.threshold,
                 "meta": self.meta or {}}
 
     @classmethod
-    def from_json(cls, d: dict, source: str = "pairing model") -> PairingModel:
+    def from_json(cls, d: dict, source: str = "pairing model",
+                  names: tuple[str, ...] = FEATURES) -> PairingModel:
         if not isinstance(d, dict):
             raise ConfigError(f"{source}: expected a JSON object, got {type(d).__name__}")
         feats = d.get("features")
-        if feats != list(FEATURES):
-            raise ConfigError(f"{source}: features: expected {list(FEATURES)}, got {feats}")
+        if feats != list(names):
+            raise ConfigError(f"{source}: features: expected {list(names)}, got {feats}")
         try:
             m = cls(np.asarray(d["mean"], float), np.asarray(d["scale"], float),
                     np.asarray(d["w1"], float), np.asarray(d["b1"], float),
                     np.asarray(d["w2"], float), float(d["b2"]), float(d.get("threshold", 0.5)),
-                    d.get("meta"))
+                    d.get("meta"), tuple(names))
         except KeyError as e:
             raise ConfigError(f"{source}: missing key {e.args[0]!r}") from None
         except (TypeError, ValueError) as e:
             raise ConfigError(f"{source}: expected numbers (lists of them) for the weights: "
                               f"{e}") from None
-        k, h = len(FEATURES), m.w1.shape[-1] if m.w1.ndim == 2 else -1
+        k, h = len(names), m.w1.shape[-1] if m.w1.ndim == 2 else -1
         shapes = {"mean": (m.mean.shape, (k,)), "scale": (m.scale.shape, (k,)),
                   "w1": (m.w1.shape, (k, h)), "b1": (m.b1.shape, (h,)), "w2": (m.w2.shape, (h,))}
         for name, (got, want) in shapes.items():
@@ -172,19 +175,22 @@ class PairingModel:
 MODEL_FILE = "pairing_model.json"
 
 
-@lru_cache(maxsize=4)
-def load_model(path: str | None = None) -> PairingModel:
-    """The shipped pairing model (``configs/pairing_model.json``) or the one at ``path``."""
-    p = Path(path) if path else CONFIG_DIR / MODEL_FILE
+@lru_cache(maxsize=8)
+def load_model(path: str | None = None, default: str = MODEL_FILE,
+               names: tuple[str, ...] = FEATURES, fit: str = "benchmarks/fit_pairing.py"
+               ) -> PairingModel:
+    """The shipped model ``configs/<default>`` (the pairing's, or with ``names`` and ``fit``
+    the learned corners') or the one at ``path``."""
+    p = Path(path) if path else CONFIG_DIR / default
     try:
         d = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise ConfigError(f"{p}: no pairing model (fit one: benchmarks/fit_pairing.py)") from None
+        raise ConfigError(f"{p}: no model file (fit one: {fit})") from None
     except json.JSONDecodeError as e:
         raise ConfigError(f"{p}: not JSON: {e}") from None
     except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{p}: cannot read the pairing model: {e}") from None
-    return PairingModel.from_json(d, str(p))
+        raise ConfigError(f"{p}: cannot read the model: {e}") from None
+    return PairingModel.from_json(d, str(p), names)
 
 
 def greedy_pairs(prob: np.ndarray, pairs: list[tuple[int, int]],

@@ -127,6 +127,18 @@ def test_pairing_option_selects_the_learned_pairing(tmp_path: Path, capsys) -> N
     assert len(json.loads(capsys.readouterr().out)["strokes"]) == 12
 
 
+def test_corners_option_selects_the_learned_corners(tmp_path: Path, capsys) -> None:
+    from planners.ground_truth import kanji_drawing
+
+    sd = kanji_drawing("去", 580, 8.0)  # 5 strokes; the corner rules cut one of them in two
+    p = tmp_path / "qu.png"
+    Image.fromarray(sd.gray).save(p)
+    main(["plan", str(p), "--json"])
+    assert len(json.loads(capsys.readouterr().out)["strokes"]) == 6
+    main(["plan", str(p), "--json", "--corners", "learned"])
+    assert len(json.loads(capsys.readouterr().out)["strokes"]) == 5
+
+
 def test_demo_runs_the_loop_on_the_bundled_drawing(tmp_path: Path, capsys) -> None:
     assert main(["demo", "--out", str(tmp_path / "demo"), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)

@@ -26,6 +26,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--pairing", choices=("rules", "learned"), default=None,
                    help="override extract.pairing: the thesis's angle rule, or the pairing "
                         "learned on characters (planners.pairing; better on calligraphy)")
+    p.add_argument("--corners", choices=("rules", "learned"), default=None,
+                   help="override extract.corners: the corner rules, or the corners learned on "
+                        "characters (one written stroke turning or two meeting at a bend)")
     p.add_argument("--px-per-mm", type=float, help="override image.px_per_mm")
     p.add_argument("--seed", type=int, default=0, help="seed of the order solvers")
     p.add_argument("--json", action="store_true", help="one JSON object per input per line")
@@ -66,6 +69,9 @@ def run(args: argparse.Namespace) -> int:
     if args.pairing is not None:
         cfg = dataclasses.replace(cfg, extract=dataclasses.replace(cfg.extract,
                                                                    pairing=args.pairing))
+    if args.corners is not None:
+        cfg = dataclasses.replace(cfg, extract=dataclasses.replace(cfg.extract,
+                                                                   corners=args.corners))
     if args.px_per_mm is not None:
         if not args.px_per_mm > 0:
             raise ConfigError(f"--px-per-mm: expected a positive number, got {args.px_per_mm}")

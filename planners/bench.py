@@ -169,6 +169,12 @@ def _extract_items(quick: bool) -> dict[str, list]:
     return {"lines": lines, "kai": kai[:8] if quick else kai, "kanjivg": kv}
 
 
+def _learned_all():  # noqa: ANN202 - an ExtractConfig, imported late like the rest here
+    from planners.extract import ExtractConfig
+
+    return ExtractConfig(corners="learned", pairing="learned")
+
+
 def _extract_figures(quick: bool) -> dict:
     """Extraction quality on the *report* split (settings were chosen on *tune*,
     planners.extract_corpus)."""
@@ -179,15 +185,19 @@ def _extract_figures(quick: bool) -> dict:
     items = [sd for part in parts.values() for sd in part]
     default = evaluate(items, ExtractConfig())
     learned = evaluate(items, ExtractConfig(pairing="learned"))
+    both = evaluate(items, _learned_all())
     t10 = evaluate(items, ExtractConfig(theta_thre_deg=10.0, pairing="rules"))
     naive = evaluate(items, naive=True)
     out = {
         "extract_recovered_whole": round(default.recovered, 4),
         "extract_recovered_whole_learned": round(learned.recovered, 4),
+        "extract_recovered_whole_learned_all": round(both.recovered, 4),
         "extract_recovered_whole_theta10": round(t10.recovered, 4),
         "naive_recovered_whole": round(naive.recovered, 4),
         "extract_junction_recall": round(default.junction_recall, 4),
         "extract_junction_precision": round(default.junction_precision, 4),
+        "extract_junction_recall_learned_all": round(both.junction_recall, 4),
+        "extract_junction_precision_learned_all": round(both.junction_precision, 4),
         "extract_split": "report",
         "extract_drawings": len(items),
         "extract_corpus": {"hanzi_lines": len(parts["lines"]), "kai_glyphs": len(parts["kai"]),
@@ -207,6 +217,8 @@ def _extract_figures(quick: bool) -> dict:
                 round(sc.junction_precision, 4)]
             out[f"extract_{name}_whole_learned"] = round(
                 evaluate(part, ExtractConfig(pairing="learned")).recovered, 4)
+            out[f"extract_{name}_whole_learned_all"] = round(
+                evaluate(part, _learned_all()).recovered, 4)
     return out
 
 
@@ -287,6 +299,9 @@ FIGURES = Described(
                                                         "whole, junction recall, precision")),
         ("extract_*_whole_learned", FigureSpec("fraction", "drawings", _source_drawings, "",
                                                _REPORT, "whole, the learned pairing")),
+        ("extract_*_whole_learned_all", FigureSpec("fraction", "drawings", _source_drawings, "",
+                                                   _REPORT,
+                                                   "whole, the learned corners and pairing")),
         ("order_vs_optimum", FigureSpec("worst", "instances", "order_instances", "x", _REPORT,
                                         "pen-up travel over the LKH optimum")),
         ("order_vs_optimum_mean", FigureSpec("mean", "instances", "order_instances", "x", _REPORT,

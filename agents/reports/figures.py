@@ -123,20 +123,29 @@ BENCH_ROWS: tuple[Row, ...] = (
     ("… extraction and the `best` order together (`robodraw plan`), same drawings",
      "planners.timing", ("plan_ms_580", "plan_ms_580_worst"), "time", ""),
     ("true strokes recovered whole (by one stroke that runs into no other), report split: "
-     "the pairing learned on characters (`--pairing learned`) / default (the angle rule, "
+     "the corners and the pairing learned on characters (`--corners learned --pairing "
+     "learned`) / the learned pairing alone / default (the corner rules, the angle rule, "
      "θ = 45°) / thesis θ = 10° / naive skeleton graph",
-     "planners.quality", ("extract_recovered_whole_learned", "extract_recovered_whole",
+     "planners.quality", ("extract_recovered_whole_learned_all",
+                          "extract_recovered_whole_learned", "extract_recovered_whole",
                           "extract_recovered_whole_theta10", "naive_recovered_whole"), "value",
      "≥ 0.92"),
-    ("junction recall / precision, report split", "planners.quality",
-     ("extract_junction_recall", "extract_junction_precision"), "value", "≥ 0.95 / ≥ 0.95"),
+    ("junction recall / precision, report split: default / learned corners and pairing",
+     "planners.quality", ("extract_junction_recall", "extract_junction_precision",
+                          "extract_junction_recall_learned_all",
+                          "extract_junction_precision_learned_all"), "value",
+     "≥ 0.95 / ≥ 0.95"),
     ("… per source: line drawings along hanzi-writer medians, brush widths 1–3 mm (whole, "
-     "recall, precision; whole with the learned pairing)", "planners.quality",
-     ("extract_lines_whole_recall_precision", "extract_lines_whole_learned"), "value", ""),
+     "recall, precision; whole with the learned pairing; with the learned corners and "
+     "pairing)", "planners.quality",
+     ("extract_lines_whole_recall_precision", "extract_lines_whole_learned",
+      "extract_lines_whole_learned_all"), "value", ""),
     ("… Kai glyph outlines", "planners.quality",
-     ("extract_kai_whole_recall_precision", "extract_kai_whole_learned"), "value", ""),
+     ("extract_kai_whole_recall_precision", "extract_kai_whole_learned",
+      "extract_kai_whole_learned_all"), "value", ""),
     ("… KanjiVG, the tune split's rendering, other characters", "planners.quality",
-     ("extract_kanjivg_whole_recall_precision", "extract_kanjivg_whole_learned"), "value", ""),
+     ("extract_kanjivg_whole_recall_precision", "extract_kanjivg_whole_learned",
+      "extract_kanjivg_whole_learned_all"), "value", ""),
     ("stroke order vs the LKH optimum, report instances of {order_instances} strokes (kick "
      "budget 16 × strokes, deterministic)", "planners.quality", ("order_vs_optimum",), "value", "≤ 1.02"),
     ("… the thesis's CE, same instances", "planners.quality",

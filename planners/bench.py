@@ -28,6 +28,7 @@ Every figure is on a *report* split, never on the data its settings were chosen 
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,6 +36,9 @@ from planners.order import OrderConfig, path_cost, solve_best, solve_ce
 from planners.order_best import order_engine
 from planners.order_travel import greedy_order
 from robodraw_core.records import Described, FigureSpec
+
+if TYPE_CHECKING:
+    from planners.extract import ExtractConfig
 
 
 def random_instance(n: int, rng: np.random.Generator,
@@ -169,7 +173,8 @@ def _extract_items(quick: bool) -> dict[str, list]:
     return {"lines": lines, "kai": kai[:8] if quick else kai, "kanjivg": kv}
 
 
-def _learned_all():  # noqa: ANN202 - an ExtractConfig, imported late like the rest here
+def _learned_all() -> ExtractConfig:
+    """Both learned parts of extraction: the corners and the pairing."""
     from planners.extract import ExtractConfig
 
     return ExtractConfig(corners="learned", pairing="learned")

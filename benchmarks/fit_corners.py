@@ -29,12 +29,14 @@ from scipy.spatial import cKDTree
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import yaml  # noqa: E402
 from fit_pairing import fit, tune_items  # noqa: E402
 
-from planners.extract import corner_samples  # noqa: E402
+from planners.extract import ExtractConfig, corner_samples  # noqa: E402
 from planners.extract_corners import CORNER_FEATURES, CornerSample  # noqa: E402
 from planners.ground_truth import SyntheticDrawing, densify  # noqa: E402
 from planners.pairing import PairingModel  # noqa: E402
+from robodraw_core.configio import from_dict  # noqa: E402
 
 
 def _on(trees: list[cKDTree], tols: np.ndarray, pts: np.ndarray, frac: float) -> set[int]:
@@ -74,13 +76,14 @@ def junction_label(sd: SyntheticDrawing, smp: CornerSample) -> float:
     return float(np.min(np.linalg.norm(tj - smp.corner[::-1], axis=1)) <= 1.5 * sd.width)
 
 
-def collect(items: list[SyntheticDrawing]) -> dict[str, np.ndarray]:
+def collect(items: list[SyntheticDrawing], config: ExtractConfig | None = None,
+            ) -> dict[str, np.ndarray]:
     """Of every labelled bend: features ``x``, one stroke or two ``y``, drawing index ``g``,
     the rules' decision ``r``; where two strokes meet, a true junction there ``yj`` and the
     rules' ``rj``."""
     xs, ys, gs, rs, yj, rj = [], [], [], [], [], []
     for k, sd in enumerate(items):
-        for smp in corner_samples(sd.drawing()):
+        for smp in corner_samples(sd.drawing(), config):
             lab = corner_label(sd, smp)
             if lab is None:
                 continue
@@ -105,12 +108,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--folds", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cache", default="", help="npz of collected samples (reused if present)")
+    ap.add_argument("--set", action="append", default=[],
+                    help="KEY=VALUE extract override for the bends it is fitted on (e.g. "
+                         "corner_learned_deg=30); repeat")
     args = ap.parse_args(argv)
+    over = {k: yaml.safe_load(v) for k, _, v in (kv.partition("=") for kv in args.set)}
+    config = from_dict(ExtractConfig, over, "extract")
     t0 = time.time()
     if args.cache and Path(args.cache).exists():
         d = dict(np.load(args.cache))
     else:
-        d = collect(tune_items())
+        d = collect(tune_items(), config)
         if args.cache:
             np.savez(args.cache, **d)
     if args.half is not None:  # every other drawing of tune_items()

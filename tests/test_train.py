@@ -114,6 +114,7 @@ def test_the_shipped_records_hold_only_what_training_writes():
     import json
     from pathlib import Path
 
+    from agents.learned.residual import BUNDLE_KEYS, BUNDLE_KIND
     from agents.learned.residual_train import RECORD_KEYS as RESIDUAL_KEYS
     from agents.learned.train import RECORD_KEYS
 
@@ -121,8 +122,14 @@ def test_the_shipped_records_hold_only_what_training_writes():
     seen = 0
     for f in sorted(models.glob("*.json")):
         data = json.loads(f.read_text())
-        allowed = set(RESIDUAL_KEYS) if data.get("kind", "").startswith("residual") else set(RECORD_KEYS)
-        assert set(data) <= allowed, f"{f.name}: keys no code writes: {sorted(set(data) - allowed)}"
-        assert data["command"] and data["wall_s"] > 0, f.name
-        seen += 1
+        records = [(f.name, data)]
+        if data.get("kind") == BUNDLE_KIND:  # one file for both tasks: bundle() writes it
+            assert set(data) <= set(BUNDLE_KEYS), f"{f.name}: {sorted(set(data) - set(BUNDLE_KEYS))}"
+            records = [(f"{f.name}: tasks.{t}", m) for t, m in data["tasks"].items()]
+        for name, rec in records:
+            allowed = (set(RESIDUAL_KEYS) if rec.get("kind", "").startswith("residual")
+                       else set(RECORD_KEYS))
+            assert set(rec) <= allowed, f"{name}: keys no code writes: {sorted(set(rec) - allowed)}"
+            assert rec["command"] and rec["wall_s"] > 0, name
+            seen += 1
     assert seen >= 2

@@ -78,6 +78,8 @@ KIND = "residual"
 KINDS = (KIND, "residual_ilc")  # "residual_ilc": the first files, always on ILC
 #: a file holding one residual model per task, keyed by :data:`TASKS`
 BUNDLE_KIND = "residual_tasks"
+#: every key :func:`bundle` writes
+BUNDLE_KEYS = ("kind", "sources", "tasks")
 #: the tasks an env poses (its ``action``): the thesis's junction-level corrections, or the
 #: faithful task's stroke-level ones
 TASKS = ("junctions", "strokes")
@@ -101,8 +103,8 @@ def bundle(models: dict[str, dict[str, Any]], sources: dict[str, str]) -> dict[s
         if not isinstance(m, dict) or m.get("kind") not in KINDS:
             raise InputError(f"residual bundle: {sources.get(task, task)}: not a residual "
                              f"model (kind {m.get('kind') if isinstance(m, dict) else m!r})")
-    return {"kind": BUNDLE_KIND, "sources": {t: sources[t] for t in models},
-            "tasks": {t: models[t] for t in TASKS if t in models}}
+    return dict(zip(BUNDLE_KEYS, (BUNDLE_KIND, {t: sources[t] for t in models},
+                                   {t: models[t] for t in TASKS if t in models})))
 
 
 def n_weights(heads: tuple[str, ...] | None = None) -> int:

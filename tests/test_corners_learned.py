@@ -130,3 +130,30 @@ def test_the_shipped_model_records_its_fit_and_a_bad_file_is_named(tmp_path: Pat
     with pytest.raises(ConfigError, match=r"nothing.json: no model file .*fit_corners"):
         load_model(str(tmp_path / "nothing.json"), CORNER_MODEL_FILE, CORNER_FEATURES,
                    "benchmarks/fit_corners.py")
+
+
+@pytest.mark.parametrize("shape", ["top_left", "bottom_right", "roof"])
+def test_an_l_where_two_written_strokes_meet_is_still_two_strokes(shape: str) -> None:
+    w = 8.0
+    strokes = {"top_left": [np.array([[L, T], [L, B]]), np.array([[L, T], [R, T]])],
+               "bottom_right": [np.array([[R, T], [R, B]]), np.array([[L, B], [R, B]])],
+               "roof": [np.array([[120.0, 40.0], [50.0, 200.0]]),
+                        np.array([[120.0, 40.0], [190.0, 200.0]])]}[shape]
+    plan = _plan(strokes, w)
+    assert len(plan.strokes) == 2 and len(_junctions(plan)) == 0
+    assert strokes_recovered([densify(s) for s in strokes], [s.points for s in plan.strokes],
+                             w).all()
+
+
+@pytest.mark.parametrize("width", [5.0, 8.0, 10.0])
+def test_a_box_written_with_a_heng_zhe_is_still_three_strokes(width: float) -> None:
+    o = 1.2 * width
+    box = [np.array([[L, T], [L, B + o]]), np.array([[L, T], [R, T], [R, B]]),
+           np.array([[L, B], [R + o, B]])]
+    plan = _plan(box, width)
+    assert len(plan.strokes) == 3
+    assert strokes_recovered([densify(s) for s in box], [s.points for s in plan.strokes],
+                             width).all()
+    j = _junctions(plan)
+    assert len(j) == 2 and all(np.linalg.norm(j - c, axis=1).min() < 1.5 * width
+                               for c in ((L, B), (R, B)))

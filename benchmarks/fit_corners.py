@@ -17,8 +17,6 @@ record.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -29,14 +27,19 @@ from scipy.spatial import cKDTree
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import yaml  # noqa: E402
-from fit_pairing import fit, tune_items  # noqa: E402
+from fit_pairing import (  # noqa: E402
+    cv_accuracy,
+    fit,
+    fit_parser,
+    fit_record,
+    fold_of,
+    samples,
+    write_model,
+)
 
 from planners.extract import ExtractConfig, corner_samples  # noqa: E402
 from planners.extract_corners import CORNER_FEATURES, CornerSample  # noqa: E402
 from planners.ground_truth import SyntheticDrawing, densify  # noqa: E402
-from planners.pairing import PairingModel  # noqa: E402
-from robodraw_core.configio import from_dict  # noqa: E402
 
 
 def _on(trees: list[cKDTree], tols: np.ndarray, pts: np.ndarray, frac: float) -> set[int]:
@@ -98,69 +101,25 @@ def collect(items: list[SyntheticDrawing], config: ExtractConfig | None = None,
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--half", type=int, choices=(0, 1), default=None,
-                    help="fit on every other tune drawing only (to score it on the rest)")
-    ap.add_argument("--hidden", type=int, default=16)
-    ap.add_argument("--l2", type=float, default=1e-3)
-    ap.add_argument("--steps", type=int, default=3000)
-    ap.add_argument("--folds", type=int, default=5)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--cache", default="", help="npz of collected samples (reused if present)")
-    ap.add_argument("--set", action="append", default=[],
-                    help="KEY=VALUE extract override for the bends it is fitted on (e.g. "
-                         "corner_learned_deg=30); repeat")
-    args = ap.parse_args(argv)
-    over = {k: yaml.safe_load(v) for k, _, v in (kv.partition("=") for kv in args.set)}
-    config = from_dict(ExtractConfig, over, "extract")
+    args = fit_parser(__doc__.splitlines()[0], 16, "bends", "corner_learned_deg=30"
+                      ).parse_args(argv)
     t0 = time.time()
-    if args.cache and Path(args.cache).exists():
-        d = dict(np.load(args.cache))
-    else:
-        d = collect(tune_items(), config)
-        if args.cache:
-            np.savez(args.cache, **d)
-    if args.half is not None:  # every other drawing of tune_items()
-        keep = d["g"] % 2 == args.half
-        d = {k: v[keep] for k, v in d.items()}
-        d["g"] = d["g"] // 2
+    d = samples(args, collect)
     x, y, grp, rule = d["x"], d["y"], d["g"], d["r"]
     two = y > 0.5
     rng = np.random.default_rng(args.seed)
-    folds = np.random.default_rng(args.seed + 1).integers(0, args.folds, grp.max() + 1)[grp]
-    acc_l, acc_r, acc_jl, acc_jr = [], [], [], []
-    for f in range(args.folds):
-        tr, te = folds != f, folds == f
-        m = fit(x[tr], y[tr], rng, args.hidden, args.l2, args.steps)
-        pred = m.prob(x[te]) > m.threshold
-        acc_l.append(float((pred == (y[te] > 0.5)).mean()))
-        acc_r.append(float(((rule[te] > 0.5) == (y[te] > 0.5)).mean()))
-        mj = fit(x[tr & two], d["yj"][tr & two], rng, args.hidden, args.l2, args.steps)
-        pj = mj.prob(x[te & two]) > mj.threshold
-        acc_jl.append(float((pj == (d["yj"][te & two] > 0.5)).mean()))
-        acc_jr.append(float(((d["rj"][te & two] > 0.5) == (d["yj"][te & two] > 0.5)).mean()))
+    fold = fold_of(args, grp)
+    acc, acc_rule = cv_accuracy(x, y, rule, fold, args, rng)
+    # where two strokes meet: is it a junction (one runs on past the other) or an L? A
+    # network reading that does no better than the overhang rule; its scores are recorded
+    acc_j, acc_j_rule = cv_accuracy(x[two], d["yj"][two], d["rj"][two], fold[two], args, rng)
     model = fit(x, y, rng, args.hidden, args.l2, args.steps)
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if "--cache" in argv:  # a cache of the same samples does not change the fit
-        k = argv.index("--cache")
-        del argv[k:k + 2]
-    meta = {
-        "command": "python benchmarks/fit_corners.py " + " ".join(argv),
-        "split": "tune" + ("" if args.half is None else f" (half {args.half})"),
-        "bends": int(len(y)), "two_strokes": int(y.sum()), "drawings": int(grp.max() + 1),
-        "hidden": args.hidden, "l2": args.l2, "steps": args.steps, "seed": args.seed,
-        "cv_accuracy": round(float(np.mean(acc_l)), 4),
-        "cv_rule_accuracy": round(float(np.mean(acc_r)), 4),
-        "two_stroke_bends_at_a_junction": int(np.nansum(d["yj"][two])),
-        "cv_junction_accuracy": round(float(np.mean(acc_jl)), 4),
-        "cv_rule_junction_accuracy": round(float(np.mean(acc_jr)), 4),
-        "wall_s": round(time.time() - t0, 1),
-    }
-    out = PairingModel(model.mean, model.scale, model.w1, model.b1, model.w2, model.b2,
-                       model.threshold, meta, CORNER_FEATURES)
-    Path(args.out).write_text(json.dumps(out.to_json(), indent=1) + "\n", encoding="utf-8")
-    print(json.dumps(meta))
+    meta = fit_record("fit_corners.py", argv, args, {
+        "bends": int(len(y)), "two_strokes": int(y.sum()), "drawings": int(grp.max() + 1)}, t0)
+    meta.update(cv_accuracy=acc, cv_rule_accuracy=acc_rule,
+                two_stroke_bends_at_a_junction=int(np.nansum(d["yj"][two])),
+                cv_junction_accuracy=acc_j, cv_rule_junction_accuracy=acc_j_rule)
+    write_model(args.out, model, meta, CORNER_FEATURES)
     return 0
 
 

@@ -19,6 +19,7 @@ import collections
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +32,7 @@ import yaml  # noqa: E402
 from planners.extract import ExtractConfig, pairing_samples  # noqa: E402
 from planners.extract_corpus import kai_corpus, line_corpus, split_corpus  # noqa: E402
 from planners.ground_truth import SyntheticDrawing, densify  # noqa: E402
-from planners.pairing import PairingModel  # noqa: E402
+from planners.pairing import FEATURES, PairingModel  # noqa: E402
 from robodraw_core.configio import from_dict  # noqa: E402
 
 
@@ -56,9 +57,10 @@ def end_labels(sd: SyntheticDrawing, ends: list[np.ndarray], width: float) -> li
 
 
 def collect(items: list[SyntheticDrawing], config: ExtractConfig | None = None,
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Features, labels, drawing index and the rule pairing's choice of every labelled pair
-    (the junctions of extraction with ``config``: e.g. after the learned corners)."""
+            ) -> dict[str, np.ndarray]:
+    """Of every labelled pair (the junctions of extraction with ``config``: e.g. after the
+    learned corners): features ``x``, label ``y``, drawing index ``g``, the rule pairing's
+    choice ``r``."""
     xs, ys, gs, rs = [], [], [], []
     for k, sd in enumerate(items):
         for smp in pairing_samples(sd.drawing(), config):
@@ -71,7 +73,7 @@ def collect(items: list[SyntheticDrawing], config: ExtractConfig | None = None,
                 ys.append(float(labs[i] == labs[j]))
                 gs.append(k)
                 rs.append(float((i, j) in rule))
-    return np.array(xs), np.array(ys), np.array(gs), np.array(rs)
+    return {"x": np.array(xs), "y": np.array(ys), "g": np.array(gs, int), "r": np.array(rs)}
 
 
 def fit(x: np.ndarray, y: np.ndarray, rng: np.random.Generator, hidden: int = 16,
@@ -110,61 +112,97 @@ def tune_items() -> list[SyntheticDrawing]:
     return [*split_corpus("tune"), *kai_corpus("tune"), *line_corpus("tune")]
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def fit_parser(description: str, hidden: int, what: str, example: str
+               ) -> argparse.ArgumentParser:
+    """The options every fit of a scorer on the tune split takes (this one's, the learned
+    corners' ``benchmarks/fit_corners.py``)."""
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--out", required=True)
     ap.add_argument("--half", type=int, choices=(0, 1), default=None,
                     help="fit on every other tune drawing only (to score it on the rest)")
-    ap.add_argument("--hidden", type=int, default=32)
+    ap.add_argument("--hidden", type=int, default=hidden)
     ap.add_argument("--l2", type=float, default=1e-3)
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--folds", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cache", default="", help="npz of collected samples (reused if present)")
     ap.add_argument("--set", action="append", default=[],
-                    help="KEY=VALUE extract override for the junctions it is fitted on (e.g. "
-                         "corners=learned); repeat")
-    args = ap.parse_args(argv)
-    over = {k: yaml.safe_load(v) for k, _, v in (kv.partition("=") for kv in args.set)}
-    config = from_dict(ExtractConfig, over, "extract")
-    t0 = time.time()
+                    help=f"KEY=VALUE extract override for the {what} it is fitted on (e.g. "
+                         f"{example}); repeat")
+    return ap
+
+
+def samples(args: argparse.Namespace,
+            collect_fn: Callable[[list[SyntheticDrawing], ExtractConfig], dict[str, np.ndarray]],
+            ) -> dict[str, np.ndarray]:
+    """The tune split's samples (``collect_fn`` with the ``--set`` overrides, or ``--cache``),
+    of every other drawing with ``--half`` (drawing indices ``g`` renumbered)."""
     if args.cache and Path(args.cache).exists():
-        d = np.load(args.cache)
-        x, y, grp, rule = d["x"], d["y"], d["g"], d["r"]
+        d = dict(np.load(args.cache))
     else:
-        x, y, grp, rule = collect(tune_items(), config)
+        over = {k: yaml.safe_load(v) for k, _, v in (kv.partition("=") for kv in args.set)}
+        d = collect_fn(tune_items(), from_dict(ExtractConfig, over, "extract"))
         if args.cache:
-            np.savez(args.cache, x=x, y=y, g=grp, r=rule)
+            np.savez(args.cache, **d)
     if args.half is not None:  # every other drawing of tune_items()
-        keep = grp % 2 == args.half
-        x, y, grp, rule = x[keep], y[keep], grp[keep] // 2, rule[keep]
-    rng = np.random.default_rng(args.seed)
-    folds = np.random.default_rng(args.seed + 1).integers(0, args.folds, grp.max() + 1)[grp]
+        keep = d["g"] % 2 == args.half
+        d = {k: v[keep] for k, v in d.items()}
+        d["g"] = d["g"] // 2
+    return d
+
+
+def fold_of(args: argparse.Namespace, grp: np.ndarray) -> np.ndarray:
+    """Each sample's cross-validation fold: drawings, not samples, are split."""
+    return np.random.default_rng(args.seed + 1).integers(0, args.folds, grp.max() + 1)[grp]
+
+
+def cv_accuracy(x: np.ndarray, y: np.ndarray, rule: np.ndarray, fold: np.ndarray,
+                args: argparse.Namespace, rng: np.random.Generator) -> tuple[float, float]:
+    """(the network's, the rule's) accuracy on held-out folds."""
     acc_l, acc_r = [], []
     for f in range(args.folds):
-        tr, te = folds != f, folds == f
+        tr, te = fold != f, fold == f
         m = fit(x[tr], y[tr], rng, args.hidden, args.l2, args.steps)
-        pred = m.prob(x[te]) > m.threshold
-        acc_l.append(float((pred == (y[te] > 0.5)).mean()))
+        acc_l.append(float(((m.prob(x[te]) > m.threshold) == (y[te] > 0.5)).mean()))
         acc_r.append(float(((rule[te] > 0.5) == (y[te] > 0.5)).mean()))
-    model = fit(x, y, rng, args.hidden, args.l2, args.steps)
+    return round(float(np.mean(acc_l)), 4), round(float(np.mean(acc_r)), 4)
+
+
+def fit_record(script: str, argv: list[str] | None, args: argparse.Namespace, split_n: dict,
+               t0: float) -> dict:
+    """The model's record: its command (less ``--cache``: a cache of the same samples does
+    not change the fit), split, sample counts and settings; the caller adds its scores."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    if "--cache" in argv:  # a cache of the same samples does not change the fit
+    if "--cache" in argv:
         k = argv.index("--cache")
         del argv[k:k + 2]
-    meta = {
-        "command": "python benchmarks/fit_pairing.py " + " ".join(argv),
-        "split": "tune" + ("" if args.half is None else f" (half {args.half})"),
-        "pairs": int(len(y)), "positive": int(y.sum()), "drawings": int(grp.max() + 1),
-        "hidden": args.hidden, "l2": args.l2, "steps": args.steps, "seed": args.seed,
-        "cv_pair_accuracy": round(float(np.mean(acc_l)), 4),
-        "cv_rule_pair_accuracy": round(float(np.mean(acc_r)), 4),
-        "wall_s": round(time.time() - t0, 1),
-    }
+    return {"command": f"python benchmarks/{script} " + " ".join(argv),
+            "split": "tune" + ("" if args.half is None else f" (half {args.half})"),
+            **split_n, "hidden": args.hidden, "l2": args.l2, "steps": args.steps,
+            "seed": args.seed, "wall_s": round(time.time() - t0, 1)}
+
+
+def write_model(path: str, model: PairingModel, meta: dict,
+                names: tuple[str, ...] = FEATURES) -> None:
     out = PairingModel(model.mean, model.scale, model.w1, model.b1, model.w2, model.b2,
-                       model.threshold, meta)
-    Path(args.out).write_text(json.dumps(out.to_json(), indent=1) + "\n", encoding="utf-8")
+                       model.threshold, meta, names)
+    Path(path).write_text(json.dumps(out.to_json(), indent=1) + "\n", encoding="utf-8")
     print(json.dumps(meta))
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = fit_parser(__doc__.splitlines()[0], 32, "junctions", "corners=learned"
+                      ).parse_args(argv)
+    t0 = time.time()
+    d = samples(args, collect)
+    x, y, grp, rule = d["x"], d["y"], d["g"], d["r"]
+    rng = np.random.default_rng(args.seed)
+    acc, acc_rule = cv_accuracy(x, y, rule, fold_of(args, grp), args, rng)
+    model = fit(x, y, rng, args.hidden, args.l2, args.steps)
+    meta = fit_record("fit_pairing.py", argv, args, {
+        "pairs": int(len(y)), "positive": int(y.sum()), "drawings": int(grp.max() + 1)}, t0)
+    meta.update(cv_pair_accuracy=acc, cv_rule_pair_accuracy=acc_rule)
+    write_model(args.out, model, meta)
     return 0
 
 

@@ -40,6 +40,18 @@ def _junctions(plan) -> np.ndarray:
     return np.array([j.xy for j in plan.junctions if j.kind == "junction"]).reshape(-1, 2)
 
 
+def _assert_whole_with_junctions(strokes: list[np.ndarray], width: float,
+                                 corners: tuple[tuple[float, float], ...]) -> None:
+    """One extracted stroke per written one, each whole, and a junction at each corner only."""
+    plan = _plan(strokes, width)
+    assert len(plan.strokes) == len(strokes)
+    assert strokes_recovered([densify(s) for s in strokes], [s.points for s in plan.strokes],
+                             width).all()
+    j = _junctions(plan)
+    assert len(j) == len(corners) and all(np.linalg.norm(j - c, axis=1).min() < 1.5 * width
+                                          for c in corners)
+
+
 def _fit_corners():
     spec = importlib.util.spec_from_file_location("fit_corners",
                                                   ROOT / "benchmarks" / "fit_corners.py")
@@ -65,13 +77,7 @@ def test_a_box_closed_past_its_right_side_is_still_four_strokes_with_two_junctio
     o = 1.2 * width
     box = [np.array([[L, T], [L, B]]), np.array([[L, T], [R + o, T]]),
            np.array([[R, T], [R, B]]), np.array([[L, B], [R + o, B]])]
-    plan = _plan(box, width)
-    assert len(plan.strokes) == 4
-    assert strokes_recovered([densify(s) for s in box], [s.points for s in plan.strokes],
-                             width).all()
-    j = _junctions(plan)
-    assert len(j) == 2 and all(np.linalg.norm(j - c, axis=1).min() < 1.5 * width
-                               for c in ((R, T), (R, B)))
+    _assert_whole_with_junctions(box, width, ((R, T), (R, B)))
 
 
 @pytest.mark.parametrize("shape", ["heng_zhe", "shu_ti", "heng_pie", "pie_zhe"])
@@ -150,10 +156,4 @@ def test_a_box_written_with_a_heng_zhe_is_still_three_strokes(width: float) -> N
     o = 1.2 * width
     box = [np.array([[L, T], [L, B + o]]), np.array([[L, T], [R, T], [R, B]]),
            np.array([[L, B], [R + o, B]])]
-    plan = _plan(box, width)
-    assert len(plan.strokes) == 3
-    assert strokes_recovered([densify(s) for s in box], [s.points for s in plan.strokes],
-                             width).all()
-    j = _junctions(plan)
-    assert len(j) == 2 and all(np.linalg.norm(j - c, axis=1).min() < 1.5 * width
-                               for c in ((L, B), (R, B)))
+    _assert_whole_with_junctions(box, width, ((L, B), (R, B)))

@@ -115,28 +115,21 @@ def test_theta_option_changes_the_reconnection(tmp_path: Path, capsys) -> None:
     assert len(json.loads(capsys.readouterr().out)["strokes"]) == 3
 
 
-def test_pairing_option_selects_the_learned_pairing(tmp_path: Path, capsys) -> None:
+# 越 has 12 strokes and the angle rule joins two of them; 去 has 5 and the corner rules cut
+# one of them in two
+@pytest.mark.parametrize(("char", "option", "default", "learned"),
+                         [("越", "--pairing", 11, 12), ("去", "--corners", 6, 5)])
+def test_the_learned_pairing_and_corners_are_options(tmp_path: Path, capsys, char: str,
+                                                     option: str, default: int,
+                                                     learned: int) -> None:
     from planners.ground_truth import kanji_drawing
 
-    sd = kanji_drawing("越", 580, 8.0)  # 12 strokes; the angle rule joins two of them
-    p = tmp_path / "yue.png"
-    Image.fromarray(sd.gray).save(p)
+    p = tmp_path / "char.png"
+    Image.fromarray(kanji_drawing(char, 580, 8.0).gray).save(p)
     main(["plan", str(p), "--json"])
-    assert len(json.loads(capsys.readouterr().out)["strokes"]) == 11
-    main(["plan", str(p), "--json", "--pairing", "learned"])
-    assert len(json.loads(capsys.readouterr().out)["strokes"]) == 12
-
-
-def test_corners_option_selects_the_learned_corners(tmp_path: Path, capsys) -> None:
-    from planners.ground_truth import kanji_drawing
-
-    sd = kanji_drawing("去", 580, 8.0)  # 5 strokes; the corner rules cut one of them in two
-    p = tmp_path / "qu.png"
-    Image.fromarray(sd.gray).save(p)
-    main(["plan", str(p), "--json"])
-    assert len(json.loads(capsys.readouterr().out)["strokes"]) == 6
-    main(["plan", str(p), "--json", "--corners", "learned"])
-    assert len(json.loads(capsys.readouterr().out)["strokes"]) == 5
+    assert len(json.loads(capsys.readouterr().out)["strokes"]) == default
+    main(["plan", str(p), "--json", option, "learned"])
+    assert len(json.loads(capsys.readouterr().out)["strokes"]) == learned
 
 
 def test_demo_runs_the_loop_on_the_bundled_drawing(tmp_path: Path, capsys) -> None:

@@ -412,16 +412,18 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
         against = not one_pen_path(ta, tb, cfg, False) and _hook_against_rules(ta, tb, cfg)
         if against and model is None:
             continue  # a 竖钩's hook: the one end written against the order rules
-        near_px = np.abs(s - s[i])
-        sel = (near_px >= 0.5 * win) & (near_px <= 2 * win)
-        r = e_dt[sel] if sel.any() else np.array([0.5 * w + 0.5])
-        half_m = max(0.5, float(np.median(r)) - 0.5)
-        runs_all = [ink_run(ink, c, -t, 4 * w) - half_m for t in (ta, tb)]
         runs: list[float] = []
         half = 0.5 * w
-        if turn[i] < cfg.hook_deflection_deg:
+        if learned or turn[i] < cfg.hook_deflection_deg:
             # how far each arm's ink runs on past the corner, beyond the other arm's half width
-            half, runs = half_m, runs_all
+            # (the rules read it short of a fold; the learned corners everywhere)
+            near_px = np.abs(s - s[i])
+            sel = (near_px >= 0.5 * win) & (near_px <= 2 * win)
+            r = e_dt[sel] if sel.any() else np.array([0.5 * w + 0.5])
+            half_m = max(0.5, float(np.median(r)) - 0.5)
+            runs_all = [ink_run(ink, c, -t, 4 * w) - half_m for t in (ta, tb)]
+            if turn[i] < cfg.hook_deflection_deg:
+                half, runs = half_m, runs_all
         crossed = cfg.corner_cross_factor > 0 and len(runs) == 2 and \
             min(runs) >= cfg.corner_cross_factor * 2 * half
         # one stroke's end run on past the start of the next, a line no wider than its arms
@@ -429,15 +431,17 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
         two = crossed
         if not two and pen and cfg.corner_run_factor > 0 and len(runs) == 2:
             k = int(np.argmax(runs))
-            two = runs[k] >= cfg.corner_run_factor * 2 * half and _run_width(
-                dt, c, -(ta, tb)[k], half, half + runs[k]) <= cfg.corner_run_bulge * (half + 0.5)
+            two = runs[k] >= cfg.corner_run_factor * 2 * half and not _bulges(
+                dt, c, (ta, tb)[k], half, runs[k], cfg)
         box = True
-        if cfg.corner_split_closed and not two and one_pen_path(ta, tb, cfg, False):
+        need_box = cfg.corner_split_closed and not two and one_pen_path(ta, tb, cfg, False)
+        closed = (_arm_closed(ok, s, i, win, -1, ends[0]), _arm_closed(ok, s, i, win, 1, ends[1])
+                  ) if need_box or learned else (True, True)
+        if need_box:
             # down and on to the right: a box's bottom left only where both arms lead on to
             # another corner or a junction (the box closes); an arm that runs out to a free
             # end is a 竖折's (凵, 山, 匚 whose foot is free)
-            box = _arm_closed(ok, s, i, win, -1, ends[0]) and _arm_closed(ok, s, i, win, 1,
-                                                                            ends[1])
+            box = all(closed)
         rule_two = bool(ok[i]) and not (any(hooks) or against) and \
             not ((not box or one_pen_path(ta, tb, cfg)) and not two)
         decide = rule_two
@@ -449,8 +453,7 @@ def _corner_cuts(pixels: np.ndarray, ends: tuple[str, str], ink: np.ndarray, dt:
                 turn=float(turn[i]), turn_small=float(t_small[i]), turn_large=float(t_large[i]),
                 fold=fold, ta=ta, tb=tb, hooks=hooks, against=against, runs=runs_all,
                 half=half_m, c=c, dt=dt, pen=pen, spread=spread, lengths=(to_u, to_v),
-                ends=ends, closed=(_arm_closed(ok, s, i, win, -1, ends[0]),
-                                   _arm_closed(ok, s, i, win, 1, ends[1])),
+                ends=ends, closed=closed,
                 corner_dt=float(e_dt[i]), w=w, ink=ink, crossed=crossed, two=two, box=box,
                 rule_two=rule_two, cfg=cfg)
             if log is not None:
@@ -483,9 +486,15 @@ def _shoulder(ta: np.ndarray, tb: np.ndarray, runs: list[float], half: float, c:
     if not one_pen_path(ta, tb, cfg):
         return False
     k = int(np.argmax(runs))
-    if runs[k] <= 0:
-        return False
-    return _run_width(dt, c, -(ta, tb)[k], half, half + runs[k]) > cfg.corner_run_bulge * (half + 0.5)
+    return runs[k] > 0 and _bulges(dt, c, (ta, tb)[k], half, runs[k], cfg)
+
+
+def _bulges(dt: np.ndarray, c: np.ndarray, arm: np.ndarray, half: float, run: float,
+            cfg: ExtractConfig) -> bool:
+    """Whether the ink run on past the corner ``c`` against ``arm`` (``run`` px beyond the
+    line's ``half`` width) is wider than ``corner_run_bulge`` × the line: a brush's pressed
+    shoulder, not a line run on."""
+    return _run_width(dt, c, -arm, half, half + run) > cfg.corner_run_bulge * (half + 0.5)
 
 
 def corner_features(*, turn: float, turn_small: float, turn_large: float, fold: bool,

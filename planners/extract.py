@@ -46,6 +46,13 @@ CORNER_MODEL_FILE = "corner_model.json"
 """The shipped learned corners (``configs/``)."""
 
 
+def load_corner_model(path: str | None = None) -> PairingModel:
+    """The learned corners' scorer: the shipped :data:`CORNER_MODEL_FILE` or the one at
+    ``path`` (read once, as the pairing's, by ``planners.pairing.load_model``)."""
+    return load_model(path or None, CORNER_MODEL_FILE, CORNER_FEATURES,
+                      "benchmarks/fit_corners.py")
+
+
 @dataclass(frozen=True)
 class ExtractConfig:
     """Settings of stroke extraction; lengths in px of the target image."""
@@ -563,8 +570,7 @@ def _pruned_graph(skel: np.ndarray, dt: np.ndarray, cfg: ExtractConfig,
     # points closer than a line width) now hangs off the junction it belongs to
     _dissolve_degree_two(g, _prune_corner_stubs(g, dt, cfg, brush))
     if cfg.reconnect:
-        model = load_model(cfg.corner_model or None, CORNER_MODEL_FILE, CORNER_FEATURES,
-                           "benchmarks/fit_corners.py") if cfg.corners == "learned" else None
+        model = load_corner_model(cfg.corner_model) if cfg.corners == "learned" else None
         split_two_stroke_corners(g, ink, dt, width, cfg, model, corner_log)
     return g
 

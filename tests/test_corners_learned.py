@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 import pytest
 
-from planners.extract import CORNER_MODEL_FILE, ExtractConfig, corner_samples, extract_plan
+from planners.extract import ExtractConfig, corner_samples, extract_plan, load_corner_model
 from planners.extract_corners import CORNER_FEATURES
 from planners.ground_truth import (
     SyntheticDrawing,
@@ -22,7 +22,6 @@ from planners.ground_truth import (
     render,
     strokes_recovered,
 )
-from planners.pairing import load_model
 from planners.types import Drawing
 from robodraw_core.errors import ConfigError
 
@@ -122,7 +121,7 @@ def test_the_fit_labels_a_turn_one_stroke_and_an_l_of_two_strokes_two() -> None:
 
 
 def test_the_shipped_model_records_its_fit_and_a_bad_file_is_named(tmp_path: Path) -> None:
-    m = load_model(None, CORNER_MODEL_FILE, CORNER_FEATURES, "benchmarks/fit_corners.py")
+    m = load_corner_model()
     meta = m.meta or {}
     assert meta["split"] == "tune" and meta["command"].startswith("python benchmarks/fit_corners.py")
     assert meta["cv_accuracy"] > meta["cv_rule_accuracy"]
@@ -134,8 +133,7 @@ def test_the_shipped_model_records_its_fit_and_a_bad_file_is_named(tmp_path: Pat
                                         5.0) < 128), ExtractConfig(corners="learned",
                                                                    corner_model=str(p)))
     with pytest.raises(ConfigError, match=r"nothing.json: no model file .*fit_corners"):
-        load_model(str(tmp_path / "nothing.json"), CORNER_MODEL_FILE, CORNER_FEATURES,
-                   "benchmarks/fit_corners.py")
+        load_corner_model(str(tmp_path / "nothing.json"))
 
 
 @pytest.mark.parametrize("shape", ["top_left", "bottom_right", "roof"])
